@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.18...3.31)
+project(aofc_rt VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)  # -std=c++17: no implicit FMA contraction
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(AOFC_BUILD_TESTS "Build the C++ tests" OFF)
+option(AOFC_BUILD_BENCH "Build the C++ benchmark" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# The header-only core. Bit-exactness with the NumPy reference needs the baseline ISA (no FMA),
+# no fast-math and no contraction: consumers get -ffp-contract=off with it.
+add_library(aofc INTERFACE)
+add_library(aofc::aofc ALIAS aofc)
+target_include_directories(aofc INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(aofc INTERFACE Eigen3::Eigen)
+target_compile_features(aofc INTERFACE cxx_std_17)
+target_compile_options(aofc INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off -fno-fast-math>)
+
+# Warnings our own translation units must be free of.
+add_library(aofc_warnings INTERFACE)
+target_compile_options(aofc_warnings INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror>)
+
+if(SKBUILD)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG REQUIRED)
+  python_add_library(_core MODULE cpp/src/python.cpp WITH_SOABI)
+  target_link_libraries(_core PRIVATE pybind11::headers aofc aofc_warnings)
+  install(TARGETS _core DESTINATION aofc_rt)
+else()
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  install(DIRECTORY cpp/include/aofc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(TARGETS aofc EXPORT aofcTargets)
+  install(EXPORT aofcTargets NAMESPACE aofc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aofc)
+  configure_package_config_file(cmake/aofcConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/aofcConfig.cmake
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aofc)
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/aofcConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/aofcConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/aofcConfigVersion.cmake
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aofc)
+endif()
+
+if(AOFC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
+if(AOFC_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

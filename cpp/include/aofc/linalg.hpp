@@ -1,0 +1,61 @@
+// Sums in one fixed order. Eigen's vectorised reductions and products re-associate sums; the
+// bit-exact contract with the NumPy reference needs each sum to run over its index from 0,
+// starting at 0. Storage is Eigen's; only the arithmetic is spelled out here.
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+namespace aofc {
+namespace linalg {
+
+template <typename S>
+constexpr S tiny() noexcept { return sizeof(S) >= 8 ? S(1e-100) : S(1e-30); }
+
+// |x| below tiny() is stored as +0: no subnormal number reaches a state (they slow a step tenfold).
+template <typename S>
+inline S flush(S x) noexcept { return std::abs(x) < tiny<S>() ? S(0) : x; }
+
+template <typename Derived>
+inline void flush_all(Eigen::MatrixBase<Derived>& x) noexcept {
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j) x(i, j) = flush(x(i, j));
+}
+
+// Non-zero once any argument seen was NaN or ±Inf: 0·x is 0 exactly when x is finite.
+template <typename Derived>
+inline bool all_finite(const Eigen::MatrixBase<Derived>& x) noexcept {
+    using S = typename Derived::Scalar;
+    bool ok = true;
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j) ok = ok && (S(0) * x(i, j) == S(0));
+    return ok;
+}
+
+template <typename S>
+inline bool finite(S x) noexcept { return S(0) * x == S(0); }
+
+template <typename A, typename B>
+inline typename A::Scalar dot(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) noexcept {
+    typename A::Scalar s(0);
+    for (Eigen::Index i = 0; i < a.size(); ++i) s = s + a(i) * b(i);
+    return s;
+}
+
+// y = A x, each row summed over the columns in order.
+template <typename M, typename X, typename Y>
+inline void matvec(const Eigen::MatrixBase<M>& A, const Eigen::MatrixBase<X>& x, Eigen::MatrixBase<Y>& y) noexcept {
+    using S = typename M::Scalar;
+    for (Eigen::Index i = 0; i < A.rows(); ++i) {
+        S s(0);
+        for (Eigen::Index j = 0; j < A.cols(); ++j) s = s + A(i, j) * x(j);
+        y(i) = s;
+    }
+}
+
+template <typename S>
+inline S clamp(S x, S lo, S hi) noexcept { return x < lo ? lo : (hi < x ? hi : x); }
+
+}  // namespace linalg
+}  // namespace aofc

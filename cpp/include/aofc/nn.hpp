@@ -1,0 +1,63 @@
+// Single-hidden-layer NN: forward (eq. 36, 39, 79) and weight laws with σ-modification (eq. 66).
+#pragma once
+
+#include <cmath>
+
+#include "linalg.hpp"
+#include "params.hpp"
+
+namespace aofc {
+namespace nn {
+
+// a z is clipped to ±40: σ is exact to double there and exp never goes subnormal.
+template <typename S>
+constexpr S sigmoid_clip() noexcept { return S(40); }
+
+template <class T>
+struct Forward {
+    typename T::VecN2 z;    // Vᵀ μ
+    typename T::VecN2 sig;  // σ(z)
+    typename T::Scalar v_ad;
+};
+
+template <class T>
+inline void forward(const Params<T>& p, const typename T::VecW& W, const typename T::MatV& V,
+                    const typename T::VecMu& mu, Forward<T>& f) noexcept {
+    using S = typename T::Scalar;
+    for (int j = 0; j < T::n2; ++j) f.z(j) = S(0);
+    for (int i = 0; i < T::n_mu; ++i)
+        for (int j = 0; j < T::n2; ++j) f.z(j) = f.z(j) + V(i, j) * mu(i);
+    for (int j = 0; j < T::n2; ++j) {
+        const S az = linalg::clamp(p.a_sigma(j) * f.z(j), -sigmoid_clip<S>(), sigmoid_clip<S>());
+        f.sig(j) = S(1) / (S(1) + std::exp(-az));
+    }
+    S v_ad = W(0);
+    for (int j = 0; j < T::n2; ++j) v_ad = v_ad + W(j + 1) * f.sig(j);
+    f.v_ad = v_ad;
+}
+
+// X+ = X0 + λ (X - X0) - g ⊙ grad: eq. 66 integrated exactly in the leakage k(X - X0) with the
+// learning term held over the sample, stable at any rate (forward Euler is not, notes.md).
+template <class T>
+inline void update(const Params<T>& p, const typename T::VecW& W, const typename T::MatV& V,
+                   const typename T::VecMu& mu, const Forward<T>& f, const typename T::VecNE& E_hat,
+                   typename T::VecW& W_out, typename T::MatV& V_out) noexcept {
+    using S = typename T::Scalar;
+    const S rerr = linalg::dot(E_hat, p.PB);  // Êᵀ P B̄
+    typename T::VecW grad_W;
+    typename T::VecN2 s;
+    grad_W(0) = rerr;  // output bias: σ̄_0 = 1, σ̄'_0 = 0
+    for (int j = 0; j < T::n2; ++j) {
+        const S dsig = p.a_sigma(j) * f.sig(j) * (S(1) - f.sig(j));  // σ'
+        grad_W(j + 1) = (f.sig(j) - dsig * f.z(j)) * rerr;
+        s(j) = rerr * (W(j + 1) * dsig);                              // Êᵀ P B̄ Wᵀ σ'
+    }
+    for (int j = 0; j < T::n2 + 1; ++j)
+        W_out(j) = p.W0(j) + p.lambda_W(j) * (W(j) - p.W0(j)) - p.g_W(j) * grad_W(j);
+    for (int i = 0; i < T::n_mu; ++i)
+        for (int j = 0; j < T::n2; ++j)
+            V_out(i, j) = p.V0(i, j) + p.lambda_V(i) * (V(i, j) - p.V0(i, j)) - p.g_V(i) * (mu(i) * s(j));
+}
+
+}  // namespace nn
+}  // namespace aofc

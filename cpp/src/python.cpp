@@ -1,0 +1,279 @@
+// pybind11 module aofc_rt._core: converts between Python and aofc::Controller; nothing else.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <array>
+#include <memory>
+#include <string>
+#include <tuple>
+
+#include <aofc/aofc.hpp>
+
+namespace py = pybind11;
+
+namespace {
+
+// Dimension sets compiled into the module: (r, n_c, n_ybar, n1, n2). The R-50 design first.
+using Instantiations = std::tuple<
+    aofc::Traits<3, 0, 1, 5, 5>, aofc::Traits<3, 0, 1, 4, 5>, aofc::Traits<3, 0, 1, 8, 5>,
+    aofc::Traits<1, 0, 0, 2, 3>, aofc::Traits<2, 1, 1, 3, 4>, aofc::Traits<2, 0, 0, 4, 2>,
+    aofc::Traits<3, 2, 1, 5, 6>, aofc::Traits<4, 1, 2, 6, 3>, aofc::Traits<4, 0, 3, 5, 4>>;
+
+using Dims = std::array<int, 5>;
+
+template <class T>
+constexpr Dims dims_of() { return {T::r, T::n_c, T::n_ybar, T::n1, T::n2}; }
+
+using CArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+struct Shape {
+    int ndim;
+    py::ssize_t dim[2];
+};
+
+std::string shape_str(const Shape& s) {
+    std::string out = "(";
+    for (int i = 0; i < s.ndim; ++i) out += (i ? ", " : "") + std::to_string(s.dim[i]);
+    return out + (s.ndim == 1 ? ",)" : ")");
+}
+
+Shape shape_of(const py::array& a) {
+    Shape s{static_cast<int>(a.ndim()), {0, 0}};
+    for (int i = 0; i < s.ndim && i < 2; ++i) s.dim[i] = a.shape(i);
+    return s;
+}
+
+bool same(const Shape& a, const Shape& b) {
+    if (a.ndim != b.ndim) return false;
+    for (int i = 0; i < a.ndim; ++i)
+        if (a.dim[i] != b.dim[i]) return false;
+    return true;
+}
+
+CArray field(const py::handle& params, const char* name, const Shape& shape) {
+    py::object obj;
+    try {
+        obj = params[py::str(name)];
+    } catch (py::error_already_set&) {
+        throw py::value_error(std::string(name) + ": missing from design.params");
+    }
+    CArray a = CArray::ensure(obj);
+    if (!a) throw py::type_error(std::string(name) + ": must be a float64 array");
+    const Shape got = shape_of(a);
+    if (!same(got, shape)) throw py::value_error(std::string(name) + ": has shape " + shape_str(got) + ", expected " + shape_str(shape));
+    return a;
+}
+
+template <typename M>
+void load(const py::handle& params, const char* name, M& out) {
+    const Shape shape = M::ColsAtCompileTime == 1 ? Shape{1, {M::RowsAtCompileTime, 0}}
+                                                  : Shape{2, {M::RowsAtCompileTime, M::ColsAtCompileTime}};
+    CArray a = field(params, name, shape);
+    const double* d = a.data();
+    for (Eigen::Index i = 0; i < out.rows(); ++i)
+        for (Eigen::Index j = 0; j < out.cols(); ++j) out(i, j) = d[i * out.cols() + j];
+}
+
+void load(const py::handle& params, const char* name, double& out) { out = *field(params, name, Shape{0, {0, 0}}).data(); }
+
+int load_int(const py::handle& params, const char* name) {
+    const double x = *field(params, name, Shape{0, {0, 0}}).data();
+    if (!(x >= -1e9 && x <= 1e9) || x != static_cast<double>(static_cast<int>(x)))
+        throw py::value_error(std::string(name) + ": must be a whole number");
+    return static_cast<int>(x);
+}
+
+template <class T>
+aofc::Params<T> to_params(const py::handle& params) {
+    aofc::Params<T> p;
+#define AOFC_LOAD(x) load(params, #x, p.x);
+    AOFC_LOAD(Phi_rm) AOFC_LOAD(Gamma_rm) AOFC_LOAD(rm_a) AOFC_LOAD(rm_b) AOFC_LOAD(a) AOFC_LOAD(b0)
+    AOFC_LOAD(inv_v) AOFC_LOAD(inv_y) AOFC_LOAD(inv_ybar) AOFC_LOAD(hedge_gain) AOFC_LOAD(C_e)
+    AOFC_LOAD(Phi_c) AOFC_LOAD(Gamma_c) AOFC_LOAD(c_c) AOFC_LOAD(d_c)
+    AOFC_LOAD(Phi_o) AOFC_LOAD(Gamma_o) AOFC_LOAD(PB)
+    AOFC_LOAD(a_sigma) AOFC_LOAD(mu_scale) AOFC_LOAD(W0) AOFC_LOAD(V0)
+    AOFC_LOAD(lambda_W) AOFC_LOAD(g_W) AOFC_LOAD(lambda_V) AOFC_LOAD(g_V)
+    AOFC_LOAD(act_alpha) AOFC_LOAD(act_rate_step) AOFC_LOAD(act_pos)
+#undef AOFC_LOAD
+    p.act_delay = load_int(params, "act_delay");
+    p.d = load_int(params, "d");
+    p.adaptive = load_int(params, "adaptive") != 0;
+    p.hedge = load_int(params, "hedge") != 0;
+    return p;
+}
+
+template <typename M>
+py::array_t<double> to_array(const M& m, bool vector) {
+    py::array_t<double> a = vector ? py::array_t<double>(m.size()) : py::array_t<double>({m.rows(), m.cols()});
+    double* d = a.mutable_data();
+    for (Eigen::Index i = 0; i < m.rows(); ++i)
+        for (Eigen::Index j = 0; j < m.cols(); ++j) d[i * m.cols() + j] = m(i, j);
+    return a;
+}
+
+template <class Get>
+py::array_t<double> history(int n, Get get) {
+    py::array_t<double> a(n);
+    double* d = a.mutable_data();
+    for (int j = 0; j < n; ++j) d[j] = get(j);
+    return a;
+}
+
+py::array_t<double> scalar_array(double x) { return history(1, [x](int) { return x; }); }
+
+// Reads ȳ from a list, a tuple or anything NumPy can make a float array of.
+template <int N>
+void read_ybar(const py::handle& h, Eigen::Matrix<double, N, 1>& out) {
+    if (PyList_Check(h.ptr()) || PyTuple_Check(h.ptr())) {
+        const py::ssize_t n = PySequence_Fast_GET_SIZE(h.ptr());
+        if (n != N) throw py::value_error("ybar must have length " + std::to_string(N) + ", got " + std::to_string(n));
+        PyObject** items = PySequence_Fast_ITEMS(h.ptr());
+        for (int i = 0; i < N; ++i) {
+            const double x = PyFloat_AsDouble(items[i]);
+            if (x == -1.0 && PyErr_Occurred()) {
+                PyErr_Clear();
+                throw py::type_error("ybar must hold real numbers");
+            }
+            out(i) = x;
+        }
+        return;
+    }
+    CArray a;
+    try {
+        a = CArray::ensure(h);
+    } catch (py::error_already_set&) {
+    }
+    if (!a) throw py::type_error("ybar must be a sequence of " + std::to_string(N) + " real numbers");
+    if (a.ndim() != 1 || a.shape(0) != N)
+        throw py::value_error("ybar must have length " + std::to_string(N) + ", got shape " +
+                              shape_str(shape_of(a)));
+    for (int i = 0; i < N; ++i) out(i) = a.data()[i];
+}
+
+struct AnyController {
+    virtual ~AnyController() = default;
+    virtual double step(double y_com, double y, const py::handle& ybar) = 0;
+    virtual void reset() = 0;
+    virtual py::dict state() const = 0;
+    virtual py::dict telemetry() const = 0;
+};
+
+template <class T>
+struct Impl final : AnyController {
+    aofc::Controller<T> c;
+    int len_v, len_y;
+
+    explicit Impl(const py::handle& params) {
+        const aofc::ParamCheck chk = c.init(to_params<T>(params));
+        if (chk.result != aofc::Result::kOk) throw py::value_error(std::string(chk.field) + ": " + chk.condition);
+        len_v = c.params().len_v_hist();
+        len_y = c.params().len_y_hist();
+    }
+
+    double step(double y_com, double y, const py::handle& ybar) override {
+        typename T::VecNYB yb;
+        read_ybar<T::n_ybar>(ybar, yb);  // throws before any state is touched
+        return c.step(y_com, y, yb);
+    }
+
+    void reset() override { c.reset(); }
+
+    py::dict state() const override {
+        const auto& s = c.state();
+        py::dict d;
+        d["x_rm"] = to_array(s.x_rm, true);
+        d["eta"] = to_array(s.eta, true);
+        d["E_hat"] = to_array(s.E_hat, true);
+        d["W"] = to_array(s.W, true);
+        d["V"] = to_array(s.V, false);
+        d["v_hist"] = history(len_v, [&s](int j) { return s.v_hist(j); });
+        d["y_hist"] = history(len_y, [&s](int j) { return s.y_hist(j); });
+        d["u_hist"] = history(c.params().act_delay, [&s](int j) { return s.u_hist(j); });
+        d["u_hat"] = scalar_array(s.u_hat);
+        d["u_last"] = scalar_array(s.u_last);
+        return d;
+    }
+
+    py::dict telemetry() const override {
+        const auto& t = c.telemetry();
+        py::dict d;
+        d["e"] = t.e;
+        d["v_rm"] = t.v_rm;
+        d["v_dc"] = t.v_dc;
+        d["v_ad"] = t.v_ad;
+        d["v"] = t.v;
+        d["v_h"] = t.v_h;
+        d["u_cmd"] = t.u_cmd;
+        d["u_hat"] = t.u_hat;
+        d["y_rm"] = t.y_rm;
+        d["status"] = t.status;
+        return d;
+    }
+};
+
+template <std::size_t I = 0>
+std::unique_ptr<AnyController> make(const Dims& dims, const py::handle& params) {
+    if constexpr (I == std::tuple_size_v<Instantiations>) {
+        std::string msg = "no compiled instantiation for (r, n_c, n_ybar, n1, n2) = (";
+        for (int i = 0; i < 5; ++i) msg += (i ? ", " : "") + std::to_string(dims[static_cast<std::size_t>(i)]);
+        throw py::value_error(msg + "); see aofc_rt.instantiations()");
+    } else {
+        using T = std::tuple_element_t<I, Instantiations>;
+        if (dims == dims_of<T>()) return std::make_unique<Impl<T>>(params);
+        return make<I + 1>(dims, params);
+    }
+}
+
+class PyController {
+public:
+    explicit PyController(py::object design) : design_(std::move(design)) {
+        py::object cls = py::module_::import("aofc_rt.design").attr("Design");
+        if (!py::isinstance(design_, cls))
+            throw py::type_error("design must be an aofc_rt.design.Design");
+        const auto d = design_.attr("dims").cast<std::tuple<int, int, int, int, int>>();
+        impl_ = make(Dims{std::get<0>(d), std::get<1>(d), std::get<2>(d), std::get<3>(d), std::get<4>(d)},
+                     design_.attr("params"));
+    }
+    double step(double y_com, double y, const py::handle& ybar) { return impl_->step(y_com, y, ybar); }
+    void reset() { impl_->reset(); }
+    py::dict state() const { return impl_->state(); }
+    py::dict telemetry() const { return impl_->telemetry(); }
+    const py::object& design() const { return design_; }
+
+private:
+    py::object design_;
+    std::unique_ptr<AnyController> impl_;
+};
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+    m.doc() = "aofc_rt C++ core: the adaptive output-feedback controller step";
+
+    py::enum_<aofc::Status>(m, "Status", py::arithmetic())
+        .value("OK", aofc::kOk)
+        .value("BAD_Y_COM", aofc::kBadYCom)
+        .value("BAD_Y", aofc::kBadY)
+        .value("BAD_YBAR", aofc::kBadYbar)
+        .value("NONFINITE_INTERNAL", aofc::kNonFiniteInternal)
+        .value("NOT_INITIALISED", aofc::kNotInitialised)
+        .value("REJECTED", aofc::kRejected);
+
+    py::class_<PyController>(m, "Controller", "The C++ controller; Controller(design) with an aofc_rt.design.Design.")
+        .def(py::init<py::object>(), py::arg("design"))
+        .def("step", &PyController::step, py::arg("y_com"), py::arg("y"), py::arg("ybar"),
+             "One sample: command, output, extra measurements -> actuator command [rad].")
+        .def("reset", &PyController::reset, "Back to the initial state.")
+        .def("state", &PyController::state, "Every internal state, as a dict of float64 arrays.")
+        .def("telemetry", &PyController::telemetry, "This step's signals and status.")
+        .def_property_readonly("design", &PyController::design);
+
+    m.def("instantiations", [] {
+        py::list l;
+        std::apply([&l](auto... t) { (l.append(py::make_tuple(decltype(t)::r, decltype(t)::n_c, decltype(t)::n_ybar,
+                                                              decltype(t)::n1, decltype(t)::n2)), ...); },
+                   Instantiations{});
+        return l;
+    }, "Dimension sets (r, n_c, n_ybar, n1, n2) compiled into this module.");
+}

@@ -1,0 +1,345 @@
+"""Design: from continuous-time choices to every number the discrete ``step`` needs.
+
+Everything here runs once, off the hot path, with SciPy (``expm``, ``place_poles``,
+``solve_continuous_lyapunov``). The result is a :class:`Design`: the dimensions, the discrete
+parameters as float64 arrays (the same names in the C++ ``aofc::Params``), and the continuous
+choices kept for reports. ``Controller(design)`` (C++) and ``reference.Controller(design)`` (NumPy)
+consume exactly the same numbers.
+
+Choices where the paper is silent (see README, "Design choices"):
+- every continuous-time block (reference model, compensator, observer) is discretised by exact
+  zero-order hold with the inputs held over the sample;
+- the weight laws (eq. 66) are integrated exactly for the σ-modification leakage with the learning
+  term held over the sample: ``W+ = W0 + λ (W - W0) - (1 - λ)/k · grad``, ``λ = exp(-Γ k T)``, which
+  is stable at any sample rate (forward Euler is not at 100 Hz, notes.md);
+- B̄ in the weight laws carries b0 (``B̄ = b̄ b0``, as in the appendix's ``2 EᵀP b̄ b0 (v_ad - Δ)``)
+  and Q is a multiple of the identity, ``Q = q_lyap I``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Mapping
+
+import numpy as np
+import scipy.linalg
+import scipy.signal
+
+__all__ = ["Design", "make", "PARAM_NAMES"]
+
+# Order and names of the discrete parameters, shared with the C++ aofc::Params and the binding.
+PARAM_NAMES = (
+    "Phi_rm", "Gamma_rm", "rm_a", "rm_b", "a", "b0",
+    "inv_v", "inv_y", "inv_ybar", "hedge_gain", "C_e",
+    "Phi_c", "Gamma_c", "c_c", "d_c",
+    "Phi_o", "Gamma_o", "PB",
+    "a_sigma", "mu_scale", "W0", "V0", "lambda_W", "g_W", "lambda_V", "g_V",
+    "act_alpha", "act_rate_step", "act_pos", "act_delay", "d",
+    "adaptive", "hedge",
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class Design:
+    """A complete discrete design. ``params`` maps each name of :data:`PARAM_NAMES` to an array."""
+
+    dt: float
+    r: int          # relative degree
+    n_c: int        # compensator order
+    n_ybar: int     # extra measurements ȳ, each the derivative of y picked by a row of C_e
+    n1: int         # NN input window (eq. 38)
+    n2: int         # hidden neurons
+    d: int          # NN input spacing [samples]
+    delay: int      # actuator model delay [samples]
+    params: Mapping[str, np.ndarray]
+    info: Mapping[str, object] = dataclasses.field(default_factory=dict)
+
+    @property
+    def n_m(self) -> int:
+        """Measured error signals: e and one per ȳ."""
+        return 1 + self.n_ybar
+
+    @property
+    def n_e(self) -> int:
+        """Dimension of E = [e, ė, …, e^(r-1), η] (eq. 31)."""
+        return self.r + self.n_c
+
+    @property
+    def n_z(self) -> int:
+        return self.n_m + self.n_c
+
+    @property
+    def n_mu(self) -> int:
+        """NN inputs: bias, n1 - r past pseudo-controls and n1 outputs (eq. 38, remark 4)."""
+        return 2 * self.n1 - self.r + 1
+
+    @property
+    def len_v_hist(self) -> int:
+        """Past v kept between steps: v[k-1] … v[k-1-(n1-r-1)d]."""
+        return (self.n1 - self.r - 1) * self.d + 1
+
+    @property
+    def len_y_hist(self) -> int:
+        """Past y kept between steps: y[k-1] … y[k-(n1-1)d]."""
+        return (self.n1 - 1) * self.d
+
+    @property
+    def dims(self) -> tuple[int, ...]:
+        return (self.r, self.n_c, self.n_ybar, self.n1, self.n2)
+
+    def replace(self, **params) -> "Design":
+        """A copy with some discrete parameters replaced (e.g. ``adaptive=0.0``)."""
+        p = dict(self.params)
+        for k, v in params.items():
+            if k not in p:
+                raise ValueError(f"{k}: not a design parameter")
+            p[k] = np.array(v, dtype=np.float64).reshape(np.shape(p[k]))
+        return dataclasses.replace(self, params=p)
+
+
+def _fail(field: str, condition: str):
+    raise ValueError(f"{field}: {condition}")
+
+
+def _arr(field: str, x, shape) -> np.ndarray:
+    try:
+        a = np.array(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        _fail(field, f"must be numeric with shape {shape}")
+    if a.shape != tuple(shape):
+        if a.size == int(np.prod(shape)) and a.ndim <= 1 and len(shape) <= 1:
+            a = a.reshape(shape)
+        else:
+            _fail(field, f"has shape {a.shape}, expected {tuple(shape)}")
+    if not np.all(np.isfinite(a)):
+        _fail(field, "must be finite")
+    return a
+
+
+def _pos(field: str, x) -> float:
+    x = float(_arr(field, x, ()))
+    if not x > 0:
+        _fail(field, f"must be positive, got {x}")
+    return x
+
+
+def _nonneg_int(field: str, x, minimum=0) -> int:
+    if isinstance(x, bool) or not isinstance(x, (int, np.integer)) or x < minimum:
+        _fail(field, f"must be an integer >= {minimum}, got {x!r}")
+    return int(x)
+
+
+def _hurwitz(field: str, A: np.ndarray) -> np.ndarray:
+    ev = np.linalg.eigvals(A) if A.size else np.zeros(0)
+    if ev.size and not np.all(ev.real < 0):
+        _fail(field, f"must be Hurwitz, eigenvalues {np.round(ev, 4).tolist()}")
+    return ev
+
+
+def zoh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation of x' = A x + B u (Van Loan's block exponential)."""
+    n, m = A.shape[0], B.shape[1]
+    if n == 0:
+        return np.zeros((0, 0)), np.zeros((0, m))
+    M = np.zeros((n + m, n + m))
+    M[:n, :n] = A
+    M[:n, n:] = B
+    Md = scipy.linalg.expm(M * dt)
+    return Md[:n, :n].copy(), Md[:n, n:].copy()
+
+
+def companion(coeffs: np.ndarray) -> np.ndarray:
+    """A of eq. 29 less b a: the chain of integrators with last row -coeffs (a_0 … a_{r-1})."""
+    r = len(coeffs)
+    A = np.zeros((r, r))
+    A[:-1, 1:] = np.eye(r - 1)
+    A[-1, :] = -np.asarray(coeffs)
+    return A
+
+
+def make(
+    *,
+    rate_hz: float,
+    r: int,
+    b0: float,
+    a,
+    inv_c,
+    inv_cbar,
+    d_r: float,
+    rm_den,
+    rm_num: float,
+    C_e,
+    A_c=None,
+    B_c=None,
+    c_c=None,
+    d_c,
+    q_lyap: float = 1.0,
+    observer_speed: float = 4.0,
+    K=None,
+    bbar_b0: bool = True,
+    n1: int,
+    n2: int,
+    d: int = 1,
+    a_sigma,
+    gamma_W: float,
+    gamma_V: float,
+    k_sigma: float,
+    W0=None,
+    V0=None,
+    mu_scale=None,
+    act_tau: float,
+    act_delay: int,
+    act_rate: float,
+    act_pos: float,
+    adaptive: bool = True,
+    hedge: bool = True,
+    d_r_true: float | None = None,
+    info: Mapping[str, object] | None = None,
+) -> Design:
+    """Build and validate a discrete design.
+
+    Arguments, in the paper's notation:
+    - ``b0``, ``a`` (a_0 … a_{r-1}): the desired linearised system G_d = b0/D_d (eq. 8-9);
+    - ``inv_c`` (c_0 … c_r), ``inv_cbar`` ((r+1) × n_ybar), ``d_r``: the linear inversion model of
+      eq. 7 with c_0 = 1, c̄_0 = 0 (eq. 13); ``d_r_true`` the true control effectiveness where known;
+    - ``rm_den`` (α_0 … α_{r-1}) and ``rm_num``: reference model y_RM^(r) = -Σ α_i y_RM^(i) + rm_num y_com;
+    - ``C_e`` (n_m × r): row i picks the derivative of e that measured signal i gives (row 0 is e);
+    - ``A_c, B_c, c_c, d_c``: the compensator of eq. 27 with input e_m (n_m measured error signals);
+    - ``q_lyap``: Q = q_lyap I in Āᵀ P + P Ā = -Q; ``bbar_b0``: B̄ = b̄ b0 (else b̄);
+    - ``observer_speed``: eigenvalues of Ā - K C̄ this many times Ā's, unless ``K`` is given;
+    - NN: window ``n1``, spacing ``d`` [samples], ``n2`` hidden neurons with potentials ``a_sigma``
+      (eq. 79), learning rates Γ_W = gamma_W I, Γ_V = gamma_V I, σ-modification gain ``k_sigma``;
+    - controller actuator model for PCH: lag ``act_tau`` [s], ``act_delay`` [samples], rate limit
+      ``act_rate`` [unit/s], position limit ``act_pos``.
+    """
+    dt = 1.0 / _pos("rate_hz", rate_hz)
+    r = _nonneg_int("r", r, 1)
+    b0 = float(_arr("b0", b0, ()))
+    if b0 == 0:
+        _fail("b0", "must be non-zero")
+    a = _arr("a", a, (r,))
+    inv_c = _arr("inv_c", inv_c, (r + 1,))
+    if inv_c[0] != 1.0:
+        _fail("inv_c", "c_0 must be 1 (h_0 = y, eq. 13)")
+    C_e = np.atleast_2d(_arr("C_e", C_e, np.shape(C_e)))
+    if C_e.shape[1] != r:
+        _fail("C_e", f"has {C_e.shape[1]} columns, expected r = {r}")
+    n_m = C_e.shape[0]
+    n_ybar = n_m - 1
+    if not np.array_equal(C_e[0], np.eye(r)[0]):
+        _fail("C_e", "row 0 must pick e itself")
+    inv_cbar = _arr("inv_cbar", np.reshape(inv_cbar, (r + 1, n_ybar)) if np.size(inv_cbar) == (r + 1) * n_ybar else inv_cbar, (r + 1, n_ybar))
+    if np.any(inv_cbar[0] != 0):
+        _fail("inv_cbar", "c̄_0 must be 0 (eq. 13)")
+    d_r = float(_arr("d_r", d_r, ()))
+    if d_r == 0:
+        _fail("d_r", "control effectiveness estimate must be non-zero")
+    if d_r_true is not None:
+        d_r_true = float(_arr("d_r_true", d_r_true, ()))
+        if np.sign(d_r) != np.sign(d_r_true):
+            _fail("d_r", f"sign differs from the true control effectiveness {d_r_true} (eq. 21)")
+        if not abs(d_r) > 0.5 * abs(d_r_true):
+            _fail("d_r", f"|d_r| = {abs(d_r):.6g} must exceed half the true |{d_r_true:.6g}| (eq. 22-23)")
+
+    rm_den = _arr("rm_den", rm_den, (r,))
+    rm_num = float(_arr("rm_num", rm_num, ()))
+    A_rm = companion(rm_den)
+    _hurwitz("rm_den", A_rm)
+
+    n_c = 0 if A_c is None else int(np.shape(A_c)[0])
+    A_c = _arr("A_c", np.zeros((0, 0)) if A_c is None else A_c, (n_c, n_c))
+    B_c = _arr("B_c", np.zeros((0, n_m)) if B_c is None else B_c, (n_c, n_m))
+    c_c = _arr("c_c", np.zeros(0) if c_c is None else c_c, (n_c,))
+    d_c = _arr("d_c", d_c, (n_m,))
+
+    # Tracking error dynamics, eq. 28-30, with the compensator driven by e_m = C_e e.
+    n_e = r + n_c
+    A, bvec, acoef = companion(np.zeros(r)), np.eye(r)[:, -1], a
+    Abar = np.zeros((n_e, n_e))
+    Abar[:r, :r] = A - np.outer(bvec, b0 * (d_c @ C_e) + acoef)
+    Abar[:r, r:] = -b0 * np.outer(bvec, c_c)
+    Abar[r:, :r] = B_c @ C_e
+    Abar[r:, r:] = A_c
+    ev = _hurwitz("Abar (compensator: d_c, A_c, B_c, c_c)", Abar)
+    Cbar = np.zeros((n_m + n_c, n_e))
+    Cbar[:n_m, :r] = C_e
+    Cbar[n_m:, r:] = np.eye(n_c)
+    bbar = np.zeros(n_e)
+    bbar[r - 1] = 1.0
+    Bbar = bbar * (b0 if bbar_b0 else 1.0)
+
+    # Observer gain (eq. 33-34): eigenvalues observer_speed times faster than Ā's.
+    if K is None:
+        poles = _distinct(_pos("observer_speed", observer_speed) * ev)
+        K = scipy.signal.place_poles(Abar.T, Cbar.T, poles).gain_matrix.T
+    K = _arr("K", K, (n_e, n_m + n_c))
+    Atil = Abar - K @ Cbar
+    _hurwitz("K (Abar - K Cbar)", Atil)
+    q_lyap = _pos("q_lyap", q_lyap)
+    P = scipy.linalg.solve_continuous_lyapunov(Abar.T, -q_lyap * np.eye(n_e))
+
+    # NN (eq. 36-39, 66, 79).
+    n1 = _nonneg_int("n1", n1, r + 1)
+    n2 = _nonneg_int("n2", n2, 1)
+    d = _nonneg_int("d", d, 1)
+    n_mu = 2 * n1 - r + 1
+    a_sigma = _arr("a_sigma", a_sigma, (n2,))
+    if not np.all(a_sigma > 0):
+        _fail("a_sigma", "activation potentials must be positive")
+    gamma_W = _pos("gamma_W", gamma_W)
+    gamma_V = _pos("gamma_V", gamma_V)
+    k_sigma = _pos("k_sigma", k_sigma)
+    W0 = _arr("W0", np.zeros(n2 + 1) if W0 is None else W0, (n2 + 1,))
+    V0 = _arr("V0", np.zeros((n_mu, n2)) if V0 is None else V0, (n_mu, n2))
+    mu_scale = _arr("mu_scale", np.ones(n_mu) if mu_scale is None else mu_scale, (n_mu,))
+    lam_W = math.exp(-gamma_W * k_sigma * dt)
+    lam_V = math.exp(-gamma_V * k_sigma * dt)
+
+    # Controller actuator model for PCH (Fig. 2), lag discretised exactly.
+    act_tau = _pos("act_tau", act_tau)
+    act_delay = _nonneg_int("act_delay", act_delay)
+    act_rate = _pos("act_rate", act_rate)
+    act_pos = _pos("act_pos", act_pos)
+
+    Phi_rm, Gamma_rm = zoh(A_rm, np.column_stack([rm_num * np.eye(r)[:, -1], -b0 * np.eye(r)[:, -1]]), dt)
+    Phi_c, Gamma_c = zoh(A_c, B_c, dt)
+    Phi_o, Gamma_o = zoh(Atil, K, dt)
+
+    # Inversion (eq. 13): u = (b0 v - Σ a_i (c_i y + c̄_i ȳ)) / d_r, a_r = 1; hedge (eq. 49).
+    a_full = np.append(a, 1.0)
+    params = {
+        "Phi_rm": Phi_rm, "Gamma_rm": Gamma_rm, "rm_a": rm_den, "rm_b": np.array(rm_num),
+        "a": a, "b0": np.array(b0),
+        "inv_v": np.array(b0 / d_r), "inv_y": np.array(float(a_full @ inv_c) / d_r),
+        "inv_ybar": (a_full @ inv_cbar) / d_r, "hedge_gain": np.array(d_r / b0), "C_e": C_e,
+        "Phi_c": Phi_c, "Gamma_c": Gamma_c, "c_c": c_c, "d_c": d_c,
+        "Phi_o": Phi_o, "Gamma_o": Gamma_o, "PB": P @ Bbar,
+        "a_sigma": a_sigma, "mu_scale": mu_scale, "W0": W0, "V0": V0,
+        "lambda_W": np.full(n2 + 1, lam_W), "g_W": np.full(n2 + 1, (1.0 - lam_W) / k_sigma),
+        "lambda_V": np.full(n_mu, lam_V), "g_V": np.full(n_mu, (1.0 - lam_V) / k_sigma),
+        "act_alpha": np.array(-math.expm1(-dt / act_tau)), "act_rate_step": np.array(act_rate * dt),
+        "act_pos": np.array(act_pos), "act_delay": np.array(float(act_delay)), "d": np.array(float(d)),
+        "adaptive": np.array(1.0 if adaptive else 0.0), "hedge": np.array(1.0 if hedge else 0.0),
+    }
+    assert tuple(params) == PARAM_NAMES
+    for name, value in params.items():
+        if not np.all(np.isfinite(value)):
+            _fail(name, "computed value is not finite")
+    meta = {"Abar": Abar, "Cbar": Cbar, "K": K, "P": P, "Bbar": Bbar, "A_rm": A_rm,
+            "eig_Abar": ev, "eig_Atil": np.linalg.eigvals(Atil) if n_e else ev,
+            "gamma_W": gamma_W, "gamma_V": gamma_V, "k_sigma": k_sigma, "q_lyap": q_lyap,
+            "act_tau": act_tau, "act_rate": act_rate, "d_r": d_r}
+    meta.update(info or {})
+    return Design(dt=dt, r=r, n_c=n_c, n_ybar=n_ybar, n1=n1, n2=n2, d=d, delay=act_delay,
+                  params={k: np.array(v, dtype=np.float64, order="C") for k, v in params.items()},
+                  info=meta)
+
+
+def _distinct(poles: np.ndarray) -> np.ndarray:
+    """place_poles needs multiplicity <= rank(C̄); nudge repeated poles apart by 1 %."""
+    out = []
+    for p in poles:
+        while any(abs(p - q) < 1e-9 * max(1.0, abs(p)) for q in out):
+            p = p * 1.01
+        out.append(p)
+    return np.array(out)

@@ -1,0 +1,167 @@
+"""The R-50 helicopter pitch channel: plant (eq. 68-70), true inversion error (eq. 78), paper design."""
+from __future__ import annotations
+
+import collections
+import math
+
+import numpy as np
+
+from . import design as _design
+
+__all__ = ["A", "B", "Plant", "paper_design", "paper_command", "inversion_error", "DEG"]
+
+DEG = math.pi / 180.0
+
+# Eq. 69, x = [u, q, theta, beta, w].
+Xu, Xq, Xth, Xb, Xw = -0.0553, 1.413, -32.1731, -19.9033, 0.0039
+Mu, Mq, Mb, Mw = 0.2373, -6.9424, 68.2896, 0.002
+Bu, Bb = 0.0101, -2.1633
+Zu, Zq, Zth, Zb, Zw = -0.0027, -0.0236, -0.2358, -0.1233, -0.5727
+Xd, Md, Bd, Zd = 11.2579, -38.6267, -4.2184, 0.0698
+
+A = np.array([
+    [Xu, Xq, Xth, Xb, Xw],
+    [Mu, Mq, 0.0, Mb, Mw],
+    [0.0, 1.0, 0.0, 0.0, 0.0],
+    [Bu, -1.0, 0.0, Bb, 0.0],
+    [Zu, Zq, Zth, Zb, Zw],
+])
+B = np.array([Xd, Md, 0.0, Bd, Zd])
+
+TAU = 0.04                 # actuator lag [s] (eq. 70)
+T_D = 0.03                 # time delay [s]
+POS_LIMIT = 7.8 * DEG      # actuator position limit [rad]
+RATE_LIMIT = 78.0 * DEG    # actuator rate limit [rad/s]
+
+
+class Plant:
+    """The 5-state R-50 pitch model with the actuator of eq. 70 and its limits.
+
+    ``step(delta_cmd)`` holds the command over ``dt`` and integrates with RK4 on ``substeps``
+    sub-intervals (default 10: 0.5 ms at 200 Hz); the delay T_D is a queue of whole sub-intervals.
+    """
+
+    def __init__(self, dt: float = 0.005, *, substeps: int = 10, tau: float = TAU, T_D: float = T_D,
+                 pos_limit: float = POS_LIMIT, rate_limit: float = RATE_LIMIT, x0=None):
+        if not dt > 0 or not math.isfinite(dt):
+            raise ValueError(f"dt: must be positive and finite, got {dt}")
+        if substeps < 1:
+            raise ValueError("substeps: must be >= 1")
+        for name, val in (("tau", tau), ("pos_limit", pos_limit), ("rate_limit", rate_limit)):
+            if not val > 0:
+                raise ValueError(f"{name}: must be positive, got {val}")
+        if not T_D >= 0:
+            raise ValueError(f"T_D: must be >= 0, got {T_D}")
+        self.dt, self.h = dt, dt / substeps
+        self.substeps = substeps
+        self.tau, self.pos_limit, self.rate_limit = tau, pos_limit, rate_limit
+        self.n_delay = int(round(T_D / self.h))
+        self.T_D = self.n_delay * self.h
+        self.x = np.zeros(5) if x0 is None else np.array(x0, dtype=float).reshape(5)
+        self.delta = 0.0
+        self._queue = collections.deque([0.0] * self.n_delay)
+        self.t = 0.0
+
+    @property
+    def y(self) -> tuple[float, float]:
+        """Measurements (theta, q)."""
+        return float(self.x[2]), float(self.x[1])
+
+    def delayed_command(self, delta_cmd: float) -> float:
+        """The command the actuator sees now: delta_cmd T_D ago."""
+        return self._queue[0] if self.n_delay else delta_cmd
+
+    def _delta_dot(self, delta: float, dc: float) -> float:
+        dd = min(max((dc - delta) / self.tau, -self.rate_limit), self.rate_limit)
+        if (delta >= self.pos_limit and dd > 0) or (delta <= -self.pos_limit and dd < 0):
+            dd = 0.0
+        return dd
+
+    def derivatives(self, delta_cmd: float):
+        """(x', delta') now, with delta_cmd the command being issued now."""
+        dc = self.delayed_command(delta_cmd)
+        return A @ self.x + B * self.delta, self._delta_dot(self.delta, dc)
+
+    def step(self, delta_cmd: float) -> tuple[float, float]:
+        delta_cmd = float(delta_cmd)
+        if not math.isfinite(delta_cmd):
+            raise ValueError(f"delta_cmd: must be finite, got {delta_cmd}")
+        h = self.h
+        for _ in range(self.substeps):
+            if self.n_delay:
+                self._queue.append(delta_cmd)
+                dc = self._queue.popleft()
+            else:
+                dc = delta_cmd
+            x, dl = self.x, self.delta
+
+            def f(xx, d):
+                return A @ xx + B * d, self._delta_dot(d, dc)
+
+            k1x, k1d = f(x, dl)
+            k2x, k2d = f(x + 0.5 * h * k1x, dl + 0.5 * h * k1d)
+            k3x, k3d = f(x + 0.5 * h * k2x, dl + 0.5 * h * k2d)
+            k4x, k4d = f(x + h * k3x, dl + h * k3d)
+            self.x = x + (h / 6.0) * (k1x + 2 * k2x + 2 * k3x + k4x)
+            self.delta = min(max(dl + (h / 6.0) * (k1d + 2 * k2d + 2 * k3d + k4d), -self.pos_limit), self.pos_limit)
+        self.t += self.dt
+        return self.y
+
+
+def inversion_error(plant: Plant, delta_cmd: float, design: _design.Design) -> float:
+    """True Δ of eq. 78 from the plant's own derivatives at this instant.
+
+    Δ = (1/p) [θ''' - θ'''^ + p (θ'' - θ''^)], θ''^ = M̂q q, θ'''^ = M̂q² q + (M̂δ/τ) δ_cmd (eq. 75).
+    """
+    p, mq, md, tau = (design.info[k] for k in ("p", "Mq_hat", "Md_hat", "tau_hat"))
+    xdot, ddot = plant.derivatives(delta_cmd)
+    q = plant.x[1]
+    th2 = xdot[1]                                   # θ'' = q'
+    th3 = A[1] @ xdot + B[1] * ddot                 # θ''' = q''
+    return (th3 - (mq * mq * q + (md / tau) * delta_cmd) + p * (th2 - mq * q)) / p
+
+
+def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool = True,
+                 md_hat_ratio: float = 0.7, mq_hat_ratio: float = 2.0,
+                 poles=(-20.0, -8 + 6j, -8 - 6j), omega: float = 10.0, zeta: float = 0.8,
+                 n1: int = 5, nn_spacing_s: float = 0.01, n2: int = 5,
+                 a_sigma=(2.0, 1.6, 1.2, 0.8, 0.2), gamma_W: float = 50.0, gamma_V: float = 10.0,
+                 k_sigma: float = 5.0, q_lyap: float = 1.0, bbar_b0: bool = True,
+                 mu_scale=None, observer_speed: float = 4.0,
+                 act_tau: float = TAU, act_delay_s: float = T_D,
+                 act_rate: float = RATE_LIMIT, act_pos: float = POS_LIMIT) -> _design.Design:
+    """The paper's R-50 design (eq. 71-81) as a discrete :class:`~aofc_rt.design.Design`.
+
+    p, K_P, K_D place the error dynamics (eq. 72) at ``poles``; the reference model is eq. 80;
+    M̂δ = md_hat_ratio Mδ, M̂q = mq_hat_ratio Mq; the NN window is ``n1`` with spacing
+    ``nn_spacing_s`` rounded to whole samples; the controller's actuator model has lag ``act_tau``
+    and delay ``act_delay_s`` rounded to whole samples.
+    """
+    den = np.real(np.poly(poles))            # s³ + p s² + p K_D s + p K_P
+    p = float(den[1])
+    K_D, K_P = float(den[2]) / p, float(den[3]) / p
+    rm = np.real(np.poly([-2 * omega, *np.roots([1, 2 * zeta * omega, omega ** 2])]))
+    mq_hat, md_hat = mq_hat_ratio * Mq, md_hat_ratio * Md
+    dt = 1.0 / rate_hz if rate_hz > 0 else float("nan")
+    d = max(1, int(round(nn_spacing_s / dt))) if math.isfinite(dt) else 1
+    delay = int(round(act_delay_s / dt)) if math.isfinite(dt) and act_delay_s >= 0 else -1
+    return _design.make(
+        rate_hz=rate_hz, r=3, b0=p, a=[0.0, 0.0, p],
+        inv_c=[1.0, 0.0, 0.0, 0.0], inv_cbar=[[0.0], [1.0], [mq_hat], [mq_hat * mq_hat]],
+        d_r=md_hat / act_tau, d_r_true=Md / TAU,
+        rm_den=rm[:0:-1], rm_num=2 * omega ** 3,
+        C_e=[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], d_c=[K_P, K_D],
+        q_lyap=q_lyap, observer_speed=observer_speed, bbar_b0=bbar_b0,
+        n1=n1, n2=n2, d=d, a_sigma=a_sigma, gamma_W=gamma_W, gamma_V=gamma_V, k_sigma=k_sigma,
+        mu_scale=mu_scale, act_tau=act_tau, act_delay=delay, act_rate=act_rate, act_pos=act_pos,
+        adaptive=adaptive, hedge=hedge,
+        info={"p": p, "K_P": K_P, "K_D": K_D, "omega": omega, "zeta": zeta,
+              "Mq_hat": mq_hat, "Md_hat": md_hat, "tau_hat": act_tau, "rate_hz": rate_hz})
+
+
+def paper_command(amplitude: float = 10 * DEG, t_on: float = 1.0, hold: float = 3.0):
+    """The paper's command: positive, zero and negative pitch steps of ``amplitude`` [rad]."""
+    def command(t: float) -> float:
+        k = int((t - t_on) // hold) if t >= t_on else -1
+        return (amplitude, 0.0, -amplitude, 0.0)[k] if 0 <= k < 4 else 0.0
+    return command

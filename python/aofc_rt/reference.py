@@ -1,0 +1,263 @@
+"""NumPy reference of the controller step: the specification, readable beside the paper.
+
+Each section below has the name of one header in ``cpp/include/aofc/`` and computes what that
+block computes, in the same order of operations, so that the C++ core and this file agree bit for
+bit (raw IEEE-754 bits, no tolerance). That order is why the code avoids ``@``, ``np.sum`` and
+``np.exp``: BLAS and NumPy's vector ``exp`` sum and round differently from the C++ loops and
+``std::exp``. Sums run over the index from 0 starting at 0.0; ``math.exp`` is the C library's.
+"""
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+from .design import Design
+
+__all__ = ["Controller", "Status", "TINY", "SIGMOID_CLIP"]
+
+TINY = 1e-100          # |x| below this is stored as 0.0: no subnormal numbers ever reach a state
+SIGMOID_CLIP = 40.0    # a z is clipped to ±40: σ is exact to double there, exp stays normal
+
+
+class Status:
+    """Bit flags of ``telemetry()["status"]``, as ``aofc::Status`` in C++. 0 means all is well."""
+
+    OK = 0
+    BAD_Y_COM = 1 << 0          # command not finite: sample rejected
+    BAD_Y = 1 << 1              # output measurement not finite: sample rejected
+    BAD_YBAR = 1 << 2           # an extra measurement not finite: sample rejected
+    NONFINITE_INTERNAL = 1 << 3  # a non-finite intermediate result: sample rejected
+    NOT_INITIALISED = 1 << 4    # C++ only: init() has not accepted parameters
+    REJECTED = BAD_Y_COM | BAD_Y | BAD_YBAR | NONFINITE_INTERNAL | NOT_INITIALISED
+
+
+# ---- linalg: sums in a fixed order (cpp/include/aofc/linalg.hpp) --------------------------------
+def dot(a: np.ndarray, b: np.ndarray) -> float:
+    s = 0.0
+    for i in range(a.shape[0]):
+        s = s + float(a[i]) * float(b[i])
+    return s
+
+
+def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A x, each row summed over the columns in order (the C++ loop nest, vectorised over rows)."""
+    y = np.zeros(A.shape[0])
+    for j in range(A.shape[1]):
+        y = y + A[:, j] * x[j]
+    return y
+
+
+def flush(x):
+    """Values below TINY in magnitude become +0.0 (subnormal numbers slow a step tenfold)."""
+    return np.where(np.abs(x) < TINY, 0.0, x)
+
+
+def _flush1(x: float) -> float:
+    return 0.0 if abs(x) < TINY else x
+
+
+# ---- reference_model.hpp: eq. 24, 50-51 --------------------------------------------------------
+def reference_model_derivative(p, x_rm: np.ndarray, y_com: float) -> float:
+    """Unhedged r-th derivative y_RM^(r) = rm_b y_com - Σ rm_a_i y_RM^(i) (output row of eq. 51)."""
+    return float(p["rm_b"]) * y_com - dot(p["rm_a"], x_rm)
+
+
+def v_rm(p, x_rm: np.ndarray, y_rm_r: float) -> float:
+    """Eq. 24: v_RM = (y_RM^(r) + Σ a_i y_RM^(i)) / b0."""
+    return (y_rm_r + dot(p["a"], x_rm)) / float(p["b0"])
+
+
+def reference_model_update(p, x_rm, y_com: float, v_h: float) -> np.ndarray:
+    """Eq. 50 discretised (ZOH): the hedge -b0 v_h enters the highest derivative."""
+    G = p["Gamma_rm"]
+    return matvec(p["Phi_rm"], x_rm) + G[:, 0] * y_com + G[:, 1] * v_h
+
+
+# ---- compensator.hpp: eq. 27 --------------------------------------------------------------------
+def compensator_output(p, eta, e_m) -> float:
+    return dot(p["c_c"], eta) + dot(p["d_c"], e_m)
+
+
+def compensator_update(p, eta, e_m) -> np.ndarray:
+    return matvec(p["Phi_c"], eta) + matvec(p["Gamma_c"], e_m)
+
+
+# ---- observer.hpp: eq. 33 -----------------------------------------------------------------------
+def observer_update(p, E_hat, z) -> np.ndarray:
+    """Ê+ = Φ_o Ê + Γ_o z: exact ZOH of Ê' = (Ā - K C̄) Ê + K z."""
+    return matvec(p["Phi_o"], E_hat) + matvec(p["Gamma_o"], z)
+
+
+# ---- nn.hpp: eq. 36-39, 66, 79 ------------------------------------------------------------------
+def nn_input(p, design: Design, v_hist, y_hist, y: float) -> np.ndarray:
+    """Eq. 38: μ = scale ⊙ [1, v(k-1), v(k-1-d), …, y(k), y(k-d), …] (previous v: v holds v_ad)."""
+    d = design.d
+    n_v = design.n1 - design.r
+    raw = np.empty(design.n_mu)
+    raw[0] = 1.0
+    for j in range(n_v):
+        raw[1 + j] = v_hist[j * d]
+    raw[1 + n_v] = y
+    for j in range(1, design.n1):
+        raw[1 + n_v + j] = y_hist[j * d - 1]
+    return p["mu_scale"] * raw
+
+
+def nn_forward(p, W, V, mu):
+    """z = Vᵀ μ, σ_j = 1/(1 + exp(-a_j z_j)) (eq. 79), v_ad = W_0 + Σ W_{j+1} σ_j (eq. 39)."""
+    n2 = V.shape[1]
+    z = np.zeros(n2)
+    for i in range(V.shape[0]):
+        z = z + V[i, :] * mu[i]
+    sig = np.empty(n2)
+    for j in range(n2):
+        az = min(max(float(p["a_sigma"][j]) * float(z[j]), -SIGMOID_CLIP), SIGMOID_CLIP)
+        sig[j] = 1.0 / (1.0 + math.exp(-az))
+    v_ad = float(W[0])
+    for j in range(n2):
+        v_ad = v_ad + float(W[j + 1]) * float(sig[j])
+    return z, sig, v_ad
+
+
+def nn_update(p, W, V, mu, z, sig, E_hat):
+    """Eq. 66 with σ-modification, exact in the leakage: X+ = X0 + λ (X - X0) - g ⊙ grad."""
+    a_s = p["a_sigma"]
+    rerr = dot(E_hat, p["PB"])                 # Êᵀ P B̄
+    dsig = a_s * sig * (1.0 - sig)             # σ' (diagonal)
+    grad_W = np.empty(W.shape[0])
+    grad_W[0] = rerr                           # output bias: σ̄_0 = 1, σ̄'_0 = 0
+    grad_W[1:] = (sig - dsig * z) * rerr
+    s = rerr * (W[1:] * dsig)                  # Êᵀ P B̄ Wᵀ σ'
+    W_new = p["W0"] + p["lambda_W"] * (W - p["W0"]) - p["g_W"] * grad_W
+    V_new = p["V0"] + p["lambda_V"][:, None] * (V - p["V0"]) - p["g_V"][:, None] * (mu[:, None] * s[None, :])
+    return W_new, V_new
+
+
+# ---- actuator_model.hpp: Fig. 2 -----------------------------------------------------------------
+def actuator_model_update(p, u_hat: float, u_del: float) -> float:
+    """δ̂+ : exact first-order lag, then the rate limit per sample, then the position limit."""
+    step = float(p["act_alpha"]) * (u_del - u_hat)
+    rs = float(p["act_rate_step"])
+    step = min(max(step, -rs), rs)
+    pos = float(p["act_pos"])
+    return min(max(u_hat + step, -pos), pos)
+
+
+# ---- controller.hpp: Fig. 1 and Fig. 4 ----------------------------------------------------------
+class Controller:
+    """The NumPy reference. Same constructor, ``step``, ``state``, ``telemetry``, ``reset`` as the C++."""
+
+    def __init__(self, design: Design):
+        if not isinstance(design, Design):
+            raise TypeError(f"design must be an aofc_rt.design.Design, got {type(design).__name__}")
+        self.design = design
+        self.p = {k: np.array(v, dtype=np.float64) for k, v in design.params.items()}
+        self.reset()
+
+    def reset(self) -> None:
+        g, p = self.design, self.p
+        self._s = {
+            "x_rm": np.zeros(g.r),
+            "eta": np.zeros(g.n_c),
+            "E_hat": np.zeros(g.n_e),
+            "W": p["W0"].copy(),
+            "V": p["V0"].copy(),
+            "v_hist": np.zeros(g.len_v_hist),
+            "y_hist": np.zeros(g.len_y_hist),
+            "u_hist": np.zeros(g.delay),
+            "u_hat": np.zeros(1),
+            "u_last": np.zeros(1),
+        }
+        self._t = dict.fromkeys(("e", "v_rm", "v_dc", "v_ad", "v", "v_h", "u_cmd", "u_hat", "y_rm"), 0.0)
+        self._t["status"] = Status.OK
+
+    def state(self) -> dict:
+        return {k: v.copy() for k, v in self._s.items()}
+
+    def telemetry(self) -> dict:
+        return dict(self._t)
+
+    def step(self, y_com, y, ybar) -> float:
+        g, p, s = self.design, self.p, self._s
+        y_com, y = _scalar("y_com", y_com), _scalar("y", y)
+        ybar = _vector("ybar", ybar, g.n_ybar)
+
+        status = Status.OK
+        if not math.isfinite(y_com):
+            status |= Status.BAD_Y_COM
+        if not math.isfinite(y):
+            status |= Status.BAD_Y
+        if not all(math.isfinite(float(q)) for q in ybar):
+            status |= Status.BAD_YBAR
+        if status:
+            return self._reject(status)
+        y_com, y, ybar = _flush1(y_com), _flush1(y), flush(ybar)
+
+        x_rm = s["x_rm"]
+        # Reference model and v_RM (eq. 24, 51).
+        y_rm_r = reference_model_derivative(p, x_rm, y_com)
+        v_rm_ = v_rm(p, x_rm, y_rm_r)
+        # Measured error signals e_m = C_e x_RM - [y, ȳ] (remark 3) and z = [e_m, η].
+        meas = np.concatenate(([y], ybar))
+        e_m = matvec(p["C_e"], x_rm) - meas
+        # Compensator (eq. 27).
+        v_dc = compensator_output(p, s["eta"], e_m)
+        # NN (eq. 38-39).
+        adaptive = p["adaptive"] != 0.0
+        mu = nn_input(p, g, s["v_hist"], s["y_hist"], y)
+        if adaptive:
+            z, sig, v_ad = nn_forward(p, s["W"], s["V"], mu)
+        else:
+            v_ad = 0.0
+        # Pseudo-control (eq. 16) and inversion (eq. 13).
+        v = v_rm_ + v_dc - v_ad
+        u_cmd = float(p["inv_v"]) * v - float(p["inv_y"]) * y - dot(p["inv_ybar"], ybar)
+        # Actuator model and hedge (eq. 49).
+        u_hat = float(s["u_hat"][0])
+        v_h = float(p["hedge_gain"]) * (u_cmd - u_hat) if p["hedge"] != 0.0 else 0.0
+        u_del = u_cmd if g.delay == 0 else float(s["u_hist"][g.delay - 1])
+        new = {
+            "x_rm": reference_model_update(p, x_rm, y_com, v_h),
+            "eta": compensator_update(p, s["eta"], e_m),
+            "E_hat": observer_update(p, s["E_hat"], np.concatenate((e_m, s["eta"]))),
+            "u_hat": np.array([actuator_model_update(p, u_hat, u_del)]),
+            "v_hist": np.concatenate(([v], s["v_hist"][:-1])),
+            "y_hist": np.concatenate(([y], s["y_hist"][:-1]))[: g.len_y_hist],
+            "u_hist": np.concatenate(([u_cmd], s["u_hist"][:-1]))[: g.delay],
+            "u_last": np.array([u_cmd]),
+        }
+        if adaptive:
+            new["W"], new["V"] = nn_update(p, s["W"], s["V"], mu, z, sig, s["E_hat"])
+        else:
+            new["W"], new["V"] = s["W"], s["V"]
+
+        outputs = (v_rm_, v_dc, v_ad, v, v_h, u_cmd)
+        if not (all(math.isfinite(x) for x in outputs) and all(np.all(np.isfinite(a)) for a in new.values())):
+            return self._reject(Status.NONFINITE_INTERNAL)
+        for k in new:
+            s[k] = flush(new[k])
+        self._t = {"e": float(e_m[0]), "v_rm": v_rm_, "v_dc": v_dc, "v_ad": v_ad, "v": v, "v_h": v_h,
+                   "u_cmd": u_cmd, "u_hat": u_hat, "y_rm": float(x_rm[0]), "status": Status.OK}
+        return u_cmd
+
+    def _reject(self, status: int) -> float:
+        self._t["status"] = status
+        return float(self._s["u_last"][0])
+
+
+def _scalar(name: str, x) -> float:
+    if not isinstance(x, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {type(x).__name__}")
+    return float(x)
+
+
+def _vector(name: str, x, n: int) -> np.ndarray:
+    try:
+        a = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be a sequence of {n} real numbers") from exc
+    if a.shape != (n,):
+        raise ValueError(f"{name} must have length {n}, got shape {a.shape}")
+    return a
