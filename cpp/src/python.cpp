@@ -65,10 +65,11 @@ CArray field(const py::handle& params, const char* name, const Shape& shape) {
     return a;
 }
 
+// A vector comes as 1-d, a matrix as 2-d (a 1 x 1 matrix too), a scalar as 0-d.
 template <typename M>
-void load(const py::handle& params, const char* name, M& out) {
-    const Shape shape = M::ColsAtCompileTime == 1 ? Shape{1, {M::RowsAtCompileTime, 0}}
-                                                  : Shape{2, {M::RowsAtCompileTime, M::ColsAtCompileTime}};
+void load(const py::handle& params, const char* name, M& out, bool vector) {
+    const Shape shape = vector ? Shape{1, {M::RowsAtCompileTime, 0}}
+                               : Shape{2, {M::RowsAtCompileTime, M::ColsAtCompileTime}};
     CArray a = field(params, name, shape);
     const double* d = a.data();
     for (Eigen::Index i = 0; i < out.rows(); ++i)
@@ -87,15 +88,19 @@ int load_int(const py::handle& params, const char* name) {
 template <class T>
 aofc::Params<T> to_params(const py::handle& params) {
     aofc::Params<T> p;
-#define AOFC_LOAD(x) load(params, #x, p.x);
-    AOFC_LOAD(Phi_rm) AOFC_LOAD(Gamma_rm) AOFC_LOAD(rm_a) AOFC_LOAD(rm_b) AOFC_LOAD(a) AOFC_LOAD(b0)
-    AOFC_LOAD(inv_v) AOFC_LOAD(inv_y) AOFC_LOAD(inv_ybar) AOFC_LOAD(hedge_gain) AOFC_LOAD(C_e)
-    AOFC_LOAD(Phi_c) AOFC_LOAD(Gamma_c) AOFC_LOAD(c_c) AOFC_LOAD(d_c)
-    AOFC_LOAD(Phi_o) AOFC_LOAD(Gamma_o) AOFC_LOAD(PB)
-    AOFC_LOAD(a_sigma) AOFC_LOAD(mu_scale) AOFC_LOAD(W0) AOFC_LOAD(V0)
-    AOFC_LOAD(lambda_W) AOFC_LOAD(g_W) AOFC_LOAD(lambda_V) AOFC_LOAD(g_V)
-    AOFC_LOAD(act_alpha) AOFC_LOAD(act_rate_step) AOFC_LOAD(act_pos)
-#undef AOFC_LOAD
+#define AOFC_M(x) load(params, #x, p.x, false);
+#define AOFC_V(x) load(params, #x, p.x, true);
+#define AOFC_S(x) load(params, #x, p.x);
+    AOFC_M(Phi_rm) AOFC_M(Gamma_rm) AOFC_V(rm_a) AOFC_S(rm_b) AOFC_V(a) AOFC_S(b0)
+    AOFC_S(inv_v) AOFC_S(inv_y) AOFC_V(inv_ybar) AOFC_S(hedge_gain) AOFC_M(C_e)
+    AOFC_M(Phi_c) AOFC_M(Gamma_c) AOFC_V(c_c) AOFC_V(d_c)
+    AOFC_M(Phi_o) AOFC_M(Gamma_o) AOFC_V(PB)
+    AOFC_V(a_sigma) AOFC_V(mu_scale) AOFC_V(W0) AOFC_M(V0)
+    AOFC_V(lambda_W) AOFC_V(g_W) AOFC_V(lambda_V) AOFC_V(g_V)
+    AOFC_S(act_alpha) AOFC_S(act_rate_step) AOFC_S(act_pos)
+#undef AOFC_M
+#undef AOFC_V
+#undef AOFC_S
     p.act_delay = load_int(params, "act_delay");
     p.d = load_int(params, "d");
     p.adaptive = load_int(params, "adaptive") != 0;

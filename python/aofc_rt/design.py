@@ -87,6 +87,20 @@ class Design:
     def dims(self) -> tuple[int, ...]:
         return (self.r, self.n_c, self.n_ybar, self.n1, self.n2)
 
+    def save_text(self, path) -> None:
+        """Write the discrete parameters for C++ programs (``cpp/tools/design_file.hpp`` reads it).
+
+        Line 1: ``aofc-design 1 r n_c n_ybar n1 n2``; then ``name rows cols values…`` per parameter
+        in :data:`PARAM_NAMES` order, row-major, each value in shortest round-trip form (exact).
+        """
+        lines = ["aofc-design 1 " + " ".join(str(x) for x in self.dims)]
+        for name in PARAM_NAMES:
+            a = np.asarray(self.params[name], dtype=np.float64)
+            rows, cols = (a.shape + (1, 1))[:2] if a.ndim else (1, 1)
+            lines.append(f"{name} {rows} {cols} " + " ".join(repr(float(x)) for x in a.ravel()))
+        with open(path, "w", encoding="ascii") as f:
+            f.write("\n".join(lines) + "\n")
+
     def replace(self, **params) -> "Design":
         """A copy with some discrete parameters replaced (e.g. ``adaptive=0.0``)."""
         p = dict(self.params)
@@ -343,3 +357,39 @@ def _distinct(poles: np.ndarray) -> np.ndarray:
             p = p * 1.01
         out.append(p)
     return np.array(out)
+
+
+def random_design(rng: np.random.Generator, r: int, n_c: int, n_ybar: int, n1: int, n2: int,
+                  *, max_tries: int = 200) -> Design:
+    """A random valid design of the given dimensions (tests, fuzzing): stable choices throughout."""
+    def stable_poly(n, lo=0.5, hi=6.0):
+        return np.real(np.poly(-rng.uniform(lo, hi, n)))[::-1][:-1]   # a_0 … a_{n-1}
+
+    for _ in range(max_tries):
+        n_m = 1 + n_ybar
+        inv_cbar = rng.normal(0, 1, (r + 1, n_ybar))
+        inv_cbar[0] = 0.0
+        d_r = rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 50.0)
+        kw = dict(
+            rate_hz=float(rng.uniform(100, 500)), r=r, b0=float(rng.uniform(0.5, 5.0)), a=stable_poly(r),
+            inv_c=np.concatenate(([1.0], rng.normal(0, 1, r))), inv_cbar=inv_cbar, d_r=d_r,
+            rm_den=(den := stable_poly(r)), rm_num=float(den[0]), C_e=np.eye(r)[:n_m],
+            A_c=np.diag(-rng.uniform(1, 10, n_c)) if n_c else None,
+            B_c=rng.normal(0, 0.3, (n_c, n_m)) if n_c else None,
+            c_c=rng.normal(0, 0.3, n_c) if n_c else None,
+            d_c=rng.uniform(0.0, 0.5, n_m), q_lyap=float(rng.uniform(0.1, 2.0)),
+            observer_speed=float(rng.uniform(2.0, 5.0)),
+            n1=n1, n2=n2, d=int(rng.integers(1, 4)), a_sigma=rng.uniform(0.2, 2.0, n2),
+            gamma_W=float(rng.uniform(1, 20)), gamma_V=float(rng.uniform(1, 10)),
+            k_sigma=float(rng.uniform(0.5, 5.0)),
+            W0=rng.normal(0, 0.1, n2 + 1), V0=rng.normal(0, 0.1, (2 * n1 - r + 1, n2)),
+            mu_scale=rng.uniform(0.5, 2.0, 2 * n1 - r + 1),
+            act_tau=float(rng.uniform(0.005, 0.1)), act_delay=int(rng.integers(0, 8)),
+            act_rate=float(rng.uniform(0.2, 3.0)), act_pos=float(rng.uniform(0.05, 0.5)),
+            adaptive=bool(rng.random() < 0.85), hedge=bool(rng.random() < 0.85),
+        )
+        try:
+            return make(**kw)
+        except ValueError:
+            continue  # an unstable draw of Ā or Ā - K C̄: draw again
+    raise RuntimeError(f"no valid random design for dims {(r, n_c, n_ybar, n1, n2)} in {max_tries} tries")

@@ -5,6 +5,7 @@ import collections
 import math
 
 import numpy as np
+import scipy.linalg
 
 from . import design as _design
 
@@ -37,13 +38,16 @@ RATE_LIMIT = 78.0 * DEG    # actuator rate limit [rad/s]
 class Plant:
     """The 5-state R-50 pitch model with the actuator of eq. 70 and its limits.
 
-    ``step(delta_cmd)`` holds the command over ``dt`` and integrates with RK4 on ``substeps``
-    sub-intervals (default 10: 0.5 ms at 200 Hz); the delay T_D is a queue of whole sub-intervals.
+    ``step(delta_cmd)`` holds the command over ``dt`` and integrates on ``substeps`` sub-intervals
+    (default 10: 0.5 ms at 200 Hz). The actuator, which does not depend on x, is integrated by RK4
+    on each sub-interval with its rate and position limits; the airframe, linear, exactly for the
+    actuator position linear over the sub-interval (first-order hold). The delay T_D is a queue of
+    whole sub-intervals.
     """
 
     def __init__(self, dt: float = 0.005, *, substeps: int = 10, tau: float = TAU, T_D: float = T_D,
                  pos_limit: float = POS_LIMIT, rate_limit: float = RATE_LIMIT, x0=None):
-        if not dt > 0 or not math.isfinite(dt):
+        if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"dt: must be positive and finite, got {dt}")
         if substeps < 1:
             raise ValueError("substeps: must be >= 1")
@@ -52,11 +56,11 @@ class Plant:
                 raise ValueError(f"{name}: must be positive, got {val}")
         if not T_D >= 0:
             raise ValueError(f"T_D: must be >= 0, got {T_D}")
-        self.dt, self.h = dt, dt / substeps
-        self.substeps = substeps
+        self.dt, self.h, self.substeps = dt, dt / substeps, substeps
         self.tau, self.pos_limit, self.rate_limit = tau, pos_limit, rate_limit
         self.n_delay = int(round(T_D / self.h))
         self.T_D = self.n_delay * self.h
+        self._Phi, self._G0, self._G1 = _foh(self.h)
         self.x = np.zeros(5) if x0 is None else np.array(x0, dtype=float).reshape(5)
         self.delta = 0.0
         self._queue = collections.deque([0.0] * self.n_delay)
@@ -79,33 +83,38 @@ class Plant:
 
     def derivatives(self, delta_cmd: float):
         """(x', delta') now, with delta_cmd the command being issued now."""
-        dc = self.delayed_command(delta_cmd)
-        return A @ self.x + B * self.delta, self._delta_dot(self.delta, dc)
+        return A @ self.x + B * self.delta, self._delta_dot(self.delta, self.delayed_command(delta_cmd))
 
     def step(self, delta_cmd: float) -> tuple[float, float]:
         delta_cmd = float(delta_cmd)
         if not math.isfinite(delta_cmd):
             raise ValueError(f"delta_cmd: must be finite, got {delta_cmd}")
-        h = self.h
+        h, f, lim = self.h, self._delta_dot, self.pos_limit
+        x, d0 = self.x, self.delta
         for _ in range(self.substeps):
             if self.n_delay:
                 self._queue.append(delta_cmd)
                 dc = self._queue.popleft()
             else:
                 dc = delta_cmd
-            x, dl = self.x, self.delta
-
-            def f(xx, d):
-                return A @ xx + B * d, self._delta_dot(d, dc)
-
-            k1x, k1d = f(x, dl)
-            k2x, k2d = f(x + 0.5 * h * k1x, dl + 0.5 * h * k1d)
-            k3x, k3d = f(x + 0.5 * h * k2x, dl + 0.5 * h * k2d)
-            k4x, k4d = f(x + h * k3x, dl + h * k3d)
-            self.x = x + (h / 6.0) * (k1x + 2 * k2x + 2 * k3x + k4x)
-            self.delta = min(max(dl + (h / 6.0) * (k1d + 2 * k2d + 2 * k3d + k4d), -self.pos_limit), self.pos_limit)
+            k1 = f(d0, dc)
+            k2 = f(d0 + 0.5 * h * k1, dc)
+            k3 = f(d0 + 0.5 * h * k2, dc)
+            k4 = f(d0 + h * k3, dc)
+            d1 = min(max(d0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4), -lim), lim)
+            x = self._Phi @ x + self._G0 * d0 + self._G1 * (d1 - d0)
+            d0 = d1
+        self.x, self.delta = x, d0
         self.t += self.dt
         return self.y
+
+
+def _foh(h: float):
+    """Exact airframe step over h for an input linear in time (Van Loan's block exponential)."""
+    M = np.zeros((7, 7))
+    M[:5, :5], M[:5, 5], M[5, 6] = A, B, 1.0 / h
+    F = scipy.linalg.expm(M * h)
+    return F[:5, :5].copy(), F[:5, 5].copy(), F[:5, 6].copy()
 
 
 def inversion_error(plant: Plant, delta_cmd: float, design: _design.Design) -> float:

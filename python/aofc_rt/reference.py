@@ -180,9 +180,13 @@ class Controller:
         return dict(self._t)
 
     def step(self, y_com, y, ybar) -> float:
-        g, p, s = self.design, self.p, self._s
         y_com, y = _scalar("y_com", y_com), _scalar("y", y)
-        ybar = _vector("ybar", ybar, g.n_ybar)
+        ybar = _vector("ybar", ybar, self.design.n_ybar)
+        with np.errstate(all="ignore"):  # overflow to ±Inf/NaN is caught below and rejects the sample
+            return self._step(y_com, y, ybar)
+
+    def _step(self, y_com: float, y: float, ybar: np.ndarray) -> float:
+        g, p, s = self.design, self.p, self._s
 
         status = Status.OK
         if not math.isfinite(y_com):

@@ -1,0 +1,89 @@
+// Reads a design written by aofc_rt.design.Design.save_text into aofc::Params (tests, benchmarks).
+// Not part of the real-time core: it uses iostreams and is meant for the ground, not the loop.
+#pragma once
+
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <aofc/params.hpp>
+
+namespace aofc {
+namespace tools {
+
+namespace detail {
+template <typename M>
+bool read_matrix(std::istringstream& in, M& m) {
+    long rows = 0, cols = 0;
+    if (!(in >> rows >> cols)) return false;
+    const long want_rows = M::ColsAtCompileTime == 1 ? m.size() : m.rows();
+    const long want_cols = M::ColsAtCompileTime == 1 ? 1 : m.cols();
+    if (rows * cols != want_rows * want_cols) return false;
+    for (Eigen::Index i = 0; i < m.rows(); ++i)
+        for (Eigen::Index j = 0; j < m.cols(); ++j) {
+            double x = 0;
+            if (!(in >> x)) return false;
+            m(i, j) = static_cast<typename M::Scalar>(x);
+        }
+    return true;
+}
+template <typename S>
+bool read_scalar(std::istringstream& in, S& out) {
+    long rows = 0, cols = 0;
+    double x = 0;
+    if (!(in >> rows >> cols >> x) || rows * cols != 1) return false;
+    out = static_cast<S>(x);
+    return true;
+}
+}  // namespace detail
+
+// Returns an empty string on success, else what was wrong.
+template <class T>
+std::string read_design(const std::string& path, Params<T>& p) {
+    std::ifstream f(path);
+    if (!f) return "cannot open " + path;
+    std::string line, magic;
+    int version = 0, r = 0, nc = 0, nyb = 0, n1 = 0, n2 = 0;
+    std::getline(f, line);
+    std::istringstream head(line);
+    if (!(head >> magic >> version >> r >> nc >> nyb >> n1 >> n2) || magic != "aofc-design" || version != 1)
+        return path + ": not an aofc-design file";
+    if (r != T::r || nc != T::n_c || nyb != T::n_ybar || n1 != T::n1 || n2 != T::n2)
+        return path + ": dimensions differ from this instantiation";
+    int seen = 0;
+    while (std::getline(f, line)) {
+        std::istringstream in(line);
+        std::string name;
+        if (!(in >> name)) continue;
+        bool ok = false;
+        double x = 0;
+#define AOFC_M(n) else if (name == #n) ok = detail::read_matrix(in, p.n);
+#define AOFC_S(n) else if (name == #n) ok = detail::read_scalar(in, p.n);
+        if (false) {
+        }
+        AOFC_M(Phi_rm) AOFC_M(Gamma_rm) AOFC_M(rm_a) AOFC_S(rm_b) AOFC_M(a) AOFC_S(b0)
+        AOFC_S(inv_v) AOFC_S(inv_y) AOFC_M(inv_ybar) AOFC_S(hedge_gain) AOFC_M(C_e)
+        AOFC_M(Phi_c) AOFC_M(Gamma_c) AOFC_M(c_c) AOFC_M(d_c)
+        AOFC_M(Phi_o) AOFC_M(Gamma_o) AOFC_M(PB)
+        AOFC_M(a_sigma) AOFC_M(mu_scale) AOFC_M(W0) AOFC_M(V0)
+        AOFC_M(lambda_W) AOFC_M(g_W) AOFC_M(lambda_V) AOFC_M(g_V)
+        AOFC_S(act_alpha) AOFC_S(act_rate_step) AOFC_S(act_pos)
+        else if (detail::read_scalar(in, x)) {
+            ok = true;
+            if (name == "act_delay") p.act_delay = static_cast<int>(x);
+            else if (name == "d") p.d = static_cast<int>(x);
+            else if (name == "adaptive") p.adaptive = x != 0;
+            else if (name == "hedge") p.hedge = x != 0;
+            else ok = false;
+        }
+#undef AOFC_M
+#undef AOFC_S
+        if (!ok) return path + ": bad or unknown field " + name;
+        ++seen;
+    }
+    if (seen != 33) return path + ": expected 33 fields, read " + std::to_string(seen);
+    return {};
+}
+
+}  // namespace tools
+}  // namespace aofc

@@ -1,0 +1,165 @@
+// The real-time contract of aofc::Controller on the paper's R-50 design (written by NumPy/SciPy):
+// no heap in step, bad samples rejected with the state untouched, bad parameters refused, float runs.
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <new>
+#include <string>
+#include <vector>
+
+#include <aofc/aofc.hpp>
+#include <design_file.hpp>
+
+#include "check.hpp"
+
+// Counting allocation hook: every global operator new in this program goes through here.
+static std::atomic<long> g_allocations{0};
+void* operator new(std::size_t n) {
+    g_allocations.fetch_add(1, std::memory_order_relaxed);
+    if (void* p = std::malloc(n ? n : 1)) return p;
+    throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+using R50 = aofc::Traits<3, 0, 1, 5, 5>;
+using R50f = aofc::Traits<3, 0, 1, 5, 5, 64, 64, float>;
+
+template <class T>
+typename T::Scalar drive(aofc::Controller<T>& c, int k) {
+    using S = typename T::Scalar;
+    const double t = 0.005 * k;
+    const S y_com = S(std::fmod(t, 6.0) < 3.0 ? 0.17 : -0.17);
+    const S y = S(0.15 * std::sin(3.0 * t));
+    typename T::VecNYB ybar;
+    ybar(0) = S(0.45 * std::cos(3.0 * t));
+    return c.step(y_com, y, ybar);
+}
+
+template <class T>
+bool same_bits(const aofc::State<T>& a, const aofc::State<T>& b) {
+    return std::memcmp(&a, &b, sizeof(a)) == 0;
+}
+
+static void test_no_heap_in_step(const aofc::Params<R50>& p) {
+    static aofc::Controller<R50> c;  // static: the test's own stack and heap stay out of it
+    CHECK(c.init(p).result == aofc::Result::kOk);
+    const long before_control = g_allocations.load();
+    {
+        std::vector<double> control(16);  // positive control: the hook sees this
+        control[0] = 1.0;
+        CHECK(control[0] == 1.0);
+    }
+    CHECK(g_allocations.load() == before_control + 1);
+    const long before = g_allocations.load();
+    double sum = 0.0;
+    for (int k = 0; k < 100000; ++k) sum += drive(c, k);
+    CHECK(g_allocations.load() == before);
+    CHECK(std::isfinite(sum));
+    CHECK(c.telemetry().status == aofc::kOk);
+    std::printf("allocations in 100000 steps: %ld\n", g_allocations.load() - before);
+}
+
+static void test_bad_samples(const aofc::Params<R50>& p) {
+    static aofc::Controller<R50> c;
+    CHECK(c.init(p).result == aofc::Result::kOk);
+    double last = 0.0;
+    for (int k = 0; k < 500; ++k) last = drive(c, k);
+    static aofc::State<R50> before;
+    before = c.state();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double inf = std::numeric_limits<double>::infinity();
+    R50::VecNYB ok_ybar, bad_ybar;
+    ok_ybar(0) = 0.0;
+    bad_ybar(0) = -inf;
+    CHECK(c.step(nan, 0.0, ok_ybar) == last);
+    CHECK(c.telemetry().status == aofc::kBadYCom);
+    CHECK(c.step(0.1, inf, ok_ybar) == last);
+    CHECK(c.telemetry().status == aofc::kBadY);
+    CHECK(c.step(0.1, 0.0, bad_ybar) == last);
+    CHECK(c.telemetry().status == aofc::kBadYbar);
+    CHECK(c.step(nan, nan, bad_ybar) == last);
+    CHECK(c.telemetry().status == (aofc::kBadYCom | aofc::kBadY | aofc::kBadYbar));
+    CHECK(same_bits(before, c.state()));
+    // A huge but finite output overflows inside the step: rejected the same way.
+    CHECK(c.step(0.1, 1e308, ok_ybar) == last);
+    CHECK(c.telemetry().status == aofc::kNonFiniteInternal);
+    CHECK(same_bits(before, c.state()));
+    // And the next valid sample goes on as if nothing had arrived.
+    static aofc::Controller<R50> twin;
+    CHECK(twin.init(p).result == aofc::Result::kOk);
+    for (int k = 0; k < 500; ++k) drive(twin, k);
+    const double a = drive(c, 500), b = drive(twin, 500);
+    CHECK(std::memcmp(&a, &b, sizeof a) == 0);
+    CHECK(same_bits(c.state(), twin.state()));
+}
+
+static void test_bad_params(const aofc::Params<R50>& good) {
+    static aofc::Controller<R50> c;
+    aofc::Params<R50> p = good;
+    p.Phi_rm(1, 2) = std::numeric_limits<double>::quiet_NaN();
+    aofc::ParamCheck r = c.init(p);
+    CHECK(r.result == aofc::Result::kNonFinite);
+    CHECK(r.field != nullptr && std::string(r.field) == "Phi_rm");
+    CHECK(!c.ready());
+    R50::VecNYB yb;
+    yb(0) = 0.0;
+    CHECK(c.step(0.1, 0.0, yb) == 0.0);
+    CHECK(c.telemetry().status == aofc::kNotInitialised);
+    p = good;
+    p.act_delay = R50::dcap + 1;
+    r = c.init(p);
+    CHECK(r.result == aofc::Result::kCapacity && std::string(r.field) == "act_delay");
+    p = good;
+    p.d = 1 << 30;
+    r = c.init(p);
+    CHECK(r.result == aofc::Result::kCapacity && std::string(r.field) == "d");
+    p = good;
+    p.act_pos = -1.0;
+    r = c.init(p);
+    CHECK(r.result == aofc::Result::kOutOfRange && std::string(r.field) == "act_pos");
+    CHECK(c.init(good).result == aofc::Result::kOk);
+}
+
+static void test_float(const std::string& path, const aofc::Params<R50>& pd) {
+    static aofc::Params<R50f> pf;
+    CHECK(aofc::tools::read_design(path, pf).empty());
+    static aofc::Controller<R50f> cf;
+    static aofc::Controller<R50> cd;
+    CHECK(cf.init(pf).result == aofc::Result::kOk);
+    CHECK(cd.init(pd).result == aofc::Result::kOk);
+    double worst = 0.0, scale = 0.0;
+    for (int k = 0; k < 20000; ++k) {
+        const double uf = static_cast<double>(drive(cf, k));
+        const double ud = drive(cd, k);
+        worst = std::fmax(worst, std::fabs(uf - ud));
+        scale = std::fmax(scale, std::fabs(ud));
+    }
+    std::printf("float vs double: max |du| %.3g of max |u| %.3g\n", worst, scale);
+    CHECK(cf.telemetry().status == aofc::kOk);
+    CHECK(worst < 1e-3 * scale);
+}
+
+int main(int argc, char** argv) {
+    if (argc < 2) {
+        std::printf("usage: %s design.txt\n", argv[0]);
+        return 2;
+    }
+    static aofc::Params<R50> p;
+    const std::string err = aofc::tools::read_design(argv[1], p);
+    CHECK(err.empty());
+    if (!err.empty()) {
+        std::printf("%s\n", err.c_str());
+        return check::report();
+    }
+    test_no_heap_in_step(p);
+    test_bad_samples(p);
+    test_bad_params(p);
+    test_float(argv[1], p);
+    return check::report();
+}
