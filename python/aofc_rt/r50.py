@@ -146,6 +146,7 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
     ``nn_spacing_s`` rounded to whole samples; the controller's actuator model has lag ``act_tau``
     and delay ``act_delay_s`` rounded to whole samples.
     """
+    act_tau = _design._pos("act_tau", act_tau)  # before it divides M̂δ below
     den = np.real(np.poly(poles))            # s³ + p s² + p K_D s + p K_P
     p = float(den[1])
     K_D, K_P = float(den[2]) / p, float(den[3]) / p
