@@ -98,6 +98,7 @@ aofc::Params<T> to_params(const py::handle& params) {
     AOFC_V(a_sigma) AOFC_V(mu_scale) AOFC_V(W0) AOFC_M(V0)
     AOFC_V(lambda_W) AOFC_V(g_W) AOFC_V(lambda_V) AOFC_V(g_V)
     AOFC_S(act_alpha) AOFC_S(act_rate_step) AOFC_S(act_pos)
+    AOFC_S(y_com_max) AOFC_S(y_max) AOFC_V(ybar_max) AOFC_S(W_max) AOFC_S(V_max) AOFC_S(nn_fade_step)
 #undef AOFC_M
 #undef AOFC_V
 #undef AOFC_S
@@ -156,10 +157,44 @@ void read_ybar(const py::handle& h, Eigen::Matrix<double, N, 1>& out) {
     for (int i = 0; i < N; ++i) out(i) = a.data()[i];
 }
 
+// Reads state()[name] as a float64 array of exactly n elements (shape given), or says why not.
+CArray state_field(const py::dict& st, const char* name, const Shape& shape) {
+    if (!st.contains(name)) throw py::value_error(std::string("state: missing key ") + name);
+    CArray a = CArray::ensure(st[name]);
+    if (!a) throw py::value_error(std::string(name) + ": must be a float array");
+    if (!same(shape_of(a), shape))
+        throw py::value_error(std::string(name) + ": has shape " + shape_str(shape_of(a)) + ", expected " + shape_str(shape));
+    return a;
+}
+
+template <typename M>
+void read_state(const py::dict& st, const char* name, M& out, bool vector) {
+    const Shape shape = vector ? Shape{1, {out.size(), 0}} : Shape{2, {out.rows(), out.cols()}};
+    const double* d = state_field(st, name, shape).data();
+    for (Eigen::Index i = 0; i < out.rows(); ++i)
+        for (Eigen::Index j = 0; j < out.cols(); ++j) out(i, j) = d[i * out.cols() + j];
+}
+
+// A canonical history (newest first) into a ring whose newest entry is at index 0.
+template <typename Ring>
+void read_ring(const py::dict& st, const char* name, int n, Ring& ring) {
+    const double* d = state_field(st, name, Shape{1, {n, 0}}).data();
+    ring.setZero();
+    const int cap = static_cast<int>(ring.size());
+    for (int j = 0; j < n; ++j) ring((cap - j) % cap) = d[j];
+}
+
+double read_scalar_state(const py::dict& st, const char* name) { return *state_field(st, name, Shape{1, {1, 0}}).data(); }
+
+const char* const kStateKeys[] = {"x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist",
+                                  "u_hat", "u_last", "nn_gain", "nn_on"};
+
 struct AnyController {
     virtual ~AnyController() = default;
     virtual double step(double y_com, double y, const py::handle& ybar) = 0;
     virtual void reset() = 0;
+    virtual void engage(bool on) = 0;
+    virtual void set_state(const py::dict& st) = 0;
     virtual py::dict state() const = 0;
     virtual py::dict telemetry() const = 0;
 };
@@ -183,6 +218,35 @@ struct Impl final : AnyController {
     }
 
     void reset() override { c.reset(); }
+    void engage(bool on) override { c.engage(on); }
+
+    void set_state(const py::dict& st) override {
+        for (auto item : st) {
+            const std::string key = py::str(item.first);
+            bool known = false;
+            for (const char* k : kStateKeys) known = known || key == k;
+            if (!known) throw py::value_error("state: unknown key " + key);
+        }
+        static aofc::State<T> s;  // static: keeps a large object off the Python thread's stack
+        read_state(st, "x_rm", s.x_rm, true);
+        read_state(st, "eta", s.eta, true);
+        read_state(st, "E_hat", s.E_hat, true);
+        read_state(st, "W", s.W, true);
+        read_state(st, "V", s.V, false);
+        read_ring(st, "v_hist", len_v, s.v_ring);
+        read_ring(st, "y_hist", len_y, s.y_ring);
+        read_ring(st, "u_hist", c.params().act_delay, s.u_ring);
+        s.head_h = 0;
+        s.head_d = 0;
+        s.u_hat = read_scalar_state(st, "u_hat");
+        s.u_last = read_scalar_state(st, "u_last");
+        s.nn_gain = read_scalar_state(st, "nn_gain");
+        const double on = read_scalar_state(st, "nn_on");
+        if (on != 0.0 && on != 1.0) throw py::value_error("nn_on: must be 0 or 1");
+        s.nn_on = on == 1.0;
+        const aofc::ParamCheck r = c.set_state(s);
+        if (r.result != aofc::Result::kOk) throw py::value_error(std::string(r.field) + ": " + r.condition);
+    }
 
     py::dict state() const override {
         const auto& s = c.state();
@@ -197,6 +261,8 @@ struct Impl final : AnyController {
         d["u_hist"] = history(c.params().act_delay, [&s](int j) { return s.u_hist(j); });
         d["u_hat"] = scalar_array(s.u_hat);
         d["u_last"] = scalar_array(s.u_last);
+        d["nn_gain"] = scalar_array(s.nn_gain);
+        d["nn_on"] = scalar_array(s.nn_on ? 1.0 : 0.0);
         return d;
     }
 
@@ -212,6 +278,7 @@ struct Impl final : AnyController {
         d["u_cmd"] = t.u_cmd;
         d["u_hat"] = t.u_hat;
         d["y_rm"] = t.y_rm;
+        d["nn_gain"] = t.nn_gain;
         d["status"] = t.status;
         return d;
     }
@@ -242,6 +309,8 @@ public:
     }
     double step(double y_com, double y, const py::handle& ybar) { return impl_->step(y_com, y, ybar); }
     void reset() { impl_->reset(); }
+    void engage(bool on) { impl_->engage(on); }
+    void set_state(const py::dict& st) { impl_->set_state(st); }
     py::dict state() const { return impl_->state(); }
     py::dict telemetry() const { return impl_->telemetry(); }
     const py::object& design() const { return design_; }
@@ -263,14 +332,23 @@ PYBIND11_MODULE(_core, m) {
         .value("BAD_YBAR", aofc::kBadYbar)
         .value("NONFINITE_INTERNAL", aofc::kNonFiniteInternal)
         .value("NOT_INITIALISED", aofc::kNotInitialised)
-        .value("REJECTED", aofc::kRejected);
+        .value("RANGE_Y_COM", aofc::kRangeYCom)
+        .value("RANGE_Y", aofc::kRangeY)
+        .value("RANGE_YBAR", aofc::kRangeYbar)
+        .value("REJECTED", aofc::kRejected)
+        .value("W_PROJECTED", aofc::kWProjected)
+        .value("V_PROJECTED", aofc::kVProjected);
 
     py::class_<PyController>(m, "Controller", "The C++ controller; Controller(design) with an aofc_rt.design.Design.")
         .def(py::init<py::object>(), py::arg("design"))
         .def("step", &PyController::step, py::arg("y_com"), py::arg("y"), py::arg("ybar"),
              "One sample: command, output, extra measurements -> actuator command [rad].")
         .def("reset", &PyController::reset, "Back to the initial state.")
+        .def("engage", &PyController::engage, py::arg("on"),
+             "Engage (True) or disengage the NN at run time; its share of v ramps, no jump.")
         .def("state", &PyController::state, "Every internal state, as a dict of float64 arrays.")
+        .def("set_state", &PyController::set_state, py::arg("state"),
+             "Restore a checkpoint from state(); malformed ones raise ValueError and change nothing.")
         .def("telemetry", &PyController::telemetry, "This step's signals and status.")
         .def_property_readonly("design", &PyController::design);
 

@@ -2,6 +2,7 @@
 // Not part of the real-time core: it uses iostreams and is meant for the ground, not the loop.
 #pragma once
 
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -12,6 +13,15 @@ namespace aofc {
 namespace tools {
 
 namespace detail {
+// strtod, unlike operator>>, reads "inf" (an unbounded guard).
+inline bool read_double(std::istringstream& in, double& x) {
+    std::string tok;
+    if (!(in >> tok)) return false;
+    char* end = nullptr;
+    x = std::strtod(tok.c_str(), &end);
+    return end == tok.c_str() + tok.size();
+}
+
 template <typename M>
 bool read_matrix(std::istringstream& in, M& m) {
     long rows = 0, cols = 0;
@@ -22,7 +32,7 @@ bool read_matrix(std::istringstream& in, M& m) {
     for (Eigen::Index i = 0; i < m.rows(); ++i)
         for (Eigen::Index j = 0; j < m.cols(); ++j) {
             double x = 0;
-            if (!(in >> x)) return false;
+            if (!read_double(in, x)) return false;
             m(i, j) = static_cast<typename M::Scalar>(x);
         }
     return true;
@@ -31,7 +41,7 @@ template <typename S>
 bool read_scalar(std::istringstream& in, S& out) {
     long rows = 0, cols = 0;
     double x = 0;
-    if (!(in >> rows >> cols >> x) || rows * cols != 1) return false;
+    if (!(in >> rows >> cols) || rows * cols != 1 || !read_double(in, x)) return false;
     out = static_cast<S>(x);
     return true;
 }
@@ -68,6 +78,7 @@ std::string read_design(const std::string& path, Params<T>& p) {
         AOFC_M(a_sigma) AOFC_M(mu_scale) AOFC_M(W0) AOFC_M(V0)
         AOFC_M(lambda_W) AOFC_M(g_W) AOFC_M(lambda_V) AOFC_M(g_V)
         AOFC_S(act_alpha) AOFC_S(act_rate_step) AOFC_S(act_pos)
+        AOFC_S(y_com_max) AOFC_S(y_max) AOFC_M(ybar_max) AOFC_S(W_max) AOFC_S(V_max) AOFC_S(nn_fade_step)
         else if (detail::read_scalar(in, x)) {
             ok = true;
             if (name == "act_delay") p.act_delay = static_cast<int>(x);
@@ -81,7 +92,7 @@ std::string read_design(const std::string& path, Params<T>& p) {
         if (!ok) return path + ": bad or unknown field " + name;
         ++seen;
     }
-    if (seen != 33) return path + ": expected 33 fields, read " + std::to_string(seen);
+    if (seen != 39) return path + ": expected 39 fields, read " + std::to_string(seen);
     return {};
 }
 

@@ -36,6 +36,7 @@ PARAM_NAMES = (
     "a_sigma", "mu_scale", "W0", "V0", "lambda_W", "g_W", "lambda_V", "g_V",
     "act_alpha", "act_rate_step", "act_pos", "act_delay", "d",
     "adaptive", "hedge",
+    "y_com_max", "y_max", "ybar_max", "W_max", "V_max", "nn_fade_step",
 )
 
 
@@ -207,6 +208,12 @@ def make(
     act_pos: float,
     adaptive: bool = True,
     hedge: bool = True,
+    y_com_max: float = math.inf,
+    y_max: float = math.inf,
+    ybar_max=None,
+    W_max: float = 100.0,
+    V_max: float = 100.0,
+    nn_fade_s: float = 0.5,
     d_r_true: float | None = None,
     info: Mapping[str, object] | None = None,
 ) -> Design:
@@ -224,7 +231,10 @@ def make(
     - NN: window ``n1``, spacing ``d`` [samples], ``n2`` hidden neurons with potentials ``a_sigma``
       (eq. 79), learning rates Γ_W = gamma_W I, Γ_V = gamma_V I, σ-modification gain ``k_sigma``;
     - controller actuator model for PCH: lag ``act_tau`` [s], ``act_delay`` [samples], rate limit
-      ``act_rate`` [unit/s], position limit ``act_pos``.
+      ``act_rate`` [unit/s], position limit ``act_pos``;
+    - guards: samples with |y_com| > ``y_com_max``, |y| > ``y_max`` or |ȳ_i| > ``ybar_max[i]`` are
+      rejected (+Inf: never); ‖W‖_F <= ``W_max``, ‖V‖_F <= ``V_max`` (projection); the NN's share of v
+      ramps over ``nn_fade_s`` seconds when it is engaged or disengaged at run time.
     """
     dt = 1.0 / _pos("rate_hz", rate_hz)
     r = _nonneg_int("r", r, 1)
@@ -315,6 +325,24 @@ def make(
     act_rate = _pos("act_rate", act_rate)
     act_pos = _pos("act_pos", act_pos)
 
+    # Guards (fault tolerance): bounds may be +Inf, never NaN or <= 0.
+    def _bound(field, x, shape=()):
+        b = np.array(x, dtype=np.float64)
+        if b.shape != shape:
+            _fail(field, f"has shape {b.shape}, expected {shape}")
+        if not np.all(b > 0):
+            _fail(field, "must be positive (+inf for no bound)")
+        return b
+    y_com_max = _bound("y_com_max", y_com_max)
+    y_max = _bound("y_max", y_max)
+    ybar_max = _bound("ybar_max", np.full(n_ybar, math.inf) if ybar_max is None else ybar_max, (n_ybar,))
+    W_max, V_max = _pos("W_max", W_max), _pos("V_max", V_max)
+    if not np.linalg.norm(W0) <= W_max:
+        _fail("W0", f"norm {np.linalg.norm(W0):.6g} exceeds W_max")
+    if not np.linalg.norm(V0) <= V_max:
+        _fail("V0", f"norm {np.linalg.norm(V0):.6g} exceeds V_max")
+    nn_fade_step = min(1.0, dt / _pos("nn_fade_s", nn_fade_s))
+
     Phi_rm, Gamma_rm = zoh(A_rm, np.column_stack([rm_num * np.eye(r)[:, -1], -b0 * np.eye(r)[:, -1]]), dt)
     Phi_c, Gamma_c = zoh(A_c, B_c, dt)
     Phi_o, Gamma_o = zoh(Atil, K, dt)
@@ -334,10 +362,12 @@ def make(
         "act_alpha": np.array(-math.expm1(-dt / act_tau)), "act_rate_step": np.array(act_rate * dt),
         "act_pos": np.array(act_pos), "act_delay": np.array(float(act_delay)), "d": np.array(float(d)),
         "adaptive": np.array(1.0 if adaptive else 0.0), "hedge": np.array(1.0 if hedge else 0.0),
+        "y_com_max": y_com_max, "y_max": y_max, "ybar_max": ybar_max,
+        "W_max": np.array(W_max), "V_max": np.array(V_max), "nn_fade_step": np.array(nn_fade_step),
     }
     assert tuple(params) == PARAM_NAMES
     for name, value in params.items():
-        if not np.all(np.isfinite(value)):
+        if name not in ("y_com_max", "y_max", "ybar_max") and not np.all(np.isfinite(value)):
             _fail(name, "computed value is not finite")
     meta = {"Abar": Abar, "Cbar": Cbar, "K": K, "P": P, "Bbar": Bbar, "A_rm": A_rm,
             "eig_Abar": ev, "eig_Atil": np.linalg.eigvals(Atil) if n_e else ev,
@@ -367,6 +397,7 @@ def random_design(rng: np.random.Generator, r: int, n_c: int, n_ybar: int, n1: i
 
     for _ in range(max_tries):
         n_m = 1 + n_ybar
+        W0, V0 = rng.normal(0, 0.1, n2 + 1), rng.normal(0, 0.1, (2 * n1 - r + 1, n2))
         inv_cbar = rng.normal(0, 1, (r + 1, n_ybar))
         inv_cbar[0] = 0.0
         d_r = rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 50.0)
@@ -382,11 +413,16 @@ def random_design(rng: np.random.Generator, r: int, n_c: int, n_ybar: int, n1: i
             n1=n1, n2=n2, d=int(rng.integers(1, 4)), a_sigma=rng.uniform(0.2, 2.0, n2),
             gamma_W=float(rng.uniform(1, 20)), gamma_V=float(rng.uniform(1, 10)),
             k_sigma=float(rng.uniform(0.5, 5.0)),
-            W0=rng.normal(0, 0.1, n2 + 1), V0=rng.normal(0, 0.1, (2 * n1 - r + 1, n2)),
+            W0=W0, V0=V0,
             mu_scale=rng.uniform(0.5, 2.0, 2 * n1 - r + 1),
             act_tau=float(rng.uniform(0.005, 0.1)), act_delay=int(rng.integers(0, 8)),
             act_rate=float(rng.uniform(0.2, 3.0)), act_pos=float(rng.uniform(0.05, 0.5)),
             adaptive=bool(rng.random() < 0.85), hedge=bool(rng.random() < 0.85),
+            y_com_max=float(rng.uniform(1.0, 2.0)), y_max=float(rng.uniform(1.0, 2.0)),
+            ybar_max=rng.uniform(3.0, 4.0, n_ybar),
+            W_max=float(np.linalg.norm(W0) * rng.uniform(1.2, 10.0) + 0.05),
+            V_max=float(np.linalg.norm(V0) * rng.uniform(1.2, 10.0) + 0.05),
+            nn_fade_s=float(rng.uniform(0.001, 1.0)),
         )
         try:
             return make(**kw)

@@ -138,13 +138,17 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
                  k_sigma: float = 5.0, q_lyap: float = 1.0, bbar_b0: bool = True,
                  mu_scale=None, observer_speed: float = 4.0,
                  act_tau: float = TAU, act_delay_s: float = T_D,
-                 act_rate: float = RATE_LIMIT, act_pos: float = POS_LIMIT) -> _design.Design:
+                 act_rate: float = RATE_LIMIT, act_pos: float = POS_LIMIT,
+                 y_com_max: float = 60 * DEG, y_max: float = math.pi, q_max: float = 10.0,
+                 W_max: float = 20.0, V_max: float = 20.0, nn_fade_s: float = 0.5) -> _design.Design:
     """The paper's R-50 design (eq. 71-81) as a discrete :class:`~aofc_rt.design.Design`.
 
     p, K_P, K_D place the error dynamics (eq. 72) at ``poles``; the reference model is eq. 80;
     M̂δ = md_hat_ratio Mδ, M̂q = mq_hat_ratio Mq; the NN window is ``n1`` with spacing
     ``nn_spacing_s`` rounded to whole samples; the controller's actuator model has lag ``act_tau``
-    and delay ``act_delay_s`` rounded to whole samples.
+    and delay ``act_delay_s`` rounded to whole samples. Guards: commands beyond ±``y_com_max``,
+    pitch beyond ±``y_max`` or pitch rate beyond ±``q_max`` [rad/s] are rejected as absurd;
+    ‖W‖ <= ``W_max``, ‖V‖ <= ``V_max`` (the paper's run needs under 2).
     """
     act_tau = _design._pos("act_tau", act_tau)  # before it divides M̂δ below
     den = np.real(np.poly(poles))            # s³ + p s² + p K_D s + p K_P
@@ -164,7 +168,8 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
         q_lyap=q_lyap, observer_speed=observer_speed, bbar_b0=bbar_b0,
         n1=n1, n2=n2, d=d, a_sigma=a_sigma, gamma_W=gamma_W, gamma_V=gamma_V, k_sigma=k_sigma,
         mu_scale=mu_scale, act_tau=act_tau, act_delay=delay, act_rate=act_rate, act_pos=act_pos,
-        adaptive=adaptive, hedge=hedge,
+        adaptive=adaptive, hedge=hedge, y_com_max=y_com_max, y_max=y_max, ybar_max=[q_max],
+        W_max=W_max, V_max=V_max, nn_fade_s=nn_fade_s,
         info={"p": p, "K_P": K_P, "K_D": K_D, "omega": omega, "zeta": zeta,
               "Mq_hat": mq_hat, "Md_hat": md_hat, "tau_hat": act_tau, "rate_hz": rate_hz})
 

@@ -30,7 +30,13 @@ class Status:
     BAD_YBAR = 1 << 2           # an extra measurement not finite: sample rejected
     NONFINITE_INTERNAL = 1 << 3  # a non-finite intermediate result: sample rejected
     NOT_INITIALISED = 1 << 4    # C++ only: init() has not accepted parameters
-    REJECTED = BAD_Y_COM | BAD_Y | BAD_YBAR | NONFINITE_INTERNAL | NOT_INITIALISED
+    RANGE_Y_COM = 1 << 5        # |command| beyond y_com_max: sample rejected
+    RANGE_Y = 1 << 6            # |output| beyond y_max: sample rejected
+    RANGE_YBAR = 1 << 7         # an |extra measurement| beyond ybar_max: sample rejected
+    REJECTED = (BAD_Y_COM | BAD_Y | BAD_YBAR | NONFINITE_INTERNAL | NOT_INITIALISED
+                | RANGE_Y_COM | RANGE_Y | RANGE_YBAR)
+    W_PROJECTED = 1 << 8        # ‖W‖ reached W_max and was scaled back (sample used)
+    V_PROJECTED = 1 << 9        # ‖V‖ reached V_max and was scaled back (sample used)
 
 
 # ---- linalg: sums in a fixed order (cpp/include/aofc/linalg.hpp) --------------------------------
@@ -47,6 +53,22 @@ def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     for j in range(A.shape[1]):
         y = y + A[:, j] * x[j]
     return y
+
+
+def frobenius(x: np.ndarray) -> float:
+    """Norm with the squares summed row by row in index order."""
+    s = 0.0
+    for v in np.asarray(x).reshape(-1):
+        s = s + float(v) * float(v)
+    return math.sqrt(s)
+
+
+def project(x: np.ndarray, bound: float):
+    """x scaled back onto the ball of radius ``bound`` when its norm exceeds it; (x, whether)."""
+    n = frobenius(x)
+    if not n > bound:
+        return x, False
+    return x * (bound / n), True
 
 
 def flush(x):
@@ -169,9 +191,20 @@ class Controller:
             "u_hist": np.zeros(g.delay),
             "u_hat": np.zeros(1),
             "u_last": np.zeros(1),
+            "nn_gain": np.array([1.0 if p["adaptive"] != 0.0 else 0.0]),
+            "nn_on": np.array([1.0 if p["adaptive"] != 0.0 else 0.0]),
         }
-        self._t = dict.fromkeys(("e", "v_rm", "v_dc", "v_ad", "v", "v_h", "u_cmd", "u_hat", "y_rm"), 0.0)
+        self._t = dict.fromkeys(TELEMETRY, 0.0)
         self._t["status"] = Status.OK
+
+    def engage(self, on: bool) -> None:
+        """Engage or disengage the NN: its share of v ramps by nn_fade_step per sample (no jump)."""
+        self._s["nn_on"] = np.array([1.0 if on else 0.0])
+
+    def set_state(self, state: dict) -> None:
+        """Restore a checkpoint from :meth:`state`; malformed ones raise ValueError and change nothing."""
+        new = _checked_state(self.design, self.p, state, self._s)
+        self._s = new
 
     def state(self) -> dict:
         return {k: v.copy() for k, v in self._s.items()}
@@ -195,6 +228,13 @@ class Controller:
             status |= Status.BAD_Y
         if not all(math.isfinite(float(q)) for q in ybar):
             status |= Status.BAD_YBAR
+        # Beyond a bound (finite values only: ±Inf is already flagged as not finite).
+        if math.isfinite(y_com) and abs(y_com) > float(p["y_com_max"]):
+            status |= Status.RANGE_Y_COM
+        if math.isfinite(y) and abs(y) > float(p["y_max"]):
+            status |= Status.RANGE_Y
+        if any(math.isfinite(float(q)) and abs(float(q)) > float(b) for q, b in zip(ybar, p["ybar_max"])):
+            status |= Status.RANGE_YBAR
         if status:
             return self._reject(status)
         y_com, y, ybar = _flush1(y_com), _flush1(y), flush(ybar)
@@ -208,13 +248,15 @@ class Controller:
         e_m = matvec(p["C_e"], x_rm) - meas
         # Compensator (eq. 27).
         v_dc = compensator_output(p, s["eta"], e_m)
-        # NN (eq. 38-39).
-        adaptive = p["adaptive"] != 0.0
+        # NN (eq. 38-39), its share of v ramping on engage/disengage.
         mu = nn_input(p, g, s["v_hist"], s["y_hist"], y)
-        if adaptive:
-            z, sig, v_ad = nn_forward(p, s["W"], s["V"], mu)
-        else:
-            v_ad = 0.0
+        nn_gain = float(s["nn_gain"][0])
+        nn_on = s["nn_on"][0] != 0.0
+        active = nn_on or nn_gain > 0.0
+        v_ad = 0.0
+        if active:
+            z, sig, v_ad_raw = nn_forward(p, s["W"], s["V"], mu)
+            v_ad = nn_gain * v_ad_raw
         # Pseudo-control (eq. 16) and inversion (eq. 13).
         v = v_rm_ + v_dc - v_ad
         u_cmd = float(p["inv_v"]) * v - float(p["inv_y"]) * y - dot(p["inv_ybar"], ybar)
@@ -231,8 +273,11 @@ class Controller:
             "y_hist": np.concatenate(([y], s["y_hist"][:-1]))[: g.len_y_hist],
             "u_hist": np.concatenate(([u_cmd], s["u_hist"][:-1]))[: g.delay],
             "u_last": np.array([u_cmd]),
+            "nn_gain": np.array([min(max(nn_gain + float(p["nn_fade_step"]) if nn_on
+                                         else nn_gain - float(p["nn_fade_step"]), 0.0), 1.0)]),
+            "nn_on": s["nn_on"],
         }
-        if adaptive:
+        if active:
             new["W"], new["V"] = nn_update(p, s["W"], s["V"], mu, z, sig, s["E_hat"])
         else:
             new["W"], new["V"] = s["W"], s["V"]
@@ -240,15 +285,65 @@ class Controller:
         outputs = (v_rm_, v_dc, v_ad, v, v_h, u_cmd)
         if not (all(math.isfinite(x) for x in outputs) and all(np.all(np.isfinite(a)) for a in new.values())):
             return self._reject(Status.NONFINITE_INTERNAL)
+        # Guards on the weights: projection onto ‖W‖ <= W_max, ‖V‖ <= V_max.
+        status = Status.OK
+        new["W"], hit = project(new["W"], float(p["W_max"]))
+        status |= Status.W_PROJECTED if hit else 0
+        new["V"], hit = project(new["V"], float(p["V_max"]))
+        status |= Status.V_PROJECTED if hit else 0
         for k in new:
             s[k] = flush(new[k])
         self._t = {"e": float(e_m[0]), "v_rm": v_rm_, "v_dc": v_dc, "v_ad": v_ad, "v": v, "v_h": v_h,
-                   "u_cmd": u_cmd, "u_hat": u_hat, "y_rm": float(x_rm[0]), "status": Status.OK}
+                   "u_cmd": u_cmd, "u_hat": u_hat, "y_rm": float(x_rm[0]), "nn_gain": nn_gain,
+                   "status": status}
         return u_cmd
 
     def _reject(self, status: int) -> float:
         self._t["status"] = status
         return float(self._s["u_last"][0])
+
+
+TELEMETRY = ("e", "v_rm", "v_dc", "v_ad", "v", "v_h", "u_cmd", "u_hat", "y_rm", "nn_gain")
+
+
+def state_shapes(design: Design) -> dict:
+    """The shape of every entry of ``state()``."""
+    g = design
+    return {"x_rm": (g.r,), "eta": (g.n_c,), "E_hat": (g.n_e,), "W": (g.n2 + 1,), "V": (g.n_mu, g.n2),
+            "v_hist": (g.len_v_hist,), "y_hist": (g.len_y_hist,), "u_hist": (g.delay,),
+            "u_hat": (1,), "u_last": (1,), "nn_gain": (1,), "nn_on": (1,)}
+
+
+def _checked_state(design: Design, p: dict, state, current: dict) -> dict:
+    """A validated copy of a checkpoint; the same conditions as aofc::Controller::set_state."""
+    if not isinstance(state, dict):
+        raise TypeError("state must be a dict from state()")
+    shapes = state_shapes(design)
+    missing, extra = set(shapes) - set(state), set(state) - set(shapes)
+    if missing or extra:
+        raise ValueError(f"state: missing keys {sorted(missing)}, unknown keys {sorted(extra)}")
+    new = {}
+    for k, shape in shapes.items():
+        try:
+            a = np.array(state[k], dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{k}: must be a float array") from exc
+        if a.shape != shape:
+            raise ValueError(f"{k}: has shape {a.shape}, expected {shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{k}: must be finite")
+        new[k] = a
+    if not abs(new["u_hat"][0]) <= float(p["act_pos"]):
+        raise ValueError("u_hat: beyond the actuator position limit")
+    if not 0.0 <= new["nn_gain"][0] <= 1.0:
+        raise ValueError("nn_gain: must be in [0, 1]")
+    if new["nn_on"][0] not in (0.0, 1.0):
+        raise ValueError("nn_on: must be 0 or 1")
+    if not frobenius(new["W"]) <= float(p["W_max"]):
+        raise ValueError("W: norm exceeds W_max")
+    if not frobenius(new["V"]) <= float(p["V_max"]):
+        raise ValueError("V: norm exceeds V_max")
+    return new
 
 
 def _scalar(name: str, x) -> float:

@@ -86,10 +86,24 @@ static void test_bad_samples(const aofc::Params<R50>& p) {
     CHECK(c.step(nan, nan, bad_ybar) == last);
     CHECK(c.telemetry().status == (aofc::kBadYCom | aofc::kBadY | aofc::kBadYbar));
     CHECK(same_bits(before, c.state()));
-    // A huge but finite output overflows inside the step: rejected the same way.
-    CHECK(c.step(0.1, 1e308, ok_ybar) == last);
-    CHECK(c.telemetry().status == aofc::kNonFiniteInternal);
+    // Beyond the configured bound: rejected as absurd.
+    CHECK(c.step(0.1, 4.0, ok_ybar) == last);
+    CHECK(c.telemetry().status == aofc::kRangeY);
     CHECK(same_bits(before, c.state()));
+    {
+        // With no bound, a huge finite output overflows inside the step: the internal guard.
+        static aofc::Controller<R50> unbounded;
+        aofc::Params<R50> q = p;
+        q.y_max = std::numeric_limits<double>::infinity();
+        CHECK(unbounded.init(q).result == aofc::Result::kOk);
+        for (int k = 0; k < 500; ++k) drive(unbounded, k);
+        static aofc::State<R50> b2;
+        b2 = unbounded.state();
+        const double l2 = unbounded.telemetry().u_cmd;
+        CHECK(unbounded.step(0.1, 1e308, ok_ybar) == l2);
+        CHECK(unbounded.telemetry().status == aofc::kNonFiniteInternal);
+        CHECK(same_bits(b2, unbounded.state()));
+    }
     // And the next valid sample goes on as if nothing had arrived.
     static aofc::Controller<R50> twin;
     CHECK(twin.init(p).result == aofc::Result::kOk);

@@ -42,6 +42,12 @@ static void run() {
     p.d = 1;
     p.adaptive = true;
     p.hedge = true;
+    p.y_com_max = S(1);
+    p.y_max = S(1);
+    p.ybar_max.setOnes();
+    p.W_max = S(10);
+    p.V_max = S(10);
+    p.nn_fade_step = S(0.01);
     static aofc::Controller<T> c;
     CHECK(c.init(p).result == aofc::Result::kOk);
     typename T::VecNYB yb;

@@ -10,7 +10,7 @@ from aofc_rt.reference import Controller as ReferenceController
 from aofc_rt.reference import Status
 
 BACKENDS = [Controller, ReferenceController]
-TELEMETRY = {"e", "v_rm", "v_dc", "v_ad", "v", "v_h", "u_cmd", "u_hat", "y_rm", "status"}
+TELEMETRY = {"e", "v_rm", "v_dc", "v_ad", "v", "v_h", "u_cmd", "u_hat", "y_rm", "nn_gain", "status"}
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,8 @@ def test_state_and_telemetry_keys(cls, design):
     c = cls(design)
     _run(c, 10)
     st = c.state()
-    assert set(st) == {"x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist", "u_hat", "u_last"}
+    assert set(st) == {"x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist", "u_hat", "u_last",
+                       "nn_gain", "nn_on"}
     assert st["x_rm"].shape == (3,) and st["E_hat"].shape == (3,) and st["eta"].shape == (0,)
     assert st["W"].shape == (design.n2 + 1,) and st["V"].shape == (design.n_mu, design.n2)
     assert st["v_hist"].shape == (design.len_v_hist,) and st["y_hist"].shape == (design.len_y_hist,)
@@ -122,11 +123,12 @@ def test_missing_parameter(design):
     params = {k: v for k, v in design.params.items() if k != "g_V"}
     with pytest.raises(ValueError, match="g_V: missing"):
         Controller(dataclasses.replace(design, params=params))
-    assert len(PARAM_NAMES) == len(design.params) == 33
+    assert len(PARAM_NAMES) == len(design.params) == 39
 
 
 def test_status_values_match_reference():
-    for name in ("OK", "BAD_Y_COM", "BAD_Y", "BAD_YBAR", "NONFINITE_INTERNAL", "NOT_INITIALISED", "REJECTED"):
+    for name in ("OK", "BAD_Y_COM", "BAD_Y", "BAD_YBAR", "NONFINITE_INTERNAL", "NOT_INITIALISED", "RANGE_Y_COM",
+                 "RANGE_Y", "RANGE_YBAR", "REJECTED", "W_PROJECTED", "V_PROJECTED"):
         assert int(getattr(aofc_rt.Status, name)) == getattr(Status, name)
 
 
@@ -137,7 +139,7 @@ def test_nonfinite_and_overflowing_samples_are_rejected(cls, design):
     u_last = c.telemetry()["u_cmd"]
     before, _ = _snapshot(c)
     for args, status in [((np.nan, 0.0, [0.0]), Status.BAD_Y_COM), ((0.1, np.inf, [0.0]), Status.BAD_Y),
-                         ((0.1, 0.0, [-np.inf]), Status.BAD_YBAR), ((0.1, 1e308, [0.0]), Status.NONFINITE_INTERNAL)]:
+                         ((0.1, 0.0, [-np.inf]), Status.BAD_YBAR), ((0.1, 1e308, [0.0]), Status.RANGE_Y)]:
         assert bits(c.step(*args)) == bits(u_last)
         assert c.telemetry()["status"] == status
     after, _ = _snapshot(c)

@@ -52,7 +52,12 @@ def test_random_inputs_every_output_and_state(dims):
         design = random_design(rng, *dims)
         a, b = Controller(design), ReferenceController(design)
         y_com, y, ybar = _inputs(rng, STEPS_PER_DESIGN, design.n_ybar)
+        toggles = rng.random(STEPS_PER_DESIGN) < 0.002  # engage/disengage the NN now and then
         for k in range(STEPS_PER_DESIGN):
+            if toggles[k]:
+                on = bool(a.state()["nn_on"][0] == 0.0)
+                a.engage(on)
+                b.engage(on)
             ua = a.step(y_com[k], y[k], ybar[k])
             ub = b.step(y_com[k], y[k], ybar[k])
             assert bits(ua) == bits(ub), f"u differs at step {k}"
@@ -65,6 +70,6 @@ def test_random_inputs_every_output_and_state(dims):
             for key in sa:
                 assert sa[key].shape == sb[key].shape and np.array_equal(bits(sa[key]), bits(sb[key])), \
                     f"state {key} differs at step {k}"
-            rejected += ta["status"] != Status.OK
+            rejected += (ta["status"] & Status.REJECTED) != 0
     # Both paths ran: accepted samples and rejected ones.
     assert 0 < rejected < DESIGNS_PER_DIMS * STEPS_PER_DESIGN // 10

@@ -24,6 +24,7 @@ template <typename S>
 struct Telemetry {
     S e = S(0), v_rm = S(0), v_dc = S(0), v_ad = S(0), v = S(0), v_h = S(0);
     S u_cmd = S(0), u_hat = S(0), y_rm = S(0);
+    S nn_gain = S(0);  // weight of the NN in v: ramps between 0 and 1 on engage/disengage
     std::uint32_t status = kOk;
 };
 
@@ -41,6 +42,8 @@ struct State {
     int head_h = 0, head_d = 0;       // index of the newest entry
     S u_hat = S(0);                   // actuator model position
     S u_last = S(0);                  // last valid command
+    S nn_gain = S(0);                 // NN weight in v, in [0, 1]
+    bool nn_on = false;               // NN engaged (nn_gain ramps toward 1) or not (toward 0)
 
     S v_hist(int j) const noexcept { return v_ring((head_h - j + T::hcap) % T::hcap); }
     S y_hist(int j) const noexcept { return y_ring((head_h - j + T::hcap) % T::hcap); }
@@ -81,7 +84,40 @@ public:
         s_.head_d = 0;
         s_.u_hat = S(0);
         s_.u_last = S(0);
+        s_.nn_on = p_.adaptive;
+        s_.nn_gain = p_.adaptive ? S(1) : S(0);
         tel_ = Telemetry<S>{};
+    }
+
+    // Engage or disengage the NN at run time: its share of v ramps by nn_fade_step per sample, so
+    // the command has no jump. Weights adapt while the share is above zero and freeze at zero.
+    void engage(bool on) noexcept { s_.nn_on = on; }
+
+    // Restores a checkpoint taken with state(). Refused, changing nothing, if a value is not finite
+    // or outside what the controller can reach (heads, actuator position, NN share, weight norms).
+    ParamCheck set_state(const State<T>& st) noexcept {
+        using linalg::all_finite;
+        using linalg::finite;
+        if (!ready_) return {Result::kOutOfRange, "state", "controller not initialised"};
+        if (!all_finite(st.x_rm)) return {Result::kNonFinite, "x_rm", "must be finite"};
+        if (!all_finite(st.eta)) return {Result::kNonFinite, "eta", "must be finite"};
+        if (!all_finite(st.E_hat)) return {Result::kNonFinite, "E_hat", "must be finite"};
+        if (!all_finite(st.W)) return {Result::kNonFinite, "W", "must be finite"};
+        if (!all_finite(st.V)) return {Result::kNonFinite, "V", "must be finite"};
+        if (!all_finite(st.v_ring)) return {Result::kNonFinite, "v_hist", "must be finite"};
+        if (!all_finite(st.y_ring)) return {Result::kNonFinite, "y_hist", "must be finite"};
+        if (!all_finite(st.u_ring)) return {Result::kNonFinite, "u_hist", "must be finite"};
+        if (!finite(st.u_hat) || !finite(st.u_last) || !finite(st.nn_gain))
+            return {Result::kNonFinite, "u_hat, u_last, nn_gain", "must be finite"};
+        if (st.head_h < 0 || st.head_h >= T::hcap || st.head_d < 0 || st.head_d >= T::dcap)
+            return {Result::kOutOfRange, "head", "ring index out of range"};
+        if (!(st.u_hat >= -p_.act_pos && st.u_hat <= p_.act_pos))
+            return {Result::kOutOfRange, "u_hat", "beyond the actuator position limit"};
+        if (!(st.nn_gain >= S(0) && st.nn_gain <= S(1))) return {Result::kOutOfRange, "nn_gain", "must be in [0, 1]"};
+        if (!(linalg::frobenius(st.W) <= p_.W_max)) return {Result::kOutOfRange, "W", "norm exceeds W_max"};
+        if (!(linalg::frobenius(st.V) <= p_.V_max)) return {Result::kOutOfRange, "V", "norm exceeds V_max"};
+        s_ = st;
+        return {Result::kOk, nullptr, nullptr};
     }
 
     // One sample: command y_com, output y, extra measurements ȳ -> actuator command u_cmd.
@@ -94,6 +130,11 @@ public:
         if (!finite(y_com)) status |= kBadYCom;
         if (!finite(y)) status |= kBadY;
         if (!linalg::all_finite(ybar_in)) status |= kBadYbar;
+        // Beyond a bound (finite values only: ±Inf is already flagged as not finite).
+        if (finite(y_com) && std::abs(y_com) > p_.y_com_max) status |= kRangeYCom;
+        if (finite(y) && std::abs(y) > p_.y_max) status |= kRangeY;
+        for (int i = 0; i < T::n_ybar; ++i)
+            if (finite(ybar_in(i)) && std::abs(ybar_in(i)) > p_.ybar_max(i)) status |= kRangeYbar;
         if (status != kOk) return reject(status);
         y_com = flush(y_com);
         y = flush(y);
@@ -119,13 +160,15 @@ public:
         mu(1 + T::n_v) = p_.mu_scale(1 + T::n_v) * y;
         for (int j = 1; j < T::n1; ++j) mu(1 + T::n_v + j) = p_.mu_scale(1 + T::n_v + j) * s.y_hist(j * p_.d - 1);
         nn::Forward<T> f;
-        if (p_.adaptive) {
+        const S nn_gain = s.nn_gain;
+        const bool nn_active = s.nn_on || nn_gain > S(0);
+        S v_ad = S(0);
+        if (nn_active) {
             nn::forward(p_, s.W, s.V, mu, f);
-        } else {
-            f.v_ad = S(0);
+            v_ad = nn_gain * f.v_ad;
         }
         // Pseudo-control (eq. 16) and inversion (eq. 13).
-        const S v = v_rm + v_dc - f.v_ad;
+        const S v = v_rm + v_dc - v_ad;
         const S u_cmd = p_.inv_v * v - p_.inv_y * y - dot(p_.inv_ybar, ybar);
         // Actuator model and hedge (eq. 49).
         const S u_hat = s.u_hat;
@@ -138,16 +181,20 @@ public:
         compensator::update(p_, s.eta, e_m, n.eta);
         observer::update(p_, s.E_hat, e_m, s.eta, n.E_hat);
         n.u_hat = actuator_model::update(p_, u_hat, u_del);
-        if (p_.adaptive) {
+        std::uint32_t guards = kOk;
+        if (nn_active) {
             nn::update(p_, s.W, s.V, mu, f, s.E_hat, n.W, n.V);
         } else {
             n.W = s.W;
             n.V = s.V;
         }
-        bool ok = finite(v_rm) && finite(v_dc) && finite(f.v_ad) && finite(v) && finite(v_h) && finite(u_cmd) &&
+        n.nn_gain = linalg::clamp(s.nn_on ? nn_gain + p_.nn_fade_step : nn_gain - p_.nn_fade_step, S(0), S(1));
+        bool ok = finite(v_rm) && finite(v_dc) && finite(v_ad) && finite(v) && finite(v_h) && finite(u_cmd) &&
                   linalg::all_finite(n.x_rm) && linalg::all_finite(n.eta) && linalg::all_finite(n.E_hat) &&
                   finite(n.u_hat) && linalg::all_finite(n.W) && linalg::all_finite(n.V);
         if (!ok) return reject(kNonFiniteInternal);
+        if (linalg::project(n.W, p_.W_max)) guards |= kWProjected;
+        if (linalg::project(n.V, p_.V_max)) guards |= kVProjected;
 
         linalg::flush_all(n.x_rm);
         linalg::flush_all(n.eta);
@@ -161,6 +208,7 @@ public:
         s_.V = n.V;
         s_.u_hat = flush(n.u_hat);
         s_.u_last = flush(u_cmd);
+        s_.nn_gain = flush(n.nn_gain);
         s_.head_h = (s_.head_h + 1) % T::hcap;
         s_.v_ring(s_.head_h) = flush(v);
         s_.y_ring(s_.head_h) = y;
@@ -170,13 +218,14 @@ public:
         tel_.e = e_m(0);
         tel_.v_rm = v_rm;
         tel_.v_dc = v_dc;
-        tel_.v_ad = f.v_ad;
+        tel_.v_ad = v_ad;
         tel_.v = v;
         tel_.v_h = v_h;
         tel_.u_cmd = u_cmd;
         tel_.u_hat = u_hat;
         tel_.y_rm = y_rm;
-        tel_.status = kOk;
+        tel_.nn_gain = nn_gain;
+        tel_.status = guards;
         return u_cmd;
     }
 

@@ -54,6 +54,26 @@ inline void matvec(const Eigen::MatrixBase<M>& A, const Eigen::MatrixBase<X>& x,
     }
 }
 
+// Frobenius norm, squares summed row by row in index order.
+template <typename Derived>
+inline typename Derived::Scalar frobenius(const Eigen::MatrixBase<Derived>& x) noexcept {
+    typename Derived::Scalar s(0);
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j) s = s + x(i, j) * x(i, j);
+    return std::sqrt(s);
+}
+
+// Scales x back onto the ball of radius bound when its norm exceeds it; says whether it did.
+template <typename Derived>
+inline bool project(Eigen::MatrixBase<Derived>& x, typename Derived::Scalar bound) noexcept {
+    const typename Derived::Scalar n = frobenius(x);
+    if (!(n > bound)) return false;
+    const typename Derived::Scalar f = bound / n;
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j) x(i, j) = x(i, j) * f;
+    return true;
+}
+
 template <typename S>
 inline S clamp(S x, S lo, S hi) noexcept { return x < lo ? lo : (hi < x ? hi : x); }
 

@@ -43,8 +43,14 @@ struct Params {
     S act_pos;         // position limit
     int act_delay;     // [samples]
     int d;             // NN input spacing [samples]
-    bool adaptive;     // NN on
+    bool adaptive;     // NN engaged at reset
     bool hedge;        // PCH on
+    // Guards: samples beyond these bounds are rejected (may be +Inf); weights are kept within
+    // Frobenius norms W_max, V_max by scaling back (a projection onto the ball).
+    S y_com_max, y_max;
+    typename T::VecNYB ybar_max;
+    S W_max, V_max;
+    S nn_fade_step;    // NN engage/disengage ramp per sample (T / fade time), in (0, 1]
 
     int len_v_hist() const noexcept { return (T::n_v - 1) * d + 1; }
     int len_y_hist() const noexcept { return (T::n1 - 1) * d; }
@@ -66,6 +72,15 @@ struct Params {
         AOFC_FINITE_S(act_alpha) AOFC_FINITE_S(act_rate_step) AOFC_FINITE_S(act_pos)
 #undef AOFC_FINITE
 #undef AOFC_FINITE_S
+        if (!(y_com_max > S(0))) return {Result::kOutOfRange, "y_com_max", "must be positive"};
+        if (!(y_max > S(0))) return {Result::kOutOfRange, "y_max", "must be positive"};
+        for (Eigen::Index i = 0; i < ybar_max.size(); ++i)
+            if (!(ybar_max(i) > S(0))) return {Result::kOutOfRange, "ybar_max", "must be positive"};
+        if (!(W_max > S(0)) || !finite(W_max)) return {Result::kOutOfRange, "W_max", "must be positive and finite"};
+        if (!(V_max > S(0)) || !finite(V_max)) return {Result::kOutOfRange, "V_max", "must be positive and finite"};
+        if (!(nn_fade_step > S(0) && nn_fade_step <= S(1))) return {Result::kOutOfRange, "nn_fade_step", "must be in (0, 1]"};
+        if (!(linalg::frobenius(W0) <= W_max)) return {Result::kOutOfRange, "W0", "norm exceeds W_max"};
+        if (!(linalg::frobenius(V0) <= V_max)) return {Result::kOutOfRange, "V0", "norm exceeds V_max"};
         if (b0 == S(0)) return {Result::kOutOfRange, "b0", "must be non-zero"};
         if (!(act_alpha > S(0) && act_alpha <= S(1))) return {Result::kOutOfRange, "act_alpha", "must be in (0, 1]"};
         if (!(act_rate_step > S(0))) return {Result::kOutOfRange, "act_rate_step", "must be positive"};

@@ -14,7 +14,13 @@ enum Status : std::uint32_t {
     kBadYbar = 1u << 2,            // an extra measurement not finite
     kNonFiniteInternal = 1u << 3,  // an intermediate result not finite
     kNotInitialised = 1u << 4,     // init() has not accepted parameters
-    kRejected = kBadYCom | kBadY | kBadYbar | kNonFiniteInternal | kNotInitialised,
+    kRangeYCom = 1u << 5,          // |command| beyond y_com_max
+    kRangeY = 1u << 6,             // |output| beyond y_max
+    kRangeYbar = 1u << 7,          // an |extra measurement| beyond its ybar_max
+    kRejected = kBadYCom | kBadY | kBadYbar | kNonFiniteInternal | kNotInitialised | kRangeYCom | kRangeY | kRangeYbar,
+    // Not rejections: the sample was used and a guard acted.
+    kWProjected = 1u << 8,         // ‖W‖ reached W_max: W scaled back onto the bound
+    kVProjected = 1u << 9,         // ‖V‖ reached V_max: V scaled back onto the bound
 };
 
 enum class Result : int {
