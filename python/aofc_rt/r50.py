@@ -180,3 +180,15 @@ def paper_command(amplitude: float = 10 * DEG, t_on: float = 1.0, hold: float = 
         k = int((t - t_on) // hold) if t >= t_on else -1
         return (amplitude, 0.0, -amplitude, 0.0)[k] if 0 <= k < 4 else 0.0
     return command
+
+
+def save_airframe_text(path, dt: float = 0.005) -> None:
+    """The airframe as x+ = Φ x + Γ δ (ZOH at dt) and the actuator per sample, for C++ programs.
+
+    Format: ``r50-airframe`` then Φ row-major, Γ, then lag factor, rate limit × dt, position limit,
+    delay [samples]: what ``tests/cpp/soak.cpp`` reads.
+    """
+    Phi, Gam = _design.zoh(A, B[:, None], dt)
+    vals = [*Phi.ravel(), *Gam.ravel(), -math.expm1(-dt / TAU), RATE_LIMIT * dt, POS_LIMIT]
+    with open(path, "w", encoding="ascii") as f:
+        f.write("r50-airframe\n" + " ".join(repr(float(v)) for v in vals) + f" {int(round(T_D / dt))}\n")

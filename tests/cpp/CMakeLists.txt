@@ -1,12 +1,39 @@
-# C++ tests: strict warnings with -Werror; the design file comes from NumPy/SciPy (make test-cpp).
+# C++ tests: strict warnings with -Werror; design and airframe files come from NumPy/SciPy
+# (make test-cpp writes them). AOFC_SANITIZE=ON builds everything under ASan + UBSan.
 set(AOFC_TEST_DESIGN ${CMAKE_BINARY_DIR}/r50_200hz.design CACHE FILEPATH "Design file from aofc_rt.r50")
+set(AOFC_TEST_AIRFRAME ${CMAKE_BINARY_DIR}/r50_200hz.airframe CACHE FILEPATH "Airframe file from aofc_rt.r50")
+set(AOFC_SOAK_STEPS 10000000 CACHE STRING "Closed-loop steps of the soak test")
+option(AOFC_SANITIZE "Build the tests with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
-add_executable(test_controller test_controller.cpp)
-target_include_directories(test_controller PRIVATE ${PROJECT_SOURCE_DIR}/cpp/tools)
-target_link_libraries(test_controller PRIVATE aofc aofc_warnings)
+if(AOFC_SANITIZE)
+  set(san -fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_compile_options(${san})
+  add_link_options(${san})
+endif()
+
+function(aofc_test name)
+  add_executable(${name} ${name}.cpp)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/cpp/tools)
+  target_link_libraries(${name} PRIVATE aofc aofc_warnings)
+endfunction()
+
+aofc_test(test_controller)
 add_test(NAME controller COMMAND test_controller ${AOFC_TEST_DESIGN})
 
-add_executable(test_freestanding test_freestanding.cpp)
-target_link_libraries(test_freestanding PRIVATE aofc aofc_warnings)
+aofc_test(test_freestanding)
 target_compile_options(test_freestanding PRIVATE -fno-exceptions -fno-rtti)
 add_test(NAME freestanding COMMAND test_freestanding)
+
+aofc_test(soak)
+add_test(NAME soak COMMAND soak ${AOFC_TEST_DESIGN} ${AOFC_TEST_AIRFRAME} ${AOFC_SOAK_STEPS})
+
+# valgrind memcheck on the plain build: any error fails the run.
+find_program(VALGRIND valgrind)
+if(VALGRIND AND NOT AOFC_SANITIZE)
+  # nouserintercepts: our counting operator new stays ours and allocates through the checked malloc.
+  set(vg ${VALGRIND} --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect --quiet
+         --soname-synonyms=somalloc=nouserintercepts)
+  add_test(NAME memcheck_controller COMMAND ${vg} $<TARGET_FILE:test_controller> ${AOFC_TEST_DESIGN})
+  add_test(NAME memcheck_freestanding COMMAND ${vg} $<TARGET_FILE:test_freestanding>)
+  add_test(NAME memcheck_soak COMMAND ${vg} $<TARGET_FILE:soak> ${AOFC_TEST_DESIGN} ${AOFC_TEST_AIRFRAME} 200000)
+endif()

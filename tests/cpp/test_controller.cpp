@@ -1,31 +1,17 @@
 // The real-time contract of aofc::Controller on the paper's R-50 design (written by NumPy/SciPy):
 // no heap in step, bad samples rejected with the state untouched, bad parameters refused, float runs.
-#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
-#include <new>
 #include <string>
 #include <vector>
 
 #include <aofc/aofc.hpp>
 #include <design_file.hpp>
 
+#include "alloc_hook.hpp"
 #include "check.hpp"
-
-// Counting allocation hook: every global operator new in this program goes through here.
-static std::atomic<long> g_allocations{0};
-void* operator new(std::size_t n) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(n ? n : 1)) return p;
-    throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 using R50 = aofc::Traits<3, 0, 1, 5, 5>;
 using R50f = aofc::Traits<3, 0, 1, 5, 5, 64, 64, float>;
@@ -49,20 +35,20 @@ bool same_bits(const aofc::State<T>& a, const aofc::State<T>& b) {
 static void test_no_heap_in_step(const aofc::Params<R50>& p) {
     static aofc::Controller<R50> c;  // static: the test's own stack and heap stay out of it
     CHECK(c.init(p).result == aofc::Result::kOk);
-    const long before_control = g_allocations.load();
+    const long before_control = aofc_test::allocations();
     {
         std::vector<double> control(16);  // positive control: the hook sees this
         control[0] = 1.0;
         CHECK(control[0] == 1.0);
     }
-    CHECK(g_allocations.load() == before_control + 1);
-    const long before = g_allocations.load();
+    CHECK(aofc_test::allocations() == before_control + 1);
+    const long before = aofc_test::allocations();
     double sum = 0.0;
     for (int k = 0; k < 100000; ++k) sum += drive(c, k);
-    CHECK(g_allocations.load() == before);
+    CHECK(aofc_test::allocations() == before);
     CHECK(std::isfinite(sum));
     CHECK(c.telemetry().status == aofc::kOk);
-    std::printf("allocations in 100000 steps: %ld\n", g_allocations.load() - before);
+    std::printf("allocations in 100000 steps: %ld\n", aofc_test::allocations() - before);
 }
 
 static void test_bad_samples(const aofc::Params<R50>& p) {
