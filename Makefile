@@ -1,13 +1,14 @@
 # make demo | make test | make bench: each sets everything up first (Debian packages, .venv, build).
 SHELL := /bin/bash
+.SHELLFLAGS := -o pipefail -c
 PYTHON ?= python3
 VENV := .venv
 VPY := $(VENV)/bin/python
 BUILD := build
-DEB_PACKAGES := libeigen3-dev valgrind
+DEB_PACKAGES := libeigen3-dev valgrind clang-14 libclang-rt-14-dev
 SOURCES := $(shell find cpp python cmake -type f -not -name '*.pyc' -not -path '*/__pycache__/*') CMakeLists.txt pyproject.toml
 
-.PHONY: setup demo test test-cpp test-sanitize test-python check-api bench fuzz clean
+.PHONY: setup demo test test-cpp test-sanitize test-python test-fuzz check-api bench fuzz clean
 
 setup: $(VENV)/.installed
 
@@ -59,7 +60,33 @@ check-api: setup
 	@if [ -f ../shared/contract/check_api.py ]; then cd /tmp && $(CURDIR)/$(VPY) $(CURDIR)/../shared/contract/check_api.py; \
 	else echo "check-api: ../shared/contract/check_api.py not here, skipped"; fi
 
-test: setup test-cpp test-sanitize test-python check-api
+# Fuzzing: libFuzzer (clang, ASan + UBSan) on the C++ step, atheris on the Python module.
+# make fuzz FUZZ_SECONDS=600 for a real campaign; make test runs each for FUZZ_TEST_SECONDS.
+FUZZ_SECONDS ?= 300
+FUZZ_TEST_SECONDS ?= 15
+FUZZ_FLAGS := -std=c++17 -O1 -g -ffp-contract=off -fsanitize=fuzzer,address,undefined,float-divide-by-zero \
+  -fno-sanitize-recover=all -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror
+$(BUILD)/fuzz/fuzz_step: tests/fuzz/fuzz_step.cpp $(wildcard cpp/include/aofc/*.hpp) cpp/tools/design_file.hpp | $(BUILD)/.debian
+	mkdir -p $(@D)
+	clang++-14 $(FUZZ_FLAGS) -Icpp/include -Icpp/tools -isystem /usr/include/eigen3 $< -o $@
+
+define run_fuzzers
+	mkdir -p $(BUILD)/fuzz/corpus_step $(BUILD)/fuzz/corpus_python
+	AOFC_FUZZ_DESIGN=$(BUILD)/fuzz/r50_200hz.design $(BUILD)/fuzz/fuzz_step -max_total_time=$(1) -print_final_stats=1 \
+	  -artifact_prefix=$(BUILD)/fuzz/ $(BUILD)/fuzz/corpus_step 2>&1 | tee $(BUILD)/fuzz/step.log | grep -E "^stat::|ERROR|SUMMARY|Done"
+	cd /tmp && $(CURDIR)/$(VPY) $(CURDIR)/tests/fuzz/fuzz_python.py -max_total_time=$(1) -print_final_stats=1 \
+	  -artifact_prefix=$(CURDIR)/$(BUILD)/fuzz/ $(CURDIR)/$(BUILD)/fuzz/corpus_python 2>&1 | tee $(CURDIR)/$(BUILD)/fuzz/python.log \
+	  | grep -E "^stat::|ERROR|Uncaught|Done"
+	@echo "fuzz: executions (C++, Python):" $$(grep -h number_of_executed_units $(BUILD)/fuzz/step.log $(BUILD)/fuzz/python.log | awk '{print $$2}')
+endef
+
+fuzz: setup $(BUILD)/fuzz/fuzz_step $(BUILD)/fuzz/r50_200hz.design
+	$(call run_fuzzers,$(FUZZ_SECONDS))
+
+test-fuzz: setup $(BUILD)/fuzz/fuzz_step $(BUILD)/fuzz/r50_200hz.design
+	$(call run_fuzzers,$(FUZZ_TEST_SECONDS))
+
+test: setup test-cpp test-sanitize test-python test-fuzz check-api
 
 clean:
 	rm -rf $(BUILD) $(VENV)

@@ -128,7 +128,7 @@ py::array_t<double> history(int n, Get get) {
 
 py::array_t<double> scalar_array(double x) { return history(1, [x](int) { return x; }); }
 
-// Reads ȳ from a list, a tuple or anything NumPy can make a float array of.
+// Reads ȳ from a list or tuple of real numbers or a numeric NumPy array (as the reference).
 template <int N>
 void read_ybar(const py::handle& h, Eigen::Matrix<double, N, 1>& out) {
     if (PyList_Check(h.ptr()) || PyTuple_Check(h.ptr())) {
@@ -145,15 +145,12 @@ void read_ybar(const py::handle& h, Eigen::Matrix<double, N, 1>& out) {
         }
         return;
     }
-    CArray a;
-    try {
-        a = CArray::ensure(h);
-    } catch (py::error_already_set&) {
-    }
-    if (!a) throw py::type_error("ybar must be a sequence of " + std::to_string(N) + " real numbers");
+    const char kind = py::isinstance<py::array>(h) ? py::reinterpret_borrow<py::array>(h).dtype().kind() : '?';
+    if (kind != 'b' && kind != 'i' && kind != 'u' && kind != 'f')
+        throw py::type_error("ybar must be a list, tuple or numeric array of " + std::to_string(N) + " real numbers");
+    CArray a = CArray::ensure(h);
     if (a.ndim() != 1 || a.shape(0) != N)
-        throw py::value_error("ybar must have length " + std::to_string(N) + ", got shape " +
-                              shape_str(shape_of(a)));
+        throw py::value_error("ybar must have length " + std::to_string(N) + ", got shape " + shape_str(shape_of(a)));
     for (int i = 0; i < N; ++i) out(i) = a.data()[i];
 }
 

@@ -63,12 +63,15 @@ def frobenius(x: np.ndarray) -> float:
     return math.sqrt(s)
 
 
+PROJECT_MARGIN = 1e-12  # keeps the rounded norm of a projected matrix at or below its bound
+
+
 def project(x: np.ndarray, bound: float):
-    """x scaled back onto the ball of radius ``bound`` when its norm exceeds it; (x, whether)."""
+    """x scaled back inside the ball of radius ``bound`` when its norm exceeds it; (x, whether)."""
     n = frobenius(x)
     if not n > bound:
         return x, False
-    return x * (bound / n), True
+    return x * (bound / n * (1.0 - PROJECT_MARGIN)), True
 
 
 def flush(x):
@@ -291,8 +294,8 @@ class Controller:
         status |= Status.W_PROJECTED if hit else 0
         new["V"], hit = project(new["V"], float(p["V_max"]))
         status |= Status.V_PROJECTED if hit else 0
-        for k in new:
-            s[k] = flush(new[k])
+        for k in new:  # u_last is returned as is on a rejected sample and never enters arithmetic
+            s[k] = new[k] if k == "u_last" else flush(new[k])
         self._t = {"e": float(e_m[0]), "v_rm": v_rm_, "v_dc": v_dc, "v_ad": v_ad, "v": v, "v_h": v_h,
                    "u_cmd": u_cmd, "u_hat": u_hat, "y_rm": float(x_rm[0]), "nn_gain": nn_gain,
                    "status": status}
@@ -353,10 +356,15 @@ def _scalar(name: str, x) -> float:
 
 
 def _vector(name: str, x, n: int) -> np.ndarray:
-    try:
-        a = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a sequence of {n} real numbers") from exc
-    if a.shape != (n,):
-        raise ValueError(f"{name} must have length {n}, got shape {a.shape}")
-    return a
+    """A list or tuple of real numbers, or a numeric NumPy array, of length n (as the binding)."""
+    if isinstance(x, (list, tuple)):
+        if len(x) != n:
+            raise ValueError(f"{name} must have length {n}, got {len(x)}")
+        if not all(isinstance(v, numbers.Real) for v in x):
+            raise TypeError(f"{name} must hold real numbers")
+        return np.array(x, dtype=np.float64)
+    if not isinstance(x, np.ndarray) or x.dtype.kind not in "biuf":
+        raise TypeError(f"{name} must be a list, tuple or numeric array of {n} real numbers")
+    if x.shape != (n,):
+        raise ValueError(f"{name} must have length {n}, got shape {x.shape}")
+    return x.astype(np.float64)

@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
         }
         if (st & (aofc::kWProjected | aofc::kVProjected)) ++projected;
         const double nW = aofc::linalg::frobenius(c.state().W), nV = aofc::linalg::frobenius(c.state().V);
-        if (nW > p.W_max * (1 + 1e-12) || nV > p.V_max * (1 + 1e-12)) ++over;
+        if (nW > p.W_max || nV > p.V_max) ++over;
         max_W = std::fmax(max_W, nW);
         max_V = std::fmax(max_V, nV);
         max_theta = std::fmax(max_theta, std::fabs(plant.x(2)));

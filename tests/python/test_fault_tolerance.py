@@ -90,7 +90,7 @@ def test_weight_projection_bounds_weights_bit_exact():
         assert np.array_equal(bits(a[key]), bits(b[key])), key
     W_norm = np.linalg.norm(a["W"], axis=1)
     V_norm = np.linalg.norm(a["V"].reshape(len(a["V"]), -1), axis=1)
-    assert W_norm.max() <= 0.3 * (1 + 1e-12) and V_norm.max() <= 0.05 * (1 + 1e-12)
+    assert W_norm.max() <= 0.3 and V_norm.max() <= 0.05
     status = a["status"].astype(int)
     assert np.any(status & Status.W_PROJECTED) and np.any(status & Status.V_PROJECTED)
     assert not np.any(status & Status.REJECTED)

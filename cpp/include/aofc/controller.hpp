@@ -207,13 +207,13 @@ public:
         s_.W = n.W;
         s_.V = n.V;
         s_.u_hat = flush(n.u_hat);
-        s_.u_last = flush(u_cmd);
+        s_.u_last = u_cmd;  // returned as is on a rejected sample; never enters arithmetic
         s_.nn_gain = flush(n.nn_gain);
         s_.head_h = (s_.head_h + 1) % T::hcap;
         s_.v_ring(s_.head_h) = flush(v);
         s_.y_ring(s_.head_h) = y;
         s_.head_d = (s_.head_d + 1) % T::dcap;
-        s_.u_ring(s_.head_d) = s_.u_last;
+        s_.u_ring(s_.head_d) = flush(u_cmd);
 
         tel_.e = e_m(0);
         tel_.v_rm = v_rm;

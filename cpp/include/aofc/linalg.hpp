@@ -63,12 +63,17 @@ inline typename Derived::Scalar frobenius(const Eigen::MatrixBase<Derived>& x) n
     return std::sqrt(s);
 }
 
-// Scales x back onto the ball of radius bound when its norm exceeds it; says whether it did.
+// Scales x back inside the ball of radius bound when its norm exceeds it; says whether it did.
+// The margin keeps the rounded norm of the result at or below the bound.
+template <typename S>
+constexpr S project_margin() noexcept { return sizeof(S) >= 8 ? S(1e-12) : S(1e-5); }
+
 template <typename Derived>
 inline bool project(Eigen::MatrixBase<Derived>& x, typename Derived::Scalar bound) noexcept {
-    const typename Derived::Scalar n = frobenius(x);
+    using S = typename Derived::Scalar;
+    const S n = frobenius(x);
     if (!(n > bound)) return false;
-    const typename Derived::Scalar f = bound / n;
+    const S f = bound / n * (S(1) - project_margin<S>());
     for (Eigen::Index i = 0; i < x.rows(); ++i)
         for (Eigen::Index j = 0; j < x.cols(); ++j) x(i, j) = x(i, j) * f;
     return true;
