@@ -252,7 +252,9 @@ def make(
     n_ybar = n_m - 1
     if not np.array_equal(C_e[0], np.eye(r)[0]):
         _fail("C_e", "row 0 must pick e itself")
-    inv_cbar = _arr("inv_cbar", np.reshape(inv_cbar, (r + 1, n_ybar)) if np.size(inv_cbar) == (r + 1) * n_ybar else inv_cbar, (r + 1, n_ybar))
+    if np.size(inv_cbar) == (r + 1) * n_ybar:  # a flat sequence of the right size, or [] for no ȳ
+        inv_cbar = np.reshape(np.asarray(inv_cbar, dtype=float), (r + 1, n_ybar))
+    inv_cbar = _arr("inv_cbar", inv_cbar, (r + 1, n_ybar))
     if np.any(inv_cbar[0] != 0):
         _fail("inv_cbar", "c̄_0 must be 0 (eq. 13)")
     d_r = float(_arr("d_r", d_r, ()))
