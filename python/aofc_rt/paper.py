@@ -149,7 +149,7 @@ def figure_nn(out, path, title, dpi=100):
 
 # ---- report ------------------------------------------------------------------------------------
 def _f(x, fmt="{:.2f}"):
-    return "–" if x is None else fmt.format(x)
+    return "–" if x is None or x != x else fmt.format(x)      # None or NaN (v_ad ≡ 0: no correlation)
 
 
 def _pct(x):
@@ -193,7 +193,8 @@ def _steps_table(r):
 CLAIM_TEXT = {
     "no_nn_limit_cycle": ("Fig. 5: without the NN a limit cycle, actuator on its limits throughout",
                           "every hold's p2p ≥ 20 % of the step; on limits ≥ 50 %"),
-    "nn_oscillation_smaller": ("Fig. 6: with the NN the oscillation is gone", "mean p2p ratio no NN / NN ≥ 3"),
+    "nn_oscillation_smaller": ("Fig. 6 vs 5: with the NN the residual oscillation is several times smaller",
+                               "mean p2p ratio no NN / NN ≥ 3"),
     "nn_acceptable_tracking": ("Fig. 6: acceptable tracking of the hedged command, brief periods on limits",
                                "RMS e (hedged) away from onsets ≤ 10 % of the step; on limits ≤ 25 %"),
     "weights_return": ("Fig. 7a-b: weights return toward zero after each step (σ-modification)",
