@@ -79,7 +79,7 @@ def TestOneInput(data):
                 st[key] = np.zeros(st[key].size + 1)
             elif how == 3 and st[key].size:
                 st[key] = st[key].copy()
-                st[key].reshape(-1)[0] = _number(fdp) if fdp.ConsumeBool() else float("nan")
+                st[key].reshape(-1)[0] = fdp.ConsumeFloat() if fdp.ConsumeBool() else float("nan")
             elif how == 4:
                 st["extra"] = np.zeros(1)
             ra, ea = _call(a, "set_state", st)
