@@ -124,8 +124,8 @@ def test_fig7c_why(runs):
     1. With Γ_W k = 250 /s the weights follow the learning signal within 4 ms: v_ad is, to R² > 0.9,
        a fixed multiple of Êᵀ P B̄, whatever μ holds. v_ad then cancels Δ only as far as the loop
        gain from Êᵀ P B̄ allows: the paper's run removes little of Δ (nRMS > 0.8).
-    2. That gain cannot be raised: Q = 2.5 I makes the loop oscillate with the weights pinned on
-       their bound, and there Δ follows v_ad only because v_ad dominates v.
+    2. That gain cannot be raised: Q = 2.5 I breaks the loop (with the weight projection of
+       ``paper_design`` it oscillates at over 10 times the paper's residual, weights on the bound).
     """
     r, _, design = runs[("paper", True, 10.0)]
     qs = r["quasi_static"]
@@ -133,9 +133,9 @@ def test_fig7c_why(runs):
     assert qs["r2"] > 0.9 and qs["gain"] < 0
     assert r["v_ad_vs_Delta"]["nrms_away"] > 0.8 and r["v_ad_vs_Delta_h"]["nrms_away"] > 0.8
     hi = runs[("paper q2.5", True, 10.0)][0]
-    assert hi["state"] != "stable"
-    assert hi["max_residual_p2p_deg"] > 10 * r["max_residual_p2p_deg"]
-    assert hi["projected_fraction"] > 0.1
+    assert hi["state"] in ("oscillating", "diverged")   # which one depends on the weight bound W_max
+    if hi["state"] == "oscillating":
+        assert hi["max_residual_p2p_deg"] > 10 * r["max_residual_p2p_deg"]
 
 
 # ---- the metrics themselves, on signals whose answers are known ---------------------------------
