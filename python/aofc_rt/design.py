@@ -13,7 +13,7 @@ Choices where the paper is silent (see README, "Design choices"):
   term held over the sample: ``W+ = W0 + λ (W - W0) - (1 - λ)/k · grad``, ``λ = exp(-Γ k T)``, which
   is stable at any sample rate (forward Euler is not at 100 Hz, notes.md);
 - B̄ in the weight laws carries b0 (``B̄ = b̄ b0``, as in the appendix's ``2 EᵀP b̄ b0 (v_ad - Δ)``)
-  and Q is a multiple of the identity, ``Q = q_lyap I``.
+  and Q = q_lyap I by default (any symmetric positive definite Q may be given).
 """
 from __future__ import annotations
 
@@ -189,6 +189,7 @@ def make(
     c_c=None,
     d_c,
     q_lyap: float = 1.0,
+    Q=None,
     observer_speed: float = 4.0,
     K=None,
     bbar_b0: bool = True,
@@ -226,7 +227,8 @@ def make(
     - ``rm_den`` (α_0 … α_{r-1}) and ``rm_num``: reference model y_RM^(r) = -Σ α_i y_RM^(i) + rm_num y_com;
     - ``C_e`` (n_m × r): row i picks the derivative of e that measured signal i gives (row 0 is e);
     - ``A_c, B_c, c_c, d_c``: the compensator of eq. 27 with input e_m (n_m measured error signals);
-    - ``q_lyap``: Q = q_lyap I in Āᵀ P + P Ā = -Q; ``bbar_b0``: B̄ = b̄ b0 (else b̄);
+    - ``q_lyap``: Q = q_lyap I in Āᵀ P + P Ā = -Q, unless ``Q`` (symmetric positive definite,
+      n_e × n_e) is given; ``bbar_b0``: B̄ = b̄ b0 (else b̄);
     - ``observer_speed``: eigenvalues of Ā - K C̄ this many times Ā's, unless ``K`` is given;
     - NN: window ``n1``, spacing ``d`` [samples], ``n2`` hidden neurons with potentials ``a_sigma``
       (eq. 79), learning rates Γ_W = gamma_W I, Γ_V = gamma_V I, σ-modification gain ``k_sigma``;
@@ -302,7 +304,10 @@ def make(
     Atil = Abar - K @ Cbar
     _hurwitz("K (Abar - K Cbar)", Atil)
     q_lyap = _pos("q_lyap", q_lyap)
-    P = scipy.linalg.solve_continuous_lyapunov(Abar.T, -q_lyap * np.eye(n_e))
+    Q = q_lyap * np.eye(n_e) if Q is None else _arr("Q", Q, (n_e, n_e))
+    if not (np.array_equal(Q, Q.T) and np.all(np.linalg.eigvalsh(Q) > 0)):
+        _fail("Q", "must be symmetric positive definite")
+    P = scipy.linalg.solve_continuous_lyapunov(Abar.T, -Q)
 
     # NN (eq. 36-39, 66, 79).
     n1 = _nonneg_int("n1", n1, r + 1)
@@ -373,7 +378,7 @@ def make(
             _fail(name, "computed value is not finite")
     meta = {"Abar": Abar, "Cbar": Cbar, "K": K, "P": P, "Bbar": Bbar, "A_rm": A_rm,
             "eig_Abar": ev, "eig_Atil": np.linalg.eigvals(Atil) if n_e else ev,
-            "gamma_W": gamma_W, "gamma_V": gamma_V, "k_sigma": k_sigma, "q_lyap": q_lyap,
+            "gamma_W": gamma_W, "gamma_V": gamma_V, "k_sigma": k_sigma, "q_lyap": q_lyap, "Q": Q,
             "act_tau": act_tau, "act_rate": act_rate, "d_r": d_r}
     meta.update(info or {})
     return Design(dt=dt, r=r, n_c=n_c, n_ybar=n_ybar, n1=n1, n2=n2, d=d, delay=act_delay,

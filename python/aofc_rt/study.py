@@ -15,7 +15,6 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
-import scipy.linalg
 
 from . import metrics, r50, sim
 from .reference import Status
@@ -39,11 +38,8 @@ def tuned_design(*, q_lyap: float = 2.0, q_e: float = 1.0e4, **overrides):
     so this is 2.5 times inside that edge; the scan is in ``docs/paper.md``. Every other number is the paper's (``overrides``
     go to :func:`r50.paper_design`).
     """
-    g = r50.paper_design(q_lyap=q_lyap, **overrides)
-    Q = q_lyap * np.diag([q_e] + [1.0] * (g.n_e - 1))
-    P = scipy.linalg.solve_continuous_lyapunov(g.info["Abar"].T, -Q)
-    g = g.replace(PB=P @ g.info["Bbar"])
-    return dataclasses.replace(g, info={**g.info, "P": P, "Q": Q, "q_e": q_e})
+    g = r50.paper_design(Q=q_lyap * np.diag([q_e, 1.0, 1.0]), **overrides)
+    return dataclasses.replace(g, info={**g.info, "q_e": q_e})
 
 
 DESIGNS = {"paper": r50.paper_design, "tuned": tuned_design}

@@ -93,6 +93,8 @@ def test_delay_and_spacing_in_samples():
         ({"mu_scale": np.ones(3)}, "mu_scale: has shape"),
         ({"n1": 3}, "n1: must be an integer >= 4"),
         ({"omega": -10.0}, "rm_den: must be Hurwitz"),
+        ({"Q": np.diag([1.0, -1.0, 1.0])}, "Q: must be symmetric positive definite"),
+        ({"Q": np.eye(2)}, "Q: has shape"),
     ],
 )
 def test_refusals_name_field_and_condition(overrides, field):
