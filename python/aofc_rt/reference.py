@@ -342,6 +342,7 @@ def _checked_state(design: Design, p: dict, state, current: dict) -> dict:
         raise ValueError("nn_gain: must be in [0, 1]")
     if new["nn_on"][0] not in (0.0, 1.0):
         raise ValueError("nn_on: must be 0 or 1")
+    new["nn_on"] = np.array([1.0 if new["nn_on"][0] == 1.0 else 0.0])  # a switch: -0.0 is off
     if not frobenius(new["W"]) <= float(p["W_max"]):
         raise ValueError("W: norm exceeds W_max")
     if not frobenius(new["V"]) <= float(p["V_max"]):
