@@ -90,3 +90,13 @@ test: setup test-cpp test-sanitize test-python test-fuzz check-api
 
 clean:
 	rm -rf $(BUILD) $(VENV)
+
+# Step-latency benchmarks (bench/README.md): the C++ program (steady_clock, callgrind) and the
+# Python one; writes bench/results.json, bench/results.md and the table in bench/README.md.
+$(BUILD)/bench/build.ninja: CMakeLists.txt bench/CMakeLists.txt | $(VENV)/.deps $(BUILD)/.debian
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake -S . -B $(BUILD)/bench -G Ninja -DCMAKE_BUILD_TYPE=Release \
+	  -DAOFC_BUILD_BENCH=ON -DCMAKE_EXPORT_COMPILE_COMMANDS=ON
+
+bench: setup $(BUILD)/bench/build.ninja
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/bench
+	$(VPY) bench/run_bench.py --build $(BUILD)/bench
