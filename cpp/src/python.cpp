@@ -91,14 +91,7 @@ aofc::Params<T> to_params(const py::handle& params) {
 #define AOFC_M(x) load(params, #x, p.x, false);
 #define AOFC_V(x) load(params, #x, p.x, true);
 #define AOFC_S(x) load(params, #x, p.x);
-    AOFC_M(Phi_rm) AOFC_M(Gamma_rm) AOFC_V(rm_a) AOFC_S(rm_b) AOFC_V(a) AOFC_S(b0)
-    AOFC_S(inv_v) AOFC_S(inv_y) AOFC_V(inv_ybar) AOFC_S(hedge_gain) AOFC_M(C_e)
-    AOFC_M(Phi_c) AOFC_M(Gamma_c) AOFC_V(c_c) AOFC_V(d_c)
-    AOFC_M(Phi_o) AOFC_M(Gamma_o) AOFC_V(PB)
-    AOFC_V(a_sigma) AOFC_V(mu_scale) AOFC_V(W0) AOFC_M(V0)
-    AOFC_V(lambda_W) AOFC_V(g_W) AOFC_V(lambda_V) AOFC_V(g_V)
-    AOFC_S(act_alpha) AOFC_S(act_rate_step) AOFC_S(act_pos)
-    AOFC_S(y_com_max) AOFC_S(y_max) AOFC_V(ybar_max) AOFC_S(W_max) AOFC_S(V_max) AOFC_S(nn_fade_step)
+    AOFC_PARAM_FIELDS(AOFC_M, AOFC_V, AOFC_S)
 #undef AOFC_M
 #undef AOFC_V
 #undef AOFC_S

@@ -71,14 +71,7 @@ std::string read_design(const std::string& path, Params<T>& p) {
 #define AOFC_S(n) else if (name == #n) ok = detail::read_scalar(in, p.n);
         if (false) {
         }
-        AOFC_M(Phi_rm) AOFC_M(Gamma_rm) AOFC_M(rm_a) AOFC_S(rm_b) AOFC_M(a) AOFC_S(b0)
-        AOFC_S(inv_v) AOFC_S(inv_y) AOFC_M(inv_ybar) AOFC_S(hedge_gain) AOFC_M(C_e)
-        AOFC_M(Phi_c) AOFC_M(Gamma_c) AOFC_M(c_c) AOFC_M(d_c)
-        AOFC_M(Phi_o) AOFC_M(Gamma_o) AOFC_M(PB)
-        AOFC_M(a_sigma) AOFC_M(mu_scale) AOFC_M(W0) AOFC_M(V0)
-        AOFC_M(lambda_W) AOFC_M(g_W) AOFC_M(lambda_V) AOFC_M(g_V)
-        AOFC_S(act_alpha) AOFC_S(act_rate_step) AOFC_S(act_pos)
-        AOFC_S(y_com_max) AOFC_S(y_max) AOFC_M(ybar_max) AOFC_S(W_max) AOFC_S(V_max) AOFC_S(nn_fade_step)
+        AOFC_PARAM_FIELDS(AOFC_M, AOFC_M, AOFC_S)
         else if (detail::read_scalar(in, x)) {
             ok = true;
             if (name == "act_delay") p.act_delay = static_cast<int>(x);

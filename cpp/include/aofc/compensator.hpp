@@ -16,10 +16,7 @@ inline typename T::Scalar output(const Params<T>& p, const typename T::VecNC& et
 template <class T>
 inline void update(const Params<T>& p, const typename T::VecNC& eta, const typename T::VecNM& e_m,
                    typename T::VecNC& out) noexcept {
-    typename T::VecNC ge;
-    linalg::matvec(p.Phi_c, eta, out);
-    linalg::matvec(p.Gamma_c, e_m, ge);
-    for (int i = 0; i < T::n_c; ++i) out(i) = out(i) + ge(i);
+    linalg::affine(p.Phi_c, eta, p.Gamma_c, e_m, out);
 }
 
 }  // namespace compensator

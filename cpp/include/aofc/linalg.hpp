@@ -79,6 +79,19 @@ inline bool project(Eigen::MatrixBase<Derived>& x, typename Derived::Scalar boun
     return true;
 }
 
+// out = A x + B u (a discrete state update), each product summed in order, then added.
+template <typename MA, typename X, typename MB, typename U, typename Y>
+inline void affine(const Eigen::MatrixBase<MA>& A, const Eigen::MatrixBase<X>& x, const Eigen::MatrixBase<MB>& B,
+                   const Eigen::MatrixBase<U>& u, Eigen::MatrixBase<Y>& out) noexcept {
+    using S = typename MA::Scalar;
+    for (Eigen::Index i = 0; i < A.rows(); ++i) {
+        S ax(0), bu(0);
+        for (Eigen::Index j = 0; j < A.cols(); ++j) ax = ax + A(i, j) * x(j);
+        for (Eigen::Index j = 0; j < B.cols(); ++j) bu = bu + B(i, j) * u(j);
+        out(i) = ax + bu;
+    }
+}
+
 template <typename S>
 inline S clamp(S x, S lo, S hi) noexcept { return x < lo ? lo : (hi < x ? hi : x); }
 

@@ -14,10 +14,7 @@ inline void update(const Params<T>& p, const typename T::VecNE& E_hat, const typ
     typename T::template Vec<T::n_z> z;
     for (int i = 0; i < T::n_m; ++i) z(i) = e_m(i);
     for (int i = 0; i < T::n_c; ++i) z(T::n_m + i) = eta(i);
-    typename T::VecNE gz;
-    linalg::matvec(p.Phi_o, E_hat, out);
-    linalg::matvec(p.Gamma_o, z, gz);
-    for (int i = 0; i < T::n_e; ++i) out(i) = out(i) + gz(i);
+    linalg::affine(p.Phi_o, E_hat, p.Gamma_o, z, out);
 }
 
 }  // namespace observer

@@ -4,6 +4,15 @@
 #include "linalg.hpp"
 #include "status.hpp"
 
+// Every field of Params with its kind, M(atrix), V(ector) or S(calar), in the order of
+// aofc_rt.design.PARAM_NAMES; the loaders (binding, design files) expand it. The integer and bool
+// fields act_delay, d, adaptive, hedge follow separately.
+#define AOFC_PARAM_FIELDS(M, V, S)                                                                    \
+    M(Phi_rm) M(Gamma_rm) V(rm_a) S(rm_b) V(a) S(b0) S(inv_v) S(inv_y) V(inv_ybar) S(hedge_gain)      \
+    M(C_e) M(Phi_c) M(Gamma_c) V(c_c) V(d_c) M(Phi_o) M(Gamma_o) V(PB) V(a_sigma) V(mu_scale) V(W0)  \
+    M(V0) V(lambda_W) V(g_W) V(lambda_V) V(g_V) S(act_alpha) S(act_rate_step) S(act_pos)             \
+    S(y_com_max) S(y_max) V(ybar_max) S(W_max) S(V_max) S(nn_fade_step)
+
 namespace aofc {
 
 template <class T>
