@@ -75,8 +75,8 @@ public:
         s_.x_rm.setZero();
         s_.eta.setZero();
         s_.E_hat.setZero();
-        s_.W = p_.W0;
-        s_.V = p_.V0;
+        linalg::flush_into(p_.W0, s_.W);  // as every stored value: no subnormal from the design
+        linalg::flush_into(p_.V0, s_.V);
         s_.v_ring.setZero();
         s_.y_ring.setZero();
         s_.u_ring.setZero();
@@ -189,23 +189,19 @@ public:
             n.V = s.V;
         }
         n.nn_gain = linalg::clamp(s.nn_on ? nn_gain + p_.nn_fade_step : nn_gain - p_.nn_fade_step, S(0), S(1));
-        bool ok = finite(v_rm) && finite(v_dc) && finite(v_ad) && finite(v) && finite(v_h) && finite(u_cmd) &&
-                  linalg::all_finite(n.x_rm) && linalg::all_finite(n.eta) && linalg::all_finite(n.E_hat) &&
-                  finite(n.u_hat) && linalg::all_finite(n.W) && linalg::all_finite(n.V);
+        // `&`, not `&&`: every check runs, branch-free (the common case is all finite).
+        const bool ok = finite(v_rm) & finite(v_dc) & finite(v_ad) & finite(v) & finite(v_h) & finite(u_cmd) &
+                        linalg::all_finite(n.x_rm) & linalg::all_finite(n.eta) & linalg::all_finite(n.E_hat) &
+                        finite(n.u_hat) & linalg::all_finite(n.W) & linalg::all_finite(n.V);
         if (!ok) return reject(kNonFiniteInternal);
         if (linalg::project(n.W, p_.W_max)) guards |= kWProjected;
         if (linalg::project(n.V, p_.V_max)) guards |= kVProjected;
 
-        linalg::flush_all(n.x_rm);
-        linalg::flush_all(n.eta);
-        linalg::flush_all(n.E_hat);
-        linalg::flush_all(n.W);
-        linalg::flush_all(n.V);
-        s_.x_rm = n.x_rm;
-        s_.eta = n.eta;
-        s_.E_hat = n.E_hat;
-        s_.W = n.W;
-        s_.V = n.V;
+        linalg::flush_into(n.x_rm, s_.x_rm);
+        linalg::flush_into(n.eta, s_.eta);
+        linalg::flush_into(n.E_hat, s_.E_hat);
+        linalg::flush_into(n.W, s_.W);
+        linalg::flush_into(n.V, s_.V);
         s_.u_hat = flush(n.u_hat);
         s_.u_last = u_cmd;  // returned as is on a rejected sample; never enters arithmetic
         s_.nn_gain = flush(n.nn_gain);

@@ -17,19 +17,20 @@ constexpr S tiny() noexcept { return sizeof(S) >= 8 ? S(1e-100) : S(1e-30); }
 template <typename S>
 inline S flush(S x) noexcept { return std::abs(x) < tiny<S>() ? S(0) : x; }
 
-template <typename Derived>
-inline void flush_all(Eigen::MatrixBase<Derived>& x) noexcept {
-    for (Eigen::Index i = 0; i < x.rows(); ++i)
-        for (Eigen::Index j = 0; j < x.cols(); ++j) x(i, j) = flush(x(i, j));
+// dst = src with tiny values flushed: the copy into the committed state does the flush.
+template <typename A, typename B>
+inline void flush_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBase<B>& dst) noexcept {
+    for (Eigen::Index i = 0; i < src.rows(); ++i)
+        for (Eigen::Index j = 0; j < src.cols(); ++j) dst(i, j) = flush(src(i, j));
 }
 
-// Non-zero once any argument seen was NaN or ±Inf: 0·x is 0 exactly when x is finite.
+// 0·x is 0 exactly when x is finite. `&`, not `&&`: no branch per element, and it vectorises.
 template <typename Derived>
 inline bool all_finite(const Eigen::MatrixBase<Derived>& x) noexcept {
     using S = typename Derived::Scalar;
     bool ok = true;
     for (Eigen::Index i = 0; i < x.rows(); ++i)
-        for (Eigen::Index j = 0; j < x.cols(); ++j) ok = ok && (S(0) * x(i, j) == S(0));
+        for (Eigen::Index j = 0; j < x.cols(); ++j) ok = ok & (S(0) * x(i, j) == S(0));
     return ok;
 }
 
@@ -71,6 +72,12 @@ constexpr S project_margin() noexcept { return sizeof(S) >= 8 ? S(1e-12) : S(1e-
 template <typename Derived>
 inline bool project(Eigen::MatrixBase<Derived>& x, typename Derived::Scalar bound) noexcept {
     using S = typename Derived::Scalar;
+    // Cheap proof that the norm is inside, size · max|x|² <= 0.99 bound², before the exact one
+    // (a serial sum and a sqrt); both reach the same decision, the reference needs no change.
+    S m(0);
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j) m = std::fmax(m, std::abs(x(i, j)));
+    if (S(x.size()) * m * m <= S(0.99) * bound * bound) return false;
     const S n = frobenius(x);
     if (!(n > bound)) return false;
     const S f = bound / n * (S(1) - project_margin<S>());
