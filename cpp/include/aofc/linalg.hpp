@@ -72,12 +72,6 @@ constexpr S project_margin() noexcept { return sizeof(S) >= 8 ? S(1e-12) : S(1e-
 template <typename Derived>
 inline bool project(Eigen::MatrixBase<Derived>& x, typename Derived::Scalar bound) noexcept {
     using S = typename Derived::Scalar;
-    // Cheap proof that the norm is inside, size · max|x|² <= 0.99 bound², before the exact one
-    // (a serial sum and a sqrt); both reach the same decision, the reference needs no change.
-    S m(0);
-    for (Eigen::Index i = 0; i < x.rows(); ++i)
-        for (Eigen::Index j = 0; j < x.cols(); ++j) m = std::fmax(m, std::abs(x(i, j)));
-    if (S(x.size()) * m * m <= S(0.99) * bound * bound) return false;
     const S n = frobenius(x);
     if (!(n > bound)) return false;
     const S f = bound / n * (S(1) - project_margin<S>());

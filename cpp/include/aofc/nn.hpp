@@ -54,9 +54,10 @@ inline void update(const Params<T>& p, const typename T::VecW& W, const typename
     }
     for (int j = 0; j < T::n2 + 1; ++j)
         W_out(j) = p.W0(j) + p.lambda_W(j) * (W(j) - p.W0(j)) - p.g_W(j) * grad_W(j);
+    // Row by row as Eigen element-wise packets: the same operations per element, in the same order.
     for (int i = 0; i < T::n_mu; ++i)
-        for (int j = 0; j < T::n2; ++j)
-            V_out(i, j) = p.V0(i, j) + p.lambda_V(i) * (V(i, j) - p.V0(i, j)) - p.g_V(i) * (mu(i) * s(j));
+        V_out.row(i).array() = p.V0.row(i).array() + p.lambda_V(i) * (V.row(i).array() - p.V0.row(i).array()) -
+                               p.g_V(i) * (mu(i) * s.transpose().array());
 }
 
 }  // namespace nn
