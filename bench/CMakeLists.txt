@@ -1,7 +1,7 @@
 # Step-latency benchmark (make bench): the core linked as a consumer links it, strict warnings with
-# -Werror, the default (baseline) ISA. cpp/tools gives design_file.hpp.
+# -Werror, the default (baseline) ISA. cpp/tools gives design_file.hpp, tests/cpp alloc_hook.hpp.
 add_executable(bench_step bench_step.cpp)
-target_include_directories(bench_step PRIVATE ${PROJECT_SOURCE_DIR}/cpp/tools)
+target_include_directories(bench_step PRIVATE ${PROJECT_SOURCE_DIR}/cpp/tools ${PROJECT_SOURCE_DIR}/tests/cpp)
 target_link_libraries(bench_step PRIVATE aofc aofc_warnings)
 # -g for the line-level callgrind profile in results.json; it does not change the generated code.
 target_compile_options(bench_step PRIVATE -g)

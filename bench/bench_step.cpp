@@ -16,7 +16,6 @@
 //          step: is the hazard of the case present, does the replay reproduce u_expected.
 // --anchor X sets W0 and V0 to ±X (the subnormal probe: X below DBL_MIN).
 #include <algorithm>
-#include <atomic>
 #include <cfenv>
 #include <chrono>
 #include <cmath>
@@ -37,18 +36,7 @@
 #include <aofc/aofc.hpp>
 #include <design_file.hpp>
 
-// Counting allocation hook (as in tests/cpp/test_controller.cpp): every global operator new.
-static std::atomic<long> g_allocations{0};
-void* operator new(std::size_t n) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-    if (void* p = std::malloc(n ? n : 1)) return p;
-    throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "alloc_hook.hpp"  // counting operator new, shared with the C++ tests
 
 namespace {
 
@@ -244,12 +232,12 @@ int cmd_time(const Opts& o, Bench<T>& b) {
     const std::size_t N = static_cast<std::size_t>(o.steps);
     std::vector<std::int64_t> lat(N), clk(N), batch;
     batch.reserve(N / static_cast<std::size_t>(std::max(1L, o.batch)) + L + 1);
-    const long hook_before = g_allocations.load();
+    const long hook_before = aofc_test::allocations();
     {
         std::vector<double> probe(16);  // positive control: the hook must see this one
         keep(probe[0]);
     }
-    const bool hook_works = g_allocations.load() == hook_before + 1;
+    const bool hook_works = aofc_test::allocations() == hook_before + 1;
 
     // Clock resolution, bounded above: the smallest difference between two reads that differ.
     std::int64_t resolution = 1 << 30;
@@ -272,7 +260,7 @@ int cmd_time(const Opts& o, Bench<T>& b) {
     for (std::size_t i = 0; i < L; ++i) sink += b.step(i);
 
     long rejected = 0;
-    const long alloc_before = g_allocations.load();
+    const long alloc_before = aofc_test::allocations();
     std::size_t done = 0, i = 0;
     while (done < N) {
         if (i == 0) b.c.reset();
@@ -317,7 +305,7 @@ int cmd_time(const Opts& o, Bench<T>& b) {
             k = j;
         }
     }
-    const long allocations = g_allocations.load() - alloc_before;
+    const long allocations = aofc_test::allocations() - alloc_before;
 
     const Stats s = stats_of(lat), sc = stats_of(clk);
     std::printf("{\"mode\": \"time\", \"n1\": %d, \"n2\": %d, \"steps\": %zu, \"cycle\": %zu, ", o.n1, o.n2, N, L);
