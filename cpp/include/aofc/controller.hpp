@@ -189,10 +189,11 @@ public:
             n.V = s.V;
         }
         n.nn_gain = linalg::clamp(s.nn_on ? nn_gain + p_.nn_fade_step : nn_gain - p_.nn_fade_step, S(0), S(1));
-        // `&`, not `&&`: every check runs, branch-free (the common case is all finite).
-        const bool ok = finite(v_rm) & finite(v_dc) & finite(v_ad) & finite(v) & finite(v_h) & finite(u_cmd) &
-                        linalg::all_finite(n.x_rm) & linalg::all_finite(n.eta) & linalg::all_finite(n.E_hat) &
-                        finite(n.u_hat) & linalg::all_finite(n.W) & linalg::all_finite(n.V);
+        using linalg::zero_sum;
+        const S zero = S(0) * v_rm + S(0) * v_dc + S(0) * v_ad + S(0) * v + S(0) * v_h + S(0) * u_cmd +
+                       S(0) * n.u_hat + zero_sum(n.x_rm) + zero_sum(n.eta) + zero_sum(n.E_hat) + zero_sum(n.W) +
+                       zero_sum(n.V);
+        const bool ok = zero == S(0);  // every output and new state finite (linalg::zero_sum)
         if (!ok) return reject(kNonFiniteInternal);
         if (linalg::project(n.W, p_.W_max)) guards |= kWProjected;
         if (linalg::project(n.V, p_.V_max)) guards |= kVProjected;

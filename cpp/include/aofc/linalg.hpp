@@ -24,14 +24,20 @@ inline void flush_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBase<B>& ds
         for (Eigen::Index j = 0; j < src.cols(); ++j) dst(i, j) = flush(src(i, j));
 }
 
-// 0·x is 0 exactly when x is finite. `&`, not `&&`: no branch per element, and it vectorises.
+// Σ 0·x: +-0 when every x is finite, NaN otherwise (0·±Inf and 0·NaN are NaN, and NaN sticks).
+// One comparison for many values, no branch per element.
+template <typename Derived>
+inline typename Derived::Scalar zero_sum(const Eigen::MatrixBase<Derived>& x) noexcept {
+    using S = typename Derived::Scalar;
+    S z(0);
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j) z = z + S(0) * x(i, j);
+    return z;
+}
+
 template <typename Derived>
 inline bool all_finite(const Eigen::MatrixBase<Derived>& x) noexcept {
-    using S = typename Derived::Scalar;
-    bool ok = true;
-    for (Eigen::Index i = 0; i < x.rows(); ++i)
-        for (Eigen::Index j = 0; j < x.cols(); ++j) ok = ok & (S(0) * x(i, j) == S(0));
-    return ok;
+    return zero_sum(x) == typename Derived::Scalar(0);
 }
 
 template <typename S>
