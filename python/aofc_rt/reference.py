@@ -206,8 +206,7 @@ class Controller:
 
     def set_state(self, state: dict) -> None:
         """Restore a checkpoint from :meth:`state`; malformed ones raise ValueError and change nothing."""
-        new = _checked_state(self.design, self.p, state, self._s)
-        self._s = new
+        self._s = _checked_state(self.design, self.p, state)
 
     def state(self) -> dict:
         return {k: v.copy() for k, v in self._s.items()}
@@ -317,7 +316,7 @@ def state_shapes(design: Design) -> dict:
             "u_hat": (1,), "u_last": (1,), "nn_gain": (1,), "nn_on": (1,)}
 
 
-def _checked_state(design: Design, p: dict, state, current: dict) -> dict:
+def _checked_state(design: Design, p: dict, state) -> dict:
     """A validated copy of a checkpoint; the same conditions as aofc::Controller::set_state."""
     if not isinstance(state, dict):
         raise TypeError("state must be a dict from state()")
