@@ -12,6 +12,7 @@ option(AOFC_BUILD_TESTS "Build the C++ tests" OFF)
 option(AOFC_BUILD_BENCH "Build the C++ benchmark" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+include(GNUInstallDirs)
 
 # The header-only core. Bit-exactness with the NumPy reference needs the baseline ISA (no FMA),
 # no fast-math and no contraction: consumers get -ffp-contract=off with it.
@@ -36,7 +37,6 @@ if(SKBUILD)
   target_link_libraries(_core PRIVATE pybind11::headers aofc aofc_warnings)
   install(TARGETS _core DESTINATION aofc_rt)
 else()
-  include(GNUInstallDirs)
   include(CMakePackageConfigHelpers)
   install(DIRECTORY cpp/include/aofc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   install(TARGETS aofc EXPORT aofcTargets)

@@ -37,3 +37,7 @@ if(VALGRIND AND NOT AOFC_SANITIZE)
   add_test(NAME memcheck_freestanding COMMAND ${vg} $<TARGET_FILE:test_freestanding>)
   add_test(NAME memcheck_soak COMMAND ${vg} $<TARGET_FILE:soak> ${AOFC_TEST_DESIGN} ${AOFC_TEST_AIRFRAME} 200000)
 endif()
+
+# install(EXPORT ... NAMESPACE aofc::) works for a downstream find_package(aofc).
+add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DBUILD=${CMAKE_BINARY_DIR}
+         -DWORK=${CMAKE_BINARY_DIR}/install_test -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
