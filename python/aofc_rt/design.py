@@ -102,15 +102,6 @@ class Design:
         with open(path, "w", encoding="ascii") as f:
             f.write("\n".join(lines) + "\n")
 
-    def replace(self, **params) -> "Design":
-        """A copy with some discrete parameters replaced (e.g. ``adaptive=0.0``)."""
-        p = dict(self.params)
-        for k, v in params.items():
-            if k not in p:
-                raise ValueError(f"{k}: not a design parameter")
-            p[k] = np.array(v, dtype=np.float64).reshape(np.shape(p[k]))
-        return dataclasses.replace(self, params=p)
-
 
 def _fail(field: str, condition: str):
     raise ValueError(f"{field}: {condition}")
