@@ -1,12 +1,19 @@
 // pybind11 module aofc_rt._core: converts between Python and aofc::Controller; nothing else.
+//
+// Memory rules: every Python object whose buffer or items are read is held by a strong reference
+// for as long as it is read (conversions run Python code: __float__, __array__, __eq__); the
+// binding keeps no state outside the instance; exceptions other than a failed conversion
+// (KeyboardInterrupt, MemoryError, ...) propagate unchanged.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
-#include <pybind11/stl.h>
 
 #include <array>
+#include <limits>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include <aofc/aofc.hpp>
 
@@ -51,42 +58,82 @@ bool same(const Shape& a, const Shape& b) {
     return true;
 }
 
-CArray field(const py::handle& params, const char* name, const Shape& shape) {
-    py::object obj;
+std::string type_name(py::handle x) { return py::str(py::type::handle_of(x).attr("__name__")); }
+
+// A failed conversion is one of these; anything else is not ours to rename.
+bool conversion_error(const py::error_already_set& e) {
+    return e.matches(PyExc_TypeError) || e.matches(PyExc_ValueError) || e.matches(PyExc_OverflowError);
+}
+
+[[noreturn]] void raise_from(py::error_already_set& e, PyObject* type, const std::string& msg) {
+    py::raise_from(e, type, msg.c_str());
+    throw py::error_already_set();
+}
+
+// obj as a C-contiguous float64 array of the given shape, or ValueError "name: ...". The array
+// returned owns (or references) its buffer: keep it alive while reading its data.
+CArray as_array(py::handle obj, const std::string& name, const Shape& shape) {
+    CArray a;
     try {
-        obj = params[py::str(name)];
-    } catch (py::error_already_set&) {
-        throw py::value_error(std::string(name) + ": missing from design.params");
+        a = CArray(py::reinterpret_borrow<py::object>(obj));
+    } catch (py::error_already_set& e) {
+        if (!conversion_error(e)) throw;
+        raise_from(e, PyExc_ValueError, name + ": must be real numbers");
     }
-    CArray a = CArray::ensure(obj);
-    if (!a) throw py::type_error(std::string(name) + ": must be a float64 array");
     const Shape got = shape_of(a);
-    if (!same(got, shape)) throw py::value_error(std::string(name) + ": has shape " + shape_str(got) + ", expected " + shape_str(shape));
+    if (!same(got, shape)) throw py::value_error(name + ": has shape " + shape_str(got) + ", expected " + shape_str(shape));
     return a;
 }
 
-// A vector comes as 1-d, a matrix as 2-d (a 1 x 1 matrix too), a scalar as 0-d.
 template <typename M>
-void load(const py::handle& params, const char* name, M& out, bool vector) {
-    const Shape shape = vector ? Shape{1, {M::RowsAtCompileTime, 0}}
-                               : Shape{2, {M::RowsAtCompileTime, M::ColsAtCompileTime}};
-    CArray a = field(params, name, shape);
+void copy_into(const CArray& a, M& out) {
     const double* d = a.data();
     for (Eigen::Index i = 0; i < out.rows(); ++i)
         for (Eigen::Index j = 0; j < out.cols(); ++j) out(i, j) = d[i * out.cols() + j];
 }
 
-void load(const py::handle& params, const char* name, double& out) { out = *field(params, name, Shape{0, {0, 0}}).data(); }
+// ---- design.params -> aofc::Params ----------------------------------------------------------
+py::object param(py::handle params, const char* name) {
+    PyObject* o = PyObject_GetItem(params.ptr(), py::str(name).ptr());
+    if (o == nullptr) {
+        if (!PyErr_ExceptionMatches(PyExc_KeyError)) throw py::error_already_set();
+        PyErr_Clear();
+        throw py::value_error(std::string(name) + ": missing from design.params");
+    }
+    return py::reinterpret_steal<py::object>(o);
+}
 
-int load_int(const py::handle& params, const char* name) {
-    const double x = *field(params, name, Shape{0, {0, 0}}).data();
+// A vector comes as 1-d, a matrix as 2-d (a 1 x 1 matrix too), a scalar as 0-d.
+template <typename M>
+void load(py::handle params, const char* name, M& out, bool vector) {
+    const Shape shape = vector ? Shape{1, {M::RowsAtCompileTime, 0}}
+                               : Shape{2, {M::RowsAtCompileTime, M::ColsAtCompileTime}};
+    const CArray a = as_array(param(params, name), name, shape);
+    copy_into(a, out);
+}
+
+double load_scalar(py::handle params, const char* name) {
+    const CArray a = as_array(param(params, name), name, Shape{0, {0, 0}});
+    return *a.data();
+}
+
+void load(py::handle params, const char* name, double& out) { out = load_scalar(params, name); }
+
+int load_int(py::handle params, const char* name) {
+    const double x = load_scalar(params, name);
     if (!(x >= -1e9 && x <= 1e9) || x != static_cast<double>(static_cast<int>(x)))
         throw py::value_error(std::string(name) + ": must be a whole number");
     return static_cast<int>(x);
 }
 
+bool load_bool(py::handle params, const char* name) {
+    const double x = load_scalar(params, name);
+    if (x != 0.0 && x != 1.0) throw py::value_error(std::string(name) + ": must be 0 or 1");
+    return x == 1.0;
+}
+
 template <class T>
-aofc::Params<T> to_params(const py::handle& params) {
+aofc::Params<T> to_params(py::handle params) {
     aofc::Params<T> p;
 #define AOFC_M(x) load(params, #x, p.x, false);
 #define AOFC_V(x) load(params, #x, p.x, true);
@@ -97,9 +144,110 @@ aofc::Params<T> to_params(const py::handle& params) {
 #undef AOFC_S
     p.act_delay = load_int(params, "act_delay");
     p.d = load_int(params, "d");
-    p.adaptive = load_int(params, "adaptive") != 0;
-    p.hedge = load_int(params, "hedge") != 0;
+    p.adaptive = load_bool(params, "adaptive");
+    p.hedge = load_bool(params, "hedge");
     return p;
+}
+
+// ---- numbers ----------------------------------------------------------------------------------
+// One rule, as aofc_rt.reference: an instance of numbers.Real; one beyond the double range
+// becomes ±inf (IEEE rounding of an overflow), which step rejects as not finite; anything else
+// TypeError. float and int take the direct path.
+double overflowed(PyObject* o) {
+    PyErr_Clear();
+    const int positive = PyObject_RichCompareBool(o, py::int_(0).ptr(), Py_GT);
+    if (positive < 0) throw py::error_already_set();
+    return positive ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+}
+
+double to_real(py::handle x, const char* what) {
+    PyObject* o = x.ptr();
+    if (PyFloat_CheckExact(o)) return PyFloat_AS_DOUBLE(o);
+    if (PyLong_CheckExact(o)) {
+        const double v = PyLong_AsDouble(o);
+        if (v == -1.0 && PyErr_Occurred()) {
+            if (!PyErr_ExceptionMatches(PyExc_OverflowError)) throw py::error_already_set();
+            return overflowed(o);
+        }
+        return v;
+    }
+    const int real = PyObject_IsInstance(o, py::module_::import("numbers").attr("Real").ptr());
+    if (real < 0) throw py::error_already_set();
+    if (!real) throw py::type_error(std::string(what) + " must be a real number, got " + type_name(x));
+    PyObject* f = PyNumber_Float(o);
+    if (f == nullptr) {
+        if (!PyErr_ExceptionMatches(PyExc_OverflowError)) throw py::error_already_set();
+        return overflowed(o);
+    }
+    const double v = PyFloat_AS_DOUBLE(f);
+    Py_DECREF(f);
+    return v;
+}
+
+bool numeric_array(py::handle h) {
+    if (!py::isinstance<py::array>(h)) return false;
+    const char kind = py::reinterpret_borrow<py::array>(h).dtype().kind();
+    return kind == 'i' || kind == 'u' || kind == 'f';
+}
+
+// ȳ from a list or tuple of real numbers or an integer or float NumPy array (as the reference).
+template <int N>
+void read_ybar(py::handle h, Eigen::Matrix<double, N, 1>& out) {
+    if (PyList_Check(h.ptr()) || PyTuple_Check(h.ptr())) {
+        // A tuple of strong references: an item's __float__ may change or empty the list.
+        const py::tuple items = py::reinterpret_steal<py::tuple>(PySequence_Tuple(h.ptr()));
+        if (!items) throw py::error_already_set();
+        const py::ssize_t n = PyTuple_GET_SIZE(items.ptr());
+        if (n != N) throw py::value_error("ybar must have length " + std::to_string(N) + ", got " + std::to_string(n));
+        for (int i = 0; i < N; ++i) out(i) = to_real(PyTuple_GET_ITEM(items.ptr(), i), "ybar items");
+        return;
+    }
+    if (!numeric_array(h))
+        throw py::type_error("ybar must be a list, tuple or integer or float array of " + std::to_string(N) + " real numbers");
+    const CArray a = CArray(py::reinterpret_borrow<py::object>(h));
+    if (a.ndim() != 1 || a.shape(0) != N)
+        throw py::value_error("ybar must have length " + std::to_string(N) + ", got shape " + shape_str(shape_of(a)));
+    for (int i = 0; i < N; ++i) out(i) = a.data()[i];
+}
+
+bool to_bool(py::handle x) {
+    if (x.ptr() == Py_True) return true;
+    if (x.ptr() == Py_False) return false;
+    if (!py::isinstance(x, py::module_::import("numpy").attr("bool_")))
+        throw py::type_error("on must be a bool or numpy.bool_, got " + type_name(x));
+    const int v = PyObject_IsTrue(x.ptr());
+    if (v < 0) throw py::error_already_set();
+    return v != 0;
+}
+
+// ---- state() dict <-> aofc::State ---------------------------------------------------------------
+const char* const kStateKeys[] = {"x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist",
+                                  "u_hat", "u_last", "nn_gain", "nn_on"};
+
+py::object state_value(const py::dict& st, const char* name) {
+    PyObject* v = PyDict_GetItemString(st.ptr(), name);  // borrowed: take a reference at once
+    if (v == nullptr) throw py::value_error(std::string("state: missing key ") + name);
+    return py::reinterpret_borrow<py::object>(v);
+}
+
+template <typename M>
+void read_state(const py::dict& st, const char* name, M& out, bool vector) {
+    const Shape shape = vector ? Shape{1, {out.size(), 0}} : Shape{2, {out.rows(), out.cols()}};
+    copy_into(as_array(state_value(st, name), name, shape), out);
+}
+
+// A canonical history (newest first) into a ring whose newest entry is at index 0.
+template <typename Ring>
+void read_ring(const py::dict& st, const char* name, int n, Ring& ring) {
+    const CArray a = as_array(state_value(st, name), name, Shape{1, {n, 0}});
+    const double* d = a.data();
+    ring.setZero();
+    const int cap = static_cast<int>(ring.size());
+    for (int j = 0; j < n; ++j) ring((cap - j) % cap) = d[j];
+}
+
+double read_scalar_state(const py::dict& st, const char* name) {
+    return *as_array(state_value(st, name), name, Shape{1, {1, 0}}).data();
 }
 
 template <typename M>
@@ -121,120 +269,109 @@ py::array_t<double> history(int n, Get get) {
 
 py::array_t<double> scalar_array(double x) { return history(1, [x](int) { return x; }); }
 
-// Reads ȳ from a list or tuple of real numbers or a numeric NumPy array (as the reference).
-template <int N>
-void read_ybar(const py::handle& h, Eigen::Matrix<double, N, 1>& out) {
-    if (PyList_Check(h.ptr()) || PyTuple_Check(h.ptr())) {
-        const py::ssize_t n = PySequence_Fast_GET_SIZE(h.ptr());
-        if (n != N) throw py::value_error("ybar must have length " + std::to_string(N) + ", got " + std::to_string(n));
-        PyObject** items = PySequence_Fast_ITEMS(h.ptr());
-        for (int i = 0; i < N; ++i) {
-            const double x = PyFloat_AsDouble(items[i]);
-            if (x == -1.0 && PyErr_Occurred()) {
-                PyErr_Clear();
-                throw py::type_error("ybar must hold real numbers");
-            }
-            out(i) = x;
-        }
-        return;
-    }
-    const char kind = py::isinstance<py::array>(h) ? py::reinterpret_borrow<py::array>(h).dtype().kind() : '?';
-    if (kind != 'b' && kind != 'i' && kind != 'u' && kind != 'f')
-        throw py::type_error("ybar must be a list, tuple or numeric array of " + std::to_string(N) + " real numbers");
-    CArray a = CArray::ensure(h);
-    if (a.ndim() != 1 || a.shape(0) != N)
-        throw py::value_error("ybar must have length " + std::to_string(N) + ", got shape " + shape_str(shape_of(a)));
-    for (int i = 0; i < N; ++i) out(i) = a.data()[i];
-}
-
-// Reads state()[name] as a float64 array of exactly n elements (shape given), or says why not.
-CArray state_field(const py::dict& st, const char* name, const Shape& shape) {
-    if (!st.contains(name)) throw py::value_error(std::string("state: missing key ") + name);
-    CArray a = CArray::ensure(st[name]);
-    if (!a) throw py::value_error(std::string(name) + ": must be a float array");
-    if (!same(shape_of(a), shape))
-        throw py::value_error(std::string(name) + ": has shape " + shape_str(shape_of(a)) + ", expected " + shape_str(shape));
-    return a;
-}
-
-template <typename M>
-void read_state(const py::dict& st, const char* name, M& out, bool vector) {
-    const Shape shape = vector ? Shape{1, {out.size(), 0}} : Shape{2, {out.rows(), out.cols()}};
-    const double* d = state_field(st, name, shape).data();
-    for (Eigen::Index i = 0; i < out.rows(); ++i)
-        for (Eigen::Index j = 0; j < out.cols(); ++j) out(i, j) = d[i * out.cols() + j];
-}
-
-// A canonical history (newest first) into a ring whose newest entry is at index 0.
-template <typename Ring>
-void read_ring(const py::dict& st, const char* name, int n, Ring& ring) {
-    const double* d = state_field(st, name, Shape{1, {n, 0}}).data();
-    ring.setZero();
-    const int cap = static_cast<int>(ring.size());
-    for (int j = 0; j < n; ++j) ring((cap - j) % cap) = d[j];
-}
-
-double read_scalar_state(const py::dict& st, const char* name) { return *state_field(st, name, Shape{1, {1, 0}}).data(); }
-
-const char* const kStateKeys[] = {"x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist",
-                                  "u_hat", "u_last", "nn_gain", "nn_on"};
-
+// ---- the controller ---------------------------------------------------------------------------
 struct AnyController {
     virtual ~AnyController() = default;
-    virtual double step(double y_com, double y, const py::handle& ybar) = 0;
+    virtual double step(double y_com, double y, py::handle ybar) = 0;
+    virtual py::tuple step_many(py::handle y_com, py::handle y, py::handle ybar) = 0;
     virtual void reset() = 0;
     virtual void engage(bool on) = 0;
-    virtual void set_state(const py::dict& st) = 0;
+    virtual void set_state(py::handle st) = 0;
     virtual py::dict state() const = 0;
     virtual py::dict telemetry() const = 0;
 };
+
+// A 1-d (or, for ȳ, n x cols) integer or float array, copied: another thread may write the
+// caller's array while the GIL is released.
+std::vector<double> samples(py::handle h, const char* name, py::ssize_t n, py::ssize_t cols, bool matrix) {
+    if (!numeric_array(h)) throw py::type_error(std::string(name) + " must be an integer or float NumPy array");
+    const CArray a = CArray(py::reinterpret_borrow<py::object>(h));
+    const Shape want = matrix ? Shape{2, {n, cols}} : Shape{1, {n, 0}};
+    if (n < 0 ? a.ndim() != 1 : !same(shape_of(a), want))
+        throw py::value_error(std::string(name) + ": has shape " + shape_str(shape_of(a)) +
+                              (n < 0 ? ", expected 1-d" : ", expected " + shape_str(want)));
+    return std::vector<double>(a.data(), a.data() + a.size());
+}
 
 template <class T>
 struct Impl final : AnyController {
     aofc::Controller<T> c;
     int len_v, len_y;
 
-    explicit Impl(const py::handle& params) {
+    explicit Impl(py::handle params) {
         const aofc::ParamCheck chk = c.init(to_params<T>(params));
         if (chk.result != aofc::Result::kOk) throw py::value_error(std::string(chk.field) + ": " + chk.condition);
         len_v = c.params().len_v_hist();
         len_y = c.params().len_y_hist();
     }
 
-    double step(double y_com, double y, const py::handle& ybar) override {
+    double step(double y_com, double y, py::handle ybar) override {
         typename T::VecNYB yb;
         read_ybar<T::n_ybar>(ybar, yb);  // throws before any state is touched
         return c.step(y_com, y, yb);
     }
 
+    py::tuple step_many(py::handle y_com, py::handle y, py::handle ybar) override {
+        const std::vector<double> yc = samples(y_com, "y_com", -1, 0, false);
+        const auto n = static_cast<py::ssize_t>(yc.size());
+        const std::vector<double> ys = samples(y, "y", n, 0, false);
+        const std::vector<double> yb = samples(ybar, "ybar", n, T::n_ybar, true);
+        std::vector<double> u(yc.size());
+        std::vector<std::uint32_t> status(yc.size());
+        {
+            py::gil_scoped_release release;
+            typename T::VecNYB b;
+            for (std::size_t k = 0; k < yc.size(); ++k) {
+                for (int i = 0; i < T::n_ybar; ++i) b(i) = yb[k * T::n_ybar + static_cast<std::size_t>(i)];
+                u[k] = c.step(yc[k], ys[k], b);
+                status[k] = c.telemetry().status;
+            }
+        }
+        py::array_t<double> u_out(n);
+        py::array_t<std::uint32_t> s_out(n);
+        std::copy(u.begin(), u.end(), u_out.mutable_data());
+        std::copy(status.begin(), status.end(), s_out.mutable_data());
+        return py::make_tuple(u_out, s_out);
+    }
+
     void reset() override { c.reset(); }
     void engage(bool on) override { c.engage(on); }
 
-    void set_state(const py::dict& st) override {
-        for (auto item : st) {
-            const std::string key = py::str(item.first);
+    void set_state(py::handle h) override {
+        if (!PyDict_Check(h.ptr())) throw py::type_error("state must be a dict from state()");
+        const py::dict st = py::reinterpret_borrow<py::dict>(h);
+        const py::list keys = py::reinterpret_steal<py::list>(PyDict_Keys(st.ptr()));  // strong references
+        if (!keys) throw py::error_already_set();
+        for (py::handle key : keys) {
             bool known = false;
-            for (const char* k : kStateKeys) known = known || key == k;
-            if (!known) throw py::value_error("state: unknown key " + key);
+            if (PyUnicode_Check(key.ptr()))
+                for (const char* k : kStateKeys) known = known || PyUnicode_CompareWithASCIIString(key.ptr(), k) == 0;
+            if (!known) throw py::value_error("state: unknown key " + std::string(py::repr(key)));
         }
-        static aofc::State<T> s;  // static: keeps a large object off the Python thread's stack
-        read_state(st, "x_rm", s.x_rm, true);
-        read_state(st, "eta", s.eta, true);
-        read_state(st, "E_hat", s.E_hat, true);
-        read_state(st, "W", s.W, true);
-        read_state(st, "V", s.V, false);
-        read_ring(st, "v_hist", len_v, s.v_ring);
-        read_ring(st, "y_hist", len_y, s.y_ring);
-        read_ring(st, "u_hist", c.params().act_delay, s.u_ring);
-        s.head_h = 0;
-        s.head_d = 0;
-        s.u_hat = read_scalar_state(st, "u_hat");
-        s.u_last = read_scalar_state(st, "u_last");
-        s.nn_gain = read_scalar_state(st, "nn_gain");
+        for (const char* k : kStateKeys)
+            if (PyDict_GetItemString(st.ptr(), k) == nullptr) throw py::value_error(std::string("state: missing key ") + k);
+        // Built here, per call: nothing outside the instance is shared between controllers.
+        const auto s = std::make_unique<aofc::State<T>>(c.state());
+        read_state(st, "x_rm", s->x_rm, true);
+        read_state(st, "eta", s->eta, true);
+        read_state(st, "E_hat", s->E_hat, true);
+        read_state(st, "W", s->W, true);
+        read_state(st, "V", s->V, false);
+        read_ring(st, "v_hist", len_v, s->v_ring);
+        read_ring(st, "y_hist", len_y, s->y_ring);
+        read_ring(st, "u_hist", c.params().act_delay, s->u_ring);
+        s->head_h = 0;
+        s->head_d = 0;
+        s->u_hat = read_scalar_state(st, "u_hat");
+        s->u_last = read_scalar_state(st, "u_last");
+        s->nn_gain = read_scalar_state(st, "nn_gain");
         const double on = read_scalar_state(st, "nn_on");
         if (on != 0.0 && on != 1.0) throw py::value_error("nn_on: must be 0 or 1");
-        s.nn_on = on == 1.0;
-        const aofc::ParamCheck r = c.set_state(s);
+        s->nn_on = on == 1.0;
+        // The dict's layout (history lengths) is that of this controller's d and delay.
+        s->d = c.params().d;
+        s->act_delay = c.params().act_delay;
+        const aofc::ParamCheck r = c.set_state(*s);
         if (r.result != aofc::Result::kOk) throw py::value_error(std::string(r.field) + ": " + r.condition);
     }
 
@@ -275,7 +412,7 @@ struct Impl final : AnyController {
 };
 
 template <std::size_t I = 0>
-std::unique_ptr<AnyController> make(const Dims& dims, const py::handle& params) {
+std::unique_ptr<AnyController> make(const Dims& dims, py::handle params) {
     if constexpr (I == std::tuple_size_v<Instantiations>) {
         std::string msg = "no compiled instantiation for (r, n_c, n_ybar, n1, n2) = (";
         for (int i = 0; i < 5; ++i) msg += (i ? ", " : "") + std::to_string(dims[static_cast<std::size_t>(i)]);
@@ -287,28 +424,64 @@ std::unique_ptr<AnyController> make(const Dims& dims, const py::handle& params) 
     }
 }
 
+Dims design_dims(py::handle design) {
+    const py::tuple d = py::reinterpret_borrow<py::object>(design).attr("dims");
+    if (d.size() != 5) throw py::value_error("design.dims must be (r, n_c, n_ybar, n1, n2)");
+    Dims out{};
+    for (std::size_t i = 0; i < 5; ++i) {
+        if (!PyLong_CheckExact(d[i].ptr())) throw py::type_error("design.dims must be integers, got " + std::string(py::repr(d)));
+        const long v = PyLong_AsLong(d[i].ptr());
+        if (v == -1 && PyErr_Occurred()) throw py::error_already_set();
+        out[i] = v < 0 || v > 1000 ? -1 : static_cast<int>(v);
+    }
+    return out;
+}
+
 class PyController {
 public:
     explicit PyController(py::object design) : design_(std::move(design)) {
         py::object cls = py::module_::import("aofc_rt.design").attr("Design");
         if (!py::isinstance(design_, cls))
-            throw py::type_error("design must be an aofc_rt.design.Design");
-        const auto d = design_.attr("dims").cast<std::tuple<int, int, int, int, int>>();
-        impl_ = make(Dims{std::get<0>(d), std::get<1>(d), std::get<2>(d), std::get<3>(d), std::get<4>(d)},
-                     design_.attr("params"));
+            throw py::type_error("design must be an aofc_rt.design.Design, got " + type_name(design_));
+        impl_ = make(design_dims(design_), design_.attr("params"));
     }
-    double step(double y_com, double y, const py::handle& ybar) { return impl_->step(y_com, y, ybar); }
-    void reset() { impl_->reset(); }
-    void engage(bool on) { impl_->engage(on); }
-    void set_state(const py::dict& st) { impl_->set_state(st); }
-    py::dict state() const { return impl_->state(); }
-    py::dict telemetry() const { return impl_->telemetry(); }
+    double step(double y_com, double y, py::handle ybar) { return use().step(y_com, y, ybar); }
+    py::tuple step_many(py::handle y_com, py::handle y, py::handle ybar) {
+        AnyController& c = use();
+        busy_ = true;  // set and cleared with the GIL held: other threads see it
+        struct Clear {
+            bool& b;
+            ~Clear() { b = false; }
+        } clear{busy_};
+        return c.step_many(y_com, y, ybar);
+    }
+    void reset() { use().reset(); }
+    void engage(py::handle on) { use().engage(to_bool(on)); }
+    void set_state(py::handle st) { use().set_state(st); }
+    py::dict state() { return use().state(); }
+    py::dict telemetry() { return use().telemetry(); }
     const py::object& design() const { return design_; }
 
 private:
+    // One controller, one thread at a time: a call while step_many runs in another thread raises.
+    AnyController& use() {
+        if (busy_) throw std::runtime_error("Controller: in use by step_many in another thread");
+        return *impl_;
+    }
+
     py::object design_;
     std::unique_ptr<AnyController> impl_;
+    bool busy_ = false;
 };
+
+// The instance behind self, or RuntimeError when __init__ has not run (Controller.__new__ alone).
+PyController& self_of(py::handle self) {
+    if (!py::isinstance<PyController>(self)) throw py::type_error("expected an aofc_rt.Controller");
+    auto* inst = reinterpret_cast<py::detail::instance*>(self.ptr());
+    py::detail::value_and_holder vh = inst->get_value_and_holder(py::detail::get_type_info(typeid(PyController)));
+    if (!vh.holder_constructed()) throw std::runtime_error("Controller: __init__ has not run; create it as Controller(design)");
+    return *vh.template value_ptr<PyController>();
+}
 
 }  // namespace
 
@@ -327,20 +500,51 @@ PYBIND11_MODULE(_core, m) {
         .value("RANGE_YBAR", aofc::kRangeYbar)
         .value("REJECTED", aofc::kRejected)
         .value("W_PROJECTED", aofc::kWProjected)
-        .value("V_PROJECTED", aofc::kVProjected);
+        .value("V_PROJECTED", aofc::kVProjected)
+        .value("RECOVERED", aofc::kRecovered);
+    m.attr("RECOVER_AFTER") = aofc::kRecoverAfter;
 
-    py::class_<PyController>(m, "Controller", "The C++ controller; Controller(design) with an aofc_rt.design.Design.")
-        .def(py::init<py::object>(), py::arg("design"))
-        .def("step", &PyController::step, py::arg("y_com"), py::arg("y"), py::arg("ybar"),
+    py::class_<PyController> cls(m, "Controller", "The C++ controller; Controller(design) with an aofc_rt.design.Design.");
+    cls.def(py::init<py::object>(), py::arg("design"))
+        .def("step", [](py::handle self, py::handle y_com, py::handle y, py::handle ybar) {
+                 PyController& c = self_of(self);
+                 const double yc = to_real(y_com, "y_com");
+                 return c.step(yc, to_real(y, "y"), ybar);
+             },
+             py::arg("y_com"), py::arg("y"), py::arg("ybar"),
              "One sample: command, output, extra measurements -> actuator command [rad].")
-        .def("reset", &PyController::reset, "Back to the initial state.")
-        .def("engage", &PyController::engage, py::arg("on"),
+        .def("step_many", [](py::handle self, py::handle y_com, py::handle y, py::handle ybar) {
+                 return self_of(self).step_many(y_com, y, ybar);
+             }, py::arg("y_com"), py::arg("y"), py::arg("ybar"),
+             "step over arrays of samples (ybar of shape (n, n_ybar)) with the GIL released -> (u, status).")
+        .def("reset", [](py::handle self) { self_of(self).reset(); }, "Back to the initial state.")
+        .def("engage", [](py::handle self, py::handle on) { self_of(self).engage(on); }, py::arg("on"),
              "Engage (True) or disengage the NN at run time; its share of v ramps, no jump.")
-        .def("state", &PyController::state, "Every internal state, as a dict of float64 arrays.")
-        .def("set_state", &PyController::set_state, py::arg("state"),
+        .def("state", [](py::handle self) { return self_of(self).state(); }, "Every internal state, as a dict of float64 arrays.")
+        .def("set_state", [](py::handle self, py::handle st) { self_of(self).set_state(st); }, py::arg("state"),
              "Restore a checkpoint from state(); malformed ones raise ValueError and change nothing.")
-        .def("telemetry", &PyController::telemetry, "This step's signals and status.")
-        .def_property_readonly("design", &PyController::design);
+        .def("telemetry", [](py::handle self) { return self_of(self).telemetry(); }, "This step's signals and status.")
+        .def_property_readonly("design", [](py::handle self) { return self_of(self).design(); })
+        .def(py::pickle([](py::handle self) { PyController& c = self_of(self); return py::make_tuple(c.design(), c.state()); },
+                        [](const py::tuple& t) {
+                            if (t.size() != 2) throw py::value_error("Controller pickle: expected (design, state)");
+                            PyController c(t[0]);
+                            c.set_state(t[1]);
+                            return c;
+                        }));
+    // pybind11 ignores a second __init__ (and any function named __init__ is its constructor, so
+    // this one has another name): a controller's design does not change under it.
+    py::object init = cls.attr("__init__");
+    cls.attr("__init__") = py::cpp_function(
+        [init](py::handle self, py::object design) {
+            if (py::isinstance<PyController>(self)) {
+                auto* inst = reinterpret_cast<py::detail::instance*>(self.ptr());
+                if (inst->get_value_and_holder(py::detail::get_type_info(typeid(PyController))).holder_constructed())
+                    throw std::runtime_error("Controller: already initialised; create a new Controller for another design");
+            }
+            init(self, design);
+        },
+        py::name("init_once"), py::is_method(cls), py::arg("design"));
 
     m.def("instantiations", [] {
         py::list l;

@@ -19,13 +19,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
 from typing import Mapping
 
 import numpy as np
 import scipy.linalg
 import scipy.signal
 
-__all__ = ["Design", "make", "PARAM_NAMES"]
+__all__ = ["Design", "make", "PARAM_NAMES", "param_shapes"]
 
 # Order and names of the discrete parameters, shared with the C++ aofc::Params and the binding.
 PARAM_NAMES = (
@@ -54,6 +55,61 @@ class Design:
     delay: int      # actuator model delay [samples]
     params: Mapping[str, np.ndarray]
     info: Mapping[str, object] = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        """One source of truth: the dimensions, ``d`` and ``delay`` must be those of ``params``,
+        whose arrays are copied read-only; otherwise ValueError (TypeError for a wrong type)
+        naming the field."""
+        for name in ("r", "n_c", "n_ybar", "n1", "n2", "d", "delay"):
+            v = getattr(self, name)
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+                raise TypeError(f"{name}: must be an integer, got {v!r}")
+            object.__setattr__(self, name, int(v))
+        if isinstance(self.dt, (bool, np.bool_)) or not isinstance(self.dt, (int, float, np.integer, np.floating)):
+            raise TypeError(f"dt: must be a real number, got {self.dt!r}")
+        if not (math.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"dt: must be positive and finite, got {self.dt!r}")
+        object.__setattr__(self, "dt", float(self.dt))
+        r, n_c, n_ybar, n1, n2 = self.dims
+        for name, ok, condition in (("r", r >= 1, ">= 1"), ("n_c", n_c >= 0, ">= 0"),
+                                    ("n_ybar", 0 <= n_ybar < r, "in [0, r)"), ("n1", n1 >= r + 1, ">= r + 1"),
+                                    ("n2", n2 >= 1, ">= 1"), ("d", self.d >= 1, ">= 1"),
+                                    ("delay", self.delay >= 0, ">= 0")):
+            if not ok:
+                raise ValueError(f"{name}: must be {condition}, got {getattr(self, name)}")
+        if not isinstance(self.params, Mapping):
+            raise TypeError(f"params: must be a mapping, got {type(self.params).__name__}")
+        shapes = param_shapes(self)
+        params = {}
+        for name, shape in shapes.items():
+            try:
+                value = self.params[name]
+            except KeyError:
+                raise ValueError(f"{name}: missing from design.params") from None
+            try:
+                a = np.array(value, dtype=np.float64, order="C")
+            except (TypeError, ValueError, OverflowError) as exc:
+                raise ValueError(f"{name}: must be real numbers") from exc
+            if a.shape != shape:
+                raise ValueError(f"{name}: has shape {a.shape}, expected {shape}")
+            a.setflags(write=False)
+            params[name] = a
+        for name in self.params:
+            if name not in shapes:
+                raise ValueError(f"{name}: not a design parameter")
+        for name, field in (("act_delay", "delay"), ("d", "d")):
+            x = float(params[name])
+            if not (-1e9 <= x <= 1e9) or x != int(x):
+                raise ValueError(f"{name}: must be a whole number")
+            if x != getattr(self, field):
+                raise ValueError(f"{name}: params give {int(x)}, Design.{field} is {getattr(self, field)}")
+        object.__setattr__(self, "params", types.MappingProxyType(params))
+        object.__setattr__(self, "info", types.MappingProxyType(dict(self.info)))
+
+    def __reduce__(self):
+        fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        fields["params"], fields["info"] = dict(self.params), dict(self.info)
+        return (_design_from_fields, (fields,))
 
     @property
     def n_m(self) -> int:
@@ -101,6 +157,29 @@ class Design:
             lines.append(f"{name} {rows} {cols} " + " ".join(repr(float(x)) for x in a.ravel()))
         with open(path, "w", encoding="ascii") as f:
             f.write("\n".join(lines) + "\n")
+
+
+def _design_from_fields(fields: dict) -> Design:
+    return Design(**fields)
+
+
+def param_shapes(g: Design) -> dict:
+    """The shape of every parameter of a design with the dimensions of ``g``, in PARAM_NAMES order."""
+    r, n_c, n_ybar, n1, n2 = g.dims
+    n_m, n_e, n_mu = 1 + n_ybar, r + n_c, 2 * n1 - r + 1
+    shapes = {
+        "Phi_rm": (r, r), "Gamma_rm": (r, 2), "rm_a": (r,), "rm_b": (), "a": (r,), "b0": (),
+        "inv_v": (), "inv_y": (), "inv_ybar": (n_ybar,), "hedge_gain": (), "C_e": (n_m, r),
+        "Phi_c": (n_c, n_c), "Gamma_c": (n_c, n_m), "c_c": (n_c,), "d_c": (n_m,),
+        "Phi_o": (n_e, n_e), "Gamma_o": (n_e, n_m + n_c), "PB": (n_e,),
+        "a_sigma": (n2,), "mu_scale": (n_mu,), "W0": (n2 + 1,), "V0": (n_mu, n2),
+        "lambda_W": (n2 + 1,), "g_W": (n2 + 1,), "lambda_V": (n_mu,), "g_V": (n_mu,),
+        "act_alpha": (), "act_rate_step": (), "act_pos": (), "act_delay": (), "d": (),
+        "adaptive": (), "hedge": (),
+        "y_com_max": (), "y_max": (), "ybar_max": (n_ybar,), "W_max": (), "V_max": (), "nn_fade_step": (),
+    }
+    assert tuple(shapes) == PARAM_NAMES
+    return shapes
 
 
 def _fail(field: str, condition: str):

@@ -151,14 +151,15 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
     ‖W‖ <= ``W_max``, ‖V‖ <= ``V_max`` (the paper's run needs under 2).
     """
     act_tau = _design._pos("act_tau", act_tau)  # before it divides M̂δ below
+    rate_hz = _design._pos("rate_hz", rate_hz)  # before it divides the spacing and delay below
     den = np.real(np.poly(poles))            # s³ + p s² + p K_D s + p K_P
     p = float(den[1])
     K_D, K_P = float(den[2]) / p, float(den[3]) / p
     rm = np.real(np.poly([-2 * omega, *np.roots([1, 2 * zeta * omega, omega ** 2])]))
     mq_hat, md_hat = mq_hat_ratio * Mq, md_hat_ratio * Md
-    dt = 1.0 / rate_hz if rate_hz > 0 else float("nan")
-    d = max(1, int(round(nn_spacing_s / dt))) if math.isfinite(dt) else 1
-    delay = int(round(act_delay_s / dt)) if math.isfinite(dt) and act_delay_s >= 0 else -1
+    dt = 1.0 / rate_hz
+    d = max(1, int(round(nn_spacing_s / dt))) if math.isfinite(nn_spacing_s) else 1
+    delay = int(round(act_delay_s / dt)) if math.isfinite(act_delay_s) and act_delay_s >= 0 else -1
     return _design.make(
         rate_hz=rate_hz, r=3, b0=p, a=[0.0, 0.0, p],
         inv_c=[1.0, 0.0, 0.0, 0.0], inv_cbar=[[0.0], [1.0], [mq_hat], [mq_hat * mq_hat]],

@@ -13,9 +13,9 @@ import numbers
 
 import numpy as np
 
-from .design import Design
+from .design import PARAM_NAMES, Design
 
-__all__ = ["Controller", "Status", "TINY", "SIGMOID_CLIP"]
+__all__ = ["Controller", "Status", "TINY", "SIGMOID_CLIP", "RECOVER_AFTER", "state_bounds", "validate"]
 
 TINY = 1e-100          # |x| below this is stored as 0.0: no subnormal numbers ever reach a state
 SIGMOID_CLIP = 40.0    # a z is clipped to ±40: σ is exact to double there, exp stays normal
@@ -37,6 +37,11 @@ class Status:
                 | RANGE_Y_COM | RANGE_Y | RANGE_YBAR)
     W_PROJECTED = 1 << 8        # ‖W‖ reached W_max and was scaled back (sample used)
     V_PROJECTED = 1 << 9        # ‖V‖ reached V_max and was scaled back (sample used)
+    RECOVERED = 1 << 10         # RECOVER_AFTER internal rejections in a row: safe state taken
+
+
+RECOVER_AFTER = 3  # consecutive NONFINITE_INTERNAL rejections of valid samples before the safe state
+STATE_LIMIT = 1e150  # set_state refuses |x| beyond STATE_LIMIT / g (state_bounds)
 
 
 # ---- linalg: sums in a fixed order (cpp/include/aofc/linalg.hpp) --------------------------------
@@ -170,18 +175,130 @@ def actuator_model_update(p, u_hat: float, u_del: float) -> float:
     return min(max(u_hat + step, -pos), pos)
 
 
+# ---- params.hpp: Params::validate and the binding's conversions ---------------------------------
+_FINITE = ("Phi_rm", "Gamma_rm", "rm_a", "rm_b", "a", "b0", "inv_v", "inv_y", "inv_ybar", "hedge_gain",
+           "C_e", "Phi_c", "Gamma_c", "c_c", "d_c", "Phi_o", "Gamma_o", "PB", "a_sigma", "mu_scale", "W0",
+           "V0", "lambda_W", "g_W", "lambda_V", "g_V", "act_alpha", "act_rate_step", "act_pos")
+HCAP = DCAP = 64  # the module's compiled ring capacities (aofc::Traits defaults)
+
+
+def validate(design: Design) -> dict:
+    """The design's parameters as float64 arrays, refused exactly as ``Controller(design)`` (C++)
+    refuses them, in the same order and with the same ``field: condition`` message."""
+    p = {}
+    for name in PARAM_NAMES:
+        try:
+            p[name] = np.array(design.params[name], dtype=np.float64)
+        except KeyError:
+            raise ValueError(f"{name}: missing from design.params") from None
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise ValueError(f"{name}: must be real numbers") from exc
+    for name in ("act_delay", "d"):
+        x = float(p[name])
+        if not (-1e9 <= x <= 1e9) or x != int(x):
+            raise ValueError(f"{name}: must be a whole number")
+    for name in ("adaptive", "hedge"):
+        if float(p[name]) not in (0.0, 1.0):
+            raise ValueError(f"{name}: must be 0 or 1")
+
+    def fail(field, condition):
+        raise ValueError(f"{field}: {condition}")
+    for name in _FINITE:
+        if not np.all(np.isfinite(p[name])):
+            fail(name, "must be finite")
+    f = {k: float(p[k]) for k in ("y_com_max", "y_max", "W_max", "V_max", "nn_fade_step", "b0", "act_alpha",
+                                  "act_rate_step", "act_pos", "act_delay", "d")}
+    if not f["y_com_max"] > 0:
+        fail("y_com_max", "must be positive")
+    if not f["y_max"] > 0:
+        fail("y_max", "must be positive")
+    if not all(b > 0 for b in p["ybar_max"]):
+        fail("ybar_max", "must be positive")
+    if not (f["W_max"] > 0 and math.isfinite(f["W_max"])):
+        fail("W_max", "must be positive and finite")
+    if not (f["V_max"] > 0 and math.isfinite(f["V_max"])):
+        fail("V_max", "must be positive and finite")
+    if not 0 < f["nn_fade_step"] <= 1:
+        fail("nn_fade_step", "must be in (0, 1]")
+    if not frobenius(p["W0"]) <= f["W_max"]:
+        fail("W0", "norm exceeds W_max")
+    if not frobenius(p["V0"]) <= f["V_max"]:
+        fail("V0", "norm exceeds V_max")
+    if f["b0"] == 0:
+        fail("b0", "must be non-zero")
+    if not 0 < f["act_alpha"] <= 1:
+        fail("act_alpha", "must be in (0, 1]")
+    if not f["act_rate_step"] > 0:
+        fail("act_rate_step", "must be positive")
+    if not f["act_pos"] > 0:
+        fail("act_pos", "must be positive")
+    if not all(0 <= x <= 1 for x in p["lambda_W"]):
+        fail("lambda_W", "must be in [0, 1]")
+    if not all(0 <= x <= 1 for x in p["lambda_V"]):
+        fail("lambda_V", "must be in [0, 1]")
+    if f["act_delay"] < 0:
+        fail("act_delay", "must be >= 0")
+    if f["act_delay"] > DCAP:
+        fail("act_delay", "exceeds the compiled capacity DCAP")
+    if f["d"] < 1:
+        fail("d", "must be >= 1")
+    if f["d"] > HCAP or design.len_y_hist > HCAP or design.len_v_hist > HCAP:
+        fail("d", "NN history exceeds the compiled capacity HCAP")
+    return p
+
+
+def _abs_sum(a) -> float:
+    s = 0.0
+    for v in np.asarray(a).reshape(-1):
+        s = s + abs(float(v))
+    return s
+
+
+def _max_abs_row_sum(A) -> float:
+    m = 0.0
+    for row in np.asarray(A):
+        m = max(m, _abs_sum(row))
+    return m
+
+
+def state_bounds(p: dict, n_c: int) -> dict:
+    """Bounds on |each entry| that set_state enforces (aofc::state_bounds): STATE_LIMIT over the
+    largest absolute row sum of the parameters that multiply the entry in step, at least 1."""
+    n_m = p["C_e"].shape[0]
+    x_rm = max(1.0, _abs_sum(p["rm_a"]), _abs_sum(p["a"]), _max_abs_row_sum(p["C_e"]),
+               _max_abs_row_sum(p["Phi_rm"]))
+    eta = max(1.0, _abs_sum(p["c_c"]), _max_abs_row_sum(p["Phi_c"]), _max_abs_row_sum(p["Gamma_o"][:, n_m:n_m + n_c]))
+    E_hat = max(1.0, _abs_sum(p["PB"]), _max_abs_row_sum(p["Phi_o"]))
+    hist = max(1.0, _abs_sum(p["mu_scale"]) * max(1.0, float(p["V_max"])))
+    return {"x_rm": STATE_LIMIT / x_rm, "eta": STATE_LIMIT / eta, "E_hat": STATE_LIMIT / E_hat,
+            "v_hist": STATE_LIMIT / hist, "y_hist": STATE_LIMIT / hist, "u_hist": STATE_LIMIT, "u_last": STATE_LIMIT}
+
+
 # ---- controller.hpp: Fig. 1 and Fig. 4 ----------------------------------------------------------
 class Controller:
-    """The NumPy reference. Same constructor, ``step``, ``state``, ``telemetry``, ``reset`` as the C++."""
+    """The NumPy reference. The same constructor, methods, checks and bits as the C++ ``Controller``."""
 
     def __init__(self, design: Design):
+        if getattr(self, "_ready", False):
+            raise RuntimeError("Controller: already initialised; create a new Controller for another design")
         if not isinstance(design, Design):
             raise TypeError(f"design must be an aofc_rt.design.Design, got {type(design).__name__}")
+        self.p = validate(design)
         self.design = design
-        self.p = {k: np.array(v, dtype=np.float64) for k, v in design.params.items()}
+        self.bounds = state_bounds(self.p, design.n_c)
+        self._ready = True
         self.reset()
 
+    def _use(self) -> None:
+        if not getattr(self, "_ready", False):
+            raise RuntimeError("Controller: __init__ has not run; create it as Controller(design)")
+
+    def __reduce__(self):
+        self._use()
+        return (_restore, (type(self), self.design, self.state()))
+
     def reset(self) -> None:
+        self._use()
         g, p = self.design, self.p
         self._s = {
             "x_rm": np.zeros(g.r),
@@ -199,30 +316,50 @@ class Controller:
         }
         self._t = dict.fromkeys(TELEMETRY, 0.0)
         self._t["status"] = Status.OK
+        self.internal_rejections = 0
 
     def engage(self, on: bool) -> None:
         """Engage or disengage the NN: its share of v ramps by nn_fade_step per sample (no jump)."""
+        self._use()
+        if not isinstance(on, (bool, np.bool_)):
+            raise TypeError(f"on must be a bool or numpy.bool_, got {type(on).__name__}")
         self._s["nn_on"] = np.array([1.0 if on else 0.0])
 
     def set_state(self, state: dict) -> None:
         """Restore a checkpoint from :meth:`state`; malformed ones raise ValueError and change nothing."""
-        self._s = _checked_state(self.design, self.p, state)
+        self._use()
+        self._s = _checked_state(self.design, self.p, self.bounds, state)
+        self.internal_rejections = 0
 
     def state(self) -> dict:
+        self._use()
         return {k: v.copy() for k, v in self._s.items()}
 
     def telemetry(self) -> dict:
+        self._use()
         return dict(self._t)
 
     def step(self, y_com, y, ybar) -> float:
-        y_com, y = _scalar("y_com", y_com), _scalar("y", y)
+        self._use()
+        y_com, y = _real("y_com", y_com), _real("y", y)
         ybar = _vector("ybar", ybar, self.design.n_ybar)
         with np.errstate(all="ignore"):  # overflow to ±Inf/NaN is caught below and rejects the sample
             return self._step(y_com, y, ybar)
 
-    def _step(self, y_com: float, y: float, ybar: np.ndarray) -> float:
-        g, p, s = self.design, self.p, self._s
+    def step_many(self, y_com, y, ybar):
+        """:meth:`step` over arrays of samples (``ybar`` of shape (n, n_ybar)) -> (u, status)."""
+        self._use()
+        y_com = _samples("y_com", y_com, None)
+        n = y_com.shape[0]
+        y, ybar = _samples("y", y, (n,)), _samples("ybar", ybar, (n, self.design.n_ybar))
+        u, status = np.empty(n), np.empty(n, dtype=np.uint32)
+        for k in range(n):
+            u[k] = self.step(float(y_com[k]), float(y[k]), ybar[k])
+            status[k] = self._t["status"]
+        return u, status
 
+    def _step(self, y_com: float, y: float, ybar: np.ndarray) -> float:
+        p = self.p
         status = Status.OK
         if not math.isfinite(y_com):
             status |= Status.BAD_Y_COM
@@ -241,6 +378,25 @@ class Controller:
             return self._reject(status)
         y_com, y, ybar = _flush1(y_com), _flush1(y), flush(ybar)
 
+        out = self._compute(y_com, y, ybar)
+        if out is not None:
+            self.internal_rejections = 0
+            return self._commit(*out, Status.OK)
+        # A state step cannot compute on: after RECOVER_AFTER valid samples, the safe state.
+        self.internal_rejections += 1
+        if self.internal_rejections < RECOVER_AFTER:
+            return self._reject(Status.NONFINITE_INTERNAL)
+        self._take_safe_state(y, ybar)
+        self.internal_rejections = 0
+        out = self._compute(y_com, y, ybar)
+        if out is not None:
+            return self._commit(*out, Status.RECOVERED)
+        self.internal_rejections = 1
+        return self._reject(Status.NONFINITE_INTERNAL | Status.RECOVERED)
+
+    def _compute(self, y_com: float, y: float, ybar: np.ndarray):
+        """(new states, telemetry) of one step, or None if any is not finite."""
+        g, p, s = self.design, self.p, self._s
         x_rm = s["x_rm"]
         # Reference model and v_RM (eq. 24, 51).
         y_rm_r = reference_model_derivative(p, x_rm, y_com)
@@ -286,23 +442,46 @@ class Controller:
 
         outputs = (v_rm_, v_dc, v_ad, v, v_h, u_cmd)
         if not (all(math.isfinite(x) for x in outputs) and all(np.all(np.isfinite(a)) for a in new.values())):
-            return self._reject(Status.NONFINITE_INTERNAL)
+            return None
         # Guards on the weights: projection onto ‖W‖ <= W_max, ‖V‖ <= V_max.
         status = Status.OK
         new["W"], hit = project(new["W"], float(p["W_max"]))
         status |= Status.W_PROJECTED if hit else 0
         new["V"], hit = project(new["V"], float(p["V_max"]))
         status |= Status.V_PROJECTED if hit else 0
+        tel = {"e": float(e_m[0]), "v_rm": v_rm_, "v_dc": v_dc, "v_ad": v_ad, "v": v, "v_h": v_h,
+               "u_cmd": u_cmd, "u_hat": u_hat, "y_rm": float(x_rm[0]), "nn_gain": nn_gain, "status": status}
+        return new, tel
+
+    def _commit(self, new: dict, tel: dict, extra: int) -> float:
         for k in new:  # u_last is returned as is on a rejected sample and never enters arithmetic
-            s[k] = new[k] if k == "u_last" else flush(new[k])
-        self._t = {"e": float(e_m[0]), "v_rm": v_rm_, "v_dc": v_dc, "v_ad": v_ad, "v": v, "v_h": v_h,
-                   "u_cmd": u_cmd, "u_hat": u_hat, "y_rm": float(x_rm[0]), "nn_gain": nn_gain,
-                   "status": status}
-        return u_cmd
+            self._s[k] = new[k] if k == "u_last" else flush(new[k])
+        self._t = dict(tel, status=tel["status"] | extra)
+        return tel["u_cmd"]
+
+    def _take_safe_state(self, y: float, ybar: np.ndarray) -> None:
+        """NN out, weights at W0/V0, reference model at the measurements (as aofc::Controller)."""
+        g, p, s = self.design, self.p, self._s
+        x_rm = np.zeros(g.r)
+        x_rm[0] = y
+        for i in range(g.n_ybar):
+            row = p["C_e"][1 + i]
+            j = next((j for j in range(g.r) if row[j] != 0.0), None)
+            if j is not None:
+                x_rm[j] = _flush1(float(ybar[i]) / float(row[j]))
+        s.update({"x_rm": x_rm, "eta": np.zeros(g.n_c), "E_hat": np.zeros(g.n_e), "W": flush(p["W0"]),
+                  "V": flush(p["V0"]), "v_hist": np.zeros(g.len_v_hist), "y_hist": np.full(g.len_y_hist, y),
+                  "nn_on": np.zeros(1), "nn_gain": np.zeros(1)})
 
     def _reject(self, status: int) -> float:
         self._t["status"] = status
         return float(self._s["u_last"][0])
+
+
+def _restore(cls, design: Design, state: dict):
+    c = cls(design)
+    c.set_state(state)
+    return c
 
 
 TELEMETRY = ("e", "v_rm", "v_dc", "v_ad", "v", "v_h", "u_cmd", "u_hat", "y_rm", "nn_gain")
@@ -316,55 +495,86 @@ def state_shapes(design: Design) -> dict:
             "u_hat": (1,), "u_last": (1,), "nn_gain": (1,), "nn_on": (1,)}
 
 
-def _checked_state(design: Design, p: dict, state) -> dict:
-    """A validated copy of a checkpoint; the same conditions as aofc::Controller::set_state."""
+def _checked_state(design: Design, p: dict, bounds: dict, state) -> dict:
+    """A validated, flushed copy of a checkpoint: the checks and order of the binding and
+    aofc::Controller::set_state."""
     if not isinstance(state, dict):
         raise TypeError("state must be a dict from state()")
     shapes = state_shapes(design)
-    missing, extra = set(shapes) - set(state), set(state) - set(shapes)
-    if missing or extra:
-        raise ValueError(f"state: missing keys {sorted(missing)}, unknown keys {sorted(extra)}")
+    for k in state:
+        if k not in shapes:
+            raise ValueError(f"state: unknown key {k!r}")
+    for k in shapes:
+        if k not in state:
+            raise ValueError(f"state: missing key {k}")
     new = {}
     for k, shape in shapes.items():
         try:
             a = np.array(state[k], dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{k}: must be a float array") from exc
+        except (TypeError, ValueError, OverflowError) as exc:
+            raise ValueError(f"{k}: must be real numbers") from exc
         if a.shape != shape:
             raise ValueError(f"{k}: has shape {a.shape}, expected {shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"{k}: must be finite")
         new[k] = a
-    if not abs(new["u_hat"][0]) <= float(p["act_pos"]):
-        raise ValueError("u_hat: beyond the actuator position limit")
-    if not 0.0 <= new["nn_gain"][0] <= 1.0:
-        raise ValueError("nn_gain: must be in [0, 1]")
     if new["nn_on"][0] not in (0.0, 1.0):
         raise ValueError("nn_on: must be 0 or 1")
     new["nn_on"] = np.array([1.0 if new["nn_on"][0] == 1.0 else 0.0])  # a switch: -0.0 is off
+    for k in ("x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist", "u_hat", "u_last", "nn_gain"):
+        if not np.all(np.isfinite(new[k])):
+            raise ValueError(f"{k}: must be finite")
+    beyond = "beyond the bound that step can compute on"
+    for k in ("x_rm", "eta", "E_hat"):
+        if not np.all(np.abs(new[k]) <= bounds[k]):
+            raise ValueError(f"{k}: {beyond}")
     if not frobenius(new["W"]) <= float(p["W_max"]):
         raise ValueError("W: norm exceeds W_max")
     if not frobenius(new["V"]) <= float(p["V_max"]):
         raise ValueError("V: norm exceeds V_max")
-    return new
+    for k in ("v_hist", "y_hist", "u_hist"):
+        if not np.all(np.abs(new[k]) <= bounds[k]):
+            raise ValueError(f"{k}: {beyond}")
+    if not abs(new["u_hat"][0]) <= float(p["act_pos"]):
+        raise ValueError("u_hat: beyond the actuator position limit")
+    if not abs(new["u_last"][0]) <= bounds["u_last"]:
+        raise ValueError(f"u_last: {beyond}")
+    if not 0.0 <= new["nn_gain"][0] <= 1.0:
+        raise ValueError("nn_gain: must be in [0, 1]")
+    # Stored as step stores values: below TINY as +0 (u_last as it is).
+    return {k: a if k == "u_last" else flush(a) for k, a in new.items()}
 
 
-def _scalar(name: str, x) -> float:
+def _real(name: str, x) -> float:
+    """One rule for every number (as the binding): an instance of numbers.Real; one beyond the
+    double range becomes ±inf (as IEEE rounding of an overflow), which step rejects as not finite."""
+    if type(x) is float:
+        return x
     if not isinstance(x, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {type(x).__name__}")
-    return float(x)
+    try:
+        return float(x)
+    except OverflowError:
+        return math.inf if x > 0 else -math.inf
+
+
+def _samples(name: str, x, shape) -> np.ndarray:
+    if not isinstance(x, np.ndarray) or x.dtype.kind not in "iuf":
+        raise TypeError(f"{name} must be an integer or float NumPy array")
+    if (x.ndim != 1) if shape is None else (x.shape != shape):
+        raise ValueError(f"{name}: has shape {x.shape}, expected {'1-d' if shape is None else shape}")
+    with np.errstate(all="ignore"):
+        return x.astype(np.float64)
 
 
 def _vector(name: str, x, n: int) -> np.ndarray:
-    """A list or tuple of real numbers, or a numeric NumPy array, of length n (as the binding)."""
+    """A list or tuple of real numbers, or an integer or float NumPy array, of length n (as the binding)."""
     if isinstance(x, (list, tuple)):
-        if len(x) != n:
-            raise ValueError(f"{name} must have length {n}, got {len(x)}")
-        if not all(isinstance(v, numbers.Real) for v in x):
-            raise TypeError(f"{name} must hold real numbers")
-        return np.array(x, dtype=np.float64)
-    if not isinstance(x, np.ndarray) or x.dtype.kind not in "biuf":
-        raise TypeError(f"{name} must be a list, tuple or numeric array of {n} real numbers")
+        items = tuple(x)
+        if len(items) != n:
+            raise ValueError(f"{name} must have length {n}, got {len(items)}")
+        return np.array([_real(f"{name} items", v) for v in items], dtype=np.float64).reshape(n)
+    if not isinstance(x, np.ndarray) or x.dtype.kind not in "iuf":
+        raise TypeError(f"{name} must be a list, tuple or integer or float array of {n} real numbers")
     if x.shape != (n,):
         raise ValueError(f"{name} must have length {n}, got shape {x.shape}")
-    return x.astype(np.float64)
+    with np.errstate(all="ignore"):
+        return x.astype(np.float64)

@@ -145,6 +145,71 @@ static void test_float(const std::string& path, const aofc::Params<R50>& pd) {
     CHECK(worst < 1e-3 * scale);
 }
 
+// Checkpoints: refused under another d or actuator delay, refused beyond state_bounds naming the
+// field, and a finite state that step cannot compute on ends in the safe state after kRecoverAfter.
+static void test_checkpoints(const aofc::Params<R50>& good) {
+    static aofc::Controller<R50> c, other;
+    CHECK(c.init(good).result == aofc::Result::kOk);
+    for (int k = 0; k < 300; ++k) drive(c, k);
+    static aofc::State<R50> saved;
+    saved = c.state();
+    aofc::Params<R50> p = good;
+    p.d = good.d + 1;
+    CHECK(other.init(p).result == aofc::Result::kOk);
+    aofc::ParamCheck r = other.set_state(saved);
+    CHECK(r.result == aofc::Result::kMismatch && std::string(r.field) == "d");
+    p = good;
+    p.act_delay = good.act_delay + 1;
+    CHECK(other.init(p).result == aofc::Result::kOk);
+    r = other.set_state(saved);
+    CHECK(r.result == aofc::Result::kMismatch && std::string(r.field) == "act_delay");
+    static aofc::Controller<R50> fresh;
+    CHECK(fresh.set_state(saved).result == aofc::Result::kNotInitialised);
+
+    // Exactly at a bound accepted, one ulp beyond refused, nothing changed.
+    const aofc::StateBounds<double> b = c.bounds();
+    static aofc::State<R50> st, before;
+    before = c.state();
+    st = saved;
+    st.E_hat(1) = b.E_hat;
+    CHECK(c.set_state(st).result == aofc::Result::kOk);
+    st.E_hat(1) = std::nextafter(b.E_hat, 1e300);
+    CHECK(c.set_state(saved).result == aofc::Result::kOk);
+    r = c.set_state(st);
+    CHECK(r.result == aofc::Result::kOutOfRange && std::string(r.field) == "E_hat");
+    CHECK(same_bits(c.state(), saved));
+    for (double big : {1e304, 1e306, 1e308}) {
+        st = saved;
+        st.x_rm(0) = big;
+        r = c.set_state(st);
+        CHECK(r.result == aofc::Result::kOutOfRange && std::string(r.field) == "x_rm");
+    }
+
+    // A state within the bounds that an unbounded command overflows on the second sample:
+    // kRecoverAfter - 1 rejections, then the sample computed from the safe state.
+    p = good;
+    p.y_com_max = std::numeric_limits<double>::infinity();
+    static aofc::Controller<R50> u;
+    CHECK(u.init(p).result == aofc::Result::kOk);
+    st = u.state();
+    st.E_hat.setConstant(u.bounds().E_hat);
+    st.v_ring.setConstant(u.bounds().v_hist);
+    CHECK(u.set_state(st).result == aofc::Result::kOk);
+    R50::VecNYB yb;
+    yb(0) = 0.0;
+    u.step(1e200, 0.0, yb);
+    CHECK(u.telemetry().status == aofc::kWProjected);
+    for (int k = 1; k < aofc::kRecoverAfter; ++k) {
+        u.step(1e200, 0.0, yb);
+        CHECK(u.telemetry().status == aofc::kNonFiniteInternal);
+        CHECK(u.internal_rejections() == k);
+    }
+    const double cmd = u.step(1e200, 0.0, yb);
+    CHECK(u.telemetry().status == aofc::kRecovered && std::isfinite(cmd));
+    CHECK(!u.state().nn_on && u.state().nn_gain == 0.0 && u.internal_rejections() == 0);
+    for (int i = 0; i < R50::n2 + 1; ++i) CHECK(u.state().W(i) == aofc::linalg::flush(p.W0(i)));
+}
+
 int main(int argc, char** argv) {
     if (argc < 2) {
         std::printf("usage: %s design.txt\n", argv[0]);
@@ -161,5 +226,6 @@ int main(int argc, char** argv) {
     test_bad_samples(p);
     test_bad_params(p);
     test_float(argv[1], p);
+    test_checkpoints(p);
     return check::report();
 }

@@ -1,6 +1,9 @@
 """atheris target on the Python module: the C++ Controller and the NumPy reference, driven by the
 same fuzzed operations (steps with any numbers or wrong types, engage, corrupted checkpoints), must
 raise the same exception types or agree bit for bit in every output and state."""
+import decimal
+import fractions
+import pickle
 import sys
 
 import atheris
@@ -13,7 +16,10 @@ with atheris.instrument_imports(include=["aofc_rt"]):
 
 _rng = np.random.default_rng(2026)
 DESIGNS = [r50.paper_design()] + [random_design(_rng, *dims) for dims in instantiations()]
-SPECIAL = [float("nan"), float("inf"), -float("inf"), 1e308, -1e-310, -0.0, 0.0, 1e6]
+SPECIAL = [float("nan"), float("inf"), -float("inf"), 1e308, -1e-310, -0.0, 0.0, 1e6, 10 ** 400, -10 ** 400,
+           fractions.Fraction(1, 3), np.float32(0.1), np.int64(3), True, np.longdouble(0.2)]
+NOT_REAL = [None, "0.1", [0.1], b"x", object(), np.bool_(True), np.array(0.1), decimal.Decimal("0.1"), 1j]
+SWITCHES = [True, False, np.bool_(True), np.bool_(False), None, "no", 1, 0, float("nan"), np.array(True)]
 
 
 def _number(fdp):
@@ -24,7 +30,7 @@ def _number(fdp):
         return fdp.ConsumeFloat()
     if kind < 9:
         return SPECIAL[fdp.ConsumeIntInRange(0, len(SPECIAL) - 1)]
-    return [None, "0.1", [0.1], b"x", object()][fdp.ConsumeIntInRange(0, 4)]
+    return NOT_REAL[fdp.ConsumeIntInRange(0, len(NOT_REAL) - 1)]
 
 
 def _ybar(fdp, n):
@@ -42,7 +48,7 @@ def _call(ctrl, name, *args):
     try:
         return getattr(ctrl, name)(*args), None
     except (TypeError, ValueError) as exc:
-        return None, type(exc)
+        return None, (type(exc), str(exc) if isinstance(exc, ValueError) else "")
 
 
 def _bits(x):
@@ -66,13 +72,14 @@ def TestOneInput(data):
     for _ in range(fdp.ConsumeIntInRange(0, 60)):
         op = fdp.ConsumeIntInRange(0, 11)
         if op == 0:
-            on = fdp.ConsumeBool()
-            a.engage(on)
-            b.engage(on)
+            on = SWITCHES[fdp.ConsumeIntInRange(0, len(SWITCHES) - 1)]
+            assert _call(a, "engage", on)[1] == _call(b, "engage", on)[1]
+        elif op == 10 and fdp.ConsumeBool():
+            a, b = pickle.loads(pickle.dumps(a)), pickle.loads(pickle.dumps(b))
         elif op == 1:
             st = a.state()
             key = sorted(st)[fdp.ConsumeIntInRange(0, len(st) - 1)]
-            how = fdp.ConsumeIntInRange(0, 4)
+            how = fdp.ConsumeIntInRange(0, 6)
             if how == 1:
                 del st[key]
             elif how == 2:
@@ -82,6 +89,12 @@ def TestOneInput(data):
                 st[key].reshape(-1)[0] = fdp.ConsumeFloat() if fdp.ConsumeBool() else float("nan")
             elif how == 4:
                 st["extra"] = np.zeros(1)
+            elif how in (5, 6) and st[key].size:  # at, around or far beyond the acceptance bounds
+                bound = b.bounds.get(key, 1.0)
+                scale = [1.0, 1.0 + 2.3e-16, 1.0 - 1.2e-16, 1e154, 1e-200][fdp.ConsumeIntInRange(0, 4)]
+                st[key] = st[key].copy()
+                st[key].reshape(-1)[fdp.ConsumeIntInRange(0, st[key].size - 1)] = (
+                    bound * scale * (1 if fdp.ConsumeBool() else -1))
             ra, ea = _call(a, "set_state", st)
             rb, eb = _call(b, "set_state", st)
             assert ea == eb, (key, how, ea, eb)

@@ -99,25 +99,6 @@ def test_uncompiled_dimensions_are_refused():
     ReferenceController(design).step(0.1, 0.0, [0.0])  # the reference takes any dimensions
 
 
-@pytest.mark.parametrize(
-    "name, value, message",
-    [
-        ("Phi_rm", np.eye(2), "Phi_rm: has shape"),
-        ("PB", np.array([0.0, np.nan, 0.0]), "PB: must be finite"),
-        ("act_delay", np.array(1000.0), "act_delay: exceeds"),
-        ("act_delay", np.array(2.5), "act_delay: must be a whole number"),
-        ("act_pos", np.array(-1.0), "act_pos: must be positive"),
-        ("lambda_W", np.full(6, 1.5), "lambda_W: must be in"),
-    ],
-)
-def test_cpp_refuses_bad_parameters_by_name(design, name, value, message):
-    params = dict(design.params)
-    params[name] = value
-    import dataclasses
-    with pytest.raises(ValueError, match=message):
-        Controller(dataclasses.replace(design, params=params))
-
-
 def test_missing_parameter(design):
     import dataclasses
     params = {k: v for k, v in design.params.items() if k != "g_V"}

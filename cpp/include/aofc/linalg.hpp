@@ -99,6 +99,37 @@ inline void affine(const Eigen::MatrixBase<MA>& A, const Eigen::MatrixBase<X>& x
     }
 }
 
+// Σ |a_i| in index order: a bound on |a · x| per unit of max |x_i|.
+template <typename Derived>
+inline typename Derived::Scalar abs_sum(const Eigen::MatrixBase<Derived>& a) noexcept {
+    typename Derived::Scalar s(0);
+    for (Eigen::Index i = 0; i < a.rows(); ++i)
+        for (Eigen::Index j = 0; j < a.cols(); ++j) s = s + std::abs(a(i, j));
+    return s;
+}
+
+// The largest Σ_j |A(i, j)| (the induced max-norm): a bound on max |(A x)_i| per unit of max |x_j|.
+template <typename Derived>
+inline typename Derived::Scalar max_abs_row_sum(const Eigen::MatrixBase<Derived>& A) noexcept {
+    using S = typename Derived::Scalar;
+    S m(0);
+    for (Eigen::Index i = 0; i < A.rows(); ++i) {
+        S s(0);
+        for (Eigen::Index j = 0; j < A.cols(); ++j) s = s + std::abs(A(i, j));
+        m = m < s ? s : m;
+    }
+    return m;
+}
+
+// Whether every |x_i| <= bound (false for NaN).
+template <typename Derived>
+inline bool all_within(const Eigen::MatrixBase<Derived>& x, typename Derived::Scalar bound) noexcept {
+    bool ok = true;
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j) ok = ok && std::abs(x(i, j)) <= bound;
+    return ok;
+}
+
 template <typename S>
 inline S clamp(S x, S lo, S hi) noexcept { return x < lo ? lo : (hi < x ? hi : x); }
 

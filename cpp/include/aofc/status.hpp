@@ -21,13 +21,24 @@ enum Status : std::uint32_t {
     // Not rejections: the sample was used and a guard acted.
     kWProjected = 1u << 8,         // ‖W‖ reached W_max: W scaled back onto the bound
     kVProjected = 1u << 9,         // ‖V‖ reached V_max: V scaled back onto the bound
+    // kRecoverAfter consecutive internal rejections of valid samples: the controller took its safe
+    // state (NN out, W, V back at W0, V0, reference model and observer re-initialised from the
+    // measurements) and computed this sample from it. With kNonFiniteInternal: even that overflowed.
+    kRecovered = 1u << 10,
 };
+
+// Consecutive kNonFiniteInternal rejections of samples that passed the input checks after which
+// step() takes the safe state: at most kRecoverAfter - 1 valid samples in a row are rejected for a
+// state that cannot be computed on.
+constexpr int kRecoverAfter = 3;
 
 enum class Result : int {
     kOk = 0,
     kNonFinite,        // a parameter is NaN or ±Inf
     kOutOfRange,       // a parameter is outside its valid range
     kCapacity,         // delay or NN history longer than the compiled capacity
+    kNotInitialised,   // set_state before init() accepted parameters
+    kMismatch,         // a checkpoint taken under another NN spacing d or actuator delay
 };
 
 struct ParamCheck {
