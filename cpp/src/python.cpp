@@ -143,7 +143,7 @@ aofc::Params<T> to_params(py::handle params) {
 #undef AOFC_V
 #undef AOFC_S
     p.act_delay = load_int(params, "act_delay");
-    p.d = load_int(params, "d");
+    p.nn_spacing = load_int(params, "nn_spacing");
     p.adaptive = load_bool(params, "adaptive");
     p.hedge = load_bool(params, "hedge");
     return p;
@@ -368,8 +368,8 @@ struct Impl final : AnyController {
         const double on = read_scalar_state(st, "nn_on");
         if (on != 0.0 && on != 1.0) throw py::value_error("nn_on: must be 0 or 1");
         s->nn_on = on == 1.0;
-        // The dict's layout (history lengths) is that of this controller's d and delay.
-        s->d = c.params().d;
+        // The dict's layout (history lengths) is that of this controller's nn_spacing and act_delay.
+        s->nn_spacing = c.params().nn_spacing;
         s->act_delay = c.params().act_delay;
         const aofc::ParamCheck r = c.set_state(*s);
         if (r.result != aofc::Result::kOk) throw py::value_error(std::string(r.field) + ": " + r.condition);

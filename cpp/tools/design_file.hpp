@@ -75,7 +75,7 @@ std::string read_design(const std::string& path, Params<T>& p) {
         else if (detail::read_scalar(in, x)) {
             ok = true;
             if (name == "act_delay") p.act_delay = static_cast<int>(x);
-            else if (name == "d") p.d = static_cast<int>(x);
+            else if (name == "nn_spacing") p.nn_spacing = static_cast<int>(x);
             else if (name == "adaptive") p.adaptive = x != 0;
             else if (name == "hedge") p.hedge = x != 0;
             else ok = false;

@@ -35,7 +35,7 @@ PARAM_NAMES = (
     "Phi_c", "Gamma_c", "c_c", "d_c",
     "Phi_o", "Gamma_o", "PB",
     "a_sigma", "mu_scale", "W0", "V0", "lambda_W", "g_W", "lambda_V", "g_V",
-    "act_alpha", "act_rate_step", "act_pos", "act_delay", "d",
+    "act_alpha", "act_rate_step", "act_pos", "act_delay", "nn_spacing",
     "adaptive", "hedge",
     "y_com_max", "y_max", "ybar_max", "W_max", "V_max", "nn_fade_step",
 )
@@ -51,16 +51,16 @@ class Design:
     n_ybar: int     # extra measurements ȳ, each the derivative of y picked by a row of C_e
     n1: int         # NN input window (eq. 38)
     n2: int         # hidden neurons
-    d: int          # NN input spacing [samples]
-    delay: int      # actuator model delay [samples]
+    nn_spacing: int  # NN input spacing d [samples] (eq. 38)
+    act_delay: int   # actuator model delay [samples]
     params: Mapping[str, np.ndarray]
     info: Mapping[str, object] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
-        """One source of truth: the dimensions, ``d`` and ``delay`` must be those of ``params``,
+        """One source of truth: the dimensions, ``nn_spacing`` and ``act_delay`` must be those of ``params``,
         whose arrays are copied read-only; otherwise ValueError (TypeError for a wrong type)
         naming the field."""
-        for name in ("r", "n_c", "n_ybar", "n1", "n2", "d", "delay"):
+        for name in ("r", "n_c", "n_ybar", "n1", "n2", "nn_spacing", "act_delay"):
             v = getattr(self, name)
             if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
                 raise TypeError(f"{name}: must be an integer, got {v!r}")
@@ -73,8 +73,8 @@ class Design:
         r, n_c, n_ybar, n1, n2 = self.dims
         for name, ok, condition in (("r", r >= 1, ">= 1"), ("n_c", n_c >= 0, ">= 0"),
                                     ("n_ybar", 0 <= n_ybar < r, "in [0, r)"), ("n1", n1 >= r + 1, ">= r + 1"),
-                                    ("n2", n2 >= 1, ">= 1"), ("d", self.d >= 1, ">= 1"),
-                                    ("delay", self.delay >= 0, ">= 0")):
+                                    ("n2", n2 >= 1, ">= 1"), ("nn_spacing", self.nn_spacing >= 1, ">= 1"),
+                                    ("act_delay", self.act_delay >= 0, ">= 0")):
             if not ok:
                 raise ValueError(f"{name}: must be {condition}, got {getattr(self, name)}")
         if not isinstance(self.params, Mapping):
@@ -97,12 +97,12 @@ class Design:
         for name in self.params:
             if name not in shapes:
                 raise ValueError(f"{name}: not a design parameter")
-        for name, field in (("act_delay", "delay"), ("d", "d")):
+        for name in ("act_delay", "nn_spacing"):
             x = float(params[name])
             if not (-1e9 <= x <= 1e9) or x != int(x):
                 raise ValueError(f"{name}: must be a whole number")
-            if x != getattr(self, field):
-                raise ValueError(f"{name}: params give {int(x)}, Design.{field} is {getattr(self, field)}")
+            if x != getattr(self, name):
+                raise ValueError(f"{name}: params give {int(x)}, Design.{name} is {getattr(self, name)}")
         object.__setattr__(self, "params", types.MappingProxyType(params))
         object.__setattr__(self, "info", types.MappingProxyType(dict(self.info)))
 
@@ -133,12 +133,12 @@ class Design:
     @property
     def len_v_hist(self) -> int:
         """Past v kept between steps: v[k-1] … v[k-1-(n1-r-1)d]."""
-        return (self.n1 - self.r - 1) * self.d + 1
+        return (self.n1 - self.r - 1) * self.nn_spacing + 1
 
     @property
     def len_y_hist(self) -> int:
         """Past y kept between steps: y[k-1] … y[k-(n1-1)d]."""
-        return (self.n1 - 1) * self.d
+        return (self.n1 - 1) * self.nn_spacing
 
     @property
     def dims(self) -> tuple[int, ...]:
@@ -174,7 +174,7 @@ def param_shapes(g: Design) -> dict:
         "Phi_o": (n_e, n_e), "Gamma_o": (n_e, n_m + n_c), "PB": (n_e,),
         "a_sigma": (n2,), "mu_scale": (n_mu,), "W0": (n2 + 1,), "V0": (n_mu, n2),
         "lambda_W": (n2 + 1,), "g_W": (n2 + 1,), "lambda_V": (n_mu,), "g_V": (n_mu,),
-        "act_alpha": (), "act_rate_step": (), "act_pos": (), "act_delay": (), "d": (),
+        "act_alpha": (), "act_rate_step": (), "act_pos": (), "act_delay": (), "nn_spacing": (),
         "adaptive": (), "hedge": (),
         "y_com_max": (), "y_max": (), "ybar_max": (n_ybar,), "W_max": (), "V_max": (), "nn_fade_step": (),
     }
@@ -265,7 +265,7 @@ def make(
     bbar_b0: bool = True,
     n1: int,
     n2: int,
-    d: int = 1,
+    nn_spacing: int = 1,
     a_sigma,
     gamma_W: float,
     gamma_V: float,
@@ -300,7 +300,7 @@ def make(
     - ``q_lyap``: Q = q_lyap I in Āᵀ P + P Ā = -Q, unless ``Q`` (symmetric positive definite,
       n_e × n_e) is given; ``bbar_b0``: B̄ = b̄ b0 (else b̄);
     - ``observer_speed``: eigenvalues of Ā - K C̄ this many times Ā's, unless ``K`` is given;
-    - NN: window ``n1``, spacing ``d`` [samples], ``n2`` hidden neurons with potentials ``a_sigma``
+    - NN: window ``n1``, spacing ``nn_spacing`` (d) [samples], ``n2`` hidden neurons with potentials ``a_sigma``
       (eq. 79), learning rates Γ_W = gamma_W I, Γ_V = gamma_V I, σ-modification gain ``k_sigma``;
     - controller actuator model for PCH: lag ``act_tau`` [s], ``act_delay`` [samples], rate limit
       ``act_rate`` [unit/s], position limit ``act_pos``;
@@ -382,7 +382,7 @@ def make(
     # NN (eq. 36-39, 66, 79).
     n1 = _nonneg_int("n1", n1, r + 1)
     n2 = _nonneg_int("n2", n2, 1)
-    d = _nonneg_int("d", d, 1)
+    nn_spacing = _nonneg_int("nn_spacing", nn_spacing, 1)
     n_mu = 2 * n1 - r + 1
     a_sigma = _arr("a_sigma", a_sigma, (n2,))
     if not np.all(a_sigma > 0):
@@ -437,7 +437,7 @@ def make(
         "lambda_W": np.full(n2 + 1, lam_W), "g_W": np.full(n2 + 1, (1.0 - lam_W) / k_sigma),
         "lambda_V": np.full(n_mu, lam_V), "g_V": np.full(n_mu, (1.0 - lam_V) / k_sigma),
         "act_alpha": np.array(-math.expm1(-dt / act_tau)), "act_rate_step": np.array(act_rate * dt),
-        "act_pos": np.array(act_pos), "act_delay": np.array(float(act_delay)), "d": np.array(float(d)),
+        "act_pos": np.array(act_pos), "act_delay": np.array(float(act_delay)), "nn_spacing": np.array(float(nn_spacing)),
         "adaptive": np.array(1.0 if adaptive else 0.0), "hedge": np.array(1.0 if hedge else 0.0),
         "y_com_max": y_com_max, "y_max": y_max, "ybar_max": ybar_max,
         "W_max": np.array(W_max), "V_max": np.array(V_max), "nn_fade_step": np.array(nn_fade_step),
@@ -451,7 +451,7 @@ def make(
             "gamma_W": gamma_W, "gamma_V": gamma_V, "k_sigma": k_sigma, "q_lyap": q_lyap, "Q": Q,
             "act_tau": act_tau, "act_rate": act_rate, "d_r": d_r}
     meta.update(info or {})
-    return Design(dt=dt, r=r, n_c=n_c, n_ybar=n_ybar, n1=n1, n2=n2, d=d, delay=act_delay,
+    return Design(dt=dt, r=r, n_c=n_c, n_ybar=n_ybar, n1=n1, n2=n2, nn_spacing=nn_spacing, act_delay=act_delay,
                   params={k: np.array(v, dtype=np.float64, order="C") for k, v in params.items()},
                   info=meta)
 
@@ -487,7 +487,7 @@ def random_design(rng: np.random.Generator, r: int, n_c: int, n_ybar: int, n1: i
             c_c=rng.normal(0, 0.3, n_c) if n_c else None,
             d_c=rng.uniform(0.0, 0.5, n_m), q_lyap=float(rng.uniform(0.1, 2.0)),
             observer_speed=float(rng.uniform(2.0, 5.0)),
-            n1=n1, n2=n2, d=int(rng.integers(1, 4)), a_sigma=rng.uniform(0.2, 2.0, n2),
+            n1=n1, n2=n2, nn_spacing=int(rng.integers(1, 4)), a_sigma=rng.uniform(0.2, 2.0, n2),
             gamma_W=float(rng.uniform(1, 20)), gamma_V=float(rng.uniform(1, 10)),
             k_sigma=float(rng.uniform(0.5, 5.0)),
             W0=W0, V0=V0,

@@ -158,8 +158,8 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
     rm = np.real(np.poly([-2 * omega, *np.roots([1, 2 * zeta * omega, omega ** 2])]))
     mq_hat, md_hat = mq_hat_ratio * Mq, md_hat_ratio * Md
     dt = 1.0 / rate_hz
-    d = max(1, int(round(nn_spacing_s / dt))) if math.isfinite(nn_spacing_s) else 1
-    delay = int(round(act_delay_s / dt)) if math.isfinite(act_delay_s) and act_delay_s >= 0 else -1
+    nn_spacing = max(1, int(round(nn_spacing_s / dt))) if math.isfinite(nn_spacing_s) else 1
+    act_delay = int(round(act_delay_s / dt)) if math.isfinite(act_delay_s) and act_delay_s >= 0 else -1
     return _design.make(
         rate_hz=rate_hz, r=3, b0=p, a=[0.0, 0.0, p],
         inv_c=[1.0, 0.0, 0.0, 0.0], inv_cbar=[[0.0], [1.0], [mq_hat], [mq_hat * mq_hat]],
@@ -167,8 +167,8 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
         rm_den=rm[:0:-1], rm_num=2 * omega ** 3,
         C_e=[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], d_c=[K_P, K_D],
         q_lyap=q_lyap, Q=Q, observer_speed=observer_speed, bbar_b0=bbar_b0,
-        n1=n1, n2=n2, d=d, a_sigma=a_sigma, gamma_W=gamma_W, gamma_V=gamma_V, k_sigma=k_sigma,
-        mu_scale=mu_scale, act_tau=act_tau, act_delay=delay, act_rate=act_rate, act_pos=act_pos,
+        n1=n1, n2=n2, nn_spacing=nn_spacing, a_sigma=a_sigma, gamma_W=gamma_W, gamma_V=gamma_V, k_sigma=k_sigma,
+        mu_scale=mu_scale, act_tau=act_tau, act_delay=act_delay, act_rate=act_rate, act_pos=act_pos,
         adaptive=adaptive, hedge=hedge, y_com_max=y_com_max, y_max=y_max, ybar_max=[q_max],
         W_max=W_max, V_max=V_max, nn_fade_s=nn_fade_s,
         info={"p": p, "K_P": K_P, "K_D": K_D, "omega": omega, "zeta": zeta,

@@ -123,7 +123,7 @@ def observer_update(p, E_hat, z) -> np.ndarray:
 # ---- nn.hpp: eq. 36-39, 66, 79 ------------------------------------------------------------------
 def nn_input(p, design: Design, v_hist, y_hist, y: float) -> np.ndarray:
     """Eq. 38: μ = scale ⊙ [1, v(k-1), v(k-1-d), …, y(k), y(k-d), …] (previous v: v holds v_ad)."""
-    d = design.d
+    d = design.nn_spacing
     n_v = design.n1 - design.r
     raw = np.empty(design.n_mu)
     raw[0] = 1.0
@@ -193,7 +193,7 @@ def validate(design: Design) -> dict:
             raise ValueError(f"{name}: missing from design.params") from None
         except (TypeError, ValueError, OverflowError) as exc:
             raise ValueError(f"{name}: must be real numbers") from exc
-    for name in ("act_delay", "d"):
+    for name in ("act_delay", "nn_spacing"):
         x = float(p[name])
         if not (-1e9 <= x <= 1e9) or x != int(x):
             raise ValueError(f"{name}: must be a whole number")
@@ -207,7 +207,7 @@ def validate(design: Design) -> dict:
         if not np.all(np.isfinite(p[name])):
             fail(name, "must be finite")
     f = {k: float(p[k]) for k in ("y_com_max", "y_max", "W_max", "V_max", "nn_fade_step", "b0", "act_alpha",
-                                  "act_rate_step", "act_pos", "act_delay", "d")}
+                                  "act_rate_step", "act_pos", "act_delay", "nn_spacing")}
     if not f["y_com_max"] > 0:
         fail("y_com_max", "must be positive")
     if not f["y_max"] > 0:
@@ -240,10 +240,10 @@ def validate(design: Design) -> dict:
         fail("act_delay", "must be >= 0")
     if f["act_delay"] > DCAP:
         fail("act_delay", "exceeds the compiled capacity DCAP")
-    if f["d"] < 1:
-        fail("d", "must be >= 1")
-    if f["d"] > HCAP or design.len_y_hist > HCAP or design.len_v_hist > HCAP:
-        fail("d", "NN history exceeds the compiled capacity HCAP")
+    if f["nn_spacing"] < 1:
+        fail("nn_spacing", "must be >= 1")
+    if f["nn_spacing"] > HCAP or design.len_y_hist > HCAP or design.len_v_hist > HCAP:
+        fail("nn_spacing", "NN history exceeds the compiled capacity HCAP")
     return p
 
 
@@ -308,7 +308,7 @@ class Controller:
             "V": flush(p["V0"]),
             "v_hist": np.zeros(g.len_v_hist),
             "y_hist": np.zeros(g.len_y_hist),
-            "u_hist": np.zeros(g.delay),
+            "u_hist": np.zeros(g.act_delay),
             "u_hat": np.zeros(1),
             "u_last": np.zeros(1),
             "nn_gain": np.array([1.0 if p["adaptive"] != 0.0 else 0.0]),
@@ -421,7 +421,7 @@ class Controller:
         # Actuator model and hedge (eq. 49).
         u_hat = float(s["u_hat"][0])
         v_h = float(p["hedge_gain"]) * (u_cmd - u_hat) if p["hedge"] != 0.0 else 0.0
-        u_del = u_cmd if g.delay == 0 else float(s["u_hist"][g.delay - 1])
+        u_del = u_cmd if g.act_delay == 0 else float(s["u_hist"][g.act_delay - 1])
         new = {
             "x_rm": reference_model_update(p, x_rm, y_com, v_h),
             "eta": compensator_update(p, s["eta"], e_m),
@@ -429,7 +429,7 @@ class Controller:
             "u_hat": np.array([actuator_model_update(p, u_hat, u_del)]),
             "v_hist": np.concatenate(([v], s["v_hist"][:-1])),
             "y_hist": np.concatenate(([y], s["y_hist"][:-1]))[: g.len_y_hist],
-            "u_hist": np.concatenate(([u_cmd], s["u_hist"][:-1]))[: g.delay],
+            "u_hist": np.concatenate(([u_cmd], s["u_hist"][:-1]))[: g.act_delay],
             "u_last": np.array([u_cmd]),
             "nn_gain": np.array([min(max(nn_gain + float(p["nn_fade_step"]) if nn_on
                                          else nn_gain - float(p["nn_fade_step"]), 0.0), 1.0)]),
@@ -491,7 +491,7 @@ def state_shapes(design: Design) -> dict:
     """The shape of every entry of ``state()``."""
     g = design
     return {"x_rm": (g.r,), "eta": (g.n_c,), "E_hat": (g.n_e,), "W": (g.n2 + 1,), "V": (g.n_mu, g.n2),
-            "v_hist": (g.len_v_hist,), "y_hist": (g.len_y_hist,), "u_hist": (g.delay,),
+            "v_hist": (g.len_v_hist,), "y_hist": (g.len_y_hist,), "u_hist": (g.act_delay,),
             "u_hat": (1,), "u_last": (1,), "nn_gain": (1,), "nn_on": (1,)}
 
 

@@ -1,15 +1,8 @@
 # C++ tests: strict warnings with -Werror; design and airframe files come from NumPy/SciPy
-# (make test-cpp writes them). AOFC_SANITIZE=ON builds everything under ASan + UBSan.
+# (make test-cpp writes them). AOFC_SANITIZE=ON (top level) builds everything under ASan + UBSan.
 set(AOFC_TEST_DESIGN ${CMAKE_BINARY_DIR}/r50_200hz.design CACHE FILEPATH "Design file from aofc_rt.r50")
 set(AOFC_TEST_AIRFRAME ${CMAKE_BINARY_DIR}/r50_200hz.airframe CACHE FILEPATH "Airframe file from aofc_rt.r50")
 set(AOFC_SOAK_STEPS 10000000 CACHE STRING "Closed-loop steps of the soak test")
-option(AOFC_SANITIZE "Build the tests with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
-
-if(AOFC_SANITIZE)
-  set(san -fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  add_compile_options(${san})
-  add_link_options(${san})
-endif()
 
 function(aofc_test name)
   add_executable(${name} ${name}.cpp)

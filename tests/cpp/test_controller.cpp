@@ -116,9 +116,9 @@ static void test_bad_params(const aofc::Params<R50>& good) {
     r = c.init(p);
     CHECK(r.result == aofc::Result::kCapacity && std::string(r.field) == "act_delay");
     p = good;
-    p.d = 1 << 30;
+    p.nn_spacing = 1 << 30;
     r = c.init(p);
-    CHECK(r.result == aofc::Result::kCapacity && std::string(r.field) == "d");
+    CHECK(r.result == aofc::Result::kCapacity && std::string(r.field) == "nn_spacing");
     p = good;
     p.act_pos = -1.0;
     r = c.init(p);
@@ -154,10 +154,10 @@ static void test_checkpoints(const aofc::Params<R50>& good) {
     static aofc::State<R50> saved;
     saved = c.state();
     aofc::Params<R50> p = good;
-    p.d = good.d + 1;
+    p.nn_spacing = good.nn_spacing + 1;
     CHECK(other.init(p).result == aofc::Result::kOk);
     aofc::ParamCheck r = other.set_state(saved);
-    CHECK(r.result == aofc::Result::kMismatch && std::string(r.field) == "d");
+    CHECK(r.result == aofc::Result::kMismatch && std::string(r.field) == "nn_spacing");
     p = good;
     p.act_delay = good.act_delay + 1;
     CHECK(other.init(p).result == aofc::Result::kOk);

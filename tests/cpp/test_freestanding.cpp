@@ -39,7 +39,7 @@ static void run() {
     p.act_rate_step = S(0.01);
     p.act_pos = S(0.1);
     p.act_delay = 2;
-    p.d = 1;
+    p.nn_spacing = 1;
     p.adaptive = true;
     p.hedge = true;
     p.y_com_max = S(1);

@@ -97,7 +97,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     p.lambda_W.setConstant(r.unit());
     p.lambda_V.setConstant(r.unit());
     p.act_delay = r.u8() % (T::dcap + 1);
-    p.d = 1 + r.u8() % 16;
+    p.nn_spacing = 1 + r.u8() % 16;
     p.adaptive = r.u8() & 1;
     p.hedge = r.u8() & 1;
     p.W_max = 0.01 + 50.0 * r.unit();

@@ -37,7 +37,7 @@ def test_state_and_telemetry_keys(cls, design):
     assert st["x_rm"].shape == (3,) and st["E_hat"].shape == (3,) and st["eta"].shape == (0,)
     assert st["W"].shape == (design.n2 + 1,) and st["V"].shape == (design.n_mu, design.n2)
     assert st["v_hist"].shape == (design.len_v_hist,) and st["y_hist"].shape == (design.len_y_hist,)
-    assert st["u_hist"].shape == (design.delay,)
+    assert st["u_hist"].shape == (design.act_delay,)
     assert set(c.telemetry()) == TELEMETRY
     assert all(v.dtype == np.float64 for v in st.values())
 

@@ -70,8 +70,8 @@ def test_inversion_is_eq_77(design):
 
 
 def test_delay_and_spacing_in_samples():
-    assert r50.paper_design(rate_hz=200).delay == 6 and r50.paper_design(rate_hz=100).delay == 3
-    assert r50.paper_design(rate_hz=200).d == 2 and r50.paper_design(rate_hz=100).d == 1
+    assert r50.paper_design(rate_hz=200).act_delay == 6 and r50.paper_design(rate_hz=100).act_delay == 3
+    assert r50.paper_design(rate_hz=200).nn_spacing == 2 and r50.paper_design(rate_hz=100).nn_spacing == 1
 
 
 @pytest.mark.parametrize(

@@ -317,8 +317,8 @@ def test_recover_after_is_one_constant():
 
 # ---- 6. one source of truth for a design ---------------------------------------------------------------
 @pytest.mark.parametrize("change, message", [
-    ({"d": 3}, "d: params give 2, Design.d is 3"),
-    ({"delay": 2}, "act_delay: params give 6, Design.delay is 2"),
+    ({"nn_spacing": 3}, "nn_spacing: params give 2, Design.nn_spacing is 3"),
+    ({"act_delay": 2}, "act_delay: params give 6, Design.act_delay is 2"),
     ({"r": 2}, "has shape"),
     ({"n2": 4}, "has shape"),
     ({"dt": 0.0}, "dt: must be positive"),
@@ -331,11 +331,11 @@ def test_design_fields_and_params_cannot_disagree(design, change, message):
 
 def test_design_params_are_read_only(design):
     with pytest.raises(TypeError):
-        design.params["d"] = np.array(3.0)
+        design.params["nn_spacing"] = np.array(3.0)
     with pytest.raises(ValueError, match="read-only"):
         design.params["W0"][0] = 1.0
     with pytest.raises(dataclasses.FrozenInstanceError):
-        design.d = 3
+        design.nn_spacing = 3
 
 
 @pytest.mark.parametrize("value", [3.0, True, "3", None])
@@ -358,11 +358,11 @@ def _bad_designs(g):
         ("W_max 0", {"W_max": 0.0}, {}),
         ("W_max inf", {"W_max": np.inf}, {}),
         ("V_max NaN", {"V_max": np.nan}, {}),
-        ("act_delay -1", {"act_delay": -1.0}, {"delay": -1}),
-        ("act_delay 65", {"act_delay": 65.0}, {"delay": 65}),
+        ("act_delay -1", {"act_delay": -1.0}, {"act_delay": -1}),
+        ("act_delay 65", {"act_delay": 65.0}, {"act_delay": 65}),
         ("act_delay 2.5", {"act_delay": 2.5}, {}),
-        ("d 0", {"d": 0.0}, {"d": 0}),
-        ("d 70", {"d": 70.0}, {"d": 70}),
+        ("nn_spacing 0", {"nn_spacing": 0.0}, {"nn_spacing": 0}),
+        ("nn_spacing 70", {"nn_spacing": 70.0}, {"nn_spacing": 70}),
         ("act_alpha 1.5", {"act_alpha": 1.5}, {}),
         ("act_alpha 0", {"act_alpha": 0.0}, {}),
         ("act_rate_step 0", {"act_rate_step": 0.0}, {}),
@@ -573,7 +573,7 @@ def test_controllers_pickle_and_copy_bit_identical(cls, how, design):
 
 def test_design_pickles(design):
     back = pickle.loads(pickle.dumps(design))
-    assert back.dims == design.dims and back.d == design.d and back.delay == design.delay
+    assert back.dims == design.dims and back.nn_spacing == design.nn_spacing and back.act_delay == design.act_delay
     assert all(np.array_equal(bits(back.params[k]), bits(design.params[k])) for k in design.params)
     assert bits(Controller(back).step(0.1, 0.0, [0.0])) == bits(Controller(design).step(0.1, 0.0, [0.0]))
 

@@ -44,7 +44,7 @@ struct State {
     S u_last = S(0);                  // last valid command
     S nn_gain = S(0);                 // NN weight in v, in [0, 1]
     bool nn_on = false;               // NN engaged (nn_gain ramps toward 1) or not (toward 0)
-    int d = 0, act_delay = 0;         // the parameters the histories were laid out for
+    int nn_spacing = 0, act_delay = 0;  // the parameters the histories were laid out for
 
     S v_hist(int j) const noexcept { return v_ring((head_h - j + T::hcap) % T::hcap); }
     S y_hist(int j) const noexcept { return y_ring((head_h - j + T::hcap) % T::hcap); }
@@ -122,7 +122,7 @@ public:
         s_.u_last = S(0);
         s_.nn_on = p_.adaptive;
         s_.nn_gain = p_.adaptive ? S(1) : S(0);
-        s_.d = p_.d;
+        s_.nn_spacing = p_.nn_spacing;
         s_.act_delay = p_.act_delay;
         tel_ = Telemetry<S>{};
         rejections_ = 0;
@@ -133,7 +133,7 @@ public:
     void engage(bool on) noexcept { s_.nn_on = on; }
 
     // Restores a checkpoint taken with state(). Refused, changing nothing, if it was taken under
-    // another d or actuator delay, or a value is not finite or outside what step can compute on
+    // another nn_spacing or actuator delay, or a value is not finite or outside what step can compute on
     // (state_bounds, heads, actuator position, NN share, weight norms). Values below tiny() are
     // stored as +0, as step stores them; u_last is kept as it is (it never enters arithmetic).
     ParamCheck set_state(const State<T>& st) noexcept {
@@ -142,7 +142,8 @@ public:
         using linalg::finite;
         const StateBounds<S>& b = bounds_;
         if (!ready_) return {Result::kNotInitialised, "state", "controller not initialised"};
-        if (st.d != p_.d) return {Result::kMismatch, "d", "checkpoint taken under another NN spacing"};
+        if (st.nn_spacing != p_.nn_spacing)
+            return {Result::kMismatch, "nn_spacing", "checkpoint taken under another NN spacing"};
         if (st.act_delay != p_.act_delay)
             return {Result::kMismatch, "act_delay", "checkpoint taken under another actuator delay"};
         if (!all_finite(st.x_rm)) return {Result::kNonFinite, "x_rm", "must be finite"};
@@ -187,7 +188,7 @@ public:
         s_.u_last = st.u_last;
         s_.nn_gain = flush(st.nn_gain);
         s_.nn_on = st.nn_on;
-        s_.d = st.d;
+        s_.nn_spacing = st.nn_spacing;
         s_.act_delay = st.act_delay;
         rejections_ = 0;
         return {Result::kOk, nullptr, nullptr};
@@ -247,9 +248,9 @@ private:
         // NN (eq. 38-39): μ from the previous samples' v (v holds v_ad) and y.
         typename T::VecMu mu;
         mu(0) = p_.mu_scale(0) * S(1);
-        for (int j = 0; j < T::n_v; ++j) mu(1 + j) = p_.mu_scale(1 + j) * s.v_hist(j * p_.d);
+        for (int j = 0; j < T::n_v; ++j) mu(1 + j) = p_.mu_scale(1 + j) * s.v_hist(j * p_.nn_spacing);
         mu(1 + T::n_v) = p_.mu_scale(1 + T::n_v) * y;
-        for (int j = 1; j < T::n1; ++j) mu(1 + T::n_v + j) = p_.mu_scale(1 + T::n_v + j) * s.y_hist(j * p_.d - 1);
+        for (int j = 1; j < T::n1; ++j) mu(1 + T::n_v + j) = p_.mu_scale(1 + T::n_v + j) * s.y_hist(j * p_.nn_spacing - 1);
         nn::Forward<T> f;
         const S nn_gain = s.nn_gain;
         const bool nn_active = s.nn_on || nn_gain > S(0);

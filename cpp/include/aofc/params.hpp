@@ -6,7 +6,7 @@
 
 // Every field of Params with its kind, M(atrix), V(ector) or S(calar), in the order of
 // aofc_rt.design.PARAM_NAMES; the loaders (binding, design files) expand it. The integer and bool
-// fields act_delay, d, adaptive, hedge follow separately.
+// fields act_delay, nn_spacing, adaptive, hedge follow separately.
 #define AOFC_PARAM_FIELDS(M, V, S)                                                                    \
     M(Phi_rm) M(Gamma_rm) V(rm_a) S(rm_b) V(a) S(b0) S(inv_v) S(inv_y) V(inv_ybar) S(hedge_gain)      \
     M(C_e) M(Phi_c) M(Gamma_c) V(c_c) V(d_c) M(Phi_o) M(Gamma_o) V(PB) V(a_sigma) V(mu_scale) V(W0)  \
@@ -51,7 +51,7 @@ struct Params {
     S act_rate_step;   // rate limit × T
     S act_pos;         // position limit
     int act_delay;     // [samples]
-    int d;             // NN input spacing [samples]
+    int nn_spacing;    // NN input spacing d [samples] (eq. 38)
     bool adaptive;     // NN engaged at reset
     bool hedge;        // PCH on
     // Guards: samples beyond these bounds are rejected (may be +Inf); weights are kept within
@@ -61,8 +61,8 @@ struct Params {
     S W_max, V_max;
     S nn_fade_step;    // NN engage/disengage ramp per sample (T / fade time), in (0, 1]
 
-    int len_v_hist() const noexcept { return (T::n_v - 1) * d + 1; }
-    int len_y_hist() const noexcept { return (T::n1 - 1) * d; }
+    int len_v_hist() const noexcept { return (T::n_v - 1) * nn_spacing + 1; }
+    int len_y_hist() const noexcept { return (T::n1 - 1) * nn_spacing; }
 
     ParamCheck validate() const noexcept {
         using linalg::all_finite;
@@ -100,9 +100,9 @@ struct Params {
             if (!(lambda_V(i) >= S(0) && lambda_V(i) <= S(1))) return {Result::kOutOfRange, "lambda_V", "must be in [0, 1]"};
         if (act_delay < 0) return {Result::kOutOfRange, "act_delay", "must be >= 0"};
         if (act_delay > T::dcap) return {Result::kCapacity, "act_delay", "exceeds the compiled capacity DCAP"};
-        if (d < 1) return {Result::kOutOfRange, "d", "must be >= 1"};
-        if (d > T::hcap || len_y_hist() > T::hcap || len_v_hist() > T::hcap)
-            return {Result::kCapacity, "d", "NN history exceeds the compiled capacity HCAP"};
+        if (nn_spacing < 1) return {Result::kOutOfRange, "nn_spacing", "must be >= 1"};
+        if (nn_spacing > T::hcap || len_y_hist() > T::hcap || len_v_hist() > T::hcap)
+            return {Result::kCapacity, "nn_spacing", "NN history exceeds the compiled capacity HCAP"};
         return {Result::kOk, nullptr, nullptr};
     }
 };
