@@ -85,13 +85,6 @@ CArray as_array(py::handle obj, const std::string& name, const Shape& shape) {
     return a;
 }
 
-template <typename M>
-void copy_into(const CArray& a, M& out) {
-    const double* d = a.data();
-    for (Eigen::Index i = 0; i < out.rows(); ++i)
-        for (Eigen::Index j = 0; j < out.cols(); ++j) out(i, j) = d[i * out.cols() + j];
-}
-
 // ---- design.params -> aofc::Params ----------------------------------------------------------
 py::object param(py::handle params, const char* name) {
     PyObject* o = PyObject_GetItem(params.ptr(), py::str(name).ptr());
@@ -103,49 +96,89 @@ py::object param(py::handle params, const char* name) {
     return py::reinterpret_steal<py::object>(o);
 }
 
-// A vector comes as 1-d, a matrix as 2-d (a 1 x 1 matrix too), a scalar as 0-d.
+// Dimension names of the core's shape strings ("r,r", "n_mu,n2", "len_v_hist", ...) to their
+// values; numbers stand for themselves.
+struct Sizes {
+    aofc::Dims g;
+    int len_v_hist, len_y_hist, act_delay;
+
+    int operator()(const std::string& name) const {
+#define AOFC_SIZE(n) if (name == #n) return g.n;
+        AOFC_SIZE(r) AOFC_SIZE(n_c) AOFC_SIZE(n_ybar) AOFC_SIZE(n1) AOFC_SIZE(n2) AOFC_SIZE(n_m) AOFC_SIZE(n_e)
+        AOFC_SIZE(n_z) AOFC_SIZE(n_v) AOFC_SIZE(n_mu) AOFC_SIZE(n_w)
+#undef AOFC_SIZE
+        if (name == "len_v_hist") return len_v_hist;
+        if (name == "len_y_hist") return len_y_hist;
+        if (name == "act_delay") return act_delay;
+        return std::stoi(name);
+    }
+
+    Shape of(const char* spec) const {
+        Shape out{0, {0, 0}};
+        std::string tok;
+        for (const char* c = spec;; ++c) {
+            if (*c == ',' || *c == '\0') {
+                if (!tok.empty()) out.dim[out.ndim++] = (*this)(tok);
+                tok.clear();
+                if (*c == '\0') break;
+            } else {
+                tok += *c;
+            }
+        }
+        return out;
+    }
+};
+
+// A 2-d shape fills a matrix row-major, a 1-d shape the first entries of a vector (a history's
+// capacity may exceed its length; the rest stays zero), a 0-d or (1,) shape a scalar.
 template <typename M>
-void load(py::handle params, const char* name, M& out, bool vector) {
-    const Shape shape = vector ? Shape{1, {M::RowsAtCompileTime, 0}}
-                               : Shape{2, {M::RowsAtCompileTime, M::ColsAtCompileTime}};
-    const CArray a = as_array(param(params, name), name, shape);
-    copy_into(a, out);
+void copy_into(const CArray& a, M& out) {
+    const double* d = a.data();
+    if (a.ndim() == 2) {
+        for (Eigen::Index i = 0; i < out.rows(); ++i)
+            for (Eigen::Index j = 0; j < out.cols(); ++j) out(i, j) = d[i * out.cols() + j];
+        return;
+    }
+    if constexpr (M::ColsAtCompileTime == 1) {
+        out.setZero();
+        for (py::ssize_t i = 0; i < a.size(); ++i) out(static_cast<Eigen::Index>(i)) = d[i];
+    }
 }
 
-double load_scalar(py::handle params, const char* name) {
-    const CArray a = as_array(param(params, name), name, Shape{0, {0, 0}});
-    return *a.data();
-}
+void copy_into(const CArray& a, double& out) { out = *a.data(); }
 
-void load(py::handle params, const char* name, double& out) { out = load_scalar(params, name); }
-
-int load_int(py::handle params, const char* name) {
-    const double x = load_scalar(params, name);
+double whole(double x, const char* name) {
     if (!(x >= -1e9 && x <= 1e9) || x != static_cast<double>(static_cast<int>(x)))
         throw py::value_error(std::string(name) + ": must be a whole number");
-    return static_cast<int>(x);
+    return x;
 }
 
-bool load_bool(py::handle params, const char* name) {
-    const double x = load_scalar(params, name);
-    if (x != 0.0 && x != 1.0) throw py::value_error(std::string(name) + ": must be 0 or 1");
-    return x == 1.0;
+template <typename Out>
+void load_real(py::handle params, const char* name, const Sizes& z, const char* shape, Out& out) {
+    copy_into(as_array(param(params, name), name, z.of(shape)), out);
 }
 
 template <class T>
 aofc::Params<T> to_params(py::handle params) {
     aofc::Params<T> p;
-#define AOFC_M(x) load(params, #x, p.x, false);
-#define AOFC_V(x) load(params, #x, p.x, true);
-#define AOFC_S(x) load(params, #x, p.x);
-    AOFC_PARAM_FIELDS(AOFC_M, AOFC_V, AOFC_S)
-#undef AOFC_M
-#undef AOFC_V
-#undef AOFC_S
-    p.act_delay = load_int(params, "act_delay");
-    p.nn_spacing = load_int(params, "nn_spacing");
-    p.adaptive = load_bool(params, "adaptive");
-    p.hedge = load_bool(params, "hedge");
+    const Sizes z{T::dims, 0, 0, 0};
+    double x = 0.0;
+#define AOFC_LOAD_real(name, shape) load_real(params, #name, z, shape, p.name);
+#define AOFC_LOAD_bound(name, shape) load_real(params, #name, z, shape, p.name);
+#define AOFC_LOAD_count(name, shape) \
+    load_real(params, #name, z, shape, x); \
+    p.name = static_cast<int>(whole(x, #name));
+#define AOFC_LOAD_flag(name, shape) \
+    load_real(params, #name, z, shape, x); \
+    if (x != 0.0 && x != 1.0) throw py::value_error(#name ": must be 0 or 1"); \
+    p.name = x == 1.0;
+#define AOFC_LOAD(name, kind, type, shape, doc) AOFC_LOAD_##kind(name, shape)
+    AOFC_PARAMS(AOFC_LOAD)
+#undef AOFC_LOAD
+#undef AOFC_LOAD_real
+#undef AOFC_LOAD_bound
+#undef AOFC_LOAD_count
+#undef AOFC_LOAD_flag
     return p;
 }
 
@@ -220,10 +253,7 @@ bool to_bool(py::handle x) {
     return v != 0;
 }
 
-// ---- state() dict <-> aofc::State ---------------------------------------------------------------
-const char* const kStateKeys[] = {"x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist",
-                                  "u_hat", "u_last", "nn_gain", "nn_on"};
-
+// ---- state() dict <-> aofc::Checkpoint ---------------------------------------------------------
 py::object state_value(const py::dict& st, const char* name) {
     PyObject* v = PyDict_GetItemString(st.ptr(), name);  // borrowed: take a reference at once
     if (v == nullptr) throw py::value_error(std::string("state: missing key ") + name);
@@ -231,43 +261,23 @@ py::object state_value(const py::dict& st, const char* name) {
 }
 
 template <typename M>
-void read_state(const py::dict& st, const char* name, M& out, bool vector) {
-    const Shape shape = vector ? Shape{1, {out.size(), 0}} : Shape{2, {out.rows(), out.cols()}};
-    copy_into(as_array(state_value(st, name), name, shape), out);
-}
-
-// A canonical history (newest first) into a ring whose newest entry is at index 0.
-template <typename Ring>
-void read_ring(const py::dict& st, const char* name, int n, Ring& ring) {
-    const CArray a = as_array(state_value(st, name), name, Shape{1, {n, 0}});
-    const double* d = a.data();
-    ring.setZero();
-    const int cap = static_cast<int>(ring.size());
-    for (int j = 0; j < n; ++j) ring((cap - j) % cap) = d[j];
-}
-
-double read_scalar_state(const py::dict& st, const char* name) {
-    return *as_array(state_value(st, name), name, Shape{1, {1, 0}}).data();
-}
-
-template <typename M>
-py::array_t<double> to_array(const M& m, bool vector) {
-    py::array_t<double> a = vector ? py::array_t<double>(m.size()) : py::array_t<double>({m.rows(), m.cols()});
+py::array_t<double> to_array(const M& m, const Shape& shape) {
+    py::array_t<double> a = shape.ndim == 2 ? py::array_t<double>({shape.dim[0], shape.dim[1]}) : py::array_t<double>(shape.dim[0]);
     double* d = a.mutable_data();
-    for (Eigen::Index i = 0; i < m.rows(); ++i)
-        for (Eigen::Index j = 0; j < m.cols(); ++j) d[i * m.cols() + j] = m(i, j);
+    if (shape.ndim == 2) {
+        for (Eigen::Index i = 0; i < m.rows(); ++i)
+            for (Eigen::Index j = 0; j < m.cols(); ++j) d[i * m.cols() + j] = m(i, j);
+    } else if constexpr (M::ColsAtCompileTime == 1) {
+        for (py::ssize_t i = 0; i < shape.dim[0]; ++i) d[i] = m(static_cast<Eigen::Index>(i));
+    }
     return a;
 }
 
-template <class Get>
-py::array_t<double> history(int n, Get get) {
-    py::array_t<double> a(n);
-    double* d = a.mutable_data();
-    for (int j = 0; j < n; ++j) d[j] = get(j);
+py::array_t<double> to_array(double x, const Shape&) {
+    py::array_t<double> a(1);
+    *a.mutable_data() = x;
     return a;
 }
-
-py::array_t<double> scalar_array(double x) { return history(1, [x](int) { return x; }); }
 
 // ---- the controller ---------------------------------------------------------------------------
 struct AnyController {
@@ -296,13 +306,10 @@ std::vector<double> samples(py::handle h, const char* name, py::ssize_t n, py::s
 template <class T>
 struct Impl final : AnyController {
     aofc::Controller<T> c;
-    int len_v, len_y;
 
     explicit Impl(py::handle params) {
         const aofc::ParamCheck chk = c.init(to_params<T>(params));
         if (chk.result != aofc::Result::kOk) throw py::value_error(std::string(chk.field) + ": " + chk.condition);
-        len_v = c.params().len_v_hist();
-        len_y = c.params().len_y_hist();
     }
 
     double step(double y_com, double y, py::handle ybar) override {
@@ -324,7 +331,7 @@ struct Impl final : AnyController {
             for (std::size_t k = 0; k < yc.size(); ++k) {
                 for (int i = 0; i < T::n_ybar; ++i) b(i) = yb[k * T::n_ybar + static_cast<std::size_t>(i)];
                 u[k] = c.step(yc[k], ys[k], b);
-                status[k] = c.telemetry().status;
+                status[k] = static_cast<std::uint32_t>(c.telemetry().status);
             }
         }
         py::array_t<double> u_out(n);
@@ -344,71 +351,51 @@ struct Impl final : AnyController {
         if (!keys) throw py::error_already_set();
         for (py::handle key : keys) {
             bool known = false;
-            if (PyUnicode_Check(key.ptr()))
-                for (const char* k : kStateKeys) known = known || PyUnicode_CompareWithASCIIString(key.ptr(), k) == 0;
+#define AOFC_KNOWN(name, type, shape, doc) known = known || PyUnicode_CompareWithASCIIString(key.ptr(), #name) == 0;
+            if (PyUnicode_Check(key.ptr())) {
+                AOFC_CHECKPOINT(AOFC_KNOWN)
+            }
+#undef AOFC_KNOWN
             if (!known) throw py::value_error("state: unknown key " + std::string(py::repr(key)));
         }
-        for (const char* k : kStateKeys)
-            if (PyDict_GetItemString(st.ptr(), k) == nullptr) throw py::value_error(std::string("state: missing key ") + k);
-        // Built here, per call: nothing outside the instance is shared between controllers.
-        const auto s = std::make_unique<aofc::State<T>>(c.state());
-        read_state(st, "x_rm", s->x_rm, true);
-        read_state(st, "eta", s->eta, true);
-        read_state(st, "E_hat", s->E_hat, true);
-        read_state(st, "W", s->W, true);
-        read_state(st, "V", s->V, false);
-        read_ring(st, "v_hist", len_v, s->v_ring);
-        read_ring(st, "y_hist", len_y, s->y_ring);
-        read_ring(st, "u_hist", c.params().act_delay, s->u_ring);
-        s->head_h = 0;
-        s->head_d = 0;
-        s->u_hat = read_scalar_state(st, "u_hat");
-        s->u_last = read_scalar_state(st, "u_last");
-        s->nn_gain = read_scalar_state(st, "nn_gain");
-        const double on = read_scalar_state(st, "nn_on");
-        if (on != 0.0 && on != 1.0) throw py::value_error("nn_on: must be 0 or 1");
-        s->nn_on = on == 1.0;
-        // The dict's layout (history lengths) is that of this controller's nn_spacing and act_delay.
-        s->nn_spacing = c.params().nn_spacing;
-        s->act_delay = c.params().act_delay;
-        const aofc::ParamCheck r = c.set_state(*s);
+#define AOFC_PRESENT(name, type, shape, doc) \
+    if (PyDict_GetItemString(st.ptr(), #name) == nullptr) throw py::value_error("state: missing key " #name);
+        AOFC_CHECKPOINT(AOFC_PRESENT)
+#undef AOFC_PRESENT
+        // Built here, per call: nothing outside the instance is shared between controllers. The
+        // dict's history lengths are those of this controller's nn_spacing and act_delay.
+        const auto cp = std::make_unique<aofc::Checkpoint<T>>();
+        cp->nn_spacing = c.params().nn_spacing;
+        cp->act_delay = c.params().act_delay;
+        const Sizes z = sizes();
+#define AOFC_READ(name, type, shape, doc) copy_into(as_array(state_value(st, #name), #name, z.of(shape)), cp->name);
+        AOFC_CHECKPOINT(AOFC_READ)
+#undef AOFC_READ
+        const aofc::ParamCheck r = c.set_state(*cp);
         if (r.result != aofc::Result::kOk) throw py::value_error(std::string(r.field) + ": " + r.condition);
     }
 
     py::dict state() const override {
-        const auto& s = c.state();
+        const auto cp = std::make_unique<aofc::Checkpoint<T>>(c.checkpoint());
+        const Sizes z = sizes();
         py::dict d;
-        d["x_rm"] = to_array(s.x_rm, true);
-        d["eta"] = to_array(s.eta, true);
-        d["E_hat"] = to_array(s.E_hat, true);
-        d["W"] = to_array(s.W, true);
-        d["V"] = to_array(s.V, false);
-        d["v_hist"] = history(len_v, [&s](int j) { return s.v_hist(j); });
-        d["y_hist"] = history(len_y, [&s](int j) { return s.y_hist(j); });
-        d["u_hist"] = history(c.params().act_delay, [&s](int j) { return s.u_hist(j); });
-        d["u_hat"] = scalar_array(s.u_hat);
-        d["u_last"] = scalar_array(s.u_last);
-        d["nn_gain"] = scalar_array(s.nn_gain);
-        d["nn_on"] = scalar_array(s.nn_on ? 1.0 : 0.0);
+#define AOFC_WRITE(name, type, shape, doc) d[#name] = to_array(cp->name, z.of(shape));
+        AOFC_CHECKPOINT(AOFC_WRITE)
+#undef AOFC_WRITE
         return d;
     }
 
     py::dict telemetry() const override {
         const auto& t = c.telemetry();
         py::dict d;
-        d["e"] = t.e;
-        d["v_rm"] = t.v_rm;
-        d["v_dc"] = t.v_dc;
-        d["v_ad"] = t.v_ad;
-        d["v"] = t.v;
-        d["v_h"] = t.v_h;
-        d["u_cmd"] = t.u_cmd;
-        d["u_hat"] = t.u_hat;
-        d["y_rm"] = t.y_rm;
-        d["nn_gain"] = t.nn_gain;
-        d["status"] = t.status;
+#define AOFC_TEL(name, doc) d[#name] = t.name;
+        AOFC_TELEMETRY(AOFC_TEL)
+#undef AOFC_TEL
+        d["status"] = static_cast<std::uint32_t>(t.status);
         return d;
     }
+
+    Sizes sizes() const { return Sizes{T::dims, c.params().len_v_hist(), c.params().len_y_hist(), c.params().act_delay}; }
 };
 
 template <std::size_t I = 0>
@@ -488,21 +475,56 @@ PyController& self_of(py::handle self) {
 PYBIND11_MODULE(_core, m) {
     m.doc() = "aofc_rt C++ core: the adaptive output-feedback controller step";
 
-    py::enum_<aofc::Status>(m, "Status", py::arithmetic())
-        .value("OK", aofc::kOk)
-        .value("BAD_Y_COM", aofc::kBadYCom)
-        .value("BAD_Y", aofc::kBadY)
-        .value("BAD_YBAR", aofc::kBadYbar)
-        .value("NONFINITE_INTERNAL", aofc::kNonFiniteInternal)
-        .value("NOT_INITIALISED", aofc::kNotInitialised)
-        .value("RANGE_Y_COM", aofc::kRangeYCom)
-        .value("RANGE_Y", aofc::kRangeY)
-        .value("RANGE_YBAR", aofc::kRangeYbar)
-        .value("REJECTED", aofc::kRejected)
-        .value("W_PROJECTED", aofc::kWProjected)
-        .value("V_PROJECTED", aofc::kVProjected)
-        .value("RECOVERED", aofc::kRecovered);
-    m.attr("RECOVER_AFTER") = aofc::kRecoverAfter;
+    py::enum_<aofc::Status> status(m, "Status", py::arithmetic());
+    status.value("OK", aofc::kOk);
+#define AOFC_STATUS_VALUE(name, py_name, bit, doc) status.value(#py_name, aofc::name, doc);
+    AOFC_STATUS(AOFC_STATUS_VALUE)
+#undef AOFC_STATUS_VALUE
+    status.value("REJECTED", aofc::kRejected);
+
+    // The core's lists and constants, for aofc_rt.spec: nothing is written a second time in Python.
+    m.def("spec", [] {
+        py::dict d;
+        py::list params, state, telemetry, flags;
+#define AOFC_SPEC_PARAM(name, kind, type, shape, doc) params.append(py::make_tuple(#name, #kind, shape, doc));
+        AOFC_PARAMS(AOFC_SPEC_PARAM)
+#undef AOFC_SPEC_PARAM
+#define AOFC_SPEC_STATE(name, type, shape, doc) state.append(py::make_tuple(#name, shape, doc));
+        AOFC_CHECKPOINT(AOFC_SPEC_STATE)
+#undef AOFC_SPEC_STATE
+#define AOFC_SPEC_TEL(name, doc) telemetry.append(py::make_tuple(#name, doc));
+        AOFC_TELEMETRY(AOFC_SPEC_TEL)
+#undef AOFC_SPEC_TEL
+#define AOFC_SPEC_STATUS(name, py_name, bit, doc) flags.append(py::make_tuple(#py_name, static_cast<std::uint32_t>(bit), doc));
+        AOFC_STATUS(AOFC_SPEC_STATUS)
+#undef AOFC_SPEC_STATUS
+        d["params"] = params;
+        d["state"] = state;
+        d["telemetry"] = telemetry;
+        d["status"] = flags;
+        d["REJECTED"] = static_cast<std::uint32_t>(aofc::kRejected);
+        d["TINY"] = aofc::linalg::tiny<double>();
+        d["SIGMOID_CLIP"] = aofc::nn::sigmoid_clip<double>();
+        d["PROJECT_MARGIN"] = aofc::linalg::project_margin<double>();
+        d["STATE_LIMIT"] = aofc::state_limit<double>();
+        d["RECOVER_AFTER"] = aofc::kRecoverAfter;
+        d["HCAP"] = aofc::kDefaultHcap;
+        d["DCAP"] = aofc::kDefaultDcap;
+        return d;
+    }, "The core's parameter, state, telemetry and status lists and its constants.");
+    m.def("dims", [](int r, int n_c, int n_ybar, int n1, int n2, int nn_spacing, int act_delay) {
+        const aofc::Dims g = aofc::dims(r, n_c, n_ybar, n1, n2);
+        py::dict d;
+#define AOFC_DIM(n) d[#n] = g.n;
+        AOFC_DIM(r) AOFC_DIM(n_c) AOFC_DIM(n_ybar) AOFC_DIM(n1) AOFC_DIM(n2) AOFC_DIM(n_m) AOFC_DIM(n_e)
+        AOFC_DIM(n_z) AOFC_DIM(n_v) AOFC_DIM(n_mu) AOFC_DIM(n_w)
+#undef AOFC_DIM
+        d["len_v_hist"] = aofc::len_v_hist(g, nn_spacing);
+        d["len_y_hist"] = aofc::len_y_hist(g, nn_spacing);
+        d["act_delay"] = act_delay;
+        return d;
+    }, py::arg("r"), py::arg("n_c"), py::arg("n_ybar"), py::arg("n1"), py::arg("n2"), py::arg("nn_spacing") = 1,
+       py::arg("act_delay") = 0, "Every dimension that follows from (r, n_c, n_ybar, n1, n2), and the history lengths.");
 
     py::class_<PyController> cls(m, "Controller", "The C++ controller; Controller(design) with an aofc_rt.design.Design.");
     cls.def(py::init<py::object>(), py::arg("design"))

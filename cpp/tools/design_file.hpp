@@ -45,6 +45,10 @@ bool read_scalar(std::istringstream& in, S& out) {
     out = static_cast<S>(x);
     return true;
 }
+template <typename M>
+bool M_or_S(std::istringstream& in, M& m) { return read_matrix(in, m); }
+inline bool M_or_S(std::istringstream& in, double& x) { return read_scalar(in, x); }
+inline bool M_or_S(std::istringstream& in, float& x) { return read_scalar(in, x); }
 }  // namespace detail
 
 // Returns an empty string on success, else what was wrong.
@@ -60,32 +64,39 @@ std::string read_design(const std::string& path, Params<T>& p) {
         return path + ": not an aofc-design file";
     if (r != T::r || nc != T::n_c || nyb != T::n_ybar || n1 != T::n1 || n2 != T::n2)
         return path + ": dimensions differ from this instantiation";
-    int seen = 0;
+    int seen = 0, fields = 0;
+#define AOFC_COUNT(name, kind, type, shape, doc) ++fields;
+    AOFC_PARAMS(AOFC_COUNT)
+#undef AOFC_COUNT
     while (std::getline(f, line)) {
         std::istringstream in(line);
         std::string name;
         if (!(in >> name)) continue;
-        bool ok = false;
+        bool ok = false, known = false;
         double x = 0;
-#define AOFC_M(n) else if (name == #n) ok = detail::read_matrix(in, p.n);
-#define AOFC_S(n) else if (name == #n) ok = detail::read_scalar(in, p.n);
-        if (false) {
-        }
-        AOFC_PARAM_FIELDS(AOFC_M, AOFC_M, AOFC_S)
-        else if (detail::read_scalar(in, x)) {
-            ok = true;
-            if (name == "act_delay") p.act_delay = static_cast<int>(x);
-            else if (name == "nn_spacing") p.nn_spacing = static_cast<int>(x);
-            else if (name == "adaptive") p.adaptive = x != 0;
-            else if (name == "hedge") p.hedge = x != 0;
-            else ok = false;
-        }
-#undef AOFC_M
-#undef AOFC_S
+#define AOFC_READ_real(n) ok = detail::M_or_S(in, p.n);
+#define AOFC_READ_bound(n) ok = detail::M_or_S(in, p.n);
+#define AOFC_READ_count(n) \
+    ok = detail::read_scalar(in, x) && x == static_cast<double>(static_cast<int>(x)); \
+    p.n = static_cast<int>(x);
+#define AOFC_READ_flag(n) \
+    ok = detail::read_scalar(in, x) && (x == 0.0 || x == 1.0); \
+    p.n = x == 1.0;
+#define AOFC_READ(n, kind, type, shape, doc) \
+    if (!known && name == #n) {              \
+        known = true;                        \
+        AOFC_READ_##kind(n)                  \
+    }
+        AOFC_PARAMS(AOFC_READ)
+#undef AOFC_READ
+#undef AOFC_READ_real
+#undef AOFC_READ_bound
+#undef AOFC_READ_count
+#undef AOFC_READ_flag
         if (!ok) return path + ": bad or unknown field " + name;
         ++seen;
     }
-    if (seen != 39) return path + ": expected 39 fields, read " + std::to_string(seen);
+    if (seen != fields) return path + ": expected " + std::to_string(fields) + " fields, read " + std::to_string(seen);
     return {};
 }
 

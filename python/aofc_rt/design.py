@@ -11,7 +11,7 @@ Choices where the paper is silent (see README, "Design choices"):
   zero-order hold with the inputs held over the sample;
 - the weight laws (eq. 66) are integrated exactly for the σ-modification leakage with the learning
   term held over the sample: ``W+ = W0 + λ (W - W0) - (1 - λ)/k · grad``, ``λ = exp(-Γ k T)``, which
-  is stable at any sample rate (forward Euler is not at 100 Hz, notes.md);
+  is stable at any sample rate (forward Euler is not at 100 Hz, docs/notes.md);
 - B̄ in the weight laws carries b0 (``B̄ = b̄ b0``, as in the appendix's ``2 EᵀP b̄ b0 (v_ad - Δ)``)
   and Q = q_lyap I by default (any symmetric positive definite Q may be given).
 """
@@ -26,19 +26,12 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
+from . import spec
+
 __all__ = ["Design", "make", "PARAM_NAMES", "param_shapes"]
 
-# Order and names of the discrete parameters, shared with the C++ aofc::Params and the binding.
-PARAM_NAMES = (
-    "Phi_rm", "Gamma_rm", "rm_a", "rm_b", "a", "b0",
-    "inv_v", "inv_y", "inv_ybar", "hedge_gain", "C_e",
-    "Phi_c", "Gamma_c", "c_c", "d_c",
-    "Phi_o", "Gamma_o", "PB",
-    "a_sigma", "mu_scale", "W0", "V0", "lambda_W", "g_W", "lambda_V", "g_V",
-    "act_alpha", "act_rate_step", "act_pos", "act_delay", "nn_spacing",
-    "adaptive", "hedge",
-    "y_com_max", "y_max", "ybar_max", "W_max", "V_max", "nn_fade_step",
-)
+# Order and names of the discrete parameters: the core's list (aofc_rt.spec, AOFC_PARAMS).
+PARAM_NAMES = spec.PARAM_NAMES
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,33 +105,38 @@ class Design:
         return (_design_from_fields, (fields,))
 
     @property
+    def sizes(self) -> dict:
+        """Every dimension and history length, as the core computes them (``spec.sizes``)."""
+        return spec.sizes(*self.dims, nn_spacing=self.nn_spacing, act_delay=self.act_delay)
+
+    @property
     def n_m(self) -> int:
         """Measured error signals: e and one per ȳ."""
-        return 1 + self.n_ybar
+        return self.sizes["n_m"]
 
     @property
     def n_e(self) -> int:
         """Dimension of E = [e, ė, …, e^(r-1), η] (eq. 31)."""
-        return self.r + self.n_c
+        return self.sizes["n_e"]
 
     @property
     def n_z(self) -> int:
-        return self.n_m + self.n_c
+        return self.sizes["n_z"]
 
     @property
     def n_mu(self) -> int:
         """NN inputs: bias, n1 - r past pseudo-controls and n1 outputs (eq. 38, remark 4)."""
-        return 2 * self.n1 - self.r + 1
+        return self.sizes["n_mu"]
 
     @property
     def len_v_hist(self) -> int:
         """Past v kept between steps: v[k-1] … v[k-1-(n1-r-1)d]."""
-        return (self.n1 - self.r - 1) * self.nn_spacing + 1
+        return self.sizes["len_v_hist"]
 
     @property
     def len_y_hist(self) -> int:
         """Past y kept between steps: y[k-1] … y[k-(n1-1)d]."""
-        return (self.n1 - 1) * self.nn_spacing
+        return self.sizes["len_y_hist"]
 
     @property
     def dims(self) -> tuple[int, ...]:
@@ -165,21 +163,8 @@ def _design_from_fields(fields: dict) -> Design:
 
 def param_shapes(g: Design) -> dict:
     """The shape of every parameter of a design with the dimensions of ``g``, in PARAM_NAMES order."""
-    r, n_c, n_ybar, n1, n2 = g.dims
-    n_m, n_e, n_mu = 1 + n_ybar, r + n_c, 2 * n1 - r + 1
-    shapes = {
-        "Phi_rm": (r, r), "Gamma_rm": (r, 2), "rm_a": (r,), "rm_b": (), "a": (r,), "b0": (),
-        "inv_v": (), "inv_y": (), "inv_ybar": (n_ybar,), "hedge_gain": (), "C_e": (n_m, r),
-        "Phi_c": (n_c, n_c), "Gamma_c": (n_c, n_m), "c_c": (n_c,), "d_c": (n_m,),
-        "Phi_o": (n_e, n_e), "Gamma_o": (n_e, n_m + n_c), "PB": (n_e,),
-        "a_sigma": (n2,), "mu_scale": (n_mu,), "W0": (n2 + 1,), "V0": (n_mu, n2),
-        "lambda_W": (n2 + 1,), "g_W": (n2 + 1,), "lambda_V": (n_mu,), "g_V": (n_mu,),
-        "act_alpha": (), "act_rate_step": (), "act_pos": (), "act_delay": (), "nn_spacing": (),
-        "adaptive": (), "hedge": (),
-        "y_com_max": (), "y_max": (), "ybar_max": (n_ybar,), "W_max": (), "V_max": (), "nn_fade_step": (),
-    }
-    assert tuple(shapes) == PARAM_NAMES
-    return shapes
+    sz = spec.sizes(*g.dims)
+    return {p.name: spec.shape(p.shape, sz) for p in spec.PARAMS}
 
 
 def _fail(field: str, condition: str):
@@ -383,7 +368,7 @@ def make(
     n1 = _nonneg_int("n1", n1, r + 1)
     n2 = _nonneg_int("n2", n2, 1)
     nn_spacing = _nonneg_int("nn_spacing", nn_spacing, 1)
-    n_mu = 2 * n1 - r + 1
+    n_mu = spec.sizes(r, n_c, n_ybar, n1, n2)["n_mu"]
     a_sigma = _arr("a_sigma", a_sigma, (n2,))
     if not np.all(a_sigma > 0):
         _fail("a_sigma", "activation potentials must be positive")
@@ -442,10 +427,10 @@ def make(
         "y_com_max": y_com_max, "y_max": y_max, "ybar_max": ybar_max,
         "W_max": np.array(W_max), "V_max": np.array(V_max), "nn_fade_step": np.array(nn_fade_step),
     }
-    assert tuple(params) == PARAM_NAMES
-    for name, value in params.items():
-        if name not in ("y_com_max", "y_max", "ybar_max") and not np.all(np.isfinite(value)):
-            _fail(name, "computed value is not finite")
+    assert tuple(params) == PARAM_NAMES, "make() must fill the core's parameters in order"
+    for p in spec.PARAMS:  # a bound may be +inf (no bound); everything else must come out finite
+        if p.kind != "bound" and not np.all(np.isfinite(params[p.name])):
+            _fail(p.name, "computed value is not finite")
     meta = {"Abar": Abar, "Cbar": Cbar, "K": K, "P": P, "Bbar": Bbar, "A_rm": A_rm,
             "eig_Abar": ev, "eig_Atil": np.linalg.eigvals(Atil) if n_e else ev,
             "gamma_W": gamma_W, "gamma_V": gamma_V, "k_sigma": k_sigma, "q_lyap": q_lyap, "Q": Q,
@@ -474,7 +459,8 @@ def random_design(rng: np.random.Generator, r: int, n_c: int, n_ybar: int, n1: i
 
     for _ in range(max_tries):
         n_m = 1 + n_ybar
-        W0, V0 = rng.normal(0, 0.1, n2 + 1), rng.normal(0, 0.1, (2 * n1 - r + 1, n2))
+        n_mu = spec.sizes(r, n_c, n_ybar, n1, n2)["n_mu"]
+        W0, V0 = rng.normal(0, 0.1, n2 + 1), rng.normal(0, 0.1, (n_mu, n2))
         inv_cbar = rng.normal(0, 1, (r + 1, n_ybar))
         inv_cbar[0] = 0.0
         d_r = rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 50.0)
@@ -491,7 +477,7 @@ def random_design(rng: np.random.Generator, r: int, n_c: int, n_ybar: int, n1: i
             gamma_W=float(rng.uniform(1, 20)), gamma_V=float(rng.uniform(1, 10)),
             k_sigma=float(rng.uniform(0.5, 5.0)),
             W0=W0, V0=V0,
-            mu_scale=rng.uniform(0.5, 2.0, 2 * n1 - r + 1),
+            mu_scale=rng.uniform(0.5, 2.0, n_mu),
             act_tau=float(rng.uniform(0.005, 0.1)), act_delay=int(rng.integers(0, 8)),
             act_rate=float(rng.uniform(0.2, 3.0)), act_pos=float(rng.uniform(0.05, 0.5)),
             adaptive=bool(rng.random() < 0.85), hedge=bool(rng.random() < 0.85),

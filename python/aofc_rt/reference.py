@@ -13,35 +13,12 @@ import numbers
 
 import numpy as np
 
-from .design import PARAM_NAMES, Design
+from .design import Design
+from .spec import (DCAP, HCAP, PARAMS, PROJECT_MARGIN, RECOVER_AFTER, SIGMOID_CLIP, STATE, STATE_LIMIT, TELEMETRY,
+                   TINY, Status)
 
-__all__ = ["Controller", "Status", "TINY", "SIGMOID_CLIP", "RECOVER_AFTER", "state_bounds", "validate"]
-
-TINY = 1e-100          # |x| below this is stored as 0.0: no subnormal numbers ever reach a state
-SIGMOID_CLIP = 40.0    # a z is clipped to ±40: σ is exact to double there, exp stays normal
-
-
-class Status:
-    """Bit flags of ``telemetry()["status"]``, as ``aofc::Status`` in C++. 0 means all is well."""
-
-    OK = 0
-    BAD_Y_COM = 1 << 0          # command not finite: sample rejected
-    BAD_Y = 1 << 1              # output measurement not finite: sample rejected
-    BAD_YBAR = 1 << 2           # an extra measurement not finite: sample rejected
-    NONFINITE_INTERNAL = 1 << 3  # a non-finite intermediate result: sample rejected
-    NOT_INITIALISED = 1 << 4    # C++ only: init() has not accepted parameters
-    RANGE_Y_COM = 1 << 5        # |command| beyond y_com_max: sample rejected
-    RANGE_Y = 1 << 6            # |output| beyond y_max: sample rejected
-    RANGE_YBAR = 1 << 7         # an |extra measurement| beyond ybar_max: sample rejected
-    REJECTED = (BAD_Y_COM | BAD_Y | BAD_YBAR | NONFINITE_INTERNAL | NOT_INITIALISED
-                | RANGE_Y_COM | RANGE_Y | RANGE_YBAR)
-    W_PROJECTED = 1 << 8        # ‖W‖ reached W_max and was scaled back (sample used)
-    V_PROJECTED = 1 << 9        # ‖V‖ reached V_max and was scaled back (sample used)
-    RECOVERED = 1 << 10         # RECOVER_AFTER internal rejections in a row: safe state taken
-
-
-RECOVER_AFTER = 3  # consecutive NONFINITE_INTERNAL rejections of valid samples before the safe state
-STATE_LIMIT = 1e150  # set_state refuses |x| beyond STATE_LIMIT / g (state_bounds)
+__all__ = ["Controller", "Status", "TINY", "SIGMOID_CLIP", "PROJECT_MARGIN", "RECOVER_AFTER", "state_bounds",
+           "validate"]
 
 
 # ---- linalg: sums in a fixed order (cpp/include/aofc/linalg.hpp) --------------------------------
@@ -68,12 +45,9 @@ def frobenius(x: np.ndarray) -> float:
     return math.sqrt(s)
 
 
-PROJECT_MARGIN = 1e-12  # keeps the rounded norm of a projected matrix at or below its bound
-
-
 def project(x: np.ndarray, bound: float):
     """x scaled back inside the ball of radius ``bound`` when its norm exceeds it; (x, whether)."""
-    n = frobenius(x)
+    n = frobenius(x)  # PROJECT_MARGIN keeps the rounded norm of the result at or below the bound
     if not n > bound:
         return x, False
     return x * (bound / n * (1.0 - PROJECT_MARGIN)), True
@@ -114,7 +88,12 @@ def compensator_update(p, eta, e_m) -> np.ndarray:
     return matvec(p["Phi_c"], eta) + matvec(p["Gamma_c"], e_m)
 
 
-# ---- observer.hpp: eq. 33 -----------------------------------------------------------------------
+# ---- observer.hpp: eq. 32-33 --------------------------------------------------------------------
+def observer_z(e_m, eta) -> np.ndarray:
+    """z = [e_m, η] (eq. 32)."""
+    return np.concatenate((e_m, eta))
+
+
 def observer_update(p, E_hat, z) -> np.ndarray:
     """Ê+ = Φ_o Ê + Γ_o z: exact ZOH of Ê' = (Ā - K C̄) Ê + K z."""
     return matvec(p["Phi_o"], E_hat) + matvec(p["Gamma_o"], z)
@@ -124,7 +103,7 @@ def observer_update(p, E_hat, z) -> np.ndarray:
 def nn_input(p, design: Design, v_hist, y_hist, y: float) -> np.ndarray:
     """Eq. 38: μ = scale ⊙ [1, v(k-1), v(k-1-d), …, y(k), y(k-d), …] (previous v: v holds v_ad)."""
     d = design.nn_spacing
-    n_v = design.n1 - design.r
+    n_v = design.sizes["n_v"]
     raw = np.empty(design.n_mu)
     raw[0] = 1.0
     for j in range(n_v):
@@ -165,7 +144,24 @@ def nn_update(p, W, V, mu, z, sig, E_hat):
     return W_new, V_new
 
 
-# ---- actuator_model.hpp: Fig. 2 -----------------------------------------------------------------
+# ---- inversion.hpp: eq. 13 ----------------------------------------------------------------------
+def inversion_command(p, v: float, y: float, ybar) -> float:
+    """u = inv_v v - inv_y y - inv_ybar · ȳ."""
+    return float(p["inv_v"]) * v - float(p["inv_y"]) * y - dot(p["inv_ybar"], ybar)
+
+
+# ---- actuator_model.hpp: Fig. 2, eq. 49 ---------------------------------------------------------
+def actuator_model_delayed_command(p, u_hist, u_cmd: float) -> float:
+    """The command the actuator model sees now: u_cmd act_delay samples ago."""
+    delay = int(p["act_delay"])
+    return u_cmd if delay == 0 else float(u_hist[delay - 1])
+
+
+def actuator_model_hedge(p, u_cmd: float, u_hat: float) -> float:
+    """Eq. 49 with a linear ĥ_r: v_h = (d_r / b0)(u_cmd - û)."""
+    return float(p["hedge_gain"]) * (u_cmd - u_hat) if p["hedge"] != 0.0 else 0.0
+
+
 def actuator_model_update(p, u_hat: float, u_del: float) -> float:
     """δ̂+ : exact first-order lag, then the rate limit per sample, then the position limit."""
     step = float(p["act_alpha"]) * (u_del - u_hat)
@@ -176,48 +172,38 @@ def actuator_model_update(p, u_hat: float, u_del: float) -> float:
 
 
 # ---- params.hpp: Params::validate and the binding's conversions ---------------------------------
-_FINITE = ("Phi_rm", "Gamma_rm", "rm_a", "rm_b", "a", "b0", "inv_v", "inv_y", "inv_ybar", "hedge_gain",
-           "C_e", "Phi_c", "Gamma_c", "c_c", "d_c", "Phi_o", "Gamma_o", "PB", "a_sigma", "mu_scale", "W0",
-           "V0", "lambda_W", "g_W", "lambda_V", "g_V", "act_alpha", "act_rate_step", "act_pos")
-HCAP = DCAP = 64  # the module's compiled ring capacities (aofc::Traits defaults)
-
-
 def validate(design: Design) -> dict:
     """The design's parameters as float64 arrays, refused exactly as ``Controller(design)`` (C++)
     refuses them, in the same order and with the same ``field: condition`` message."""
     p = {}
-    for name in PARAM_NAMES:
+    for spec_p in PARAMS:  # the binding's conversions, in the core's order
+        name = spec_p.name
         try:
             p[name] = np.array(design.params[name], dtype=np.float64)
         except KeyError:
             raise ValueError(f"{name}: missing from design.params") from None
         except (TypeError, ValueError, OverflowError) as exc:
             raise ValueError(f"{name}: must be real numbers") from exc
-    for name in ("act_delay", "nn_spacing"):
-        x = float(p[name])
-        if not (-1e9 <= x <= 1e9) or x != int(x):
+        x = float(p[name]) if spec_p.kind in ("count", "flag") else 0.0
+        if spec_p.kind == "count" and (not (-1e9 <= x <= 1e9) or x != int(x)):
             raise ValueError(f"{name}: must be a whole number")
-    for name in ("adaptive", "hedge"):
-        if float(p[name]) not in (0.0, 1.0):
+        if spec_p.kind == "flag" and x not in (0.0, 1.0):
             raise ValueError(f"{name}: must be 0 or 1")
 
     def fail(field, condition):
         raise ValueError(f"{field}: {condition}")
-    for name in _FINITE:
-        if not np.all(np.isfinite(p[name])):
-            fail(name, "must be finite")
-    f = {k: float(p[k]) for k in ("y_com_max", "y_max", "W_max", "V_max", "nn_fade_step", "b0", "act_alpha",
-                                  "act_rate_step", "act_pos", "act_delay", "nn_spacing")}
-    if not f["y_com_max"] > 0:
-        fail("y_com_max", "must be positive")
-    if not f["y_max"] > 0:
-        fail("y_max", "must be positive")
-    if not all(b > 0 for b in p["ybar_max"]):
-        fail("ybar_max", "must be positive")
-    if not (f["W_max"] > 0 and math.isfinite(f["W_max"])):
-        fail("W_max", "must be positive and finite")
-    if not (f["V_max"] > 0 and math.isfinite(f["V_max"])):
-        fail("V_max", "must be positive and finite")
+    for spec_p in PARAMS:  # by kind, as the generated part of Params::validate
+        a = p[spec_p.name]
+        if spec_p.kind == "real" and not np.all(np.isfinite(a)):
+            fail(spec_p.name, "must be finite")
+        if spec_p.kind == "bound" and not np.all(a > 0):
+            fail(spec_p.name, "must be positive")
+    f = {k: float(p[k]) for k in ("W_max", "V_max", "nn_fade_step", "b0", "act_alpha", "act_rate_step", "act_pos",
+                                  "act_delay", "nn_spacing")}
+    if not f["W_max"] > 0:
+        fail("W_max", "must be positive")
+    if not f["V_max"] > 0:
+        fail("V_max", "must be positive")
     if not 0 < f["nn_fade_step"] <= 1:
         fail("nn_fade_step", "must be in (0, 1]")
     if not frobenius(p["W0"]) <= f["W_max"]:
@@ -315,7 +301,7 @@ class Controller:
             "nn_on": np.array([1.0 if p["adaptive"] != 0.0 else 0.0]),
         }
         self._t = dict.fromkeys(TELEMETRY, 0.0)
-        self._t["status"] = Status.OK
+        self._t["status"] = int(Status.OK)
         self.internal_rejections = 0
 
     def engage(self, on: bool) -> None:
@@ -384,7 +370,7 @@ class Controller:
             return self._commit(*out, Status.OK)
         # A state step cannot compute on: after RECOVER_AFTER valid samples, the safe state.
         self.internal_rejections += 1
-        if self.internal_rejections < RECOVER_AFTER:
+        if self.internal_rejections < RECOVER_AFTER or not self._safe_state_possible(y, ybar):
             return self._reject(Status.NONFINITE_INTERNAL)
         self._take_safe_state(y, ybar)
         self.internal_rejections = 0
@@ -417,15 +403,15 @@ class Controller:
             v_ad = nn_gain * v_ad_raw
         # Pseudo-control (eq. 16) and inversion (eq. 13).
         v = v_rm_ + v_dc - v_ad
-        u_cmd = float(p["inv_v"]) * v - float(p["inv_y"]) * y - dot(p["inv_ybar"], ybar)
+        u_cmd = inversion_command(p, v, y, ybar)
         # Actuator model and hedge (eq. 49).
         u_hat = float(s["u_hat"][0])
-        v_h = float(p["hedge_gain"]) * (u_cmd - u_hat) if p["hedge"] != 0.0 else 0.0
-        u_del = u_cmd if g.act_delay == 0 else float(s["u_hist"][g.act_delay - 1])
+        v_h = actuator_model_hedge(p, u_cmd, u_hat)
+        u_del = actuator_model_delayed_command(p, s["u_hist"], u_cmd)
         new = {
             "x_rm": reference_model_update(p, x_rm, y_com, v_h),
             "eta": compensator_update(p, s["eta"], e_m),
-            "E_hat": observer_update(p, s["E_hat"], np.concatenate((e_m, s["eta"]))),
+            "E_hat": observer_update(p, s["E_hat"], observer_z(e_m, s["eta"])),
             "u_hat": np.array([actuator_model_update(p, u_hat, u_del)]),
             "v_hist": np.concatenate(([v], s["v_hist"][:-1])),
             "y_hist": np.concatenate(([y], s["y_hist"][:-1]))[: g.len_y_hist],
@@ -443,6 +429,11 @@ class Controller:
         outputs = (v_rm_, v_dc, v_ad, v, v_h, u_cmd)
         if not (all(math.isfinite(x) for x in outputs) and all(np.all(np.isfinite(a)) for a in new.values())):
             return None
+        # Nor beyond what set_state accepts: every state step reaches is one it can restore.
+        b = self.bounds
+        if not (all(np.all(np.abs(new[k]) <= b[k]) for k in ("x_rm", "eta", "E_hat")) and abs(v) <= b["v_hist"]
+                and abs(y) <= b["y_hist"] and abs(u_cmd) <= b["u_hist"] and abs(u_cmd) <= b["u_last"]):
+            return None
         # Guards on the weights: projection onto ‖W‖ <= W_max, ‖V‖ <= V_max.
         status = Status.OK
         new["W"], hit = project(new["W"], float(p["W_max"]))
@@ -456,25 +447,38 @@ class Controller:
     def _commit(self, new: dict, tel: dict, extra: int) -> float:
         for k in new:  # u_last is returned as is on a rejected sample and never enters arithmetic
             self._s[k] = new[k] if k == "u_last" else flush(new[k])
-        self._t = dict(tel, status=tel["status"] | extra)
+        self._t = dict(tel, status=int(tel["status"] | extra))
         return tel["u_cmd"]
+
+    def _safe_columns(self):
+        """For each ȳ_i, the column of x_RM it measures: the first non-zero of row 1 + i of C_e."""
+        C_e = self.p["C_e"]
+        return [next((j for j in range(self.design.r) if C_e[1 + i][j] != 0.0), None)
+                for i in range(self.design.n_ybar)]
+
+    def _safe_state_possible(self, y: float, ybar: np.ndarray) -> bool:
+        """The safe state holds the measurements: only when they are within the state bounds."""
+        b, C_e = self.bounds, self.p["C_e"]
+        ok = abs(y) <= b["x_rm"] and abs(y) <= b["y_hist"]
+        for i, j in enumerate(self._safe_columns()):
+            if j is not None:
+                ok = ok and abs(float(ybar[i]) / float(C_e[1 + i][j])) <= b["x_rm"]
+        return ok
 
     def _take_safe_state(self, y: float, ybar: np.ndarray) -> None:
         """NN out, weights at W0/V0, reference model at the measurements (as aofc::Controller)."""
         g, p, s = self.design, self.p, self._s
         x_rm = np.zeros(g.r)
         x_rm[0] = y
-        for i in range(g.n_ybar):
-            row = p["C_e"][1 + i]
-            j = next((j for j in range(g.r) if row[j] != 0.0), None)
+        for i, j in enumerate(self._safe_columns()):
             if j is not None:
-                x_rm[j] = _flush1(float(ybar[i]) / float(row[j]))
+                x_rm[j] = _flush1(float(ybar[i]) / float(p["C_e"][1 + i][j]))
         s.update({"x_rm": x_rm, "eta": np.zeros(g.n_c), "E_hat": np.zeros(g.n_e), "W": flush(p["W0"]),
                   "V": flush(p["V0"]), "v_hist": np.zeros(g.len_v_hist), "y_hist": np.full(g.len_y_hist, y),
                   "nn_on": np.zeros(1), "nn_gain": np.zeros(1)})
 
     def _reject(self, status: int) -> float:
-        self._t["status"] = status
+        self._t["status"] = int(status)
         return float(self._s["u_last"][0])
 
 
@@ -484,20 +488,15 @@ def _restore(cls, design: Design, state: dict):
     return c
 
 
-TELEMETRY = ("e", "v_rm", "v_dc", "v_ad", "v", "v_h", "u_cmd", "u_hat", "y_rm", "nn_gain")
-
-
 def state_shapes(design: Design) -> dict:
-    """The shape of every entry of ``state()``."""
-    g = design
-    return {"x_rm": (g.r,), "eta": (g.n_c,), "E_hat": (g.n_e,), "W": (g.n2 + 1,), "V": (g.n_mu, g.n2),
-            "v_hist": (g.len_v_hist,), "y_hist": (g.len_y_hist,), "u_hist": (g.act_delay,),
-            "u_hat": (1,), "u_last": (1,), "nn_gain": (1,), "nn_on": (1,)}
+    """The shape of every entry of ``state()``, in the core's checkpoint order."""
+    sz = design.sizes
+    return {e.name: tuple(sz[n] if n in sz else int(n) for n in e.shape) for e in STATE}
 
 
 def _checked_state(design: Design, p: dict, bounds: dict, state) -> dict:
-    """A validated, flushed copy of a checkpoint: the checks and order of the binding and
-    aofc::Controller::set_state."""
+    """A validated, flushed copy of a checkpoint: the binding's conversions, then the checks of
+    aofc::Controller::set_state in its order (every value finite, then every range)."""
     if not isinstance(state, dict):
         raise TypeError("state must be a dict from state()")
     shapes = state_shapes(design)
@@ -516,29 +515,24 @@ def _checked_state(design: Design, p: dict, bounds: dict, state) -> dict:
         if a.shape != shape:
             raise ValueError(f"{k}: has shape {a.shape}, expected {shape}")
         new[k] = a
-    if new["nn_on"][0] not in (0.0, 1.0):
-        raise ValueError("nn_on: must be 0 or 1")
-    new["nn_on"] = np.array([1.0 if new["nn_on"][0] == 1.0 else 0.0])  # a switch: -0.0 is off
-    for k in ("x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist", "u_hat", "u_last", "nn_gain"):
-        if not np.all(np.isfinite(new[k])):
+    for k in shapes:
+        if k == "nn_on":
+            if new[k][0] not in (0.0, 1.0):
+                raise ValueError("nn_on: must be 0 or 1")
+        elif not np.all(np.isfinite(new[k])):
             raise ValueError(f"{k}: must be finite")
     beyond = "beyond the bound that step can compute on"
-    for k in ("x_rm", "eta", "E_hat"):
-        if not np.all(np.abs(new[k]) <= bounds[k]):
+    for k in shapes:
+        a = new[k]
+        if k in bounds and not np.all(np.abs(a) <= bounds[k]):
             raise ValueError(f"{k}: {beyond}")
-    if not frobenius(new["W"]) <= float(p["W_max"]):
-        raise ValueError("W: norm exceeds W_max")
-    if not frobenius(new["V"]) <= float(p["V_max"]):
-        raise ValueError("V: norm exceeds V_max")
-    for k in ("v_hist", "y_hist", "u_hist"):
-        if not np.all(np.abs(new[k]) <= bounds[k]):
-            raise ValueError(f"{k}: {beyond}")
-    if not abs(new["u_hat"][0]) <= float(p["act_pos"]):
-        raise ValueError("u_hat: beyond the actuator position limit")
-    if not abs(new["u_last"][0]) <= bounds["u_last"]:
-        raise ValueError(f"u_last: {beyond}")
-    if not 0.0 <= new["nn_gain"][0] <= 1.0:
-        raise ValueError("nn_gain: must be in [0, 1]")
+        if k in ("W", "V") and not frobenius(a) <= float(p[f"{k}_max"]):
+            raise ValueError(f"{k}: norm exceeds {k}_max")
+        if k == "u_hat" and not abs(a[0]) <= float(p["act_pos"]):
+            raise ValueError("u_hat: beyond the actuator position limit")
+        if k == "nn_gain" and not 0.0 <= a[0] <= 1.0:
+            raise ValueError("nn_gain: must be in [0, 1]")
+    new["nn_on"] = np.array([1.0 if new["nn_on"][0] == 1.0 else 0.0])  # a switch: -0.0 is off
     # Stored as step stores values: below TINY as +0 (u_last as it is).
     return {k: a if k == "u_last" else flush(a) for k, a in new.items()}
 

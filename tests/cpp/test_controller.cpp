@@ -145,14 +145,31 @@ static void test_float(const std::string& path, const aofc::Params<R50>& pd) {
     CHECK(worst < 1e-3 * scale);
 }
 
-// Checkpoints: refused under another d or actuator delay, refused beyond state_bounds naming the
-// field, and a finite state that step cannot compute on ends in the safe state after kRecoverAfter.
+// Raw bits of an entry (an empty Eigen matrix has no data to compare).
+template <typename M>
+bool same_entry(const M& a, const M& b) {
+    return a.size() == 0 || std::memcmp(a.data(), b.data(), sizeof(typename M::Scalar) * static_cast<std::size_t>(a.size())) == 0;
+}
+bool same_entry(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+template <class T>
+bool same_checkpoint(const aofc::Checkpoint<T>& a, const aofc::Checkpoint<T>& b) {
+    bool ok = a.nn_spacing == b.nn_spacing && a.act_delay == b.act_delay;
+#define AOFC_SAME(name, type, shape, doc) ok = ok && same_entry(a.name, b.name);
+    AOFC_CHECKPOINT(AOFC_SAME)
+#undef AOFC_SAME
+    return ok;
+}
+
+// Checkpoints: refused under another nn_spacing or actuator delay, refused beyond state_bounds
+// naming the field, and a state that step cannot go on from ends in the safe state.
 static void test_checkpoints(const aofc::Params<R50>& good) {
     static aofc::Controller<R50> c, other;
     CHECK(c.init(good).result == aofc::Result::kOk);
     for (int k = 0; k < 300; ++k) drive(c, k);
-    static aofc::State<R50> saved;
-    saved = c.state();
+    static aofc::Checkpoint<R50> saved, cp;
+    saved = c.checkpoint();
+    CHECK(c.set_state(saved).result == aofc::Result::kOk && same_checkpoint(c.checkpoint(), saved));
     aofc::Params<R50> p = good;
     p.nn_spacing = good.nn_spacing + 1;
     CHECK(other.init(p).result == aofc::Result::kOk);
@@ -168,43 +185,41 @@ static void test_checkpoints(const aofc::Params<R50>& good) {
 
     // Exactly at a bound accepted, one ulp beyond refused, nothing changed.
     const aofc::StateBounds<double> b = c.bounds();
-    static aofc::State<R50> st, before;
-    before = c.state();
-    st = saved;
-    st.E_hat(1) = b.E_hat;
-    CHECK(c.set_state(st).result == aofc::Result::kOk);
-    st.E_hat(1) = std::nextafter(b.E_hat, 1e300);
+    cp = saved;
+    cp.E_hat(1) = b.E_hat;
+    CHECK(c.set_state(cp).result == aofc::Result::kOk);
+    cp.E_hat(1) = std::nextafter(b.E_hat, 1e300);
     CHECK(c.set_state(saved).result == aofc::Result::kOk);
-    r = c.set_state(st);
+    r = c.set_state(cp);
     CHECK(r.result == aofc::Result::kOutOfRange && std::string(r.field) == "E_hat");
-    CHECK(same_bits(c.state(), saved));
+    CHECK(same_checkpoint(c.checkpoint(), saved));
     for (double big : {1e304, 1e306, 1e308}) {
-        st = saved;
-        st.x_rm(0) = big;
-        r = c.set_state(st);
+        cp = saved;
+        cp.x_rm(0) = big;
+        r = c.set_state(cp);
         CHECK(r.result == aofc::Result::kOutOfRange && std::string(r.field) == "x_rm");
     }
+    cp = saved;
+    cp.nn_on = 0.5;
+    r = c.set_state(cp);
+    CHECK(r.result == aofc::Result::kOutOfRange && std::string(r.field) == "nn_on");
 
-    // A state within the bounds that an unbounded command overflows on the second sample:
-    // kRecoverAfter - 1 rejections, then the sample computed from the safe state.
+    // A checkpoint at the bound of x_rm: its next state would leave the bounds, so kRecoverAfter - 1
+    // rejections, then the sample computed from the safe state.
     p = good;
-    p.y_com_max = std::numeric_limits<double>::infinity();
     static aofc::Controller<R50> u;
     CHECK(u.init(p).result == aofc::Result::kOk);
-    st = u.state();
-    st.E_hat.setConstant(u.bounds().E_hat);
-    st.v_ring.setConstant(u.bounds().v_hist);
-    CHECK(u.set_state(st).result == aofc::Result::kOk);
+    cp = u.checkpoint();
+    cp.x_rm.setConstant(-u.bounds().x_rm);
+    CHECK(u.set_state(cp).result == aofc::Result::kOk);
     R50::VecNYB yb;
-    yb(0) = 0.0;
-    u.step(1e200, 0.0, yb);
-    CHECK(u.telemetry().status == aofc::kWProjected);
+    yb(0) = 0.02;
     for (int k = 1; k < aofc::kRecoverAfter; ++k) {
-        u.step(1e200, 0.0, yb);
+        u.step(0.1, 0.01, yb);
         CHECK(u.telemetry().status == aofc::kNonFiniteInternal);
         CHECK(u.internal_rejections() == k);
     }
-    const double cmd = u.step(1e200, 0.0, yb);
+    const double cmd = u.step(0.1, 0.01, yb);
     CHECK(u.telemetry().status == aofc::kRecovered && std::isfinite(cmd));
     CHECK(!u.state().nn_on && u.state().nn_gain == 0.0 && u.internal_rejections() == 0);
     for (int i = 0; i < R50::n2 + 1; ++i) CHECK(u.state().W(i) == aofc::linalg::flush(p.W0(i)));

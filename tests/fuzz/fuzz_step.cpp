@@ -62,11 +62,21 @@ bool same(const M& a, const M& b) {
            std::memcmp(a.data(), b.data(), sizeof(typename M::Scalar) * static_cast<std::size_t>(a.size())) == 0;
 }
 bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+template <typename M>
+bool same_entry(const M& a, const M& b) { return same(a, b); }
+bool same_entry(double a, double b) { return same_bits(a, b); }
 bool same(const aofc::State<T>& a, const aofc::State<T>& b) {
     return same(a.x_rm, b.x_rm) && same(a.eta, b.eta) && same(a.E_hat, b.E_hat) && same(a.W, b.W) && same(a.V, b.V) &&
            same(a.v_ring, b.v_ring) && same(a.y_ring, b.y_ring) && same(a.u_ring, b.u_ring) && a.head_h == b.head_h &&
            a.head_d == b.head_d && same_bits(a.u_hat, b.u_hat) && same_bits(a.u_last, b.u_last) &&
            same_bits(a.nn_gain, b.nn_gain) && a.nn_on == b.nn_on;
+}
+bool same(const aofc::Checkpoint<T>& a, const aofc::Checkpoint<T>& b) {
+    bool ok = a.nn_spacing == b.nn_spacing && a.act_delay == b.act_delay;
+#define AOFC_SAME(name, type, shape, doc) ok = ok && same_entry(a.name, b.name);
+    AOFC_CHECKPOINT(AOFC_SAME)
+#undef AOFC_SAME
+    return ok;
 }
 
 }  // namespace
@@ -85,7 +95,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     Reader r{data, size};
     static aofc::Params<T> p;
     aofc::Controller<T> c;  // fresh per input: a refused init leaves it uninitialised
-    static aofc::State<T> before, saved;
+    static aofc::State<T> before;
+    static aofc::Checkpoint<T> saved;
     p = g_base;
     // Perturb the design: gains scaled by powers of two, delays, spacing, switches, bounds.
     p.PB *= r.scale();
@@ -122,10 +133,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (int op = 0; op < 4096 && !r.empty(); ++op) {
         switch (r.u8() % 16) {
             case 0: c.engage(r.u8() & 1); break;
-            case 1: {  // checkpoint round trip
-                saved = c.state();
+            case 1: {  // checkpoint round trip: every state step reaches is one set_state accepts
+                saved = c.checkpoint();
                 require(c.set_state(saved).result == aofc::Result::kOk);
-                require(same(saved, c.state()));
+                require(same(saved, c.checkpoint()));
                 break;
             }
             case 2:
@@ -138,9 +149,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                 ybar(0) = r.value(ybar(0));
                 before = c.state();
                 const double u = c.step(y_com, y, ybar);
-                const std::uint32_t st = c.telemetry().status;
+                const aofc::Status st = c.telemetry().status;
                 require(std::isfinite(u));
-                if (st & aofc::kRejected) {
+                if ((st & aofc::kRejected) && !(st & aofc::kRecovered)) {
                     require(u == last || (std::isnan(u) && std::isnan(last)));
                     require(same(before, c.state()));
                 } else {

@@ -280,23 +280,23 @@ def test_bound_is_exact(field, design):
 
 
 def test_recovery_to_the_safe_state_bit_for_bit():
-    """A checkpoint within the bounds that an unbounded command overflows: RECOVER_AFTER - 1
-    rejections, then the sample from the safe state (NN out, W0/V0, model at the measurements)."""
-    g = r50.paper_design(y_com_max=math.inf)
+    """A checkpoint at the bound of x_rm: its next state would leave the bounds, so the sample is
+    rejected; after RECOVER_AFTER - 1 of them, the sample is computed from the safe state (NN out,
+    W0/V0, model at the measurements)."""
+    g = r50.paper_design()
     cs = [cls(g) for cls in BACKENDS]
     bounds = ReferenceController(g).bounds
     st = cs[0].state()
-    st["E_hat"] = np.full(3, bounds["E_hat"])
-    st["v_hist"] = np.full(st["v_hist"].shape, bounds["v_hist"])
+    st["x_rm"] = np.full(3, -bounds["x_rm"])
     statuses = []
     for c in cs:
         c.set_state(st)
-    for _ in range(1 + RECOVER_AFTER):
-        u = [c.step(1e200, 0.01, [0.02]) for c in cs]
+    for _ in range(RECOVER_AFTER):
+        u = [c.step(0.1, 0.01, [0.02]) for c in cs]
         assert bits(u[0]) == bits(u[1])
         statuses.append(cs[0].telemetry()["status"])
         assert cs[1].telemetry()["status"] == statuses[-1]
-    assert statuses == [Status.W_PROJECTED] + [Status.NONFINITE_INTERNAL] * (RECOVER_AFTER - 1) + [Status.RECOVERED]
+    assert statuses == [Status.NONFINITE_INTERNAL] * (RECOVER_AFTER - 1) + [Status.RECOVERED]
     for c in cs:
         s = c.state()
         assert s["nn_on"][0] == 0.0 and s["nn_gain"][0] == 0.0
@@ -311,8 +311,11 @@ def test_recovery_to_the_safe_state_bit_for_bit():
     assert cs[0].state()["nn_gain"][0] == 1.0
 
 
-def test_recover_after_is_one_constant():
-    assert _core.RECOVER_AFTER == RECOVER_AFTER and int(aofc_rt.Status.RECOVERED) == Status.RECOVERED == 1 << 10
+def test_status_flags_are_the_cores():
+    names = [n for n in Status.__members__]
+    assert "RECOVERED" in names and Status.RECOVERED == 1 << 10 and aofc_rt.Status is Status
+    for name in names:
+        assert int(getattr(_core.Status, name)) == int(Status[name]), name
 
 
 # ---- 6. one source of truth for a design ---------------------------------------------------------------

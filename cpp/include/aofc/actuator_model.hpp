@@ -3,9 +3,16 @@
 
 #include "linalg.hpp"
 #include "params.hpp"
+#include "state.hpp"
 
 namespace aofc {
 namespace actuator_model {
+
+// The command the actuator model sees now: u_cmd act_delay samples ago (this one without delay).
+template <class T>
+inline typename T::Scalar delayed_command(const Params<T>& p, const State<T>& s, typename T::Scalar u_cmd) noexcept {
+    return p.act_delay == 0 ? u_cmd : s.u_hist(p.act_delay - 1);
+}
 
 // û+ from û and the delayed command: exact first-order lag, then the rate limit per sample,
 // then the position limit.

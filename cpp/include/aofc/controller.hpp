@@ -9,78 +9,17 @@
 
 #include "actuator_model.hpp"
 #include "compensator.hpp"
+#include "inversion.hpp"
 #include "linalg.hpp"
 #include "nn.hpp"
 #include "observer.hpp"
 #include "params.hpp"
 #include "reference_model.hpp"
+#include "state.hpp"
 #include "status.hpp"
 #include "traits.hpp"
 
 namespace aofc {
-
-// Signals of the last step, for logging and the hedge/NN plots.
-template <typename S>
-struct Telemetry {
-    S e = S(0), v_rm = S(0), v_dc = S(0), v_ad = S(0), v = S(0), v_h = S(0);
-    S u_cmd = S(0), u_hat = S(0), y_rm = S(0);
-    S nn_gain = S(0);  // weight of the NN in v: ramps between 0 and 1 on engage/disengage
-    std::uint32_t status = kOk;
-};
-
-// Every internal state. The histories are ring buffers; history(k) reads k samples back.
-template <class T>
-struct State {
-    using S = typename T::Scalar;
-    typename T::VecR x_rm;
-    typename T::VecNC eta;
-    typename T::VecNE E_hat;
-    typename T::VecW W;
-    typename T::MatV V;
-    typename T::VecH v_ring, y_ring;  // v[k-1-j], y[k-1-j]
-    typename T::VecD u_ring;          // u_cmd[k-1-j]
-    int head_h = 0, head_d = 0;       // index of the newest entry
-    S u_hat = S(0);                   // actuator model position
-    S u_last = S(0);                  // last valid command
-    S nn_gain = S(0);                 // NN weight in v, in [0, 1]
-    bool nn_on = false;               // NN engaged (nn_gain ramps toward 1) or not (toward 0)
-    int nn_spacing = 0, act_delay = 0;  // the parameters the histories were laid out for
-
-    S v_hist(int j) const noexcept { return v_ring((head_h - j + T::hcap) % T::hcap); }
-    S y_hist(int j) const noexcept { return y_ring((head_h - j + T::hcap) % T::hcap); }
-    S u_hist(int j) const noexcept { return u_ring((head_d - j + T::dcap) % T::dcap); }
-};
-
-// A state entry beyond state_limit() / g, g the largest absolute row sum of the parameters that
-// multiply it in step (at least 1), is refused by set_state: no product sum of it exceeds the
-// limit, so a restored state is one that step can compute on with room for the rest of the step.
-template <typename S>
-constexpr S state_limit() noexcept { return sizeof(S) >= 8 ? S(1e150) : S(1e18); }
-
-template <typename S>
-struct StateBounds {
-    S x_rm, eta, E_hat, v_hist, y_hist, u_hist, u_last;  // bounds on |each entry|
-};
-
-template <class T>
-StateBounds<typename T::Scalar> state_bounds(const Params<T>& p) noexcept {
-    using S = typename T::Scalar;
-    using linalg::abs_sum;
-    using linalg::max_abs_row_sum;
-    const auto big = [](S a, S b) { return a < b ? b : a; };
-    const auto lim = [](S g) { return state_limit<S>() / g; };
-    StateBounds<S> b;
-    b.x_rm = lim(big(big(big(big(S(1), abs_sum(p.rm_a)), abs_sum(p.a)), max_abs_row_sum(p.C_e)),
-                     max_abs_row_sum(p.Phi_rm)));
-    b.eta = lim(big(big(big(S(1), abs_sum(p.c_c)), max_abs_row_sum(p.Phi_c)),
-                    max_abs_row_sum(p.Gamma_o.template rightCols<T::n_c>())));
-    b.E_hat = lim(big(big(S(1), abs_sum(p.PB)), max_abs_row_sum(p.Phi_o)));
-    b.v_hist = lim(big(S(1), abs_sum(p.mu_scale) * big(S(1), p.V_max)));  // μ, then z = Vᵀ μ
-    b.y_hist = b.v_hist;
-    b.u_hist = lim(S(1));  // enters only act_alpha (u_del - û), act_alpha <= 1
-    b.u_last = lim(S(1));
-    return b;
-}
 
 template <class T>
 class Controller {
@@ -122,8 +61,6 @@ public:
         s_.u_last = S(0);
         s_.nn_on = p_.adaptive;
         s_.nn_gain = p_.adaptive ? S(1) : S(0);
-        s_.nn_spacing = p_.nn_spacing;
-        s_.act_delay = p_.act_delay;
         tel_ = Telemetry<S>{};
         rejections_ = 0;
     }
@@ -132,64 +69,95 @@ public:
     // the command has no jump. Weights adapt while the share is above zero and freeze at zero.
     void engage(bool on) noexcept { s_.nn_on = on; }
 
-    // Restores a checkpoint taken with state(). Refused, changing nothing, if it was taken under
-    // another nn_spacing or actuator delay, or a value is not finite or outside what step can compute on
-    // (state_bounds, heads, actuator position, NN share, weight norms). Values below tiny() are
-    // stored as +0, as step stores them; u_last is kept as it is (it never enters arithmetic).
-    ParamCheck set_state(const State<T>& st) noexcept {
+    // The state as a checkpoint: histories newest first, the rest of each array zero.
+    Checkpoint<T> checkpoint() const noexcept {
+        Checkpoint<T> c;
+        c.x_rm = s_.x_rm;
+        c.eta = s_.eta;
+        c.E_hat = s_.E_hat;
+        c.W = s_.W;
+        c.V = s_.V;
+        c.v_hist.setZero();
+        c.y_hist.setZero();
+        c.u_hist.setZero();
+        for (int j = 0; j < p_.len_v_hist(); ++j) c.v_hist(j) = s_.v_hist(j);
+        for (int j = 0; j < p_.len_y_hist(); ++j) c.y_hist(j) = s_.y_hist(j);
+        for (int j = 0; j < p_.act_delay; ++j) c.u_hist(j) = s_.u_hist(j);
+        c.u_hat = s_.u_hat;
+        c.u_last = s_.u_last;
+        c.nn_gain = s_.nn_gain;
+        c.nn_on = s_.nn_on ? S(1) : S(0);
+        c.nn_spacing = p_.nn_spacing;
+        c.act_delay = p_.act_delay;
+        return c;
+    }
+
+    // Restores a checkpoint (from checkpoint(), the binding's state() or a checkpoint file).
+    // Refused, changing nothing, if it was taken under another nn_spacing or actuator delay, or a
+    // value in use is not finite or outside what step can compute on (state_bounds, actuator
+    // position, NN share, weight norms); nn_on must be 0 or 1. Values below tiny() are stored as
+    // +0, as step stores them; u_last is kept as it is (it never enters arithmetic). Entries of
+    // the histories past their lengths are ignored. aofc_rt.reference checks in the same order.
+    ParamCheck set_state(const Checkpoint<T>& c) noexcept {
         using linalg::all_finite;
         using linalg::all_within;
         using linalg::finite;
         const StateBounds<S>& b = bounds_;
         if (!ready_) return {Result::kNotInitialised, "state", "controller not initialised"};
-        if (st.nn_spacing != p_.nn_spacing)
+        if (c.nn_spacing != p_.nn_spacing)
             return {Result::kMismatch, "nn_spacing", "checkpoint taken under another NN spacing"};
-        if (st.act_delay != p_.act_delay)
+        if (c.act_delay != p_.act_delay)
             return {Result::kMismatch, "act_delay", "checkpoint taken under another actuator delay"};
-        if (!all_finite(st.x_rm)) return {Result::kNonFinite, "x_rm", "must be finite"};
-        if (!all_finite(st.eta)) return {Result::kNonFinite, "eta", "must be finite"};
-        if (!all_finite(st.E_hat)) return {Result::kNonFinite, "E_hat", "must be finite"};
-        if (!all_finite(st.W)) return {Result::kNonFinite, "W", "must be finite"};
-        if (!all_finite(st.V)) return {Result::kNonFinite, "V", "must be finite"};
-        if (!all_finite(st.v_ring)) return {Result::kNonFinite, "v_hist", "must be finite"};
-        if (!all_finite(st.y_ring)) return {Result::kNonFinite, "y_hist", "must be finite"};
-        if (!all_finite(st.u_ring)) return {Result::kNonFinite, "u_hist", "must be finite"};
-        if (!finite(st.u_hat)) return {Result::kNonFinite, "u_hat", "must be finite"};
-        if (!finite(st.u_last)) return {Result::kNonFinite, "u_last", "must be finite"};
-        if (!finite(st.nn_gain)) return {Result::kNonFinite, "nn_gain", "must be finite"};
-        if (st.head_h < 0 || st.head_h >= T::hcap || st.head_d < 0 || st.head_d >= T::dcap)
-            return {Result::kOutOfRange, "head", "ring index out of range"};
+        const auto v_hist = c.v_hist.head(p_.len_v_hist());
+        const auto y_hist = c.y_hist.head(p_.len_y_hist());
+        const auto u_hist = c.u_hist.head(p_.act_delay);
+        // Every value finite, in checkpoint order.
+        if (!all_finite(c.x_rm)) return {Result::kNonFinite, "x_rm", "must be finite"};
+        if (!all_finite(c.eta)) return {Result::kNonFinite, "eta", "must be finite"};
+        if (!all_finite(c.E_hat)) return {Result::kNonFinite, "E_hat", "must be finite"};
+        if (!all_finite(c.W)) return {Result::kNonFinite, "W", "must be finite"};
+        if (!all_finite(c.V)) return {Result::kNonFinite, "V", "must be finite"};
+        if (!all_finite(v_hist)) return {Result::kNonFinite, "v_hist", "must be finite"};
+        if (!all_finite(y_hist)) return {Result::kNonFinite, "y_hist", "must be finite"};
+        if (!all_finite(u_hist)) return {Result::kNonFinite, "u_hist", "must be finite"};
+        if (!finite(c.u_hat)) return {Result::kNonFinite, "u_hat", "must be finite"};
+        if (!finite(c.u_last)) return {Result::kNonFinite, "u_last", "must be finite"};
+        if (!finite(c.nn_gain)) return {Result::kNonFinite, "nn_gain", "must be finite"};
+        if (!(c.nn_on == S(0) || c.nn_on == S(1))) return {Result::kOutOfRange, "nn_on", "must be 0 or 1"};
+        // Then every range, in checkpoint order.
         constexpr const char* beyond = "beyond the bound that step can compute on";
-        if (!all_within(st.x_rm, b.x_rm)) return {Result::kOutOfRange, "x_rm", beyond};
-        if (!all_within(st.eta, b.eta)) return {Result::kOutOfRange, "eta", beyond};
-        if (!all_within(st.E_hat, b.E_hat)) return {Result::kOutOfRange, "E_hat", beyond};
-        if (!(linalg::frobenius(st.W) <= p_.W_max)) return {Result::kOutOfRange, "W", "norm exceeds W_max"};
-        if (!(linalg::frobenius(st.V) <= p_.V_max)) return {Result::kOutOfRange, "V", "norm exceeds V_max"};
-        if (!all_within(st.v_ring, b.v_hist)) return {Result::kOutOfRange, "v_hist", beyond};
-        if (!all_within(st.y_ring, b.y_hist)) return {Result::kOutOfRange, "y_hist", beyond};
-        if (!all_within(st.u_ring, b.u_hist)) return {Result::kOutOfRange, "u_hist", beyond};
-        if (!(st.u_hat >= -p_.act_pos && st.u_hat <= p_.act_pos))
+        if (!all_within(c.x_rm, b.x_rm)) return {Result::kOutOfRange, "x_rm", beyond};
+        if (!all_within(c.eta, b.eta)) return {Result::kOutOfRange, "eta", beyond};
+        if (!all_within(c.E_hat, b.E_hat)) return {Result::kOutOfRange, "E_hat", beyond};
+        if (!(linalg::frobenius(c.W) <= p_.W_max)) return {Result::kOutOfRange, "W", "norm exceeds W_max"};
+        if (!(linalg::frobenius(c.V) <= p_.V_max)) return {Result::kOutOfRange, "V", "norm exceeds V_max"};
+        if (!all_within(v_hist, b.v_hist)) return {Result::kOutOfRange, "v_hist", beyond};
+        if (!all_within(y_hist, b.y_hist)) return {Result::kOutOfRange, "y_hist", beyond};
+        if (!all_within(u_hist, b.u_hist)) return {Result::kOutOfRange, "u_hist", beyond};
+        if (!(c.u_hat >= -p_.act_pos && c.u_hat <= p_.act_pos))
             return {Result::kOutOfRange, "u_hat", "beyond the actuator position limit"};
-        if (!(std::abs(st.u_last) <= b.u_last)) return {Result::kOutOfRange, "u_last", beyond};
-        if (!(st.nn_gain >= S(0) && st.nn_gain <= S(1))) return {Result::kOutOfRange, "nn_gain", "must be in [0, 1]"};
+        if (!(std::abs(c.u_last) <= b.u_last)) return {Result::kOutOfRange, "u_last", beyond};
+        if (!(c.nn_gain >= S(0) && c.nn_gain <= S(1))) return {Result::kOutOfRange, "nn_gain", "must be in [0, 1]"};
         using linalg::flush;
         using linalg::flush_into;
-        flush_into(st.x_rm, s_.x_rm);
-        flush_into(st.eta, s_.eta);
-        flush_into(st.E_hat, s_.E_hat);
-        flush_into(st.W, s_.W);
-        flush_into(st.V, s_.V);
-        flush_into(st.v_ring, s_.v_ring);
-        flush_into(st.y_ring, s_.y_ring);
-        flush_into(st.u_ring, s_.u_ring);
-        s_.head_h = st.head_h;
-        s_.head_d = st.head_d;
-        s_.u_hat = flush(st.u_hat);
-        s_.u_last = st.u_last;
-        s_.nn_gain = flush(st.nn_gain);
-        s_.nn_on = st.nn_on;
-        s_.nn_spacing = st.nn_spacing;
-        s_.act_delay = st.act_delay;
+        flush_into(c.x_rm, s_.x_rm);
+        flush_into(c.eta, s_.eta);
+        flush_into(c.E_hat, s_.E_hat);
+        flush_into(c.W, s_.W);
+        flush_into(c.V, s_.V);
+        // Rings with the newest entry at index 0.
+        s_.v_ring.setZero();
+        s_.y_ring.setZero();
+        s_.u_ring.setZero();
+        for (int j = 0; j < p_.len_v_hist(); ++j) s_.v_ring((T::hcap - j) % T::hcap) = flush(c.v_hist(j));
+        for (int j = 0; j < p_.len_y_hist(); ++j) s_.y_ring((T::hcap - j) % T::hcap) = flush(c.y_hist(j));
+        for (int j = 0; j < p_.act_delay; ++j) s_.u_ring((T::dcap - j) % T::dcap) = flush(c.u_hist(j));
+        s_.head_h = 0;
+        s_.head_d = 0;
+        s_.u_hat = flush(c.u_hat);
+        s_.u_last = c.u_last;
+        s_.nn_gain = flush(c.nn_gain);
+        s_.nn_on = c.nn_on == S(1);
         rejections_ = 0;
         return {Result::kOk, nullptr, nullptr};
     }
@@ -199,7 +167,7 @@ public:
     S step(S y_com, S y, const typename T::VecNYB& ybar_in) noexcept {
         using linalg::finite;
         using linalg::flush;
-        std::uint32_t status = kOk;
+        Status status = kOk;
         if (!ready_) return reject(kNotInitialised);
         if (!finite(y_com)) status |= kBadYCom;
         if (!finite(y)) status |= kBadY;
@@ -221,7 +189,7 @@ public:
             return commit(t, y, kOk);
         }
         // A state step cannot compute on: after kRecoverAfter valid samples, the safe state.
-        if (++rejections_ < kRecoverAfter) return reject(kNonFiniteInternal);
+        if (++rejections_ < kRecoverAfter || !safe_state_possible(y, ybar)) return reject(kNonFiniteInternal);
         take_safe_state(y, ybar);
         rejections_ = 0;
         if (compute(y_com, y, ybar, t)) return commit(t, y, kRecovered);
@@ -232,7 +200,6 @@ public:
 private:
     // The signals of one step into t and every new state into next_; false if any is not finite.
     bool compute(S y_com, S y, const typename T::VecNYB& ybar, Telemetry<S>& t) noexcept {
-        using linalg::dot;
         const State<T>& s = s_;
         const S y_rm = s.x_rm(0);
         // Reference model and v_RM (eq. 24, 51).
@@ -245,12 +212,9 @@ private:
         for (int i = 0; i < T::n_ybar; ++i) e_m(1 + i) = e_m(1 + i) - ybar(i);
         // Compensator (eq. 27).
         const S v_dc = compensator::output(p_, s.eta, e_m);
-        // NN (eq. 38-39): μ from the previous samples' v (v holds v_ad) and y.
+        // NN (eq. 38-39), its share of v ramping on engage/disengage.
         typename T::VecMu mu;
-        mu(0) = p_.mu_scale(0) * S(1);
-        for (int j = 0; j < T::n_v; ++j) mu(1 + j) = p_.mu_scale(1 + j) * s.v_hist(j * p_.nn_spacing);
-        mu(1 + T::n_v) = p_.mu_scale(1 + T::n_v) * y;
-        for (int j = 1; j < T::n1; ++j) mu(1 + T::n_v + j) = p_.mu_scale(1 + T::n_v + j) * s.y_hist(j * p_.nn_spacing - 1);
+        nn::input(p_, s, y, mu);
         nn::Forward<T> f;
         const S nn_gain = s.nn_gain;
         const bool nn_active = s.nn_on || nn_gain > S(0);
@@ -261,19 +225,21 @@ private:
         }
         // Pseudo-control (eq. 16) and inversion (eq. 13).
         const S v = v_rm + v_dc - v_ad;
-        const S u_cmd = p_.inv_v * v - p_.inv_y * y - dot(p_.inv_ybar, ybar);
+        const S u_cmd = inversion::command(p_, v, y, ybar);
         // Actuator model and hedge (eq. 49).
         const S u_hat = s.u_hat;
         const S v_h = actuator_model::hedge(p_, u_cmd, u_hat);
-        const S u_del = p_.act_delay == 0 ? u_cmd : s.u_hist(p_.act_delay - 1);
+        const S u_del = actuator_model::delayed_command(p_, s, u_cmd);
 
         // New states, committed only when every value is finite.
         State<T>& n = next_;
         reference_model::update(p_, s.x_rm, y_com, v_h, n.x_rm);
         compensator::update(p_, s.eta, e_m, n.eta);
-        observer::update(p_, s.E_hat, e_m, s.eta, n.E_hat);
+        typename T::VecZ z;
+        observer::z<T>(e_m, s.eta, z);
+        observer::update(p_, s.E_hat, z, n.E_hat);
         n.u_hat = actuator_model::update(p_, u_hat, u_del);
-        std::uint32_t guards = kOk;
+        Status guards = kOk;
         if (nn_active) {
             nn::update(p_, s.W, s.V, mu, f, s.E_hat, n.W, n.V);
         } else {
@@ -286,6 +252,13 @@ private:
                        S(0) * n.u_hat + zero_sum(n.x_rm) + zero_sum(n.eta) + zero_sum(n.E_hat) + zero_sum(n.W) +
                        zero_sum(n.V);
         if (!(zero == S(0))) return false;  // an output or new state not finite (linalg::zero_sum)
+        // Nor beyond what set_state accepts: every state step reaches is one it can restore.
+        const StateBounds<S>& b = bounds_;
+        using linalg::all_within;
+        if (!(all_within(n.x_rm, b.x_rm) && all_within(n.eta, b.eta) && all_within(n.E_hat, b.E_hat) &&
+              std::abs(v) <= b.v_hist && std::abs(y) <= b.y_hist && std::abs(u_cmd) <= b.u_hist &&
+              std::abs(u_cmd) <= b.u_last))
+            return false;
         if (linalg::project(n.W, p_.W_max)) guards |= kWProjected;
         if (linalg::project(n.V, p_.V_max)) guards |= kVProjected;
 
@@ -304,7 +277,7 @@ private:
     }
 
     // next_ into the state, every stored value flushed; the rings advance by one sample.
-    S commit(const Telemetry<S>& t, S y, std::uint32_t extra) noexcept {
+    S commit(const Telemetry<S>& t, S y, Status extra) noexcept {
         using linalg::flush;
         using linalg::flush_into;
         const State<T>& n = next_;
@@ -324,6 +297,22 @@ private:
         tel_ = t;
         tel_.status = t.status | extra;
         return t.u_cmd;
+    }
+
+    // The safe state holds the measurements: only when they are within the state bounds.
+    bool safe_state_possible(S y, const typename T::VecNYB& ybar) const noexcept {
+        bool ok = std::abs(y) <= bounds_.x_rm && std::abs(y) <= bounds_.y_hist;
+        for (int i = 0; i < T::n_ybar; ++i) {
+            bool done = false;
+            for (int j = 0; j < T::r; ++j) {
+                const S c = p_.C_e(1 + i, j);
+                if (!done && c != S(0)) {
+                    ok = ok && std::abs(ybar(i) / c) <= bounds_.x_rm;
+                    done = true;
+                }
+            }
+        }
+        return ok;
     }
 
     // The safe state: NN out and its weights at W0, V0; the reference model at the measurements
@@ -354,7 +343,7 @@ private:
         s_.nn_gain = S(0);
     }
 
-    S reject(std::uint32_t status) noexcept {
+    S reject(Status status) noexcept {
         tel_.status = status;
         return s_.u_last;
     }

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
 #include <Eigen/Core>
 
@@ -42,6 +43,21 @@ inline bool all_finite(const Eigen::MatrixBase<Derived>& x) noexcept {
 
 template <typename S>
 inline bool finite(S x) noexcept { return S(0) * x == S(0); }
+
+template <typename S, typename = std::enable_if_t<std::is_arithmetic<S>::value>>
+inline bool all_finite(S x) noexcept { return finite(x); }
+
+// Every entry > 0 (false for NaN; +Inf passes).
+template <typename Derived>
+inline bool all_positive(const Eigen::MatrixBase<Derived>& x) noexcept {
+    bool ok = true;
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j) ok = ok && x(i, j) > typename Derived::Scalar(0);
+    return ok;
+}
+
+template <typename S, typename = std::enable_if_t<std::is_arithmetic<S>::value>>
+inline bool all_positive(S x) noexcept { return x > S(0); }
 
 template <typename A, typename B>
 inline typename A::Scalar dot(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) noexcept {

@@ -5,6 +5,7 @@
 
 #include "linalg.hpp"
 #include "params.hpp"
+#include "state.hpp"
 
 namespace aofc {
 namespace nn {
@@ -12,6 +13,17 @@ namespace nn {
 // a z is clipped to ±40: σ is exact to double there and exp never goes subnormal.
 template <typename S>
 constexpr S sigmoid_clip() noexcept { return S(40); }
+
+// Eq. 38: μ = scale ⊙ [1, v(k-1), v(k-1-d), …, y(k), y(k-d), …], d = nn_spacing (v holds v_ad, so
+// μ takes the previous samples' v).
+template <class T>
+inline void input(const Params<T>& p, const State<T>& s, typename T::Scalar y, typename T::VecMu& mu) noexcept {
+    using S = typename T::Scalar;
+    mu(0) = p.mu_scale(0) * S(1);
+    for (int j = 0; j < T::n_v; ++j) mu(1 + j) = p.mu_scale(1 + j) * s.v_hist(j * p.nn_spacing);
+    mu(1 + T::n_v) = p.mu_scale(1 + T::n_v) * y;
+    for (int j = 1; j < T::n1; ++j) mu(1 + T::n_v + j) = p.mu_scale(1 + T::n_v + j) * s.y_hist(j * p.nn_spacing - 1);
+}
 
 template <class T>
 struct Forward {
@@ -37,7 +49,7 @@ inline void forward(const Params<T>& p, const typename T::VecW& W, const typenam
 }
 
 // X+ = X0 + λ (X - X0) - g ⊙ grad: eq. 66 integrated exactly in the leakage k(X - X0) with the
-// learning term held over the sample, stable at any rate (forward Euler is not, notes.md).
+// learning term held over the sample, stable at any rate (forward Euler is not, docs/notes.md).
 template <class T>
 inline void update(const Params<T>& p, const typename T::VecW& W, const typename T::MatV& V,
                    const typename T::VecMu& mu, const Forward<T>& f, const typename T::VecNE& E_hat,

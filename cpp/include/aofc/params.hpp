@@ -3,90 +3,91 @@
 
 #include "linalg.hpp"
 #include "status.hpp"
+#include "traits.hpp"
 
-// Every field of Params with its kind, M(atrix), V(ector) or S(calar), in the order of
-// aofc_rt.design.PARAM_NAMES; the loaders (binding, design files) expand it. The integer and bool
-// fields act_delay, nn_spacing, adaptive, hedge follow separately.
-#define AOFC_PARAM_FIELDS(M, V, S)                                                                    \
-    M(Phi_rm) M(Gamma_rm) V(rm_a) S(rm_b) V(a) S(b0) S(inv_v) S(inv_y) V(inv_ybar) S(hedge_gain)      \
-    M(C_e) M(Phi_c) M(Gamma_c) V(c_c) V(d_c) M(Phi_o) M(Gamma_o) V(PB) V(a_sigma) V(mu_scale) V(W0)  \
-    M(V0) V(lambda_W) V(g_W) V(lambda_V) V(g_V) S(act_alpha) S(act_rate_step) S(act_pos)             \
-    S(y_com_max) S(y_max) V(ybar_max) S(W_max) S(V_max) S(nn_fade_step)
+// X(name, kind, type, shape, meaning): every field of Params, once, in the order of the design
+// text format and aofc_rt.spec.PARAMS. kind: real (finite), bound (> 0, may be +Inf: no bound),
+// count (a whole number), flag (0 or 1). type: its Traits storage type (count: int, flag: bool).
+// shape: its dimensions as names of Dims members or numbers, "" for a scalar.
+#define AOFC_PARAMS(X)                                                                                 \
+    X(Phi_rm, real, MatRR, "r,r", "reference model (eq. 50-51), ZOH")                                \
+    X(Gamma_rm, real, MatR2, "r,2", "reference model input matrix; columns: y_com, v_h")              \
+    X(rm_a, real, VecR, "r", "y_RM^(r) = rm_b y_com - rm_a · x_RM")                                   \
+    X(rm_b, real, Scalar, "", "reference model command gain")                                         \
+    X(a, real, VecR, "r", "desired dynamics a_0 … a_{r-1} (eq. 8-9)")                                 \
+    X(b0, real, Scalar, "", "desired dynamics gain b0 (eq. 8-9)")                                     \
+    X(inv_v, real, Scalar, "", "inversion (eq. 13): u = inv_v v - inv_y y - inv_ybar · ȳ")             \
+    X(inv_y, real, Scalar, "", "inversion gain on y")                                                 \
+    X(inv_ybar, real, VecNYB, "n_ybar", "inversion gains on ȳ")                                       \
+    X(hedge_gain, real, Scalar, "", "d_r / b0 (eq. 49)")                                              \
+    X(C_e, real, MatMR, "n_m,r", "e_m = C_e x_RM - [y, ȳ] (remark 3)")                                \
+    X(Phi_c, real, MatCC, "n_c,n_c", "compensator (eq. 27), ZOH")                                     \
+    X(Gamma_c, real, MatCM, "n_c,n_m", "compensator input matrix")                                    \
+    X(c_c, real, VecNC, "n_c", "compensator output row")                                              \
+    X(d_c, real, VecNM, "n_m", "compensator feedthrough")                                             \
+    X(Phi_o, real, MatEE, "n_e,n_e", "error observer (eq. 33): ZOH of (Ā - K C̄, K)")                 \
+    X(Gamma_o, real, MatEZ, "n_e,n_z", "error observer input matrix")                                 \
+    X(PB, real, VecNE, "n_e", "P B̄ (eq. 64, 66)")                                                    \
+    X(a_sigma, real, VecN2, "n2", "activation potentials (eq. 79)")                                   \
+    X(mu_scale, real, VecMu, "n_mu", "NN input scaling")                                              \
+    X(W0, real, VecW, "n_w", "output weights' σ-modification centre and initial value")               \
+    X(V0, real, MatV, "n_mu,n2", "input weights' σ-modification centre and initial value")            \
+    X(lambda_W, real, VecW, "n_w", "exp(-Γ_W k T) (eq. 66, exact in the leakage)")                    \
+    X(g_W, real, VecW, "n_w", "(1 - λ_W)/k")                                                          \
+    X(lambda_V, real, VecMu, "n_mu", "exp(-Γ_V k T)")                                                 \
+    X(g_V, real, VecMu, "n_mu", "(1 - λ_V)/k")                                                        \
+    X(act_alpha, real, Scalar, "", "PCH actuator model (Fig. 2): 1 - exp(-T/τ)")                      \
+    X(act_rate_step, real, Scalar, "", "rate limit × T")                                              \
+    X(act_pos, real, Scalar, "", "position limit")                                                    \
+    X(act_delay, count, int, "", "actuator model delay [samples]")                                    \
+    X(nn_spacing, count, int, "", "NN input spacing d [samples] (eq. 38)")                            \
+    X(adaptive, flag, bool, "", "NN engaged at reset")                                                \
+    X(hedge, flag, bool, "", "PCH on")                                                                \
+    X(y_com_max, bound, Scalar, "", "commands beyond it are rejected")                                \
+    X(y_max, bound, Scalar, "", "outputs beyond it are rejected")                                     \
+    X(ybar_max, bound, VecNYB, "n_ybar", "extra measurements beyond it are rejected")                 \
+    X(W_max, real, Scalar, "", "‖W‖_F is kept within it by scaling back (projection onto the ball)")  \
+    X(V_max, real, Scalar, "", "‖V‖_F is kept within it")                                             \
+    X(nn_fade_step, real, Scalar, "", "NN engage/disengage ramp per sample (T / fade time), in (0, 1]")
+
+#define AOFC_PARAM_TYPE_real(type) typename T::type
+#define AOFC_PARAM_TYPE_bound(type) typename T::type
+#define AOFC_PARAM_TYPE_count(type) int
+#define AOFC_PARAM_TYPE_flag(type) bool
 
 namespace aofc {
 
 template <class T>
 struct Params {
     using S = typename T::Scalar;
-    // Reference model (eq. 50-51), ZOH; y_RM^(r) = rm_b y_com - rm_a · x_RM.
-    typename T::MatRR Phi_rm;
-    typename T::MatR2 Gamma_rm;  // columns: y_com, v_h
-    typename T::VecR rm_a;
-    S rm_b;
-    // Desired dynamics (eq. 8-9) and inversion (eq. 13): u = inv_v v - inv_y y - inv_ybar · ȳ.
-    typename T::VecR a;
-    S b0;
-    S inv_v, inv_y;
-    typename T::VecNYB inv_ybar;
-    S hedge_gain;                // d_r / b0 (eq. 49)
-    typename T::MatMR C_e;       // e_m = C_e x_RM - [y, ȳ]
-    // Compensator (eq. 27), ZOH.
-    typename T::MatCC Phi_c;
-    typename T::MatCM Gamma_c;
-    typename T::VecNC c_c;
-    typename T::VecNM d_c;
-    // Error observer (eq. 33), ZOH of (Ā - K C̄, K); PB = P B̄ (eq. 64, 66).
-    typename T::MatEE Phi_o;
-    typename T::MatEZ Gamma_o;
-    typename T::VecNE PB;
-    // NN (eq. 36-39, 66, 79).
-    typename T::VecN2 a_sigma;
-    typename T::VecMu mu_scale;
-    typename T::VecW W0;
-    typename T::MatV V0;
-    typename T::VecW lambda_W, g_W;  // exp(-Γ_W k T), (1 - λ)/k
-    typename T::VecMu lambda_V, g_V;
-    // Controller actuator model for PCH (Fig. 2).
-    S act_alpha;       // 1 - exp(-T/τ)
-    S act_rate_step;   // rate limit × T
-    S act_pos;         // position limit
-    int act_delay;     // [samples]
-    int nn_spacing;    // NN input spacing d [samples] (eq. 38)
-    bool adaptive;     // NN engaged at reset
-    bool hedge;        // PCH on
-    // Guards: samples beyond these bounds are rejected (may be +Inf); weights are kept within
-    // Frobenius norms W_max, V_max by scaling back (a projection onto the ball).
-    S y_com_max, y_max;
-    typename T::VecNYB ybar_max;
-    S W_max, V_max;
-    S nn_fade_step;    // NN engage/disengage ramp per sample (T / fade time), in (0, 1]
+#define AOFC_PARAM_DECLARE(name, kind, type, shape, doc) AOFC_PARAM_TYPE_##kind(type) name{};
+    AOFC_PARAMS(AOFC_PARAM_DECLARE)
+#undef AOFC_PARAM_DECLARE
 
-    int len_v_hist() const noexcept { return (T::n_v - 1) * nn_spacing + 1; }
-    int len_y_hist() const noexcept { return (T::n1 - 1) * nn_spacing; }
+    int len_v_hist() const noexcept { return aofc::len_v_hist(T::dims, nn_spacing); }
+    int len_y_hist() const noexcept { return aofc::len_y_hist(T::dims, nn_spacing); }
 
     ParamCheck validate() const noexcept {
         using linalg::all_finite;
+        using linalg::all_positive;
         using linalg::finite;
-#define AOFC_FINITE(x) \
-    if (!all_finite(x)) return {Result::kNonFinite, #x, "must be finite"};
-#define AOFC_FINITE_S(x) \
-    if (!finite(x)) return {Result::kNonFinite, #x, "must be finite"};
-        AOFC_FINITE(Phi_rm) AOFC_FINITE(Gamma_rm) AOFC_FINITE(rm_a) AOFC_FINITE_S(rm_b)
-        AOFC_FINITE(a) AOFC_FINITE_S(b0) AOFC_FINITE_S(inv_v) AOFC_FINITE_S(inv_y)
-        AOFC_FINITE(inv_ybar) AOFC_FINITE_S(hedge_gain) AOFC_FINITE(C_e)
-        AOFC_FINITE(Phi_c) AOFC_FINITE(Gamma_c) AOFC_FINITE(c_c) AOFC_FINITE(d_c)
-        AOFC_FINITE(Phi_o) AOFC_FINITE(Gamma_o) AOFC_FINITE(PB)
-        AOFC_FINITE(a_sigma) AOFC_FINITE(mu_scale) AOFC_FINITE(W0) AOFC_FINITE(V0)
-        AOFC_FINITE(lambda_W) AOFC_FINITE(g_W) AOFC_FINITE(lambda_V) AOFC_FINITE(g_V)
-        AOFC_FINITE_S(act_alpha) AOFC_FINITE_S(act_rate_step) AOFC_FINITE_S(act_pos)
-#undef AOFC_FINITE
-#undef AOFC_FINITE_S
-        if (!(y_com_max > S(0))) return {Result::kOutOfRange, "y_com_max", "must be positive"};
-        if (!(y_max > S(0))) return {Result::kOutOfRange, "y_max", "must be positive"};
-        for (Eigen::Index i = 0; i < ybar_max.size(); ++i)
-            if (!(ybar_max(i) > S(0))) return {Result::kOutOfRange, "ybar_max", "must be positive"};
-        if (!(W_max > S(0)) || !finite(W_max)) return {Result::kOutOfRange, "W_max", "must be positive and finite"};
-        if (!(V_max > S(0)) || !finite(V_max)) return {Result::kOutOfRange, "V_max", "must be positive and finite"};
+        // By kind: every real finite, every bound > 0 (+Inf allowed); counts and flags are typed.
+#define AOFC_CHECK_real(name) \
+    if (!all_finite(name)) return {Result::kNonFinite, #name, "must be finite"};
+#define AOFC_CHECK_bound(name) \
+    if (!all_positive(name)) return {Result::kOutOfRange, #name, "must be positive"};
+#define AOFC_CHECK_count(name)
+#define AOFC_CHECK_flag(name)
+#define AOFC_PARAM_CHECK(name, kind, type, shape, doc) AOFC_CHECK_##kind(name)
+        AOFC_PARAMS(AOFC_PARAM_CHECK)
+#undef AOFC_PARAM_CHECK
+#undef AOFC_CHECK_real
+#undef AOFC_CHECK_bound
+#undef AOFC_CHECK_count
+#undef AOFC_CHECK_flag
+        // Then the ranges (aofc_rt.reference.validate mirrors this order).
+        if (!(W_max > S(0))) return {Result::kOutOfRange, "W_max", "must be positive"};
+        if (!(V_max > S(0))) return {Result::kOutOfRange, "V_max", "must be positive"};
         if (!(nn_fade_step > S(0) && nn_fade_step <= S(1))) return {Result::kOutOfRange, "nn_fade_step", "must be in (0, 1]"};
         if (!(linalg::frobenius(W0) <= W_max)) return {Result::kOutOfRange, "W0", "norm exceeds W_max"};
         if (!(linalg::frobenius(V0) <= V_max)) return {Result::kOutOfRange, "V0", "norm exceeds V_max"};

@@ -5,10 +5,35 @@
 
 namespace aofc {
 
+// The dimensions that follow from (r, n_c, n_ybar, n1, n2): one formula each, for Traits and for
+// aofc_rt.spec (the binding exports dims()).
+struct Dims {
+    int r, n_c, n_ybar, n1, n2;
+    int n_m, n_e, n_z, n_v, n_mu, n_w;
+};
+
+constexpr Dims dims(int r, int n_c, int n_ybar, int n1, int n2) noexcept {
+    return {r, n_c, n_ybar, n1, n2,
+            1 + n_ybar,        // n_m: measured error signals e_m = [e, derivatives]
+            r + n_c,           // n_e: E = [e, ė, …, e^(r-1), η] (eq. 31)
+            1 + n_ybar + n_c,  // n_z: z = [e_m, η] (eq. 32)
+            n1 - r,            // n_v: past pseudo-controls in μ
+            2 * n1 - r + 1,    // n_mu: remark 4
+            n2 + 1};           // n_w: output weights with the output bias first
+}
+
+// History lengths a checkpoint holds for a spacing d: v[k-1] … v[k-1-(n_v-1)d], y[k-1] … y[k-(n1-1)d].
+constexpr int len_v_hist(const Dims& g, int nn_spacing) noexcept { return (g.n_v - 1) * nn_spacing + 1; }
+constexpr int len_y_hist(const Dims& g, int nn_spacing) noexcept { return (g.n1 - 1) * nn_spacing; }
+
+// Default ring capacities [samples]: enough for d and the delay at every rate up to 1 kHz.
+constexpr int kDefaultHcap = 64, kDefaultDcap = 64;
+
 // R: relative degree r; NC: compensator order n_c; NYB: extra measurements ȳ; N1: NN input window
 // n1 (eq. 38); N2: hidden neurons; HCAP, DCAP: capacities [samples] of the input/output history and
 // of the actuator-model delay line (the spacing d and the delay are run-time values within them).
-template <int R, int NC, int NYB, int N1, int N2, int HCAP = 64, int DCAP = 64, typename ScalarT = double>
+template <int R, int NC, int NYB, int N1, int N2, int HCAP = kDefaultHcap, int DCAP = kDefaultDcap,
+          typename ScalarT = double>
 struct Traits {
     static_assert(R >= 1, "relative degree r must be >= 1");
     static_assert(NC >= 0 && NYB >= 0, "n_c and n_ybar must be >= 0");
@@ -18,16 +43,18 @@ struct Traits {
     static_assert(HCAP >= N1 && DCAP >= 1, "history capacities too small");
 
     using Scalar = ScalarT;
+    static constexpr Dims dims = aofc::dims(R, NC, NYB, N1, N2);
     static constexpr int r = R;
     static constexpr int n_c = NC;
     static constexpr int n_ybar = NYB;
-    static constexpr int n_m = 1 + NYB;           // measured error signals e_m = [e, derivatives]
-    static constexpr int n_e = R + NC;            // E = [e, ė, …, e^(r-1), η] (eq. 31)
-    static constexpr int n_z = n_m + NC;          // z = [e_m, η] (eq. 32)
+    static constexpr int n_m = dims.n_m;
+    static constexpr int n_e = dims.n_e;
+    static constexpr int n_z = dims.n_z;
     static constexpr int n1 = N1;
     static constexpr int n2 = N2;
-    static constexpr int n_v = N1 - R;            // past pseudo-controls in μ
-    static constexpr int n_mu = 2 * N1 - R + 1;   // remark 4
+    static constexpr int n_v = dims.n_v;
+    static constexpr int n_mu = dims.n_mu;
+    static constexpr int n_w = dims.n_w;
     static constexpr int hcap = HCAP;
     static constexpr int dcap = DCAP;
 
@@ -49,7 +76,8 @@ struct Traits {
     using MatEE = Mat<n_e, n_e>;
     using MatEZ = Mat<n_e, n_z>;
     using VecN2 = Vec<N2>;
-    using VecW = Vec<N2 + 1>;                     // output weights with the output bias first
+    using VecW = Vec<n_w>;                        // output weights with the output bias first
+    using VecZ = Vec<n_z>;
     using VecMu = Vec<n_mu>;
     using MatV = Mat<n_mu, N2>;                   // input weights, row 0 the hidden biases
     using VecH = Vec<HCAP>;

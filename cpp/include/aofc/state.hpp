@@ -1,0 +1,117 @@
+// What a controller holds between steps and what it says about a step: the telemetry, the
+// internal state (rings), the checkpoint (the same state, histories newest first: the format that
+// Python's state() dict, the checkpoint text file and a flight program share) and its bounds.
+#pragma once
+
+#include "linalg.hpp"
+#include "params.hpp"
+#include "status.hpp"
+#include "traits.hpp"
+
+// X(name, meaning): the signals of one step, in the order of aofc_rt.spec.TELEMETRY (status last).
+#define AOFC_TELEMETRY(X)                                                           \
+    X(e, "tracking error e = y_RM - y (eq. 17)")                                    \
+    X(v_rm, "reference model pseudo-control (eq. 24)")                              \
+    X(v_dc, "compensator output (eq. 27)")                                          \
+    X(v_ad, "NN output times its share nn_gain (eq. 39)")                           \
+    X(v, "pseudo-control v = v_rm + v_dc - v_ad (eq. 16)")                          \
+    X(v_h, "hedge (eq. 49)")                                                        \
+    X(u_cmd, "actuator command (eq. 13)")                                           \
+    X(u_hat, "actuator model position before this step")                            \
+    X(y_rm, "reference model output before this step")                              \
+    X(nn_gain, "share of the NN in v: ramps between 0 and 1 on engage/disengage")
+
+// X(name, type, shape, meaning): every entry of a checkpoint, in the order of aofc_rt.spec.STATE.
+// shape: Dims names or numbers; len_v_hist, len_y_hist and act_delay follow from the parameters.
+#define AOFC_CHECKPOINT(X)                                                           \
+    X(x_rm, VecR, "r", "reference model state [y_RM, …, y_RM^(r-1)]")                \
+    X(eta, VecNC, "n_c", "compensator state")                                        \
+    X(E_hat, VecNE, "n_e", "observer estimate Ê of E = [e, …, e^(r-1), η]")          \
+    X(W, VecW, "n_w", "output weights, the output bias first")                       \
+    X(V, MatV, "n_mu,n2", "input weights, row 0 the hidden biases")                  \
+    X(v_hist, VecH, "len_v_hist", "v[k-1], v[k-2], … (newest first)")                \
+    X(y_hist, VecH, "len_y_hist", "y[k-1], y[k-2], … (newest first)")                \
+    X(u_hist, VecD, "act_delay", "u_cmd[k-1], u_cmd[k-2], … (newest first)")         \
+    X(u_hat, Scalar, "1", "actuator model position")                                 \
+    X(u_last, Scalar, "1", "last valid command (returned on a rejected sample)")     \
+    X(nn_gain, Scalar, "1", "share of the NN in v, in [0, 1]")                       \
+    X(nn_on, Scalar, "1", "1 if the NN is engaged (nn_gain ramps to 1), else 0")
+
+namespace aofc {
+
+template <typename S>
+struct Telemetry {
+#define AOFC_TELEMETRY_DECLARE(name, doc) S name = S(0);
+    AOFC_TELEMETRY(AOFC_TELEMETRY_DECLARE)
+#undef AOFC_TELEMETRY_DECLARE
+    Status status = kOk;
+};
+
+// The internal state. The histories are ring buffers; history(k) reads k samples back.
+template <class T>
+struct State {
+    using S = typename T::Scalar;
+    typename T::VecR x_rm;
+    typename T::VecNC eta;
+    typename T::VecNE E_hat;
+    typename T::VecW W;
+    typename T::MatV V;
+    typename T::VecH v_ring, y_ring;  // v[k-1-j], y[k-1-j]
+    typename T::VecD u_ring;          // u_cmd[k-1-j]
+    int head_h = 0, head_d = 0;       // index of the newest entry
+    S u_hat = S(0);                   // actuator model position
+    S u_last = S(0);                  // last valid command
+    S nn_gain = S(0);                 // NN weight in v, in [0, 1]
+    bool nn_on = false;               // NN engaged (nn_gain ramps toward 1) or not (toward 0)
+
+    S v_hist(int j) const noexcept { return v_ring((head_h - j + T::hcap) % T::hcap); }
+    S y_hist(int j) const noexcept { return y_ring((head_h - j + T::hcap) % T::hcap); }
+    S u_hist(int j) const noexcept { return u_ring((head_d - j + T::dcap) % T::dcap); }
+};
+
+// A checkpoint: fixed size, histories newest first with len_v_hist(), len_y_hist() and act_delay
+// entries in use (the rest zero), and the parameters those lengths were taken under.
+template <class T>
+struct Checkpoint {
+    using S = typename T::Scalar;
+#define AOFC_CHECKPOINT_DECLARE(name, type, shape, doc) typename T::type name{};
+    AOFC_CHECKPOINT(AOFC_CHECKPOINT_DECLARE)
+#undef AOFC_CHECKPOINT_DECLARE
+    int nn_spacing = 0, act_delay = 0;
+
+    int len_v_hist() const noexcept { return aofc::len_v_hist(T::dims, nn_spacing); }
+    int len_y_hist() const noexcept { return aofc::len_y_hist(T::dims, nn_spacing); }
+};
+
+// A checkpoint entry beyond state_limit() / g, g the largest absolute row sum of the parameters that
+// multiply it in step (at least 1), is refused by set_state: no product sum of it exceeds the
+// limit, so a restored state is one that step can compute on with room for the rest of the step.
+template <typename S>
+constexpr S state_limit() noexcept { return sizeof(S) >= 8 ? S(1e150) : S(1e18); }
+
+template <typename S>
+struct StateBounds {
+    S x_rm, eta, E_hat, v_hist, y_hist, u_hist, u_last;  // bounds on |each entry|
+};
+
+template <class T>
+StateBounds<typename T::Scalar> state_bounds(const Params<T>& p) noexcept {
+    using S = typename T::Scalar;
+    using linalg::abs_sum;
+    using linalg::max_abs_row_sum;
+    const auto big = [](S a, S b) { return a < b ? b : a; };
+    const auto lim = [](S g) { return state_limit<S>() / g; };
+    StateBounds<S> b;
+    b.x_rm = lim(big(big(big(big(S(1), abs_sum(p.rm_a)), abs_sum(p.a)), max_abs_row_sum(p.C_e)),
+                     max_abs_row_sum(p.Phi_rm)));
+    b.eta = lim(big(big(big(S(1), abs_sum(p.c_c)), max_abs_row_sum(p.Phi_c)),
+                    max_abs_row_sum(p.Gamma_o.template rightCols<T::n_c>())));
+    b.E_hat = lim(big(big(S(1), abs_sum(p.PB)), max_abs_row_sum(p.Phi_o)));
+    b.v_hist = lim(big(S(1), abs_sum(p.mu_scale) * big(S(1), p.V_max)));  // μ, then z = Vᵀ μ
+    b.y_hist = b.v_hist;
+    b.u_hist = lim(S(1));  // enters only act_alpha (u_del - û), act_alpha <= 1
+    b.u_last = lim(S(1));
+    return b;
+}
+
+}  // namespace aofc
