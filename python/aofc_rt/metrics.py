@@ -1,7 +1,12 @@
-"""Closed-loop metrics on a ``sim.run`` output. Each is defined once, here.
+"""Closed-loop metrics on a ``sim.run`` output, for any plant. Each is defined once, here.
 
-Angles are in radians unless a name ends in ``_deg``. A "hold" is an interval over which the command
-y_com is constant; an "onset" is the first sample of a hold that follows a change of y_com (a step).
+The output y is ``out["y"]`` (for the R-50 the same array as ``out["theta"]``); metrics that need the
+actuator position or the inversion error use ``out["delta"]``, ``out["Delta"]``, which a plant
+provides when it can (``sim.Plant``). Actuator limits come from the design (its actuator model:
+``act_pos`` and ``act_rate``) or from arguments, never from a default. Angles are in radians unless
+a name ends in ``_deg`` (``summary`` reads y as an angle). A "hold" is an interval over which the
+command y_com is constant; an "onset" is the first sample of a hold that follows a change of y_com
+(a step).
 """
 from __future__ import annotations
 
@@ -9,16 +14,18 @@ import math
 
 import numpy as np
 
-from . import r50
 from .reference import Status
 
 __all__ = ["rms_tracking_error", "residual_oscillation", "limit_fraction", "limit_fractions",
-           "hold_windows", "onsets", "away_from_onsets", "step_responses", "weight_norms",
-           "delta_h", "approximation", "quasi_static_fit", "diverged", "summary", "ONSET_WINDOW"]
+           "actuator_limits", "hold_windows", "onsets", "away_from_onsets", "step_responses",
+           "weight_norms", "delta_h", "approximation", "quasi_static_fit", "diverged", "summary",
+           "ONSET_WINDOW"]
 
 # Samples this long after an onset count as "just after" it: about the settling time 4/(ζω) of the
-# paper's reference model (eq. 80: ω = 10, ζ = 0.8 give 0.5 s).
+# paper's reference model (eq. 80: ω = 10, ζ = 0.8 give 0.5 s). Every function using it takes a window.
 ONSET_WINDOW = 0.5
+
+_DEG = math.pi / 180.0
 
 
 def hold_windows(out: dict, min_hold: float = 0.5) -> list[tuple[float, float]]:
@@ -53,22 +60,22 @@ def away_from_onsets(out: dict, window: float = ONSET_WINDOW) -> np.ndarray:
 
 
 def rms_tracking_error(out: dict, reference: str = "y_rm", mask=None) -> float:
-    """RMS of (reference - theta) [rad]; ``reference`` is "y_rm" (hedged) or "y_rm_unhedged".
+    """RMS of (reference - y); ``reference`` is "y_rm" (hedged) or "y_rm_unhedged".
 
     ``mask`` (boolean, per sample) restricts the samples, e.g. :func:`away_from_onsets`.
     """
-    err = out[reference] - out["theta"]
+    err = out[reference] - out["y"]
     if mask is not None:
         err = err[mask]
     return float(np.sqrt(np.mean(err ** 2))) if err.size else math.nan
 
 
 def residual_oscillation(out: dict, last: float = 1.0) -> list[float]:
-    """Peak-to-peak theta [rad] over the last ``last`` seconds of each hold of the command.
+    """Peak-to-peak y over the last ``last`` seconds of each hold of the command.
 
     One value per hold, the hold before the first step included (0 when nothing moves).
     """
-    t, th = out["t"], out["theta"]
+    t, th = out["t"], out["y"]
     res = []
     for a, b in hold_windows(out, min_hold=last):
         m = (t >= b - last) & (t < b)
@@ -76,13 +83,39 @@ def residual_oscillation(out: dict, last: float = 1.0) -> list[float]:
     return res
 
 
-def limit_fractions(out: dict, pos_limit: float = r50.POS_LIMIT, rate_limit: float = r50.RATE_LIMIT,
-                    rel: float = 0.99) -> dict:
+def actuator_limits(design) -> tuple[float, float]:
+    """(position limit, rate limit per second) of the design's actuator model (``act_pos``, ``act_rate``).
+
+    The rate limit is ``design.info["act_rate"]`` as given to ``design.make``, else
+    ``params["act_rate_step"] / dt``.
+    """
+    params = getattr(design, "params", None)
+    if params is None:
+        raise TypeError(f"design: must be an aofc_rt.design.Design, got {type(design).__name__}")
+    pos = float(params["act_pos"])
+    info = getattr(design, "info", {}) or {}
+    rate = float(info["act_rate"]) if "act_rate" in info else float(params["act_rate_step"]) / design.dt
+    return pos, rate
+
+
+def _limits(design, pos_limit, rate_limit):
+    if design is not None:
+        pos, rate = actuator_limits(design)
+        return (pos if pos_limit is None else pos_limit), (rate if rate_limit is None else rate_limit)
+    if pos_limit is None or rate_limit is None:
+        raise TypeError("limit_fractions: give design= (its actuator model's limits) or both pos_limit= and rate_limit=")
+    return pos_limit, rate_limit
+
+
+def limit_fractions(out: dict, design=None, *, pos_limit: float | None = None,
+                    rate_limit: float | None = None, rel: float = 0.99) -> dict:
     """Fractions of samples with the actuator at ``rel`` of its position limit, its rate limit, either.
 
-    The rate is the central difference of the sampled position δ, so a rate-limited ramp counts and
-    a reversal through zero rate does not.
+    The limits are ``pos_limit`` and ``rate_limit`` [per second] where given, else the design's
+    (:func:`actuator_limits`). The rate is the central difference of the sampled position δ
+    (``out["delta"]``), so a rate-limited ramp counts and a reversal through zero rate does not.
     """
+    pos_limit, rate_limit = _limits(design, pos_limit, rate_limit)
     d, t = out["delta"], out["t"]
     at_pos = np.abs(d) >= rel * pos_limit
     at_rate = np.abs(np.gradient(d, t)) >= rel * rate_limit
@@ -90,10 +123,10 @@ def limit_fractions(out: dict, pos_limit: float = r50.POS_LIMIT, rate_limit: flo
             "either": float(np.mean(at_pos | at_rate))}
 
 
-def limit_fraction(out: dict, pos_limit: float = r50.POS_LIMIT, rate_limit: float = r50.RATE_LIMIT,
-                   rel: float = 0.99) -> float:
+def limit_fraction(out: dict, design=None, *, pos_limit: float | None = None,
+                   rate_limit: float | None = None, rel: float = 0.99) -> float:
     """Fraction of samples with the actuator at ``rel`` of its position limit or its rate limit."""
-    return limit_fractions(out, pos_limit, rate_limit, rel)["either"]
+    return limit_fractions(out, design, pos_limit=pos_limit, rate_limit=rate_limit, rel=rel)["either"]
 
 
 def _step_metrics(t, y, t0, y0, y1, band):
@@ -120,13 +153,15 @@ def _step_metrics(t, y, t0, y0, y1, band):
 
 
 def step_responses(out: dict, band: float = 0.05) -> list[dict]:
-    """Per step: rise time, overshoot and settling time of θ and of the unhedged reference model.
+    """Per step: rise time, overshoot and settling time of y and of the unhedged reference model.
 
     A step runs from its onset to the next onset (or the end). Levels are y_com before and after;
     rise time is 10 % to 90 % of the step, overshoot the largest excursion past the new level as a
     fraction of the step, settling the time after which the signal stays within ``band`` of the
-    step around the new level (None: not settled by the end of the hold). ``lag_s``: how much later
-    θ reaches 50 % of the step than the unhedged reference model does.
+    step around the new level (None: not settled by the end of the hold). Per step: ``"theta"``
+    (the metrics of y; the key keeps the name of the paper's output), ``"reference"`` (of the
+    unhedged reference model), and ``t50_theta_s``, ``t50_unhedged_s``, ``t50_hedged_s``: when y,
+    the unhedged and the hedged reference model reach 50 % of the step after its onset.
     """
     t, c = out["t"], out["y_com"]
     idx = onsets(out)
@@ -135,10 +170,10 @@ def step_responses(out: dict, band: float = 0.05) -> list[dict]:
     for i, j in zip(idx, ends):
         y0, y1 = float(c[i - 1]), float(c[i])
         seg = slice(i, j)
-        th = _step_metrics(t[seg], out["theta"][seg], t[i], y0, y1, band)
+        th = _step_metrics(t[seg], out["y"][seg], t[i], y0, y1, band)
         rm = _step_metrics(t[seg], out["y_rm_unhedged"][seg], t[i], y0, y1, band)
         half = []
-        for key in ("theta", "y_rm_unhedged", "y_rm"):
+        for key in ("y", "y_rm_unhedged", "y_rm"):
             x = (out[key][seg] - y0) / (y1 - y0)
             k = np.flatnonzero(x >= 0.5)
             half.append(float(t[i + k[0]] - t[i]) if k.size else None)
@@ -222,32 +257,43 @@ def quasi_static_fit(out: dict, design) -> dict:
     return {"gain": gain, "r2": r2, "tau_W_s": tau}
 
 
-def diverged(out: dict, theta_max: float = math.pi / 2, weight_max: float = 1e3) -> bool:
-    """True when the run left the region where the linear R-50 model means anything.
+def diverged(out: dict, y_max: float = math.inf, weight_max: float = 1e3, *,
+             theta_max: float | None = None) -> bool:
+    """True when the run left the region where the plant's model means anything.
 
     Any non-finite sample, any sample the controller rejected (a ``Status.REJECTED`` bit: e.g. a
-    pitch rate beyond its guard), |θ| above ``theta_max`` or a weight above ``weight_max``.
-    Weight projection (``W_PROJECTED``, ``V_PROJECTED``) alone is not divergence.
+    measurement beyond its guard), |y| above ``y_max`` (none by default; the R-50 study uses
+    ``r50.THETA_MAX`` = 90°) or a weight above ``weight_max``. ``theta_max`` is the former name of
+    ``y_max``. Weight projection (``W_PROJECTED``, ``V_PROJECTED``) alone is not divergence.
     """
-    arrays = [out[k] for k in ("theta", "delta_cmd", "v_ad", "W", "V")]
+    if theta_max is not None:
+        y_max = theta_max
+    arrays = [out[k] for k in ("y", "delta_cmd", "v_ad", "W", "V")]
     if not all(np.all(np.isfinite(a)) for a in arrays):
         return True
     if np.any(out["status"].astype(np.int64) & Status.REJECTED):
         return True
-    return bool(np.max(np.abs(out["theta"])) > theta_max
+    return bool(np.max(np.abs(out["y"])) > y_max
                 or max(np.max(np.abs(out["W"])), np.max(np.abs(out["V"]))) > weight_max)
 
 
-def summary(out: dict) -> dict:
-    """The figures the demo prints, in degrees where angles."""
-    deg = r50.DEG
+def summary(out: dict, design=None, *, pos_limit: float | None = None,
+            rate_limit: float | None = None) -> dict:
+    """The figures the demo prints, y taken as an angle: in degrees where angles.
+
+    ``limit_fraction`` uses the design's actuator limits or the given ones (:func:`limit_fractions`),
+    and is None when the run has no actuator position (a plant without ``delta``).
+    """
+    deg = _DEG
     osc = residual_oscillation(out)
+    on_limits = (limit_fraction(out, design, pos_limit=pos_limit, rate_limit=rate_limit)
+                 if "delta" in out else None)
     return {
         "rms_e_hedged_deg": rms_tracking_error(out, "y_rm") / deg,
         "rms_e_unhedged_deg": rms_tracking_error(out, "y_rm_unhedged") / deg,
         "residual_p2p_deg": [x / deg for x in osc],
         "max_residual_p2p_deg": max(osc) / deg,
-        "limit_fraction": limit_fraction(out),
+        "limit_fraction": on_limits,
         "max_abs_W": float(np.max(np.abs(out["W"]))),
         "max_abs_V": float(np.max(np.abs(out["V"]))),
     }

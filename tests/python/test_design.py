@@ -16,7 +16,7 @@ def design():
 
 
 def test_paper_gains(design):
-    # Eq. 72 with poles -20, -8 ± 6i: p = 36, K_P = 55.56, K_D = 11.67 (notes.md).
+    # Eq. 72 with poles -20, -8 ± 6i: p = 36, K_P = 55.56, K_D = 11.67 (docs/notes.md).
     assert design.info["p"] == pytest.approx(36.0)
     assert round(design.info["K_P"], 2) == 55.56 and round(design.info["K_D"], 2) == 11.67
     np.testing.assert_allclose(np.sort_complex(design.info["eig_Abar"]), np.sort_complex([-20, -8 - 6j, -8 + 6j]))
@@ -52,7 +52,7 @@ def test_observer_is_exact_zoh(design):
 
 @pytest.mark.parametrize("rate_hz", [100.0, 200.0])
 def test_weight_law_discretisation_is_stable(rate_hz):
-    # Forward Euler multiplies the leakage by 1 - T Γ_W k = -1.5 at 100 Hz (notes.md); the exact
+    # Forward Euler multiplies the leakage by 1 - T Γ_W k = -1.5 at 100 Hz (docs/notes.md); the exact
     # leakage factor is exp(-T Γ k), in (0, 1) at any rate.
     d = r50.paper_design(rate_hz=rate_hz)
     lam = d.params["lambda_W"][0]

@@ -1,6 +1,6 @@
 """The paper's claims ("Design and Performance Results", Figs. 5-7) as tests on measured numbers.
 
-Thresholds are ``study.CLAIMS`` (one place, with the paper's words). A claim that does not hold
+Thresholds are ``aofc_rt.r50.study.CLAIMS`` (one place, with the paper's words). A claim that does not hold
 with the paper's numbers is a strict xfail on the paper's design, and a passing test on the tuned
 design where a choice the paper leaves open makes it hold; Fig. 7c holds on neither, and
 ``test_fig7c_why`` shows why. See docs/paper.md.
@@ -8,8 +8,9 @@ design where a choice the paper leaves open makes it hold; Fig. 7c holds on neit
 import numpy as np
 import pytest
 
-from aofc_rt import metrics, r50, study
-from aofc_rt.study import CLAIMS, Case
+from aofc_rt import metrics, r50
+from aofc_rt.r50 import study
+from aofc_rt.r50.study import CLAIMS, Case
 
 AMPS = (10.0, 5.0)
 
@@ -144,7 +145,7 @@ def _synthetic(theta_fn, n=1300, dt=0.01):
     y_com = np.where(t >= 1.0, 1.0, 0.0)
     th = np.where(t >= 1.0, theta_fn(np.maximum(t - 1.0, 0.0)), 0.0)
     z = np.zeros(n)
-    return {"t": t, "y_com": y_com, "theta": th, "y_rm": th, "y_rm_unhedged": np.where(t >= 1.0, 1 - np.exp(-(t - 1) / 0.05), 0.0),
+    return {"t": t, "y_com": y_com, "y": th, "y_rm": th, "y_rm_unhedged": np.where(t >= 1.0, 1 - np.exp(-(t - 1) / 0.05), 0.0),
             "delta": z, "v_ad": z.copy(), "Delta": z.copy(), "v_h": z.copy(),
             "W": np.zeros((n, 6)), "V": np.zeros((n, 8, 5)), "status": z.copy()}
 
@@ -162,7 +163,7 @@ def test_step_metrics_of_a_first_order_response():
 def test_step_metrics_overshoot_and_unsettled():
     out = _synthetic(lambda s: 1 - np.exp(-s / 0.5) * np.cos(8 * s) + 0.1 * np.sin(30 * s) * (s > 5))
     (s,) = metrics.step_responses(out)
-    assert s["theta"]["overshoot"] == pytest.approx(out["theta"].max() - 1.0)
+    assert s["theta"]["overshoot"] == pytest.approx(out["y"].max() - 1.0)
     assert 0.4 < s["theta"]["overshoot"] < 0.6               # first peak: exp(-π/4) ≈ 0.46
     assert s["theta"]["settling_s"] is None                  # the late ripple never settles
 

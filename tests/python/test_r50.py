@@ -62,15 +62,39 @@ def fig5_fig6():
     return {nn: sim.run(r50.paper_design(adaptive=nn), backend="cpp", duration=13.0) for nn in (False, True)}
 
 
-def test_fig5_limit_cycle_without_nn(fig5_fig6):
+@pytest.fixture(scope="module")
+def design():
+    return r50.paper_design()
+
+
+def test_fig5_limit_cycle_without_nn(fig5_fig6, design):
     out = fig5_fig6[False]
     osc = np.array(metrics.residual_oscillation(out)) / r50.DEG
     assert len(osc) == 5 and np.all(osc[1:] > 2.0)     # every hold after the first step oscillates
-    assert metrics.limit_fraction(out) > 0.5            # actuator on a limit most of the time
+    assert metrics.limit_fraction(out, design) > 0.5    # actuator on a limit most of the time
 
 
-def test_fig6_nn_shrinks_the_oscillation(fig5_fig6):
+def test_fig6_nn_shrinks_the_oscillation(fig5_fig6, design):
     without = np.array(metrics.residual_oscillation(fig5_fig6[False]))[1:]
     with_nn = np.array(metrics.residual_oscillation(fig5_fig6[True]))[1:]
     assert np.all(with_nn * 3.0 < without)               # several times smaller in every hold
-    assert metrics.limit_fraction(fig5_fig6[True]) < 0.5 * metrics.limit_fraction(fig5_fig6[False])
+    assert metrics.limit_fraction(fig5_fig6[True], design) < 0.5 * metrics.limit_fraction(fig5_fig6[False], design)
+
+
+def test_output_keys_and_names():
+    # The R-50 keeps its names (theta, q, delta, Delta) beside the generic y and ybar.
+    out = sim.run(r50.paper_design(), duration=0.5)
+    assert set(sim.KEYS) | set(sim.OPTIONAL_KEYS) | {"theta", "q"} == set(out)
+    assert out["theta"] is out["y"] and np.array_equal(out["q"], out["ybar"][:, 0])
+    assert isinstance(r50.Plant(0.005), sim.Plant)
+
+
+def test_limits_come_from_the_design(fig5_fig6, design):
+    out = fig5_fig6[False]
+    assert metrics.actuator_limits(design) == (r50.POS_LIMIT, r50.RATE_LIMIT)
+    assert metrics.limit_fractions(out, design) == metrics.limit_fractions(
+        out, pos_limit=r50.POS_LIMIT, rate_limit=r50.RATE_LIMIT)
+    wider = r50.paper_design(act_pos=2 * r50.POS_LIMIT, act_rate=2 * r50.RATE_LIMIT)
+    assert metrics.limit_fraction(out, wider) < metrics.limit_fraction(out, design)
+    with pytest.raises(TypeError, match="design="):
+        metrics.limit_fraction(out)

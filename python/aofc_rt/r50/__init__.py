@@ -1,15 +1,29 @@
-"""The R-50 helicopter pitch channel: plant (eq. 68-70), true inversion error (eq. 78), paper design."""
+"""The paper's R-50 helicopter pitch example: plant (eq. 68-70), true inversion error (eq. 78), paper design.
+
+This package is the example and its study, built on the library and not part of it: nothing else in
+``aofc_rt`` imports it. Its modules: :mod:`.cases` (the scenario as named cases and one run per
+case), :mod:`.evaluation` (a run's numbers), :mod:`.claims` (the paper's claims, thresholds and
+judgement), :mod:`.runner` (runs on all cores, progress bar), :mod:`.report` (JSON and Markdown),
+:mod:`.study` (all of their names in one place), :mod:`.robustness` (maps), :mod:`.paper`
+(``python -m aofc_rt.r50.paper``: figures and report) and :mod:`.demo` (``python -m aofc_rt.r50.demo``).
+
+:func:`paper_design` records the R-50 :class:`Plant` and :func:`paper_command` in the design's
+``info`` (``"plant"``, ``"command"``), so ``aofc_rt.sim.run(r50.paper_design(), ...)`` flies the
+R-50 without ``sim`` knowing it.
+"""
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
 
 import numpy as np
 import scipy.linalg
 
-from . import design as _design
+from .. import design as _design
 
-__all__ = ["A", "B", "Plant", "paper_design", "paper_command", "inversion_error", "DEG"]
+__all__ = ["A", "B", "Plant", "paper_design", "paper_command", "inversion_error", "save_airframe_text",
+           "DEG", "TAU", "T_D", "POS_LIMIT", "RATE_LIMIT", "THETA_MAX"]
 
 DEG = math.pi / 180.0
 
@@ -33,6 +47,7 @@ TAU = 0.04                 # actuator lag [s] (eq. 70)
 T_D = 0.03                 # time delay [s]
 POS_LIMIT = 7.8 * DEG      # actuator position limit [rad]
 RATE_LIMIT = 78.0 * DEG    # actuator rate limit [rad/s]
+THETA_MAX = math.pi / 2    # beyond this pitch a run has left the linear model (metrics.diverged)
 
 
 class Plant:
@@ -43,7 +58,13 @@ class Plant:
     on each sub-interval with its rate and position limits; the airframe, linear, exactly for the
     actuator position linear over the sub-interval (first-order hold). The delay T_D is a queue of
     whole sub-intervals.
+
+    It is an :class:`aofc_rt.sim.Plant` with every optional member: ``y`` = (θ, q), ``step`` returns
+    (θ, q), ``delta`` is the actuator position, ``inversion_error`` the true Δ of eq. 78, and
+    ``output_names`` = ("theta", "q") names the columns of ``sim.run``'s output.
     """
+
+    output_names = ("theta", "q")
 
     def __init__(self, dt: float = 0.005, *, substeps: int = 10, tau: float = TAU, T_D: float = T_D,
                  pos_limit: float = POS_LIMIT, rate_limit: float = RATE_LIMIT, x0=None):
@@ -108,6 +129,10 @@ class Plant:
         self.t += self.dt
         return self.y
 
+    def inversion_error(self, delta_cmd: float, design: _design.Design) -> float:
+        """True Δ of eq. 78 now, with ``delta_cmd`` the command being issued now (:func:`inversion_error`)."""
+        return inversion_error(self, delta_cmd, design)
+
 
 def _foh(h: float):
     """Exact airframe step over h for an input linear in time (Van Loan's block exponential)."""
@@ -149,6 +174,10 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
     and delay ``act_delay_s`` rounded to whole samples. Guards: commands beyond ±``y_com_max``,
     pitch beyond ±``y_max`` or pitch rate beyond ±``q_max`` [rad/s] are rejected as absurd;
     ‖W‖ <= ``W_max``, ‖V‖ <= ``V_max`` (the paper's run needs under 2).
+
+    ``info`` also holds ``"plant"`` (the class :class:`Plant`, which ``sim.run`` calls as
+    ``Plant(dt=design.dt, **plant_kwargs)``) and ``"command"`` (``paper_command()``): the plant and
+    command :func:`aofc_rt.sim.run` flies when it is given none.
     """
     act_tau = _design._pos("act_tau", act_tau)  # before it divides M̂δ below
     rate_hz = _design._pos("rate_hz", rate_hz)  # before it divides the spacing and delay below
@@ -172,15 +201,30 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
         adaptive=adaptive, hedge=hedge, y_com_max=y_com_max, y_max=y_max, ybar_max=[q_max],
         W_max=W_max, V_max=V_max, nn_fade_s=nn_fade_s,
         info={"p": p, "K_P": K_P, "K_D": K_D, "omega": omega, "zeta": zeta,
-              "Mq_hat": mq_hat, "Md_hat": md_hat, "tau_hat": act_tau, "rate_hz": rate_hz})
+              "Mq_hat": mq_hat, "Md_hat": md_hat, "tau_hat": act_tau, "rate_hz": rate_hz,
+              "plant": Plant, "command": paper_command()})
+
+
+@dataclasses.dataclass(frozen=True)
+class _StepCommand:
+    """+amplitude, 0, -amplitude, 0 from ``t_on``, each held ``hold`` s (a class, so designs pickle)."""
+
+    amplitude: float
+    t_on: float
+    hold: float
+
+    def __call__(self, t: float) -> float:
+        k = int((t - self.t_on) // self.hold) if t >= self.t_on else -1
+        return (self.amplitude, 0.0, -self.amplitude, 0.0)[k] if 0 <= k < 4 else 0.0
 
 
 def paper_command(amplitude: float = 10 * DEG, t_on: float = 1.0, hold: float = 3.0):
-    """The paper's command: positive, zero and negative pitch steps of ``amplitude`` [rad]."""
-    def command(t: float) -> float:
-        k = int((t - t_on) // hold) if t >= t_on else -1
-        return (amplitude, 0.0, -amplitude, 0.0)[k] if 0 <= k < 4 else 0.0
-    return command
+    """The paper's command: positive, zero and negative pitch steps of ``amplitude`` [rad].
+
+    Returns ``command(t) -> y_com``: 0 until ``t_on``, then +amplitude, 0, -amplitude, 0, each held
+    ``hold`` seconds, then 0.
+    """
+    return _StepCommand(amplitude, t_on, hold)
 
 
 def save_airframe_text(path, dt: float = 0.005) -> None:

@@ -1,8 +1,8 @@
 """Robustness maps: the closed loop with the NN over M̂δ/Mδ × M̂q/Mq and over the plant delay T_D.
 
-Each point is one run of the paper's scenario (:mod:`aofc_rt.study`), classified as
+Each point is one run of the paper's scenario (:mod:`aofc_rt.r50.study`), classified as
 - ``infeasible``: the design violates the contraction condition (eq. 22-23: |M̂δ| > |Mδ|/2);
-- ``diverged``: :func:`aofc_rt.metrics.diverged`;
+- ``diverged``: :func:`aofc_rt.metrics.diverged` (with |θ| beyond ``r50.THETA_MAX``);
 - ``oscillating``: bounded, but some hold's residual p2p exceeds ``CLAIMS["sustained_p2p"]`` of the step;
 - ``stable``: otherwise.
 The T_D sweep changes the plant only: the controller keeps its actuator model of T_D = 0.03 s.
@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import r50
-from .study import Case, run_cases
+from . import T_D
+from .cases import Case
+from .runner import run_cases
 
 __all__ = ["MD_RATIOS", "MQ_RATIOS", "TD_VALUES", "grid_cases", "td_cases", "run_maps", "figure", "STATES"]
 
@@ -126,7 +127,7 @@ def figure(maps, path, amplitude_deg: float, dpi: int = 100) -> None:
             ax.plot(1000 * td, trk, ls, marker="s", ms=3, label=f"{name}: RMS e away")
             div = [1000 * float(k) for k, v in series.items() if v["state"] == "diverged"]
             ax.plot(div, [0] * len(div), "rx", ms=8)
-        ax.axvline(1000 * r50.T_D, color="gray", lw=0.8, ls=":")
+        ax.axvline(1000 * T_D, color="gray", lw=0.8, ls=":")
         ax.axhline(100 * 0.2, color="k", lw=0.6, ls=":")
         ax.set_xlabel("plant delay T_D [ms] (controller model: 30 ms)")
         ax.set_ylabel("% of the step")
