@@ -96,36 +96,15 @@ py::object param(py::handle params, const char* name) {
     return py::reinterpret_steal<py::object>(o);
 }
 
-// Dimension names of the core's shape strings ("r,r", "n_mu,n2", "len_v_hist", ...) to their
-// values; numbers stand for themselves.
+// A shape string of the core ("r,r", "n_mu,n2", "len_v_hist", ...) as the shape it stands for.
 struct Sizes {
-    aofc::Dims g;
-    int len_v_hist, len_y_hist, act_delay;
-
-    int operator()(const std::string& name) const {
-#define AOFC_SIZE(n) if (name == #n) return g.n;
-        AOFC_SIZE(r) AOFC_SIZE(n_c) AOFC_SIZE(n_ybar) AOFC_SIZE(n1) AOFC_SIZE(n2) AOFC_SIZE(n_m) AOFC_SIZE(n_e)
-        AOFC_SIZE(n_z) AOFC_SIZE(n_v) AOFC_SIZE(n_mu) AOFC_SIZE(n_w)
-#undef AOFC_SIZE
-        if (name == "len_v_hist") return len_v_hist;
-        if (name == "len_y_hist") return len_y_hist;
-        if (name == "act_delay") return act_delay;
-        return std::stoi(name);
-    }
+    aofc::Sizes z;
 
     Shape of(const char* spec) const {
-        Shape out{0, {0, 0}};
-        std::string tok;
-        for (const char* c = spec;; ++c) {
-            if (*c == ',' || *c == '\0') {
-                if (!tok.empty()) out.dim[out.ndim++] = (*this)(tok);
-                tok.clear();
-                if (*c == '\0') break;
-            } else {
-                tok += *c;
-            }
-        }
-        return out;
+        int d[2] = {0, 0};
+        const int n = z.dims_of(spec, d);
+        if (n < 0) throw std::logic_error(std::string("unknown shape ") + spec);
+        return Shape{n, {d[0], d[1]}};
     }
 };
 
@@ -161,7 +140,7 @@ void load_real(py::handle params, const char* name, const Sizes& z, const char* 
 template <class T>
 aofc::Params<T> to_params(py::handle params) {
     aofc::Params<T> p;
-    const Sizes z{T::dims, 0, 0, 0};
+    const Sizes z{{T::dims, 0, 0, 0}};
     double x = 0.0;
 #define AOFC_LOAD_real(name, shape) load_real(params, #name, z, shape, p.name);
 #define AOFC_LOAD_bound(name, shape) load_real(params, #name, z, shape, p.name);
@@ -395,7 +374,7 @@ struct Impl final : AnyController {
         return d;
     }
 
-    Sizes sizes() const { return Sizes{T::dims, c.params().len_v_hist(), c.params().len_y_hist(), c.params().act_delay}; }
+    Sizes sizes() const { return Sizes{aofc::sizes_of(c.params())}; }
 };
 
 template <std::size_t I = 0>

@@ -39,6 +39,54 @@
 
 namespace aofc {
 
+// The sizes behind the shape strings of AOFC_PARAMS and AOFC_CHECKPOINT: a Dims member name, a
+// history length, or the numbers 1 and 2. No heap: names are compared in place.
+struct Sizes {
+    Dims g;
+    int len_v_hist = 0, len_y_hist = 0, act_delay = 0;
+
+    // The value of the token name[0, n), or -1 if it is none of these.
+    int size(const char* name, int n) const noexcept {
+        const auto is = [name, n](const char* w) {
+            int i = 0;
+            for (; i < n && w[i] != '\0'; ++i)
+                if (w[i] != name[i]) return false;
+            return i == n && w[i] == '\0';
+        };
+        const int values[] = {g.r, g.n_c, g.n_ybar, g.n1, g.n2, g.n_m, g.n_e, g.n_z, g.n_v, g.n_mu, g.n_w,
+                              len_v_hist, len_y_hist, act_delay, 1, 2};
+        const char* const names[] = {"r", "n_c", "n_ybar", "n1", "n2", "n_m", "n_e", "n_z", "n_v", "n_mu", "n_w",
+                                     "len_v_hist", "len_y_hist", "act_delay", "1", "2"};
+        for (int k = 0; k < 16; ++k)
+            if (is(names[k])) return values[k];
+        return -1;
+    }
+
+    // The dimensions of a shape string into dims[0..1]; returns how many (0 for a scalar), -1 if
+    // a token is unknown or there are more than two.
+    int dims_of(const char* spec, int dims[2]) const noexcept {
+        int ndim = 0, start = 0;
+        for (int i = 0; i < 64; ++i) {
+            if (spec[i] == ',' || spec[i] == '\0') {
+                if (i > start) {
+                    if (ndim == 2) return -1;
+                    const int v = size(spec + start, i - start);
+                    if (v < 0) return -1;
+                    dims[ndim++] = v;
+                }
+                if (spec[i] == '\0') return ndim;
+                start = i + 1;
+            }
+        }
+        return -1;
+    }
+};
+
+template <class T>
+Sizes sizes_of(const Params<T>& p) noexcept {
+    return {T::dims, p.len_v_hist(), p.len_y_hist(), p.act_delay};
+}
+
 template <typename S>
 struct Telemetry {
 #define AOFC_TELEMETRY_DECLARE(name, doc) S name = S(0);
