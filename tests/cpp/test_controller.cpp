@@ -142,7 +142,7 @@ static void test_float(const std::string& path, const aofc::Params<R50>& pd) {
     }
     std::printf("float vs double: max |du| %.3g of max |u| %.3g\n", worst, scale);
     CHECK(cf.telemetry().status == aofc::kOk);
-    CHECK(worst < 1e-3 * scale);
+    CHECK(worst < 1e-6 && scale > 0.5);  // as the README says: within 1e-6 of double
 }
 
 // Raw bits of an entry (an empty Eigen matrix has no data to compare).

@@ -4,13 +4,13 @@ import pytest
 from conftest import bits
 
 import aofc_rt
-from aofc_rt import Controller, r50
-from aofc_rt.design import PARAM_NAMES, random_design
+from aofc_rt import Controller, r50, spec
+from aofc_rt.design import PARAM_NAMES, param_shapes, random_design
 from aofc_rt.reference import Controller as ReferenceController
 from aofc_rt.reference import Status
 
 BACKENDS = [Controller, ReferenceController]
-TELEMETRY = {"e", "v_rm", "v_dc", "v_ad", "v", "v_h", "u_cmd", "u_hat", "y_rm", "nn_gain", "status"}
+TELEMETRY = set(spec.TELEMETRY) | {"status"}
 
 
 @pytest.fixture(scope="module")
@@ -32,8 +32,7 @@ def test_state_and_telemetry_keys(cls, design):
     c = cls(design)
     _run(c, 10)
     st = c.state()
-    assert set(st) == {"x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist", "u_hat", "u_last",
-                       "nn_gain", "nn_on"}
+    assert tuple(st) == spec.STATE_KEYS and "x_rm" in st and "nn_on" in st
     assert st["x_rm"].shape == (3,) and st["E_hat"].shape == (3,) and st["eta"].shape == (0,)
     assert st["W"].shape == (design.n2 + 1,) and st["V"].shape == (design.n_mu, design.n2)
     assert st["v_hist"].shape == (design.len_v_hist,) and st["y_hist"].shape == (design.len_y_hist,)
@@ -104,13 +103,13 @@ def test_missing_parameter(design):
     params = {k: v for k, v in design.params.items() if k != "g_V"}
     with pytest.raises(ValueError, match="g_V: missing"):
         Controller(dataclasses.replace(design, params=params))
-    assert len(PARAM_NAMES) == len(design.params) == 39
+    assert tuple(design.params) == PARAM_NAMES == tuple(param_shapes(design)) and "PB" in PARAM_NAMES
 
 
 def test_status_values_match_reference():
-    for name in ("OK", "BAD_Y_COM", "BAD_Y", "BAD_YBAR", "NONFINITE_INTERNAL", "NOT_INITIALISED", "RANGE_Y_COM",
-                 "RANGE_Y", "RANGE_YBAR", "REJECTED", "W_PROJECTED", "V_PROJECTED"):
-        assert int(getattr(aofc_rt.Status, name)) == getattr(Status, name)
+    for name in Status.__members__:
+        assert int(getattr(aofc_rt._core.Status, name)) == Status[name]
+    assert Status.BAD_Y_COM == 1 and Status.REJECTED == 255 and Status.V_PROJECTED == 512
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
