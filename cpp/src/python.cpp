@@ -206,7 +206,16 @@ bool numeric_array(py::handle h) {
 template <int N>
 void read_ybar(py::handle h, Eigen::Matrix<double, N, 1>& out) {
     if (PyList_Check(h.ptr()) || PyTuple_Check(h.ptr())) {
-        // A tuple of strong references: an item's __float__ may change or empty the list.
+        // Exact floats: reading them runs no Python code, so the sequence cannot change meanwhile.
+        const py::ssize_t len = PySequence_Fast_GET_SIZE(h.ptr());
+        PyObject** direct = PySequence_Fast_ITEMS(h.ptr());
+        bool floats = len == N;
+        for (py::ssize_t i = 0; floats && i < len; ++i) floats = PyFloat_CheckExact(direct[i]);
+        if (floats) {
+            for (int i = 0; i < N; ++i) out(i) = PyFloat_AS_DOUBLE(direct[i]);
+            return;
+        }
+        // Otherwise a tuple of strong references: an item's __float__ may change or empty the list.
         const py::tuple items = py::reinterpret_steal<py::tuple>(PySequence_Tuple(h.ptr()));
         if (!items) throw py::error_already_set();
         const py::ssize_t n = PyTuple_GET_SIZE(items.ptr());
@@ -440,7 +449,8 @@ private:
     bool busy_ = false;
 };
 
-// The instance behind self, or RuntimeError when __init__ has not run (Controller.__new__ alone).
+// The instance behind self, or RuntimeError when __init__ has not run (Controller.__new__ alone:
+// pybind11 would pass a reference to storage that holds no constructed PyController).
 PyController& self_of(py::handle self) {
     if (!py::isinstance<PyController>(self)) throw py::type_error("expected an aofc_rt.Controller");
     auto* inst = reinterpret_cast<py::detail::instance*>(self.ptr());
