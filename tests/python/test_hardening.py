@@ -15,8 +15,7 @@ import pytest
 from conftest import bits
 
 import aofc_rt
-from aofc_rt import Controller, r50
-from aofc_rt import _core
+from aofc_rt import Controller, _core, r50
 from aofc_rt.design import random_design
 from aofc_rt.reference import RECOVER_AFTER, Status
 from aofc_rt.reference import Controller as ReferenceController
@@ -216,7 +215,7 @@ def test_huge_finite_checkpoints_are_refused_or_recovered(which, design, wide):
     g = design if which == "r50" else wide
     samples = _valid_samples(g, 60, 4)
     refused = 0
-    for field in ("x_rm", "eta", "E_hat", "v_hist", "y_hist", "u_hist", "u_last"):
+    for field in STATE_FIELDS + ("nn_on",):
         for big in (1e304, 1e306, 1e308):
             for index in range(len(Controller(g).state()[field])):
                 cs = _pair(g, 50)

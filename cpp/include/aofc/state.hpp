@@ -57,7 +57,7 @@ struct Sizes {
                               len_v_hist, len_y_hist, act_delay, 1, 2};
         const char* const names[] = {"r", "n_c", "n_ybar", "n1", "n2", "n_m", "n_e", "n_z", "n_v", "n_mu", "n_w",
                                      "len_v_hist", "len_y_hist", "act_delay", "1", "2"};
-        for (int k = 0; k < 16; ++k)
+        for (int k = 0; k < static_cast<int>(sizeof names / sizeof names[0]); ++k)
             if (is(names[k])) return values[k];
         return -1;
     }
