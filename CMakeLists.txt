@@ -10,6 +10,20 @@ endif()
 
 option(AOFC_BUILD_TESTS "Build the C++ tests" OFF)
 option(AOFC_BUILD_BENCH "Build the C++ benchmark" OFF)
+# Outside scikit-build: also build the _core module (into the build directory, not installed) and the
+# test-only NumPy allocator tests/python/poison; Python from -DPython_EXECUTABLE (the venv's).
+option(AOFC_PYTHON_MODULE "Build the _core Python module and the test-only poison allocator" OFF)
+option(AOFC_SANITIZE "Build everything (C++ tests, _core) with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# Appended after the sanitizer flags, e.g. for atheris (make test-python-sanitize, clang):
+# "-fno-sanitize=vptr,function;-fsanitize=fuzzer-no-link".
+set(AOFC_SANITIZE_EXTRA "" CACHE STRING "More compile and link options after the AOFC_SANITIZE ones (a list)")
+
+if(AOFC_SANITIZE)
+  set(AOFC_SANITIZE_FLAGS -fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all
+      -fno-omit-frame-pointer ${AOFC_SANITIZE_EXTRA})
+  add_compile_options(${AOFC_SANITIZE_FLAGS})
+  add_link_options(${AOFC_SANITIZE_FLAGS})
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 include(GNUInstallDirs)
@@ -47,6 +61,23 @@ else()
     COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/aofcConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/aofcConfigVersion.cmake
     DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aofc)
+endif()
+
+if(AOFC_PYTHON_MODULE AND NOT SKBUILD)
+  enable_language(C)
+  find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module NumPy)
+  if(NOT pybind11_DIR)
+    execute_process(COMMAND ${Python_EXECUTABLE} -m pybind11 --cmakedir OUTPUT_VARIABLE _pybind11_dir
+                    OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _pybind11_rc)
+    if(_pybind11_rc EQUAL 0)
+      set(pybind11_DIR ${_pybind11_dir} CACHE PATH "pybind11's CMake package (from ${Python_EXECUTABLE})")
+    endif()
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG REQUIRED)
+  python_add_library(_core MODULE cpp/src/python.cpp WITH_SOABI)
+  target_link_libraries(_core PRIVATE pybind11::headers aofc aofc_warnings)
+  add_subdirectory(tests/python/poison)
 endif()
 
 if(AOFC_BUILD_TESTS)

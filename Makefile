@@ -8,7 +8,8 @@ BUILD := build
 DEB_PACKAGES := libeigen3-dev valgrind clang-14 libclang-rt-14-dev
 SOURCES := $(shell find cpp python cmake -type f -not -name '*.pyc' -not -path '*/__pycache__/*') CMakeLists.txt pyproject.toml
 
-.PHONY: setup demo test test-cpp test-sanitize test-python test-fuzz check-api bench fuzz clean
+.PHONY: setup demo test test-cpp test-sanitize test-python test-python-debug test-python-sanitize test-fuzz \
+  check-api bench fuzz clean
 
 setup: $(VENV)/.installed
 
@@ -45,9 +46,12 @@ test-cpp: $(BUILD)/cpp/build.ninja $(BUILD)/cpp/r50_200hz.design
 	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/cpp
 	cd $(BUILD)/cpp && PATH=$(CURDIR)/$(VENV)/bin:$$PATH ctest --output-on-failure
 
-$(BUILD)/asan/build.ninja: CMakeLists.txt tests/cpp/CMakeLists.txt | $(VENV)/.deps $(BUILD)/.debian
+# The sanitized build also holds the sanitized _core module and the (unsanitized) poison allocator.
+$(BUILD)/asan/build.ninja: CMakeLists.txt tests/cpp/CMakeLists.txt tests/python/poison/CMakeLists.txt \
+  | $(VENV)/.deps $(BUILD)/.debian
 	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake -S . -B $(BUILD)/asan -G Ninja -DAOFC_BUILD_TESTS=ON \
-	  -DAOFC_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAOFC_SOAK_STEPS=1000000
+	  -DAOFC_SANITIZE=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAOFC_SOAK_STEPS=1000000 \
+	  -DAOFC_PYTHON_MODULE=ON -DPython_EXECUTABLE=$(CURDIR)/$(VPY) -Dpybind11_DIR="$$($(VPY) -m pybind11 --cmakedir)"
 
 test-sanitize: $(BUILD)/asan/build.ninja $(BUILD)/asan/r50_200hz.design
 	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan
@@ -55,6 +59,64 @@ test-sanitize: $(BUILD)/asan/build.ninja $(BUILD)/asan/r50_200hz.design
 
 test-python: setup
 	$(VPY) -m pytest
+
+# The pytest suite against the installed module under Python's debug allocator hooks, with NumPy's
+# data allocator replaced by tests/python/poison (freed buffers filled with 0x41, no cache).
+# MEMCHECK_PYTEST_ARGS: more pytest arguments for both (e.g. -k ..., -x); default: the whole suite.
+POISON_DIR := $(CURDIR)/$(BUILD)/asan/poison
+MEMCHECK_PYTEST_ARGS ?=
+test-python-debug: setup $(BUILD)/asan/build.ninja
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan --target aofc_poison
+	PYTHONMALLOC=debug AOFC_POISON=1 AOFC_POISON_PATH=$(POISON_DIR) AOFC_EXPECT_CORE=$(CURDIR)/$(VENV)/ \
+	  $(VPY) -m pytest $(MEMCHECK_PYTEST_ARGS)
+
+# The pytest suite and the atheris target against _core built with ASan + UBSan, preloaded into the
+# unsanitized interpreter, every Python object (PYTHONMALLOC=malloc) and NumPy buffer (the poison
+# allocator) through ASan's malloc. pytest: gcc's build/asan with gcc's libasan. atheris: clang-14's
+# build/asan-fuzz (also -fsanitize=fuzzer-no-link: native coverage) with atheris's asan_with_fuzzer.so
+# (ASan + UBSan + libFuzzer in one runtime; with gcc's libasan preloaded its coverage stubs shadow
+# libFuzzer's and atheris fuzzes blind; that runtime lacks the vptr/function UBSan handlers).
+# Each runs from BUILD_DIR/pkg: aofc_rt there is python/aofc_rt/* (symlinks) + BUILD_DIR's _core.
+# pytest --capture=sys: with fd capture a report printed during a test dies with the process unseen.
+# Any sanitizer report in the output fails the target, also one from a child process.
+SAN_EXTRA_FUZZ := -fno-sanitize=vptr,function;-fsanitize=fuzzer-no-link
+$(BUILD)/asan-fuzz/build.ninja: CMakeLists.txt tests/python/poison/CMakeLists.txt | $(VENV)/.deps $(BUILD)/.debian
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake -S . -B $(BUILD)/asan-fuzz -G Ninja -DCMAKE_C_COMPILER=clang-14 \
+	  -DCMAKE_CXX_COMPILER=clang++-14 -DAOFC_SANITIZE=ON "-DAOFC_SANITIZE_EXTRA=$(SAN_EXTRA_FUZZ)" \
+	  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DAOFC_PYTHON_MODULE=ON -DPython_EXECUTABLE=$(CURDIR)/$(VPY) \
+	  -Dpybind11_DIR="$$($(VPY) -m pybind11 --cmakedir)"
+
+# $(call san_pkg,BUILD_DIR): BUILD_DIR/pkg/aofc_rt, rebuilt each run (files added or removed in python/).
+define san_pkg
+	rm -rf $(1)/pkg && mkdir -p $(1)/pkg/aofc_rt
+	for f in $(CURDIR)/python/aofc_rt/*; do case "$${f##*/}" in __pycache__|_core*) ;; *) ln -s "$$f" $(1)/pkg/aofc_rt/;; esac; done
+	ln -s $(CURDIR)/$(1)/_core.*.so $(1)/pkg/aofc_rt/
+endef
+SAN_REPORT := ERROR: AddressSanitizer|ERROR: LeakSanitizer|runtime error:|SUMMARY: (Address|UndefinedBehavior)Sanitizer
+# $(call san_env,BUILD_DIR,ASAN_RUNTIME)
+san_env = LD_PRELOAD=$(2) ASAN_OPTIONS=detect_leaks=0:allocator_may_return_null=1:halt_on_error=1:abort_on_error=0 \
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 PYTHONMALLOC=malloc AOFC_POISON=1 AOFC_POISON_PATH=$(POISON_DIR) \
+  AOFC_EXPECT_CORE=$(CURDIR)/$(1)/ AOFC_EXPECT_ASAN=1 PYTHONPATH=$(CURDIR)/$(1)/pkg
+# libstdc++ too: ASan resolves its __cxa_throw interceptor at start-up, and python does not load it.
+GCC_ASAN = $$(gcc -print-file-name=libasan.so):$$(gcc -print-file-name=libstdc++.so)
+ATHERIS_ASAN = $$($(CURDIR)/$(VPY) -c "import atheris; print(atheris.path())")/asan_with_fuzzer.so
+
+test-python-sanitize: $(BUILD)/asan/build.ninja $(BUILD)/asan-fuzz/build.ninja | $(VENV)/.deps
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan --target _core aofc_poison
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan-fuzz --target _core
+	$(call san_pkg,$(BUILD)/asan)
+	cd $(BUILD)/asan/pkg && $(call san_env,$(BUILD)/asan,$(GCC_ASAN)) $(CURDIR)/$(VPY) -m pytest \
+	  -c $(CURDIR)/pyproject.toml --rootdir=$(CURDIR) --capture=sys $(MEMCHECK_PYTEST_ARGS) $(CURDIR)/tests/python 2>&1 \
+	  | tee $(CURDIR)/$(BUILD)/asan/pytest.log
+	! grep -E "$(SAN_REPORT)" $(BUILD)/asan/pytest.log
+	$(call san_pkg,$(BUILD)/asan-fuzz)
+	mkdir -p $(BUILD)/asan-fuzz/fuzz/corpus_python
+	cd $(BUILD)/asan-fuzz/pkg && $(call san_env,$(BUILD)/asan-fuzz,$(ATHERIS_ASAN)) $(CURDIR)/$(VPY) \
+	  $(CURDIR)/tests/python/poison/run_poisoned.py $(CURDIR)/tests/fuzz/fuzz_python.py \
+	  -max_total_time=$(FUZZ_TEST_SECONDS) -print_final_stats=1 -detect_leaks=0 -rss_limit_mb=8192 \
+	  -artifact_prefix=$(CURDIR)/$(BUILD)/asan-fuzz/fuzz/ $(CURDIR)/$(BUILD)/asan-fuzz/fuzz/corpus_python 2>&1 \
+	  | tee $(CURDIR)/$(BUILD)/asan-fuzz/fuzz/python.log | grep -E "^stat::|ERROR|Uncaught|Done|runtime error"
+	! grep -E "$(SAN_REPORT)" $(BUILD)/asan-fuzz/fuzz/python.log
 
 check-api: setup
 	@if [ -f ../shared/contract/check_api.py ]; then cd /tmp && $(CURDIR)/$(VPY) $(CURDIR)/../shared/contract/check_api.py; \
@@ -86,7 +148,7 @@ fuzz: setup $(BUILD)/fuzz/fuzz_step $(BUILD)/fuzz/r50_200hz.design
 test-fuzz: setup $(BUILD)/fuzz/fuzz_step $(BUILD)/fuzz/r50_200hz.design
 	$(call run_fuzzers,$(FUZZ_TEST_SECONDS))
 
-test: setup test-cpp test-sanitize test-python test-fuzz check-api
+test: setup test-cpp test-sanitize test-python test-python-debug test-python-sanitize test-fuzz check-api
 
 clean:
 	rm -rf $(BUILD) $(VENV)

@@ -34,3 +34,15 @@ endif()
 # install(EXPORT ... NAMESPACE aofc::) works for a downstream find_package(aofc).
 add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DBUILD=${CMAKE_BINARY_DIR}
          -DWORK=${CMAKE_BINARY_DIR}/install_test -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
+
+# Tests driven by NumPy/SciPy (the venv's python, first on PATH when make configures):
+# each block on its own against aofc_rt.reference, and checkpoints through files both ways.
+find_program(AOFC_PYTHON NAMES python3 python)
+aofc_test(test_blocks)
+aofc_test(checkpoint_replay)
+if(AOFC_PYTHON)
+  add_test(NAME blocks COMMAND ${AOFC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/block_data.py
+           $<TARGET_FILE:test_blocks> ${CMAKE_BINARY_DIR}/blocks)
+  add_test(NAME checkpoint_files COMMAND ${AOFC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_files.py
+           $<TARGET_FILE:checkpoint_replay> ${CMAKE_BINARY_DIR}/checkpoint_files)
+endif()

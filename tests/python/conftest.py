@@ -2,6 +2,7 @@ import importlib
 import importlib.util
 import os
 import sys
+import threading
 
 import numpy as np
 
@@ -48,6 +49,14 @@ if POISON == "1":
             f"(AOFC_POISON_PATH={os.environ.get('AOFC_POISON_PATH', '')!r}; build it with "
             f"cmake -DAOFC_PYTHON_MODULE=ON, target aofc_poison): {exc!r}"
         ) from exc
+
+    # NumPy's handler is a context variable and a new thread starts in an empty context (Python < 3.14):
+    # a one-shot profile hook installs the handler in every thread the threading module starts.
+    def _install_in_thread(frame, event, arg):
+        sys.setprofile(None)
+        aofc_poison.install()
+
+    threading.setprofile(_install_in_thread)
 
 
 def pytest_report_header(config):
