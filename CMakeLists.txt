@@ -1,5 +1,18 @@
 cmake_minimum_required(VERSION 3.18...3.31)
-project(aofc_rt VERSION 0.1.0 LANGUAGES CXX)
+
+# The version is written once, in pyproject.toml: scikit-build-core passes it in; a plain configure
+# reads it from there.
+if(DEFINED SKBUILD_PROJECT_VERSION)
+  set(AOFC_VERSION ${SKBUILD_PROJECT_VERSION})
+else()
+  file(READ ${CMAKE_CURRENT_SOURCE_DIR}/pyproject.toml _aofc_pyproject)
+  if(NOT _aofc_pyproject MATCHES "\nversion *= *\"([0-9]+(\\.[0-9]+)*)\"")
+    message(FATAL_ERROR "pyproject.toml: no line version = \"X.Y.Z\" (the [project] version)")
+  endif()
+  set(AOFC_VERSION ${CMAKE_MATCH_1})
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/pyproject.toml)
+endif()
+project(aofc_rt VERSION ${AOFC_VERSION} LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -10,6 +23,8 @@ endif()
 
 option(AOFC_BUILD_TESTS "Build the C++ tests" OFF)
 option(AOFC_BUILD_BENCH "Build the C++ benchmark" OFF)
+# libFuzzer targets (tests/fuzz): needs clang (-DCMAKE_CXX_COMPILER=clang++-14); make fuzz uses build/fuzz.
+option(AOFC_BUILD_FUZZERS "Build the libFuzzer targets (clang, ASan + UBSan)" OFF)
 # Outside scikit-build: also build the _core module (into the build directory, not installed) and the
 # test-only NumPy allocator tests/python/poison; Python from -DPython_EXECUTABLE (the venv's).
 option(AOFC_PYTHON_MODULE "Build the _core Python module and the test-only poison allocator" OFF)
@@ -86,4 +101,7 @@ if(AOFC_BUILD_TESTS)
 endif()
 if(AOFC_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(AOFC_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()

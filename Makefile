@@ -1,4 +1,5 @@
-# make demo | make test | make bench: each sets everything up first (Debian packages, .venv, build).
+# make demo | make test | make check | make bench: each sets everything up first (Debian packages
+# (make deb), .venv, build). make lint: ruff + mypy. CONTRIBUTING.md describes every target.
 SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -c
 PYTHON ?= python3
@@ -8,19 +9,29 @@ BUILD := build
 DEB_PACKAGES := libeigen3-dev valgrind clang-14 libclang-rt-14-dev
 SOURCES := $(shell find cpp python cmake -type f -not -name '*.pyc' -not -path '*/__pycache__/*') CMakeLists.txt pyproject.toml
 
-.PHONY: setup demo test test-cpp test-sanitize test-python test-python-debug test-python-sanitize test-fuzz \
-  check-api bench fuzz clean
+.PHONY: setup deb demo test check lint test-cpp test-sanitize test-python test-python-debug test-python-sanitize \
+  test-fuzz fuzz-build check-api bench fuzz clean
 
 setup: $(VENV)/.installed
 
-$(BUILD)/.debian:
+# The Debian packages: make deb checks (and installs what is missing) every time; the stamp
+# $(BUILD)/.debian lets the other targets check once.
+define install_debian
 	@missing=""; for p in $(DEB_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages:$$missing"; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
 	fi
-	@mkdir -p $(BUILD) && touch $@
+	@mkdir -p $(BUILD) && touch $(BUILD)/.debian
+endef
 
+deb:
+	$(install_debian)
+
+$(BUILD)/.debian:
+	$(install_debian)
+
+# requirements-dev.txt: the build and test tools, ruff and mypy, and matplotlib (the extra aofc_rt[plot]).
 $(VENV)/.deps: requirements-dev.txt
 	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -q --upgrade pip
@@ -31,7 +42,7 @@ $(VENV)/.installed: $(SOURCES) $(VENV)/.deps $(BUILD)/.debian
 	$(VPY) -m pip install -q --no-build-isolation --no-deps .
 	touch $@
 
-demo: setup
+demo: deb setup
 	cd /tmp && $(CURDIR)/$(VPY) -m aofc_rt.demo
 
 $(BUILD)/cpp/build.ninja: CMakeLists.txt tests/cpp/CMakeLists.txt | $(VENV)/.deps $(BUILD)/.debian
@@ -59,6 +70,18 @@ test-sanitize: $(BUILD)/asan/build.ninja $(BUILD)/asan/r50_200hz.design
 
 test-python: setup
 	$(VPY) -m pytest
+
+# ruff and mypy, configured in pyproject.toml (mypy reads _core's types from python/aofc_rt/_core.pyi).
+lint: $(VENV)/.deps
+	$(VPY) -m ruff check .
+	$(VPY) -m mypy
+
+# The quick loop while working (under 2 minutes): the plain C++ tests in build/cpp less those labelled
+# slow (the soak, valgrind), no sanitizers, then pytest less the tests marked slow.
+check: setup $(BUILD)/cpp/build.ninja $(BUILD)/cpp/r50_200hz.design
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/cpp
+	cd $(BUILD)/cpp && PATH=$(CURDIR)/$(VENV)/bin:$$PATH ctest --output-on-failure -LE slow
+	$(VPY) -m pytest -m "not slow"
 
 # The pytest suite against the installed module under Python's debug allocator hooks, with NumPy's
 # data allocator replaced by tests/python/poison (freed buffers filled with 0x41, no cache).
@@ -124,13 +147,16 @@ check-api: setup
 
 # Fuzzing: libFuzzer (clang, ASan + UBSan) on the C++ step, atheris on the Python module.
 # make fuzz FUZZ_SECONDS=600 for a real campaign; make test runs each for FUZZ_TEST_SECONDS.
+# fuzz_step is a CMake target (tests/fuzz/CMakeLists.txt, AOFC_BUILD_FUZZERS) in the clang-14 build
+# directory build/fuzz, with the warning flags of every other target. Debug: Eigen's assertions on.
 FUZZ_SECONDS ?= 300
 FUZZ_TEST_SECONDS ?= 15
-FUZZ_FLAGS := -std=c++17 -O1 -g -ffp-contract=off -fsanitize=fuzzer,address,undefined,float-divide-by-zero \
-  -fno-sanitize-recover=all -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror
-$(BUILD)/fuzz/fuzz_step: tests/fuzz/fuzz_step.cpp $(wildcard cpp/include/aofc/*.hpp) cpp/tools/design_file.hpp | $(BUILD)/.debian
-	mkdir -p $(@D)
-	clang++-14 $(FUZZ_FLAGS) -Icpp/include -Icpp/tools -isystem /usr/include/eigen3 $< -o $@
+$(BUILD)/fuzz/build.ninja: CMakeLists.txt tests/fuzz/CMakeLists.txt | $(VENV)/.deps $(BUILD)/.debian
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake -S . -B $(BUILD)/fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++-14 \
+	  -DCMAKE_BUILD_TYPE=Debug -DAOFC_BUILD_FUZZERS=ON
+
+fuzz-build: $(BUILD)/fuzz/build.ninja
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/fuzz --target fuzz_step
 
 define run_fuzzers
 	mkdir -p $(BUILD)/fuzz/corpus_step $(BUILD)/fuzz/corpus_python
@@ -142,13 +168,13 @@ define run_fuzzers
 	@echo "fuzz: executions (C++, Python):" $$(grep -h number_of_executed_units $(BUILD)/fuzz/step.log $(BUILD)/fuzz/python.log | awk '{print $$2}')
 endef
 
-fuzz: setup $(BUILD)/fuzz/fuzz_step $(BUILD)/fuzz/r50_200hz.design
+fuzz: setup fuzz-build $(BUILD)/fuzz/r50_200hz.design
 	$(call run_fuzzers,$(FUZZ_SECONDS))
 
-test-fuzz: setup $(BUILD)/fuzz/fuzz_step $(BUILD)/fuzz/r50_200hz.design
+test-fuzz: setup fuzz-build $(BUILD)/fuzz/r50_200hz.design
 	$(call run_fuzzers,$(FUZZ_TEST_SECONDS))
 
-test: setup test-cpp test-sanitize test-python test-python-debug test-python-sanitize test-fuzz check-api
+test: deb setup lint test-cpp test-sanitize test-python test-python-debug test-python-sanitize test-fuzz check-api
 
 clean:
 	rm -rf $(BUILD) $(VENV)

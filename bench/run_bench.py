@@ -704,7 +704,7 @@ def main(argv=None) -> int:
     for name, k in cases.items():
         k["step_ns"] = combine(runs[name])
     real_p50 = cases["realistic"]["step_ns"]["p50"]
-    for name, k in cases.items():
+    for k in cases.values():
         k["p50_over_realistic"] = k["step_ns"]["p50"] / real_p50
     R["cpp_step_ns"] = cases["realistic"]["step_ns"]
     R["cpp_instructions_per_step"] = cases["realistic"]["instructions_per_step"]

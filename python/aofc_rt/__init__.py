@@ -5,8 +5,15 @@ step; ``aofc_rt.design`` computes a design, ``aofc_rt.sim`` flies it on any plan
 and ``aofc_rt.metrics`` measures the run. ``aofc_rt.r50`` is the paper's R-50 example and its
 study, built on these; nothing else in the package imports it.
 """
+from importlib import metadata as _metadata
+
 from ._core import Controller, instantiations
 from .spec import Status
 
 __all__ = ["Controller", "Status", "instantiations"]
-__version__ = "0.1.0"
+
+# The version is written once, in pyproject.toml; the installed package's metadata carries it.
+try:
+    __version__ = _metadata.version("aofc_rt")
+except _metadata.PackageNotFoundError:  # imported from a source tree that was never installed
+    __version__ = "0+unknown"

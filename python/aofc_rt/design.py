@@ -20,7 +20,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import types
-from typing import Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -47,7 +48,7 @@ class Design:
     nn_spacing: int  # NN input spacing d [samples] (eq. 38)
     act_delay: int   # actuator model delay [samples]
     params: Mapping[str, np.ndarray]
-    info: Mapping[str, object] = dataclasses.field(default_factory=dict)
+    info: Mapping[str, Any] = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
         """One source of truth: the dimensions, ``nn_spacing`` and ``act_delay`` must be those of ``params``,
@@ -139,7 +140,7 @@ class Design:
         return self.sizes["len_y_hist"]
 
     @property
-    def dims(self) -> tuple[int, ...]:
+    def dims(self) -> tuple[int, int, int, int, int]:
         return (self.r, self.n_c, self.n_ybar, self.n1, self.n2)
 
     def save_text(self, path) -> None:
@@ -422,7 +423,8 @@ def make(
         "lambda_W": np.full(n2 + 1, lam_W), "g_W": np.full(n2 + 1, (1.0 - lam_W) / k_sigma),
         "lambda_V": np.full(n_mu, lam_V), "g_V": np.full(n_mu, (1.0 - lam_V) / k_sigma),
         "act_alpha": np.array(-math.expm1(-dt / act_tau)), "act_rate_step": np.array(act_rate * dt),
-        "act_pos": np.array(act_pos), "act_delay": np.array(float(act_delay)), "nn_spacing": np.array(float(nn_spacing)),
+        "act_pos": np.array(act_pos), "act_delay": np.array(float(act_delay)),
+        "nn_spacing": np.array(float(nn_spacing)),
         "adaptive": np.array(1.0 if adaptive else 0.0), "hedge": np.array(1.0 if hedge else 0.0),
         "y_com_max": y_com_max, "y_max": y_max, "ybar_max": ybar_max,
         "W_max": np.array(W_max), "V_max": np.array(V_max), "nn_fade_step": np.array(nn_fade_step),
@@ -443,7 +445,7 @@ def make(
 
 def _distinct(poles: np.ndarray) -> np.ndarray:
     """place_poles needs multiplicity <= rank(C̄); nudge repeated poles apart by 1 %."""
-    out = []
+    out: list[complex] = []
     for p in poles:
         while any(abs(p - q) < 1e-9 * max(1.0, abs(p)) for q in out):
             p = p * 1.01

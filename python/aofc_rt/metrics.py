@@ -77,7 +77,7 @@ def residual_oscillation(out: dict, last: float = 1.0) -> list[float]:
     """
     t, th = out["t"], out["y"]
     res = []
-    for a, b in hold_windows(out, min_hold=last):
+    for _, b in hold_windows(out, min_hold=last):
         m = (t >= b - last) & (t < b)
         res.append(float(np.ptp(th[m])))
     return res
@@ -103,7 +103,8 @@ def _limits(design, pos_limit, rate_limit):
         pos, rate = actuator_limits(design)
         return (pos if pos_limit is None else pos_limit), (rate if rate_limit is None else rate_limit)
     if pos_limit is None or rate_limit is None:
-        raise TypeError("limit_fractions: give design= (its actuator model's limits) or both pos_limit= and rate_limit=")
+        raise TypeError("limit_fractions: give design= (its actuator model's limits) or both pos_limit= and "
+                        "rate_limit=")
     return pos_limit, rate_limit
 
 

@@ -1,4 +1,5 @@
-"""``python -m aofc_rt.paper [OUT] [--coarse]``: forwards to ``python -m aofc_rt.r50.paper`` (the R-50 study's figures and report)."""
+"""``python -m aofc_rt.paper [OUT] [--coarse]``: forwards to ``python -m aofc_rt.r50.paper`` (the R-50 study's
+figures and report)."""
 from .r50.paper import main
 
 __all__ = ["main"]

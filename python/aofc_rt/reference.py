@@ -380,7 +380,7 @@ class Controller:
         self.internal_rejections = 1
         return self._reject(Status.NONFINITE_INTERNAL | Status.RECOVERED)
 
-    def _compute(self, y_com: float, y: float, ybar: np.ndarray):
+    def _compute(self, y_com: float, y: float, ybar: np.ndarray) -> tuple[dict, dict] | None:
         """(new states, telemetry) of one step, or None if any is not finite."""
         g, p, s = self.design, self.p, self._s
         x_rm = s["x_rm"]
@@ -547,7 +547,7 @@ def _real(name: str, x) -> float:
     try:
         return float(x)
     except OverflowError:
-        return math.inf if x > 0 else -math.inf
+        return math.inf if x > 0 else -math.inf  # type: ignore[operator]  # typeshed's Real lacks __gt__
 
 
 def _samples(name: str, x, shape) -> np.ndarray:

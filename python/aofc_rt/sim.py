@@ -7,17 +7,21 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Callable, Protocol, Sequence, Tuple, Union, runtime_checkable
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from .design import Design
 
+if TYPE_CHECKING:
+    from . import _core, reference
+
 __all__ = ["run", "make_controller", "Plant", "Measurement", "KEYS", "OPTIONAL_KEYS"]
 
 #: What a plant measures: ``(y, ybar)``, ``ybar`` a sequence of ``design.n_ybar`` numbers, or one
 #: number when ``n_ybar`` is 1.
-Measurement = Tuple[float, Union[float, Sequence[float]]]
+Measurement = tuple[float, float | Sequence[float]]
 
 #: The columns of every :func:`run` output (``ybar`` is (n, n_ybar), ``W`` (n, n2 + 1), ``V``
 #: (n, n_mu, n2), the others (n,)).
@@ -59,15 +63,15 @@ class Plant(Protocol):
     def step(self, u: float) -> Measurement: ...
 
 
-def make_controller(design: Design, backend: str):
+def make_controller(design: Design, backend: str) -> _core.Controller | reference.Controller:
     """``backend="cpp"``: the C++ core; ``backend="reference"``: the NumPy reference."""
     if backend == "cpp":
-        from . import Controller
-    elif backend == "reference":
-        from .reference import Controller
-    else:
-        raise ValueError(f"backend: must be 'cpp' or 'reference', got {backend!r}")
-    return Controller(design)
+        from . import Controller as CppController
+        return CppController(design)
+    if backend == "reference":
+        from .reference import Controller as ReferenceController
+        return ReferenceController(design)
+    raise ValueError(f"backend: must be 'cpp' or 'reference', got {backend!r}")
 
 
 def _measurement(m, n_ybar: int):
@@ -137,7 +141,7 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
     n_ybar = design.n_ybar
     names = _output_names(plant, n_ybar)
     has_delta = hasattr(plant, "delta")
-    inversion_error = getattr(plant, "inversion_error", None)
+    inversion_error: Any = getattr(plant, "inversion_error", None)  # optional members: not in Plant
 
     n = int(round(duration / design.dt))
     Phi, Gam = design.params["Phi_rm"], design.params["Gamma_rm"][:, 0]
@@ -164,14 +168,14 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
         col["y_rm_unhedged"][k] = x_u[0]
         col["delta_cmd"][k] = u
         if delta is not None:
-            delta[k] = plant.delta
+            delta[k] = plant.delta  # type: ignore[attr-defined]  # has_delta: the plant has it
         if Delta is not None:
             Delta[k] = inversion_error(u, design)
         for key in _TELEMETRY:
             col[key][k] = tel[key]
         x_u = Phi @ x_u + Gam * y_com
         y, ybar = _measurement(plant.step(u), n_ybar)
-    out = dict(col)
+    out: dict[str, np.ndarray] = dict(col)
     out["ybar"], out["W"], out["V"] = Ybar, W, V
     if names:
         out[names[0]] = out["y"]

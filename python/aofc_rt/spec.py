@@ -7,7 +7,8 @@ binding, the text formats and the tests derive from what this module reads of th
 from __future__ import annotations
 
 import enum
-from typing import NamedTuple
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, NamedTuple
 
 from . import _core
 
@@ -45,8 +46,16 @@ STATE: tuple[Entry, ...] = tuple(Entry(n, _split(s), d) for n, s, d in _SPEC["st
 STATE_KEYS: tuple[str, ...] = tuple(e.name for e in STATE)
 TELEMETRY: tuple[str, ...] = tuple(n for n, _ in _SPEC["telemetry"])  # then "status"
 
-Status = enum.IntFlag("Status", [("OK", 0)] + [(n, bit) for n, bit, _ in _SPEC["status"]]
-                      + [("REJECTED", _SPEC["REJECTED"])], module=__name__)
+if TYPE_CHECKING:
+    # For type checkers: the members are the core's (AOFC_STATUS), known only at run time; each is a Status.
+    class _StatusMeta(enum.EnumMeta):
+        def __getattr__(cls, name: str) -> Status: ...
+
+    class Status(enum.IntFlag, metaclass=_StatusMeta):
+        pass
+else:
+    Status = enum.IntFlag("Status", [("OK", 0)] + [(n, bit) for n, bit, _ in _SPEC["status"]]
+                          + [("REJECTED", _SPEC["REJECTED"])], module=__name__)
 Status.__doc__ = ("Bit flags of ``telemetry()['status']`` (aofc::Status): "
                   + "; ".join(f"{n}: {doc}" for n, _, doc in _SPEC["status"]))
 
@@ -59,12 +68,12 @@ HCAP: int = _SPEC["HCAP"]                        # compiled history capacity [sa
 DCAP: int = _SPEC["DCAP"]                        # compiled delay-line capacity [samples]
 
 
-def sizes(r: int, n_c: int, n_ybar: int, n1: int, n2: int, nn_spacing: int = 1, act_delay: int = 0) -> dict:
+def sizes(r: int, n_c: int, n_ybar: int, n1: int, n2: int, nn_spacing: int = 1, act_delay: int = 0) -> dict[str, int]:
     """Every dimension that follows from (r, n_c, n_ybar, n1, n2) (aofc::dims), and the history
     lengths for ``nn_spacing`` and ``act_delay``."""
     return _core.dims(r, n_c, n_ybar, n1, n2, nn_spacing, act_delay)
 
 
-def shape(names: tuple[str, ...], sz: dict) -> tuple[int, ...]:
+def shape(names: tuple[str, ...], sz: Mapping[str, int]) -> tuple[int, ...]:
     """A spec shape as numbers, given ``sizes(...)``."""
     return tuple(sz[n] if n in sz else int(n) for n in names)

@@ -19,6 +19,8 @@ add_test(NAME freestanding COMMAND test_freestanding)
 
 aofc_test(soak)
 add_test(NAME soak COMMAND soak ${AOFC_TEST_DESIGN} ${AOFC_TEST_AIRFRAME} ${AOFC_SOAK_STEPS})
+# Label slow: the soak and the valgrind runs; make check runs ctest -LE slow (the quick loop).
+set_tests_properties(soak PROPERTIES LABELS slow)
 
 # valgrind memcheck on the plain build: any error fails the run.
 find_program(VALGRIND valgrind)
@@ -29,6 +31,7 @@ if(VALGRIND AND NOT AOFC_SANITIZE)
   add_test(NAME memcheck_controller COMMAND ${vg} $<TARGET_FILE:test_controller> ${AOFC_TEST_DESIGN})
   add_test(NAME memcheck_freestanding COMMAND ${vg} $<TARGET_FILE:test_freestanding>)
   add_test(NAME memcheck_soak COMMAND ${vg} $<TARGET_FILE:soak> ${AOFC_TEST_DESIGN} ${AOFC_TEST_AIRFRAME} 200000)
+  set_tests_properties(memcheck_controller memcheck_freestanding memcheck_soak PROPERTIES LABELS slow)
 endif()
 
 # install(EXPORT ... NAMESPACE aofc::) works for a downstream find_package(aofc).

@@ -44,6 +44,7 @@ def _inputs(rng, n, n_ybar):
     return y_com, y, ybar
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dims", instantiations(), ids=lambda d: "r{}_nc{}_nyb{}_n1{}_n2{}".format(*d))
 def test_random_inputs_every_output_and_state(dims):
     rng = np.random.default_rng(list(dims))

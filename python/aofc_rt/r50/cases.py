@@ -27,8 +27,8 @@ def tuned_design(*, q_lyap: float = 2.0, q_e: float = 1.0e4, **overrides):
     leaves the trim part of Δ to the PD, which holds a steady error of about 1° on 10° steps and
     rings. Weighting e by q_e = 10⁴ (and q_lyap = 2) gives P B̄ ≈ [180, 23, 1.6]: the NN then adds
     proportional action on e. q_e = 2.5·10⁴ already drives the weights onto their projection bound,
-    so this is 2.5 times inside that edge; the scan is in ``docs/paper.md``. Every other number is the paper's (``overrides``
-    go to :func:`aofc_rt.r50.paper_design`).
+    so this is 2.5 times inside that edge; the scan is in ``docs/paper.md``. Every other number is the paper's
+    (``overrides`` go to :func:`aofc_rt.r50.paper_design`).
     """
     g = paper_design(Q=q_lyap * np.diag([q_e, 1.0, 1.0]), **overrides)
     return dataclasses.replace(g, info={**g.info, "q_e": q_e})

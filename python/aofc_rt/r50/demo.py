@@ -1,4 +1,5 @@
-"""``python -m aofc_rt.r50.demo`` (or ``python -m aofc_rt.demo``): the paper's R-50 scenario without and with the NN, a short summary."""
+"""``python -m aofc_rt.r50.demo`` (or ``python -m aofc_rt.demo``): the paper's R-50 scenario without and with the NN,
+a short summary."""
 from __future__ import annotations
 
 import argparse
@@ -15,7 +16,8 @@ def main(argv=None) -> int:
     ap.add_argument("--backend", choices=("cpp", "reference"), default="cpp")
     args = ap.parse_args(argv)
     print(f"R-50 pitch, {args.rate_hz:g} Hz, {args.duration:g} s, steps of ±10 deg, backend {args.backend}")
-    print(f"{'case':<10}{'rms e hedged':>14}{'rms e unhedged':>16}{'max p2p hold':>14}{'on limits':>11}{'max|W|':>9}{'run s':>7}")
+    print(f"{'case':<10}{'rms e hedged':>14}{'rms e unhedged':>16}{'max p2p hold':>14}{'on limits':>11}"
+          f"{'max|W|':>9}{'run s':>7}")
     for name, adaptive in (("no NN", False), ("with NN", True)):
         design = paper_design(rate_hz=args.rate_hz, adaptive=adaptive)
         t0 = time.perf_counter()

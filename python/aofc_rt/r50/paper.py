@@ -1,7 +1,7 @@
 """``python -m aofc_rt.r50.paper [OUT]``: the paper's Figures 5-7 again, every claim measured, ablations, maps.
 
-(``python -m aofc_rt.paper`` forwards here.) Writes into OUT (default ``out/paper/``): ``fig5.png`` and ``fig6.png`` (pitch tracking without
-and with the NN), ``fig7.png`` (W, V, Δ against v_ad), the same for the tuned design
+(``python -m aofc_rt.paper`` forwards here.) Writes into OUT (default ``out/paper/``): ``fig5.png`` and ``fig6.png``
+(pitch tracking without and with the NN), ``fig7.png`` (W, V, Δ against v_ad), the same for the tuned design
 (``fig6_tuned.png``, ``fig7_tuned.png``), ``robustness.png`` (maps), ``metrics.json`` and
 ``metrics.md``. All runs go to every core; a progress bar shows on stderr.
 """
@@ -11,11 +11,12 @@ import argparse
 import os
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .. import metrics
-from . import DEG, POS_LIMIT, RATE_LIMIT, robustness
+from . import DEG, POS_LIMIT, RATE_LIMIT, _plot, robustness
 from .cases import AMPLITUDE_DEG, Case, tuned_design  # noqa: F401
 from .claims import CLAIMS, claims
 from .report import CLAIM_TEXT, RUN_HEADER, jsonable, write_json, write_report  # noqa: F401
@@ -34,8 +35,9 @@ def ablation_cases():
     """The ablations of the report, for the paper's design and the tuned one."""
     cases = []
     for d in ("paper", "tuned"):
-        variants = [("NN", {}, 10.0), ("NN off", {"adaptive": False}, 10.0), ("hedge off", {"hedge": False}, 10.0),
-                    ("NN and hedge off", {"adaptive": False, "hedge": False}, 10.0)]
+        variants: list[tuple[str, dict[str, Any], float]] = [
+            ("NN", {}, 10.0), ("NN off", {"adaptive": False}, 10.0), ("hedge off", {"hedge": False}, 10.0),
+            ("NN and hedge off", {"adaptive": False, "hedge": False}, 10.0)]
         if d == "tuned":
             variants = [v for v in variants if v[1].get("adaptive", True)]   # Q only enters the NN
         variants += [(f"{r} Hz", {"rate_hz": float(r)}, 10.0) for r in (100, 500, 1000)]
@@ -64,10 +66,7 @@ FIG7C_STUDY = (
 
 # ---- figures -----------------------------------------------------------------------------------
 def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+    return _plot.pyplot()
 
 
 def _onset_shading(ax, out, color="0.9"):
@@ -155,16 +154,20 @@ def main(argv=None) -> int:
     ap.add_argument("--coarse", action="store_true", help="coarse robustness maps (quick look)")
     ap.add_argument("--dpi", type=int, default=100)
     args = ap.parse_args(argv)
+    _plot.pyplot()  # without matplotlib, fail now rather than after minutes of runs
     folder = Path(args.out)
     folder.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
 
     fig_runs = run_cases(FIGURE_CASES, keep=True, jobs=args.jobs, label="figure runs")
     outs = {c.label: o for c, (_, o) in zip(FIGURE_CASES, fig_runs)}
-    figure_pitch(outs["paper, no NN"], folder / "fig5.png", "Fig. 5 — pitch tracking without NN (paper design)", args.dpi)
+    figure_pitch(outs["paper, no NN"], folder / "fig5.png", "Fig. 5 — pitch tracking without NN (paper design)",
+                 args.dpi)
     figure_pitch(outs["paper, NN"], folder / "fig6.png", "Fig. 6 — pitch tracking with NN (paper design)", args.dpi)
-    figure_nn(outs["paper, NN"], folder / "fig7.png", "Fig. 7 — NN weights and inversion error vs v_ad (paper design)", args.dpi)
-    figure_pitch(outs["tuned, NN"], folder / "fig6_tuned.png", "Fig. 6 — with NN, tuned design (Q = 2 diag(10⁴, 1, 1))", args.dpi)
+    figure_nn(outs["paper, NN"], folder / "fig7.png", "Fig. 7 — NN weights and inversion error vs v_ad (paper design)",
+              args.dpi)
+    figure_pitch(outs["tuned, NN"], folder / "fig6_tuned.png", "Fig. 6 — with NN, tuned design (Q = 2 diag(10⁴, 1, 1))",
+                 args.dpi)
     figure_nn(outs["tuned, NN"], folder / "fig7_tuned.png", "Fig. 7 — tuned design (Q = 2 diag(10⁴, 1, 1))", args.dpi)
 
     abl = [r for r, _ in run_cases(ablation_cases(), jobs=args.jobs, label="ablations")]

@@ -71,10 +71,12 @@ def _steps_table(r):
              "ref. overshoot | ref. settling [s] | θ 50 % lag behind unhedged [s] | ‖W‖ start → end (max) | "
              "‖V‖ start → end (max) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for s, w in zip(r["steps"], r["weights"]):
-        lag = None if s["t50_theta_s"] is None or s["t50_unhedged_s"] is None else s["t50_theta_s"] - s["t50_unhedged_s"]
+        lag = (None if s["t50_theta_s"] is None or s["t50_unhedged_s"] is None
+               else s["t50_theta_s"] - s["t50_unhedged_s"])
         th, rm = s["theta"], s["reference"]
         lines.append(
-            f"| {s['t_onset']:.0f} s | {s['from']:+.0f} → {s['to']:+.0f} | {_f(th['rise_s'])} | {_pct(th['overshoot'])} | "
+            f"| {s['t_onset']:.0f} s | {s['from']:+.0f} → {s['to']:+.0f} | {_f(th['rise_s'])} | "
+            f"{_pct(th['overshoot'])} | "
             f"{_f(th['settling_s'], '{:.2f}') if th['settling_s'] is not None else 'not settled'} | "
             f"{_f(rm['rise_s'])} | {_pct(rm['overshoot'])} | {_f(rm['settling_s'])} | {_f(lag, '{:+.3f}')} | "
             f"{w['W_start']:.3f} → {w['W_end']:.3f} ({w['W_max']:.3f}) | "
@@ -117,7 +119,7 @@ def write_report(res, folder: Path) -> None:
     names = list(CLAIM_TEXT)
     for name in names:
         cells = []
-        for key, cl in res["claims"].items():
+        for cl in res["claims"].values():
             c = cl.get(name)
             cells.append("–" if c is None else f"{'**holds**' if c['holds'] else 'fails'}: {_measured(c['measured'])}")
         lines.append(f"| {CLAIM_TEXT[name][0]} | {CLAIM_TEXT[name][1]} | " + " | ".join(cells) + " |")
@@ -130,7 +132,8 @@ def write_report(res, folder: Path) -> None:
               "v_ad against a static gain on the learning signal Êᵀ P B̄ (R² of v_ad ≈ a·Êᵀ P B̄) and how much "
               "of Δ it cancels, as the NN's choices change (paper design otherwise, ±10°).", "",
               "| choice | state | τ_W = 1/(Γ_W k) [ms] | a | R² | v_ad vs Δ: corr / nRMS | v_ad vs Δ_h: corr / nRMS | "
-              "max residual p2p [°] | RMS e away [°] | weights on their bound |", "|---|---|---|---|---|---|---|---|---|---|"]
+              "max residual p2p [°] | RMS e away [°] | weights on their bound |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for name, r in res["fig7c_study"]:
         if r["state"] in ("diverged", "infeasible"):
             lines.append(f"| {name} | {r['state']} |" + " |" * 8)

@@ -9,9 +9,11 @@ The T_D sweep changes the plant only: the controller keeps its actuator model of
 """
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-from . import T_D
+from . import T_D, _plot
 from .cases import Case
 from .runner import run_cases
 
@@ -54,7 +56,7 @@ def run_maps(designs=("paper", "tuned"), *, md=MD_RATIOS, mq=MQ_RATIOS, td=TD_VA
                 cases.append(c)
                 keys.append(("td", d if adaptive else f"{d} no NN", c.plant["T_D"], None))
     results = run_cases(cases, jobs=jobs, label="robustness maps")
-    maps = {"md_ratios": [float(x) for x in md], "mq_ratios": [float(x) for x in mq],
+    maps: dict[str, Any] = {"md_ratios": [float(x) for x in md], "mq_ratios": [float(x) for x in mq],
             "td_values": [float(x) for x in td], "grid": {}, "td": {}}
     for (kind, d, a, b), (res, _) in zip(keys, results):
         if kind == "grid":
@@ -79,9 +81,7 @@ def _grid_array(maps, design, key):
 
 def figure(maps, path, amplitude_deg: float, dpi: int = 100) -> None:
     """Heat maps (residual p2p and tracking error, % of the step) per design, and the T_D sweep."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _plot.pyplot()
 
     designs = list(maps["grid"])
     md, mq = np.array(maps["md_ratios"]), np.array(maps["mq_ratios"])
