@@ -98,6 +98,8 @@ class Design:
             if x != getattr(self, name):
                 raise ValueError(f"{name}: params give {int(x)}, Design.{name} is {getattr(self, name)}")
         object.__setattr__(self, "params", types.MappingProxyType(params))
+        object.__setattr__(self, "_sizes", types.MappingProxyType(
+            spec.sizes(*self.dims, nn_spacing=self.nn_spacing, act_delay=self.act_delay)))
         object.__setattr__(self, "info", types.MappingProxyType(dict(self.info)))
 
     def __reduce__(self):
@@ -106,9 +108,9 @@ class Design:
         return (_design_from_fields, (fields,))
 
     @property
-    def sizes(self) -> dict:
+    def sizes(self) -> Mapping[str, int]:
         """Every dimension and history length, as the core computes them (``spec.sizes``)."""
-        return spec.sizes(*self.dims, nn_spacing=self.nn_spacing, act_delay=self.act_delay)
+        return self._sizes  # type: ignore[attr-defined]  # set once in __post_init__
 
     @property
     def n_m(self) -> int:
