@@ -91,15 +91,11 @@ template <class T>
 std::string read_checkpoint(const std::string& path, Checkpoint<T>& c) {
     std::ifstream f(path);
     if (!f) return "cannot open " + path;
-    std::string line, magic;
-    int version = 0, r = 0, nc = 0, nyb = 0, n1 = 0, n2 = 0;
-    std::getline(f, line);
-    std::istringstream head(line);
-    if (!(head >> magic >> version >> r >> nc >> nyb >> n1 >> n2 >> c.nn_spacing >> c.act_delay) ||
-        magic != "aofc-checkpoint" || version != 1)
-        return path + ": not an aofc-checkpoint file";
-    if (r != T::r || nc != T::n_c || nyb != T::n_ybar || n1 != T::n1 || n2 != T::n2)
-        return path + ": dimensions differ from this instantiation";
+    std::istringstream head;
+    const std::string bad = detail::read_header<T>(f, path, "aofc-checkpoint", head);
+    if (!bad.empty()) return bad;
+    if (!(head >> c.nn_spacing >> c.act_delay)) return path + ": no nn_spacing and act_delay in its header";
+    std::string line;
     if (c.nn_spacing < 1 || c.len_v_hist() > T::hcap || c.len_y_hist() > T::hcap || c.act_delay < 0 ||
         c.act_delay > T::dcap)
         return path + ": history lengths beyond this instantiation's capacity";

@@ -49,6 +49,20 @@ template <typename M>
 bool M_or_S(std::istringstream& in, M& m) { return read_matrix(in, m); }
 inline bool M_or_S(std::istringstream& in, double& x) { return read_scalar(in, x); }
 inline bool M_or_S(std::istringstream& in, float& x) { return read_scalar(in, x); }
+// Line 1 of a file, "MAGIC 1 r n_c n_ybar n1 n2 …": empty if it is one with T's dimensions, else
+// what is wrong; the rest of the line stays in head.
+template <class T>
+std::string read_header(std::istream& f, const std::string& path, const std::string& magic, std::istringstream& head) {
+    std::string line, word;
+    int version = 0, r = 0, nc = 0, nyb = 0, n1 = 0, n2 = 0;
+    std::getline(f, line);
+    head.str(line);
+    if (!(head >> word >> version >> r >> nc >> nyb >> n1 >> n2) || word != magic || version != 1)
+        return path + ": not an " + magic + " file";
+    if (r != T::r || nc != T::n_c || nyb != T::n_ybar || n1 != T::n1 || n2 != T::n2)
+        return path + ": dimensions differ from this instantiation";
+    return {};
+}
 }  // namespace detail
 
 // Returns an empty string on success, else what was wrong.
@@ -56,14 +70,10 @@ template <class T>
 std::string read_design(const std::string& path, Params<T>& p) {
     std::ifstream f(path);
     if (!f) return "cannot open " + path;
-    std::string line, magic;
-    int version = 0, r = 0, nc = 0, nyb = 0, n1 = 0, n2 = 0;
-    std::getline(f, line);
-    std::istringstream head(line);
-    if (!(head >> magic >> version >> r >> nc >> nyb >> n1 >> n2) || magic != "aofc-design" || version != 1)
-        return path + ": not an aofc-design file";
-    if (r != T::r || nc != T::n_c || nyb != T::n_ybar || n1 != T::n1 || n2 != T::n2)
-        return path + ": dimensions differ from this instantiation";
+    std::istringstream head;
+    const std::string bad = detail::read_header<T>(f, path, "aofc-design", head);
+    if (!bad.empty()) return bad;
+    std::string line;
     int seen = 0, fields = 0;
 #define AOFC_COUNT(name, kind, type, shape, doc) ++fields;
     AOFC_PARAMS(AOFC_COUNT)
