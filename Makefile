@@ -188,3 +188,12 @@ $(BUILD)/bench/build.ninja: CMakeLists.txt bench/CMakeLists.txt | $(VENV)/.deps 
 bench: setup $(BUILD)/bench/build.ninja
 	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/bench
 	$(VPY) bench/run_bench.py --build $(BUILD)/bench
+
+# The mutation catalogue (tests/mutants, issue 15): each mutant applied in a scratch copy
+# (/tmp/aofc_mutate), built, ctest -LE slow and pytest -m "not slow" -x; prints the score and the
+# survivors, writes build/mutants/report.json. Not part of make test or CI (over an hour for the
+# whole catalogue). MUTATE_ARGS: e.g. --only NAME ..., --check, --list, --jobs 2.
+MUTATE_ARGS ?=
+.PHONY: mutate
+mutate: $(VENV)/.deps $(BUILD)/.debian
+	$(VPY) tests/mutants/run.py $(MUTATE_ARGS)
