@@ -427,6 +427,21 @@ def test_tiny_values_in_a_checkpoint_are_flushed_alike(which, design, wide):
     assert _fly_both(cs, _valid_samples(g, 100, 3)) == 0
 
 
+@pytest.mark.parametrize("which", ["r50", "wide"])
+@pytest.mark.parametrize("tiny", [5e-324, -1e-310, 1e-200])
+def test_tiny_measurements_are_flushed_alike(which, tiny, design, wide):
+    """A measurement below TINY enters the step and the histories as +0.0 in both implementations."""
+    g = design if which == "r50" else wide
+    cs = _pair(g, 50)
+    for c in cs:
+        c.step(0.1, tiny, [tiny] * g.n_ybar)
+    st = cs[0].state()
+    assert _same(st, cs[1].state())
+    if st["y_hist"].size:                          # newest first
+        assert bits(st["y_hist"].reshape(-1)[0]) == 0
+    assert _fly_both(cs, _valid_samples(g, 50, 4)) == 0
+
+
 # ---- 9. one rule for numbers and switches ---------------------------------------------------------------
 NOT_REAL = [np.bool_(True), np.array(0.1), decimal.Decimal("0.1"), "0.1", None, 1j, np.complex128(1.0), b"1", [0.1]]
 REAL = [True, 3, np.int64(-2), np.uint8(7), np.float32(0.1), np.float16(0.5), fractions.Fraction(1, 10),
@@ -590,7 +605,9 @@ def _recorded(design, n, seed):
     return y_com, y, ybar
 
 
-def test_step_many_is_step(design):
+@pytest.mark.parametrize("which", ["r50", "wide"])
+def test_step_many_is_step(which, design, wide):
+    design = design if which == "r50" else wide   # wide: two ȳ per row, so the row stride matters
     y_com, y, ybar = _recorded(design, 2000, 1)
     outs = []
     for cls in BACKENDS:

@@ -205,3 +205,23 @@ def test_nothing_outside_r50_imports_r50():
                 continue
             assert not any("r50" in n.split(".") for n in names), f"{path.name} imports {names}"
     assert checked >= 5                                             # __init__, design, reference, sim, metrics
+
+
+def test_unhedged_reference_model_is_the_transfer_function_sampled_before_the_step():
+    """y_rm_unhedged[k] is the unhedged model y_RM^(r) = -Σ α_i y_RM^(i) + rm_num y_com (ZOH, from
+    zero) at sample k, before that sample's command acts: written here from rm_den/rm_num, not Phi_rm."""
+    import scipy.signal
+
+    from aofc_rt import r50
+    g = r50.paper_design()
+    out = sim.run(g, backend="cpp", duration=3.0)
+    r, a = g.r, g.params["rm_a"]
+    A = np.diag(np.ones(r - 1), 1)
+    A[-1] = -a                                          # y_RM^(r) = -Σ α_i y_RM^(i) + ...
+    B = np.zeros((r, 1))
+    B[-1, 0] = float(g.params["rm_b"])
+    C = np.eye(1, r)
+    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete((A, B, C, np.zeros((1, 1))), g.dt, method="zoh")
+    _, y_ref, _ = scipy.signal.dlsim((Ad, Bd, Cd, Dd, g.dt), out["y_com"])
+    assert np.max(np.abs(out["y_com"])) > 0.1          # the command moves within the run
+    np.testing.assert_allclose(out["y_rm_unhedged"], y_ref[:, 0], rtol=0, atol=1e-9)
