@@ -3,8 +3,9 @@
 Each section below has the name of one header in ``cpp/include/aofc/`` and computes what that
 block computes, in the same order of operations, so that the C++ core and this file agree bit for
 bit (raw IEEE-754 bits, no tolerance). That order is why the code avoids ``@``, ``np.sum`` and
-``np.exp``: BLAS and NumPy's vector ``exp`` sum and round differently from the C++ loops and
-``std::exp``. Sums run over the index from 0 starting at 0.0; ``math.exp`` is the C library's.
+``np.exp``: BLAS and NumPy's vector ``exp`` sum and round differently from the C++ loops. Sums run
+over the index from 0 starting at 0.0; the sigmoid's exp is the project's own, :func:`det_exp`
+(``exp.hpp``), the same bits on every machine.
 """
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from .spec import (DCAP, HCAP, PARAMS, PROJECT_MARGIN, RECOVER_AFTER, SIGMOID_CL
                    TINY, Status)
 
 __all__ = ["Controller", "Status", "TINY", "SIGMOID_CLIP", "PROJECT_MARGIN", "RECOVER_AFTER", "state_bounds",
-           "validate"]
+           "validate", "det_exp"]
 
 
 # ---- linalg: sums in a fixed order (cpp/include/aofc/linalg.hpp) --------------------------------
@@ -99,6 +100,40 @@ def observer_update(p, E_hat, z) -> np.ndarray:
     return matvec(p["Phi_o"], E_hat) + matvec(p["Gamma_o"], z)
 
 
+# ---- exp.hpp: the project's own exp -------------------------------------------------------------
+# fdlibm's e_exp.c method and coefficients: x = k ln2 + r, |r| <= ln2/2, ln2 in two parts so that
+# k ln2_hi is exact; exp(r) = 1 + r + r c / (2 - c) with c = r - r^2 (P1 + r^2 (P2 + ...)); then 2^k.
+_EXP_LO, _EXP_HI = -708.0, 709.0
+_INV_LN2 = float.fromhex("0x1.71547652b82fep+0")
+_SHIFTER = float.fromhex("0x1.8p52")
+_LN2_HI = float.fromhex("0x1.62e42feep-1")
+_LN2_LO = float.fromhex("0x1.a39ef35793c76p-33")
+_P1, _P2, _P3, _P4, _P5 = (float.fromhex(h) for h in ("0x1.555555555553ep-3", "-0x1.6c16c16bebd93p-9",
+                                                       "0x1.1566aaf25de2cp-14", "-0x1.bbd41c5d26bf1p-20",
+                                                       "0x1.6376972bea4d0p-25"))
+
+
+def det_exp(x: float) -> float:
+    """exp(x) from +, -, *, / in exp.hpp's order and an exact scaling by 2^k (within 1 ulp on [-40, 40]).
+
+    Examples
+    --------
+    >>> det_exp(1.0) == 2.718281828459045
+    True
+    """
+    if x != x:
+        return x
+    xc = _EXP_LO if x < _EXP_LO else (_EXP_HI if x > _EXP_HI else x)
+    kd = (xc * _INV_LN2 + _SHIFTER) - _SHIFTER        # round(x / ln2) to nearest even
+    hi = xc - kd * _LN2_HI
+    lo = kd * _LN2_LO
+    r = hi - lo
+    r2 = r * r
+    c = r - r2 * (_P1 + r2 * (_P2 + r2 * (_P3 + r2 * (_P4 + r2 * _P5))))
+    er = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
+    return er * math.ldexp(1.0, int(kd))
+
+
 # ---- nn.hpp: eq. 36-39, 66, 79 ------------------------------------------------------------------
 def nn_input(p, design: Design, v_hist, y_hist, y: float) -> np.ndarray:
     """Eq. 38: μ = scale ⊙ [1, v(k-1), v(k-1-d), …, y(k), y(k-d), …] (previous v: v holds v_ad)."""
@@ -123,7 +158,7 @@ def nn_forward(p, W, V, mu):
     sig = np.empty(n2)
     for j in range(n2):
         az = min(max(float(p["a_sigma"][j]) * float(z[j]), -SIGMOID_CLIP), SIGMOID_CLIP)
-        sig[j] = 1.0 / (1.0 + math.exp(-az))
+        sig[j] = 1.0 / (1.0 + det_exp(-az))
     v_ad = float(W[0])
     for j in range(n2):
         v_ad = v_ad + float(W[j + 1]) * float(sig[j])

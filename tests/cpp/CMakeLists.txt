@@ -43,9 +43,12 @@ add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURC
 find_program(AOFC_PYTHON NAMES python3 python)
 aofc_test(test_blocks)
 aofc_test(checkpoint_replay)
+aofc_test(test_exp)
 if(AOFC_PYTHON)
   add_test(NAME blocks COMMAND ${AOFC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/block_data.py
            $<TARGET_FILE:test_blocks> ${CMAKE_BINARY_DIR}/blocks)
   add_test(NAME checkpoint_files COMMAND ${AOFC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/checkpoint_files.py
            $<TARGET_FILE:checkpoint_replay> ${CMAKE_BINARY_DIR}/checkpoint_files)
+  add_test(NAME exp COMMAND ${AOFC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/exp_data.py
+           $<TARGET_FILE:test_exp> ${CMAKE_BINARY_DIR}/exp)
 endif()

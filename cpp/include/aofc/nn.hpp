@@ -1,8 +1,7 @@
 // Single-hidden-layer NN: forward (eq. 36, 39, 79) and weight laws with σ-modification (eq. 66).
 #pragma once
 
-#include <cmath>
-
+#include "exp.hpp"
 #include "linalg.hpp"
 #include "params.hpp"
 #include "state.hpp"
@@ -10,7 +9,8 @@
 namespace aofc {
 namespace nn {
 
-// a z is clipped to ±40: σ is exact to double there and exp never goes subnormal.
+// a z is clipped to ±40: σ is exact to double there and exp never goes subnormal. exp is the
+// project's own (exp.hpp), so σ has the same bits on every machine.
 template <typename S>
 constexpr S sigmoid_clip() noexcept { return S(40); }
 
@@ -41,7 +41,7 @@ inline void forward(const Params<T>& p, const typename T::VecW& W, const typenam
         for (int j = 0; j < T::n2; ++j) f.z(j) = f.z(j) + V(i, j) * mu(i);
     for (int j = 0; j < T::n2; ++j) {
         const S az = linalg::clamp(p.a_sigma(j) * f.z(j), -sigmoid_clip<S>(), sigmoid_clip<S>());
-        f.sig(j) = S(1) / (S(1) + std::exp(-az));
+        f.sig(j) = S(1) / (S(1) + det_exp(-az));
     }
     S v_ad = W(0);
     for (int j = 0; j < T::n2; ++j) v_ad = v_ad + W(j + 1) * f.sig(j);
