@@ -101,16 +101,14 @@ def observer_update(p, E_hat, z) -> np.ndarray:
 
 
 # ---- exp.hpp: the project's own exp -------------------------------------------------------------
-# fdlibm's e_exp.c method and coefficients: x = k ln2 + r, |r| <= ln2/2, ln2 in two parts so that
-# k ln2_hi is exact; exp(r) = 1 + r + r c / (2 - c) with c = r - r^2 (P1 + r^2 (P2 + ...)); then 2^k.
+# x = k ln2 + r, |r| <= ln2/2, ln2 in two parts so that k ln2_hi is exact (fdlibm's split);
+# exp(r) = 1 + (hi - (lo - r^2 q(r))), q(r) = sum_{n=2}^{13} r^(n-2)/n! by Estrin's scheme; then 2^k.
 _EXP_LO, _EXP_HI = -708.0, 709.0
 _INV_LN2 = float.fromhex("0x1.71547652b82fep+0")
 _SHIFTER = float.fromhex("0x1.8p52")
 _LN2_HI = float.fromhex("0x1.62e42feep-1")
 _LN2_LO = float.fromhex("0x1.a39ef35793c76p-33")
-_P1, _P2, _P3, _P4, _P5 = (float.fromhex(h) for h in ("0x1.555555555553ep-3", "-0x1.6c16c16bebd93p-9",
-                                                       "0x1.1566aaf25de2cp-14", "-0x1.bbd41c5d26bf1p-20",
-                                                       "0x1.6376972bea4d0p-25"))
+_F = [1.0 / math.factorial(n) for n in range(14)]     # 1/n!, correctly rounded (as C++'s constants)
 
 
 def det_exp(x: float) -> float:
@@ -118,8 +116,8 @@ def det_exp(x: float) -> float:
 
     Examples
     --------
-    >>> det_exp(1.0) == 2.718281828459045
-    True
+    >>> det_exp(0.0), det_exp(1.0)
+    (1.0, 2.718281828459045)
     """
     if x != x:
         return x
@@ -129,9 +127,12 @@ def det_exp(x: float) -> float:
     lo = kd * _LN2_LO
     r = hi - lo
     r2 = r * r
-    c = r - r2 * (_P1 + r2 * (_P2 + r2 * (_P3 + r2 * (_P4 + r2 * _P5))))
-    er = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
-    return er * math.ldexp(1.0, int(kd))
+    r4 = r2 * r2
+    r8 = r4 * r4
+    a0, a1, a2, a3, a4, a5 = (_F[n] + r * _F[n + 1] for n in (2, 4, 6, 8, 10, 12))
+    q = ((a0 + r2 * a1) + r4 * (a2 + r2 * a3)) + r8 * (a4 + r2 * a5)
+    e = 1.0 + (hi - (lo - r2 * q))
+    return e * math.ldexp(1.0, int(kd))
 
 
 # ---- nn.hpp: eq. 36-39, 66, 79 ------------------------------------------------------------------

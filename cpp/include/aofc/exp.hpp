@@ -1,91 +1,104 @@
 // The project's own exp, for the sigmoid (eq. 79): the same bits on every machine, libm and ISA.
-// Only +, -, *, / in a fixed order (no FMA: the core is built with -ffp-contract=off) and exact
+// Only +, -, *, / in a fixed order (no FMA: the core is built with -ffp-contract=off) and an exact
 // scaling by 2^k. aofc_rt.reference.det_exp is the same sequence in Python floats.
 //
-// Method (fdlibm's e_exp.c and e_expf.c, whose Remez coefficients these are): x = k ln2 + r with
-// |r| <= ln2/2 (Cody-Waite: ln2 split in two so that k ln2_hi is exact), then
-// exp(r) = 1 + r + r c / (2 - c), c = r - r^2 (P1 + r^2 (P2 + ...)), then the exact product by 2^k.
-// Accuracy measured over the sigmoid's clipped range [-40, 40] against a correctly rounded exp:
-// docs/deploy.md ("The deterministic exp").
+// Method: x = k ln2 + r with |r| <= ln2/2 (Cody-Waite: ln2 in two parts, ln2_hi short enough that
+// k ln2_hi is exact, as in fdlibm's e_exp.c, whose split this is), then
+// exp(r) = 1 + (hi - (lo - r^2 q(r))), r = hi - lo, q(r) = sum_{n>=2} r^(n-2) / n! (Taylor to
+// degree 13 in double, 8 in float: the truncation is below 0.05 ulp at |r| = ln2/2), evaluated by
+// Estrin's scheme (a short dependency chain; no division, so the step's latency stays low).
+// Accuracy over the sigmoid's clipped range [-40, 40] against a 40-digit exp: tests/cpp/test_exp.cpp
+// (ctest exp) measures it; the README ("Bit-for-bit agreement") gives the figures.
 #pragma once
 
 #include <cstdint>
 #include <cstring>
-#include <type_traits>
 
 namespace aofc {
 
 namespace detail {
 
-// k = round(x / ln2) to nearest even by the shifter trick (exact for |x / ln2| < 2^51, resp. 2^22):
-// branch-free, so loops over neurons vectorise.
 template <typename S>
 struct ExpConstants;
 
+// k = round(x / ln2) to nearest even by the shifter trick (exact for |x / ln2| < 2^51, resp. 2^22).
 template <>
 struct ExpConstants<double> {
+    using U = std::uint64_t;
+    static constexpr int mantissa = 52;
+    static constexpr U bias = 1023;
     static constexpr double lo = -708.0, hi = 709.0;  // 2^k stays a normal number
     static constexpr double inv_ln2 = 0x1.71547652b82fep+0;
     static constexpr double shifter = 0x1.8p52;
     static constexpr double ln2_hi = 0x1.62e42feep-1;  // 32 significant bits: k ln2_hi exact
     static constexpr double ln2_lo = 0x1.a39ef35793c76p-33;
-    static constexpr double P1 = 0x1.555555555553ep-3, P2 = -0x1.6c16c16bebd93p-9, P3 = 0x1.1566aaf25de2cp-14,
-                            P4 = -0x1.bbd41c5d26bf1p-20, P5 = 0x1.6376972bea4d0p-25;
 };
 
 template <>
 struct ExpConstants<float> {
+    using U = std::uint32_t;
+    static constexpr int mantissa = 23;
+    static constexpr U bias = 127;
     static constexpr float lo = -87.0f, hi = 88.0f;
     static constexpr float inv_ln2 = 0x1.715476p+0f;
     static constexpr float shifter = 0x1.8p23f;
-    static constexpr float ln2_hi = 0x1.62e4p-1f;  // 17 significant bits
+    static constexpr float ln2_hi = 0x1.62e4p-1f;  // 17 significant bits (e_expf.c's split)
     static constexpr float ln2_lo = 0x1.7f7d1cp-20f;
-    static constexpr float P1 = 0x1.55551ep-3f, P2 = -0x1.6aa42ap-9f;  // e_expf.c: two terms suffice
 };
 
-inline double pow2(std::int64_t k) noexcept {  // 2^k, k in [-1022, 1023]
-    const std::uint64_t bits = static_cast<std::uint64_t>(k + 1023) << 52;
-    double x;
-    std::memcpy(&x, &bits, sizeof x);
-    return x;
+// q(r) = 1/2! + r/3! + ... + r^11/13!, Estrin: pairs, then by r^2, r^4, r^8.
+inline double polynomial(double r) noexcept {
+    const double r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+    const double a0 = 1.0 / 2 + r * (1.0 / 6), a1 = 1.0 / 24 + r * (1.0 / 120),
+                 a2 = 1.0 / 720 + r * (1.0 / 5040), a3 = 1.0 / 40320 + r * (1.0 / 362880),
+                 a4 = 1.0 / 3628800 + r * (1.0 / 39916800), a5 = 1.0 / 479001600 + r * (1.0 / 6227020800);
+    return ((a0 + r2 * a1) + r4 * (a2 + r2 * a3)) + r8 * (a4 + r2 * a5);
 }
 
-inline float pow2(std::int32_t k) noexcept {  // 2^k, k in [-126, 127]
-    const std::uint32_t bits = static_cast<std::uint32_t>(k + 127) << 23;
-    float x;
-    std::memcpy(&x, &bits, sizeof x);
-    return x;
-}
-
-inline double polynomial(double r2) noexcept {
-    using C = ExpConstants<double>;
-    return C::P1 + r2 * (C::P2 + r2 * (C::P3 + r2 * (C::P4 + r2 * C::P5)));
-}
-
-inline float polynomial(float r2) noexcept {
-    using C = ExpConstants<float>;
-    return C::P1 + r2 * C::P2;
+// q(r) = 1/2! + r/3! + ... + r^6/8!.
+inline float polynomial(float r) noexcept {
+    const float r2 = r * r, r4 = r2 * r2;
+    const float a0 = 1.0f / 2 + r * (1.0f / 6), a1 = 1.0f / 24 + r * (1.0f / 120),
+                a2 = 1.0f / 720 + r * (1.0f / 5040), a3 = 1.0f / 40320;
+    return (a0 + r2 * a1) + r4 * (a2 + r2 * a3);
 }
 
 }  // namespace detail
 
-// exp(x) for x clamped to [lo, hi] (ExpConstants; NaN gives NaN): the sigmoid calls it with
-// |x| <= 40, where it is within 1 ulp of the exact value (measured: docs/deploy.md).
+// y[i] = exp(x[i]) for x clamped to [lo, hi] (ExpConstants; NaN gives a NaN); the sigmoid calls it
+// with |x| <= 40, where it is within 1 ulp of the exact value (ctest exp). Each stage is a loop
+// over the N lanes without branches, so that the compiler runs them as vectors (SSE2: two doubles);
+// every lane sees the same operations in the same order as the scalar det_exp.
+template <typename S, int N>
+inline void det_exp(const S (&x)[N], S (&y)[N]) noexcept {
+    using C = detail::ExpConstants<S>;
+    using U = typename C::U;
+    S xc[N], t[N], scale[N];
+    U kb[N];
+    for (int i = 0; i < N; ++i) {
+        xc[i] = x[i] < C::lo ? C::lo : (x[i] > C::hi ? C::hi : x[i]);  // NaN stays NaN to the end
+        t[i] = xc[i] * C::inv_ln2 + C::shifter;  // round(x / ln2) + shifter: k in the low bits
+    }
+    std::memcpy(kb, t, sizeof kb);
+    // 2^k: the shifter's bits are bits(shifter) + k, and bits(shifter) << mantissa is 0 (mod 2^w).
+    for (int i = 0; i < N; ++i) kb[i] = static_cast<U>((kb[i] + C::bias) << C::mantissa);
+    std::memcpy(scale, kb, sizeof scale);
+    for (int i = 0; i < N; ++i) {
+        const S kd = t[i] - C::shifter;  // k, exact
+        const S hi = xc[i] - kd * C::ln2_hi;  // exact (Sterbenz; k ln2_hi exact)
+        const S lo = kd * C::ln2_lo;
+        const S r = hi - lo;
+        const S e = S(1) + (hi - (lo - (r * r) * detail::polynomial(r)));  // exp(r)
+        y[i] = e * scale[i];
+    }
+}
+
 template <typename S>
 inline S det_exp(S x) noexcept {
-    using C = detail::ExpConstants<S>;
-    using I = typename std::conditional<sizeof(S) == 8, std::int64_t, std::int32_t>::type;
-    const bool nan = !(x == x);                               // selects, not branches: vectorises
-    const S xc = nan ? S(0) : (x < C::lo ? C::lo : (x > C::hi ? C::hi : x));
-    const S kd = (xc * C::inv_ln2 + C::shifter) - C::shifter;  // round(x / ln2), exact integer
-    const S hi = xc - kd * C::ln2_hi;                          // exact (Sterbenz, k ln2_hi exact)
-    const S lo = kd * C::ln2_lo;
-    const S r = hi - lo;
-    const S r2 = r * r;
-    const S c = r - r2 * detail::polynomial(r2);
-    const S er = S(1) - ((lo - (r * c) / (S(2) - c)) - hi);  // exp(r), fdlibm's order of operations
-    const S y = er * detail::pow2(static_cast<I>(kd));
-    return nan ? x : y;
+    const S in[1] = {x};
+    S out[1];
+    det_exp(in, out);
+    return out[0];
 }
 
 }  // namespace aofc
