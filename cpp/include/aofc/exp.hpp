@@ -73,7 +73,7 @@ template <typename S, int N>
 inline void det_exp(const S (&x)[N], S (&y)[N]) noexcept {
     using C = detail::ExpConstants<S>;
     using U = typename C::U;
-    S xc[N], t[N], scale[N];
+    S xc[N], t[N];
     U kb[N];
     for (int i = 0; i < N; ++i) {
         xc[i] = x[i] < C::lo ? C::lo : (x[i] > C::hi ? C::hi : x[i]);  // NaN stays NaN to the end
@@ -82,14 +82,14 @@ inline void det_exp(const S (&x)[N], S (&y)[N]) noexcept {
     std::memcpy(kb, t, sizeof kb);
     // 2^k: the shifter's bits are bits(shifter) + k, and bits(shifter) << mantissa is 0 (mod 2^w).
     for (int i = 0; i < N; ++i) kb[i] = static_cast<U>((kb[i] + C::bias) << C::mantissa);
-    std::memcpy(scale, kb, sizeof scale);
+    std::memcpy(y, kb, sizeof kb);  // y holds 2^k until the last loop
     for (int i = 0; i < N; ++i) {
         const S kd = t[i] - C::shifter;  // k, exact
         const S hi = xc[i] - kd * C::ln2_hi;  // exact (Sterbenz; k ln2_hi exact)
         const S lo = kd * C::ln2_lo;
         const S r = hi - lo;
         const S e = S(1) + (hi - (lo - (r * r) * detail::polynomial(r)));  // exp(r)
-        y[i] = e * scale[i];
+        y[i] = e * y[i];
     }
 }
 

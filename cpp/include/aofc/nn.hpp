@@ -39,13 +39,9 @@ inline void forward(const Params<T>& p, const typename T::VecW& W, const typenam
     for (int j = 0; j < T::n2; ++j) f.z(j) = S(0);
     for (int i = 0; i < T::n_mu; ++i)
         for (int j = 0; j < T::n2; ++j) f.z(j) = f.z(j) + V(i, j) * mu(i);
-    // -a z clipped, then exp of it for all neurons at once (exp.hpp vectorises); padded to whole
-    // 16-byte vectors with zeros.
-    constexpr int lanes = 16 / static_cast<int>(sizeof(S));
-    constexpr int padded = (T::n2 + lanes - 1) / lanes * lanes;
-    S maz[padded], e[padded];
-    for (int j = 0; j < padded; ++j)
-        maz[j] = j < T::n2 ? -linalg::clamp(p.a_sigma(j) * f.z(j), -sigmoid_clip<S>(), sigmoid_clip<S>()) : S(0);
+    S maz[T::n2], e[T::n2];  // -a z clipped, then exp of it for all neurons at once (exp.hpp)
+    for (int j = 0; j < T::n2; ++j)
+        maz[j] = -linalg::clamp(p.a_sigma(j) * f.z(j), -sigmoid_clip<S>(), sigmoid_clip<S>());
     det_exp(maz, e);
     for (int j = 0; j < T::n2; ++j) f.sig(j) = S(1) / (S(1) + e[j]);
     S v_ad = W(0);
