@@ -65,6 +65,8 @@ if(SKBUILD)
   python_add_library(_core MODULE cpp/src/python.cpp WITH_SOABI)
   target_link_libraries(_core PRIVATE pybind11::headers aofc aofc_warnings)
   install(TARGETS _core DESTINATION aofc_rt)
+  # The core's headers in the package: aofc_rt.fmu compiles an FMU against them at export time.
+  install(DIRECTORY cpp/include/aofc DESTINATION aofc_rt/include)
 else()
   include(CMakePackageConfigHelpers)
   install(DIRECTORY cpp/include/aofc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
@@ -75,7 +77,7 @@ else()
   write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/aofcConfigVersion.cmake
     COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
   install(FILES ${CMAKE_CURRENT_BINARY_DIR}/aofcConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/aofcConfigVersion.cmake
-    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aofc)
+    cmake/aofc_generate.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aofc)
 endif()
 
 if(AOFC_PYTHON_MODULE AND NOT SKBUILD)

@@ -148,16 +148,24 @@ class Design:
     def save_text(self, path) -> None:
         """Write the discrete parameters for C++ programs (``cpp/tools/design_file.hpp`` reads it).
 
-        Line 1: ``aofc-design 1 r n_c n_ybar n1 n2``; then ``name rows cols values…`` per parameter
+        Line 1: ``aofc-design 1 r n_c n_ybar n1 n2 dt``; then ``name rows cols values…`` per parameter
         in :data:`PARAM_NAMES` order, row-major, each value in shortest round-trip form (exact).
+        :meth:`load_text` reads it back.
         """
-        lines = ["aofc-design 1 " + " ".join(str(x) for x in self.dims)]
+        lines = ["aofc-design 1 " + " ".join(str(x) for x in self.dims) + f" {self.dt!r}"]
         for name in PARAM_NAMES:
             a = np.asarray(self.params[name], dtype=np.float64)
             rows, cols = (a.shape + (1, 1))[:2] if a.ndim else (1, 1)
             lines.append(f"{name} {rows} {cols} " + " ".join(repr(float(x)) for x in a.ravel()))
         with open(path, "w", encoding="ascii") as f:
             f.write("\n".join(lines) + "\n")
+
+    @classmethod
+    def load_text(cls, path) -> Design:
+        """The design :meth:`save_text` wrote (``info`` empty); a bad file raises ValueError naming
+        the file, the line and the field (``aofc_rt.design_text.load``)."""
+        from .design_text import load
+        return load(path)
 
 
 def _design_from_fields(fields: dict) -> Design:

@@ -34,13 +34,15 @@ if(VALGRIND AND NOT AOFC_SANITIZE)
   set_tests_properties(memcheck_controller memcheck_freestanding memcheck_soak PROPERTIES LABELS slow)
 endif()
 
-# install(EXPORT ... NAMESPACE aofc::) works for a downstream find_package(aofc).
-add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DBUILD=${CMAKE_BINARY_DIR}
-         -DWORK=${CMAKE_BINARY_DIR}/install_test -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
-
 # Tests driven by NumPy/SciPy (the venv's python, first on PATH when make configures):
 # each block on its own against aofc_rt.reference, and checkpoints through files both ways.
 find_program(AOFC_PYTHON NAMES python3 python)
+
+# install(EXPORT ... NAMESPACE aofc::) works for a downstream find_package(aofc), and its
+# aofc_generate makes the R-50 design's C API a library the consumer's C and C++ programs link.
+add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DBUILD=${CMAKE_BINARY_DIR}
+         -DWORK=${CMAKE_BINARY_DIR}/install_test -DDESIGN=${AOFC_TEST_DESIGN} -DPYTHON=${AOFC_PYTHON}
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
 aofc_test(test_blocks)
 aofc_test(checkpoint_replay)
 aofc_test(test_exp)
