@@ -174,7 +174,7 @@ fuzz: setup fuzz-build $(BUILD)/fuzz/r50_200hz.design
 test-fuzz: setup fuzz-build $(BUILD)/fuzz/r50_200hz.design
 	$(call run_fuzzers,$(FUZZ_TEST_SECONDS))
 
-test: deb setup lint test-cpp test-sanitize test-python test-python-debug test-python-sanitize test-fuzz check-api
+test: deb setup lint test-cpp test-sanitize test-python test-python-debug test-python-sanitize test-fuzz check-api cross examples
 
 clean:
 	rm -rf $(BUILD) $(VENV)
@@ -197,3 +197,61 @@ MUTATE_ARGS ?=
 .PHONY: mutate
 mutate: $(VENV)/.deps $(BUILD)/.debian
 	$(VPY) tests/mutants/run.py $(MUTATE_ARGS)
+
+# mutmut over the Python-only numerical code (tests/mutants/mutmut, issue 15): design.py, sim.py,
+# r50/__init__.py, r50/cases.py in a scratch copy (/tmp/aofc_mutmut), each mutant against the tests
+# that reach it in pytest -m "not slow"; prints the score, writes build/mutmut/results.json.
+# mutmut is installed here only (not in requirements-dev.txt: make test and CI never need it).
+# MUTMUT_ARGS: e.g. --only 'aofc_rt.sim.*', --resume NAME ..., --results, --jobs 2.
+MUTMUT_VERSION := 3.8.1
+MUTMUT_ARGS ?=
+.PHONY: mutmut
+mutmut: setup
+	$(VPY) -m pip show mutmut 2>/dev/null | grep -qx "Version: $(MUTMUT_VERSION)" || $(VPY) -m pip install -q mutmut==$(MUTMUT_VERSION)
+	$(VPY) tests/mutants/mutmut/run.py $(MUTMUT_ARGS)
+
+# ---- cross targets (issue 10, items 3-5; docs/deploy.md): the generated C API of the R-50 design on
+# x86-64 (golden), aarch64 and armhf Linux (qemu-user), Cortex-M7 and M4F bare metal (qemu-system-arm),
+# every output record compared bit for bit; then the footprint table (printed; fails only on a
+# mismatch). The rules are in cross/cross.mk. make cross-deb: only its Debian packages.
+CROSS_DEB_PACKAGES := gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-aarch64-linux-gnu g++-arm-linux-gnueabihf \
+  qemu-user qemu-system-arm
+define install_debian_cross
+	@missing=""; for p in $(CROSS_DEB_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
+	fi
+	@mkdir -p $(BUILD) && touch $(BUILD)/.debian-cross
+endef
+.PHONY: cross cross-deb
+cross-deb:
+	$(install_debian_cross)
+$(BUILD)/.debian-cross:
+	$(install_debian_cross)
+cross: setup $(BUILD)/.debian-cross
+	$(MAKE) --no-print-directory -k -f cross/cross.mk -j2 VPY=$(CURDIR)/$(VPY)
+
+# ---- examples/flight (issue 10, item 7): the R-50 design's generated code (aofc_rt.export) in a C and
+# a C++ flight program, built with the project's flags, run, their outputs compared, the C program's
+# telemetry log decoded by aofc_rt.telemetry.
+EX := $(BUILD)/examples
+EX_CXXFLAGS := -std=c++17 -O2 -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror -ffp-contract=off \
+  -fno-exceptions -fno-rtti -Icpp/include -isystem /usr/include/eigen3 -I$(EX)/gen
+.PHONY: examples
+$(EX)/gen/r50.h: $(VENV)/.installed
+	mkdir -p $(EX)
+	$(VPY) -c "from aofc_rt import r50; r50.paper_design().save_text('$(EX)/r50.design')"
+	$(VPY) -m aofc_rt.export $(EX)/r50.design --name r50 --out $(EX)/gen
+$(EX)/flight_c: examples/flight/flight.c $(EX)/gen/r50.h
+	gcc -std=c11 -O2 -Wall -Wextra -Werror -I$(EX)/gen -c examples/flight/flight.c -o $(EX)/flight.o
+	g++ $(EX_CXXFLAGS) -c $(EX)/gen/r50.cpp -o $(EX)/r50.o
+	g++ $(EX)/flight.o $(EX)/r50.o -lm -o $@
+$(EX)/flight_cpp: examples/flight/flight.cpp $(EX)/gen/r50.h
+	g++ $(EX_CXXFLAGS) examples/flight/flight.cpp -o $@
+examples: $(EX)/flight_c $(EX)/flight_cpp
+	$(EX)/flight_c $(EX)/telemetry.bin | tee $(EX)/flight_c.txt
+	$(EX)/flight_cpp | tee $(EX)/flight_cpp.txt
+	cmp $(EX)/flight_c.txt $(EX)/flight_cpp.txt
+	$(VPY) -c "from aofc_rt import telemetry; f = telemetry.decode(open('$(EX)/telemetry.bin', 'rb').read()); \
+	  print(f'telemetry: {len(f)} frames, max |e| {abs(f[\"e\"]).max():.3g} rad, final ‖W‖ {f[\"W_norm\"][-1]:.6g}')"

@@ -1,0 +1,143 @@
+# Cross targets (issue 10, items 3-5; docs/deploy.md): the generated C API of the R-50 paper design
+# built for x86-64 (the golden), aarch64 and armhf Linux (qemu-user) and Cortex-M7/M4F bare metal
+# (qemu-system-arm), every output record compared bit for bit, then the footprint table.
+# Run from the repository root: make cross (the Makefile sets up the packages and .venv first).
+SHELL := /bin/bash
+.SHELLFLAGS := -o pipefail -c
+VPY ?= $(CURDIR)/.venv/bin/python
+B := build/cross
+NAME := r50
+EIGEN := /usr/include/eigen3
+# The project's flags: -std=c++17, -O2, no contraction, no fast-math, the warning set.
+WARN := -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror
+FLAGS := -O2 -ffp-contract=off -fno-fast-math $(WARN)
+QEMU_TIMEOUT := timeout 300
+SCALARS := double float
+TRACES := paper random
+
+.PHONY: all linux firmware footprint
+.DELETE_ON_ERROR:
+.SECONDARY:
+
+all: linux firmware footprint
+
+# ---- generated code and traces
+$(B)/$(NAME).design: $(wildcard python/aofc_rt/*.py python/aofc_rt/r50/*.py)
+	mkdir -p $(@D)
+	cd /tmp && $(VPY) -c "from aofc_rt import r50; r50.paper_design().save_text('$(CURDIR)/$@')"
+
+$(B)/gen/%/$(NAME).cpp: $(B)/$(NAME).design python/aofc_rt/export.py
+	$(VPY) -m aofc_rt.export $< --name $(NAME) --out $(@D) --scalar $* >/dev/null
+	touch $@
+
+$(B)/traces/.done: cross/traces.py $(B)/$(NAME).design
+	cd /tmp && $(VPY) $(CURDIR)/cross/traces.py write $(CURDIR)/$(B)/traces
+	touch $@
+
+CORE := $(wildcard cpp/include/aofc/*.hpp)
+API_SRC := cross/replay.c cross/replay.h
+# $(call api_flags,SCALAR): the generated header for cross/replay.c
+api_flags = -I$(B)/gen/$(1) -Icross -DCROSS_HEADER='"$(NAME).h"' -DCROSS_NAME=$(NAME)
+
+# ---- Linux: x86-64 native, aarch64 and armhf static under qemu-user
+LINUX := x86 aarch64 armhf
+PREFIX_x86 :=
+PREFIX_aarch64 := aarch64-linux-gnu-
+PREFIX_armhf := arm-linux-gnueabihf-
+RUN_x86 :=
+RUN_aarch64 := qemu-aarch64
+RUN_armhf := qemu-arm
+
+# $(call linux_rules,ARCH,SCALAR)
+define linux_rules
+$(B)/$(1)_$(2)/replay: cross/linux_main.c $(API_SRC) $(B)/gen/$(2)/$(NAME).cpp $(CORE)
+	mkdir -p $$(@D)
+	$(PREFIX_$(1))g++ -std=c++17 $(FLAGS) -I$(B)/gen/$(2) -Icpp/include -isystem $(EIGEN) -c $(B)/gen/$(2)/$(NAME).cpp -o $$(@D)/$(NAME).o
+	$(PREFIX_$(1))gcc -std=c11 $(FLAGS) $(call api_flags,$(2)) -c cross/replay.c -o $$(@D)/replay.o
+	$(PREFIX_$(1))gcc -std=c11 $(FLAGS) $(call api_flags,$(2)) -c cross/linux_main.c -o $$(@D)/main.o
+	$(PREFIX_$(1))g++ -static $$(@D)/main.o $$(@D)/replay.o $$(@D)/$(NAME).o -o $$@
+
+$(B)/$(1)_$(2)/.ran: $(B)/$(1)_$(2)/replay $(B)/traces/.done
+	$(foreach t,$(TRACES),$(RUN_$(1)) $$< $(B)/traces/$(t)_$(2).trc $$(@D)/$(t).out &&) true
+	touch $$@
+endef
+$(foreach a,$(LINUX),$(foreach s,$(SCALARS),$(eval $(call linux_rules,$(a),$(s)))))
+
+# Golden: x86's outputs; x86 double also equals the NumPy reference (traces.py wrote its outputs).
+linux: $(foreach a,$(LINUX),$(foreach s,$(SCALARS),$(B)/$(a)_$(s)/.ran))
+	@echo "cross: Linux targets, every output record against the golden:"
+	@rc=0; \
+	for t in $(TRACES); do $(VPY) cross/traces.py compare $(B)/traces/python/$${t}_double.out $(B)/x86_double/$$t.out || rc=1; done; \
+	for a in aarch64 armhf; do for s in $(SCALARS); do for t in $(TRACES); do \
+	  $(VPY) cross/traces.py compare $(B)/x86_$$s/$$t.out $(B)/$${a}_$$s/$$t.out || rc=1; done; done; done; \
+	exit $$rc
+
+# ---- Cortex-M bare metal under qemu-system-arm
+FIRMWARE := m7_double m7_float m4_float
+ARCH_m7 := -mthumb -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard
+ARCH_m4 := -mthumb -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard
+MACHINE_m7 := mps2-an500
+MACHINE_m4 := mps2-an386
+FW_FLAGS := $(FLAGS) -ffunction-sections -fdata-sections -DNDEBUG -fstack-usage \
+  -fcallgraph-info=su
+FW_CXX := -std=c++17 -fno-exceptions -fno-rtti
+# Any heap in the image fails the link: these symbols are wrapped and no __wrap_ one exists.
+NO_HEAP := $(foreach f,malloc calloc realloc free _malloc_r _calloc_r _realloc_r _free_r,-Wl,--wrap=$(f))
+FW_LINK := -nostartfiles -T cross/fw/link.ld --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections $(NO_HEAP)
+FW_SRC := cross/fw/startup.c cross/fw/semihost.h cross/fw/link.ld
+
+$(B)/x86_%/golden.h: $(B)/x86_%/.ran cross/traces.py
+	$(VPY) cross/traces.py header $@ $(foreach t,$(TRACES),$(t)=$(B)/traces/$(t)_$*.trc:$(B)/x86_$*/$(t).out)
+
+# $(call fw_rules,CPU,SCALAR)
+define fw_rules
+$(B)/fw_$(1)_$(2)/$(NAME).o: $(B)/gen/$(2)/$(NAME).cpp $(CORE)
+	mkdir -p $$(@D)
+	cd $$(@D) && arm-none-eabi-g++ $(FW_CXX) $(ARCH_$(1)) $(FW_FLAGS) -I$(CURDIR)/$(B)/gen/$(2) -I$(CURDIR)/cpp/include \
+	  -isystem $(EIGEN) -c $(CURDIR)/$(B)/gen/$(2)/$(NAME).cpp -o $(NAME).o
+$(B)/fw_$(1)_$(2)/%.o: cross/%.c $(API_SRC) $(FW_SRC) $(B)/gen/$(2)/$(NAME).cpp $(B)/x86_$(2)/golden.h
+	mkdir -p $$(@D)
+	arm-none-eabi-gcc -std=c11 $(ARCH_$(1)) $(FW_FLAGS) $(call api_flags,$(2)) -Icross/fw -I$(B)/x86_$(2) \
+	  -DCROSS_GOLDEN='"golden.h"' -c $$< -o $$@
+$(B)/fw_$(1)_$(2)/fw/sizes.o: cross/fw/sizes.cpp $(B)/gen/$(2)/$(NAME).cpp $(CORE)
+	mkdir -p $$(@D)
+	arm-none-eabi-g++ $(FW_CXX) $(ARCH_$(1)) $(FW_FLAGS) -I$(B)/gen/$(2) -Icpp/include -isystem $(EIGEN) \
+	  -DCROSS_HPP='"$(NAME).hpp"' -DCROSS_NAME=$(NAME) -c $$< -o $$@
+$(B)/fw_$(1)_$(2)/fp%.o: cross/fw/fp_main.c $(API_SRC) $(B)/gen/$(2)/$(NAME).cpp
+	mkdir -p $$(@D)
+	arm-none-eabi-gcc -std=c11 $(ARCH_$(1)) $(FW_FLAGS) $(call api_flags,$(2)) -DFP_VARIANT=$$* -c $$< -o $$@
+$(B)/fw_$(1)_$(2)/fw.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o fw/fw_main.o fw/sizes.o replay.o $(NAME).o)
+	arm-none-eabi-g++ $(ARCH_$(1)) $(FW_LINK) -Wl,-Map=$$(@D)/fw.map $$^ -o $$@
+$(B)/fw_$(1)_$(2)/fp0.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o fp0.o)
+	arm-none-eabi-g++ $(ARCH_$(1)) $(FW_LINK) -Wl,-Map=$$(@D)/fp0.map $$^ -o $$@
+$(B)/fw_$(1)_$(2)/fp%.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o fp%.o $(NAME).o)
+	arm-none-eabi-g++ $(ARCH_$(1)) $(FW_LINK) -Wl,-Map=$$(@D)/fp$$*.map $$^ -o $$@
+# The image replays both traces and exits qemu with its status (0: every record equal).
+$(B)/fw_$(1)_$(2)/fw.log: $(B)/fw_$(1)_$(2)/fw.elf $(B)/fw_$(1)_$(2)/fp0.elf $(B)/fw_$(1)_$(2)/fp1.elf $(B)/fw_$(1)_$(2)/fp2.elf
+	cd $$(@D) && $(QEMU_TIMEOUT) qemu-system-arm -M $(MACHINE_$(1)) -nographic -semihosting -icount shift=0 \
+	  -kernel fw.elf > fw.log.tmp 2>&1 || { rc=$$$$?; cat fw.log.tmp; echo "cross: fw_$(1)_$(2) failed (exit status $$$$rc)"; exit 1; }
+	mv $$@.tmp $$@
+endef
+$(eval $(call fw_rules,m7,double))
+$(eval $(call fw_rules,m7,float))
+$(eval $(call fw_rules,m4,float))
+
+# The heap guard itself: an image that calls malloc must not link.
+$(B)/heap_guard.ok: cross/fw/heap_guard.c $(FW_SRC)
+	mkdir -p $(@D)
+	arm-none-eabi-gcc $(ARCH_m7) -O2 -Icross/fw -c cross/fw/heap_guard.c -o $(B)/heap_guard.o
+	arm-none-eabi-gcc $(ARCH_m7) -O2 -Icross/fw -c cross/fw/startup.c -o $(B)/heap_guard_startup.o
+	! arm-none-eabi-g++ $(ARCH_m7) $(FW_LINK) $(B)/heap_guard_startup.o $(B)/heap_guard.o -o $(B)/heap_guard.elf \
+	  2> $(B)/heap_guard.log
+	grep -q "undefined reference to .__wrap_malloc" $(B)/heap_guard.log
+	touch $@
+
+firmware: $(foreach f,$(FIRMWARE),$(B)/fw_$(f)/fw.log) $(B)/heap_guard.ok
+	@echo "cross: Cortex-M firmware (self-check on FNV-1a 64 digests, then the records it wrote over semihosting):"
+	@$(foreach f,$(FIRMWARE),grep -E "PASS|FAIL|mismatch" $(B)/fw_$(f)/fw.log | sed 's/^/  fw_$(f): /' &&) true
+	@rc=0; for f in $(FIRMWARE); do for t in $(TRACES); do \
+	  $(VPY) cross/traces.py compare $(B)/x86_$${f#*_}/$$t.out $(B)/fw_$$f/$$t.out || rc=1; done; done; \
+	echo "  heap guard: an image calling malloc fails to link"; exit $$rc
+
+footprint: firmware
+	$(VPY) cross/footprint.py $(B)

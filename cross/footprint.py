@@ -1,0 +1,153 @@
+"""The footprint tables of docs/deploy.md and the README, from the cross build (cross/cross.mk).
+
+  footprint.py BUILD_DIR [--update FILE ...]
+
+Reads, for each firmware image set BUILD_DIR/fw_<cpu>_<scalar>: the section sizes of fp0.elf
+(the startup and a loop, no controller), fp1.elf (+ NAME_init and NAME_step) and fp2.elf (+ every
+function of the C API and one checkpoint buffer); fw.log (what the firmware measured under qemu:
+sizeof, the painted stack, SysTick ticks under -icount shift=0 and their calibration); the
+call graph with stack sizes that -fcallgraph-info=su wrote (NAME.ci, the static worst case).
+Prints the markdown tables, writes BUILD_DIR/footprint.md and .json, and with --update replaces
+the text between "<!-- cross-footprint:begin -->" and "<!-- cross-footprint:end -->" in each FILE.
+"""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+FIRMWARE = (("m7", "double"), ("m7", "float"), ("m4", "float"))
+CPU = {"m7": ("Cortex-M7", "mps2-an500", 216e6), "m4": ("Cortex-M4F", "mps2-an386", 168e6)}
+GOALS = {"flash": 16 * 1024, "ram": {"double": 2048, "float": 1024}, "stack": 512, "insn_m7": 2500}
+BEGIN, END = "<!-- cross-footprint:begin -->", "<!-- cross-footprint:end -->"
+
+
+def sections(elf: Path) -> dict[str, int]:
+    out = subprocess.run(["arm-none-eabi-size", "-A", str(elf)], check=True, capture_output=True, text=True).stdout
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\.\S+)\s+(\d+)", out, re.M)}
+
+
+def flash_ram(s: dict[str, int]) -> tuple[int, int]:
+    return s.get(".text", 0) + s.get(".rodata", 0), s.get(".data", 0) + s.get(".bss", 0)
+
+
+def log_values(log: Path) -> dict[str, int]:
+    v = {}
+    for line in log.read_text().splitlines():
+        m = re.match(r"aofc-fw: (.*?) (\d+)$", line)
+        if m:
+            v[m.group(1)] = int(m.group(2))
+    return v
+
+
+def static_stack(ci: Path, root: str) -> tuple[int, list[str]]:
+    """The deepest sum of frame sizes on a call path from root in a -fcallgraph-info=su graph, and
+    the callees it has no size for (library functions: not counted)."""
+    text = ci.read_text()
+    size, edges = {}, {}
+    for m in re.finditer(r'node: \{ title: "([^"]+)" label: "([^"]*)"', text):
+        b = re.search(r"\\n(\d+) bytes \((static|dynamic[^)]*)\)", m.group(2))
+        size[m.group(1)] = int(b.group(1)) if b else None
+    for m in re.finditer(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', text):
+        edges.setdefault(m.group(1), set()).add(m.group(2))
+    unknown: set[str] = set()
+
+    def depth(n, seen):
+        if size.get(n) is None:
+            unknown.add(n.rsplit(":", 1)[-1])
+            return 0
+        return size[n] + max((depth(c, seen | {n}) for c in edges.get(n, ()) if c not in seen), default=0)
+
+    return depth(root, frozenset()), sorted(unknown)
+
+
+def measure(build: Path, name: str = "r50") -> list[dict]:
+    rows = []
+    for cpu, scalar in FIRMWARE:
+        d = build / f"fw_{cpu}_{scalar}"
+        f0, f1, f2 = (flash_ram(sections(d / f"fp{i}.elf")) for i in range(3))
+        v = log_values(d / "fw.log")
+        per_tick = v["calibration instructions"] / v["calibration ticks"]
+        insn = (v["ticks of the steps"] - v["ticks of the empty calls"]) * per_tick / v["timed steps"]
+        insn_max = v["max ticks of one step"] * per_tick
+        st, unknown = static_stack(d / f"{name}.ci", f"{name}_step")
+        hz = CPU[cpu][2]
+        rows.append({
+            "cpu": cpu, "scalar": scalar, "flash_step": f1[0] - f0[0], "flash_api": f2[0] - f0[0],
+            "ram_step": f1[1] - f0[1], "ram_api": f2[1] - f0[1], "sizeof_t": v["sizeof(NAME_t)"],
+            "sizeof_controller": v["sizeof(aofc::Controller)"], "sizeof_checkpoint": v["sizeof(NAME_checkpoint_t)"],
+            "stack_static": st, "stack_static_unknown": unknown, "stack_painted": v["stack bytes step"],
+            "stack_init": v["stack bytes init"], "stack_save": v["stack bytes save"],
+            "stack_restore": v["stack bytes restore"], "insn": insn, "insn_max": insn_max,
+            "insn_per_tick": per_tick, "steps": v["timed steps"], "clock_hz": hz,
+            "us": insn / hz * 1e6, "load_200": insn * 200 / hz, "load_1k": insn * 1000 / hz,
+        })
+    return rows
+
+
+def _kib(b: int) -> str:
+    return f"{b:,} B ({b / 1024:.1f} KiB)"
+
+
+def tables(rows: list[dict]) -> str:
+    out = ["| target | scalar | flash added: init + step / whole C API | RAM added: init + step / whole C API "
+           "| sizeof(NAME_t) (aofc::Controller) | step stack: static / painted | instructions per step: mean (max) |",
+           "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        name, machine, _ = CPU[r["cpu"]]
+        out.append(f"| {name} (`{machine}`) | {r['scalar']} | {_kib(r['flash_step'])} / {_kib(r['flash_api'])} "
+                   f"| {r['ram_step']:,} B / {r['ram_api']:,} B | {r['sizeof_t']:,} B ({r['sizeof_controller']:,} B) "
+                   f"| {r['stack_static']} B / {r['stack_painted']} B | {r['insn']:,.0f} ({r['insn_max']:,.0f}) |")
+    out += ["", "| target | scalar | clock (estimate: 1 instruction per cycle) | time per step | CPU at 200 Hz | "
+            "CPU at 1 kHz |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {CPU[r['cpu']][0]} | {r['scalar']} | {r['clock_hz'] / 1e6:.0f} MHz | {r['us']:.1f} µs "
+                   f"| {100 * r['load_200']:.2f} % | {100 * r['load_1k']:.2f} % |")
+    out += ["", "| goal (R-50 design) | measured | met |", "|---|---|---|"]
+    for r in rows:
+        t = f"{CPU[r['cpu']][0]} {r['scalar']}"
+        ram_goal = GOALS["ram"][r["scalar"]]
+        out.append(f"| flash ≤ 16 KiB, {t} | {_kib(r['flash_step'])} init + step, {_kib(r['flash_api'])} whole API "
+                   f"| {'yes' if r['flash_step'] <= GOALS['flash'] else 'no'} / "
+                   f"{'yes' if r['flash_api'] <= GOALS['flash'] else 'no'} |")
+        out.append(f"| RAM of one controller ≤ {ram_goal // 1024} KiB, {t} | {r['sizeof_t']:,} B "
+                   f"| {'yes' if r['sizeof_t'] <= ram_goal else 'no'} |")
+        out.append(f"| step stack ≤ 512 B, {t} | {r['stack_painted']} B painted ({r['stack_static']} B static) "
+                   f"| {'yes' if max(r['stack_painted'], r['stack_static']) <= GOALS['stack'] else 'no'} |")
+        if r["cpu"] == "m7":
+            out.append(f"| ≤ 2,500 instructions per step on the M7, {r['scalar']} | {r['insn']:,.0f} "
+                       f"| {'yes' if r['insn'] <= GOALS['insn_m7'] else 'no'} |")
+    unknown = sorted({u for r in rows for u in r["stack_static_unknown"]})
+    if unknown:
+        out += ["", f"Static stack: the call graph's deepest path from NAME_step; library callees not counted: "
+                f"{', '.join(unknown)}."]
+    return "\n".join(out) + "\n"
+
+
+def main(argv: list[str]) -> int:
+    if not argv:
+        print(__doc__, file=sys.stderr)
+        return 2
+    build = Path(argv[0])
+    rows = measure(build)
+    md = tables(rows)
+    (build / "footprint.md").write_text(md)
+    (build / "footprint.json").write_text(json.dumps(rows, indent=1) + "\n")
+    print(md, end="")
+    if len(argv) > 1 and argv[1] == "--update":
+        for f in argv[2:]:
+            p = Path(f)
+            text = p.read_text()
+            if BEGIN not in text or END not in text:
+                print(f"footprint: {f} has no {BEGIN} ... {END} block", file=sys.stderr)
+                return 1
+            head, rest = text.split(BEGIN, 1)
+            p.write_text(head + BEGIN + "\n" + md + END + rest.split(END, 1)[1])
+            print(f"footprint: tables written into {f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,271 @@
+"""Golden traces for the cross targets (docs/deploy.md, "Cross targets").
+
+A trace is a list of operations on one controller of the R-50 paper design: steps with
+(y_com, y, ybar), engage/disengage, checkpoint save/restore (also of checkpoints altered to be
+refused or to sit at the edge of what step can compute on) and reset. Every target replays it with
+cross/replay.c and writes one output record per operation: the command, NAME_status, the
+telemetry, the return code and the checkpoint, as raw bits. Formats (little-endian, S = the
+scalar, 8 or 4 bytes):
+
+  trace:  "AOFCTRC1" u32 scalar_bytes u32 n_ybar u32 n_records u32 0,
+          then per record: u32 op u32 arg S y_com S y S ybar[n_ybar]
+  output: "AOFCOUT1" u32 scalar_bytes u32 n_records u32 record_bytes u32 0,
+          then per record: u32 op i32 rc u32 status u32 telemetry.status S u S telemetry[10]
+          then the bytes of NAME_checkpoint_t after NAME_save: S entries in AOFC_CHECKPOINT
+          order (histories at the lengths in use, an empty entry a placeholder 0), i32 nn_spacing
+          i32 act_delay
+
+Usage:
+  traces.py write OUT_DIR          the traces (paper, random; double and float) and, for double,
+                                   the NumPy reference's outputs (OUT_DIR/python/*.out)
+  traces.py compare A B            bit for bit; prints the first differing record and field
+  traces.py header OUT NAME=TRACE:GOLDEN ...
+                                   a C header with each trace and each golden record's FNV-1a 64
+                                   digest, for the firmware
+"""
+from __future__ import annotations
+
+import math
+import struct
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from aofc_rt import spec
+
+TELEMETRY, CHECKPOINT = spec.TELEMETRY, spec.STATE_KEYS  # the core's lists, as NAME.h has them
+
+# Operations (cross/replay.h has the same numbers).
+STEP, ENGAGE, SAVE, RESTORE, RESET, RESTORE_MOD = range(6)
+# RESTORE_MOD: arg = slot | field << 8; the checkpoint in slot with that entry's first value set
+# to the record's y_com, restored (the slot itself is unchanged).
+MOD_W0, MOD_X_RM0, MOD_NN_ON = range(3)
+# aofc::Result: what NAME_restore returns for a refused checkpoint.
+RESULT = {"must be finite": 1, "beyond": 2, "norm exceeds": 2, "must be 0 or 1": 2, "must be in": 2}
+SEED = 0x5EED_10  # held out: no other test draws from it
+
+
+def design():
+    from aofc_rt import r50
+    return r50.paper_design()
+
+
+def _record(op, arg=0, y_com=0.0, y=0.0, ybar=(0.0,)):
+    return (op, arg, float(y_com), float(y), tuple(float(v) for v in ybar))
+
+
+def paper_records(d):
+    """The inputs of the paper's closed-loop run (sim.run, C++ backend), replayed open loop; the NN
+    engaged from reset as in that run (the design's adaptive flag, no engage call)."""
+    from aofc_rt import sim
+    out = sim.run(d, backend="cpp", duration=13.0)
+    recs = [_record(STEP, 0, c, y, yb) for c, y, yb in zip(out["y_com"], out["y"], out["ybar"])]
+    return recs, out["delta_cmd"]
+
+
+def random_records(d, n=2000):
+    """A random stream with bad samples (NaN, ±inf, beyond each bound, subnormal, -0), the NN
+    disengaged and engaged again, checkpoints saved and restored (one refused for a NaN, one for
+    nn_on = 0.5, one at the edge of the state bounds that the steps after it reject until the safe
+    state), and a reset."""
+    from aofc_rt import reference
+    rng = np.random.default_rng(SEED)
+    p = d.params
+    ycm, ym, ybm = float(p["y_com_max"]), float(p["y_max"]), float(p["ybar_max"][0])
+    bound_x = reference.state_bounds(reference.validate(d), d.n_c)["x_rm"]
+    bad = [math.nan, -math.nan, math.inf, -math.inf, 5e-324, -0.0, 1e300]
+    recs = []
+    y_com = y = q = 0.0
+    events = {300: _record(ENGAGE, 0), 420: _record(SAVE, 0), 600: _record(ENGAGE, 1), 800: _record(RESTORE, 0),
+              900: _record(RESTORE_MOD, 0 | MOD_W0 << 8, math.nan), 901: _record(RESTORE_MOD, 0 | MOD_NN_ON << 8, 0.5),
+              1100: _record(SAVE, 1), 1300: _record(RESET), 1500: _record(RESTORE, 1),
+              1700: _record(RESTORE_MOD, 1 | MOD_X_RM0 << 8, 0.9 * bound_x)}
+    for k in range(n):
+        if k in events:
+            recs.append(events[k])
+        if rng.random() < 0.02:
+            y_com = float(rng.uniform(-0.8, 0.8) * ycm)
+        y = float(np.clip(0.97 * y + 0.03 * y_com + rng.normal(0, 0.01), -ym, ym))
+        q = float(np.clip(0.9 * q + rng.normal(0, 0.2), -ybm, ybm))
+        row = [y_com, y, q]
+        if rng.random() < 0.04:  # a bad sample in one of the three inputs
+            i = int(rng.integers(3))
+            kind = int(rng.integers(len(bad) + 3))
+            if kind < len(bad):
+                row[i] = bad[kind]
+            else:  # just beyond its bound, either sign
+                row[i] = float(rng.choice([-1.0, 1.0])) * (ycm, ym, ybm)[i] * float(np.nextafter(1.0, 2.0))
+        recs.append(_record(STEP, 0, row[0], row[1], (row[2],)))
+    return recs
+
+
+def _as(dtype, x):
+    with np.errstate(all="ignore"):
+        return np.array(x, dtype=np.float64).astype(dtype)
+
+
+def write_trace(path: Path, recs, dtype, n_ybar):
+    sb = np.dtype(dtype).itemsize
+    parts = [b"AOFCTRC1", struct.pack("<4I", sb, n_ybar, len(recs), 0)]
+    for op, arg, y_com, y, ybar in recs:
+        parts.append(struct.pack("<2I", op, arg))
+        parts.append(_as(dtype, [y_com, y, *ybar]).astype("<" + np.dtype(dtype).str[1:]).tobytes())
+    path.write_bytes(b"".join(parts))
+
+
+def read_trace(path: Path):
+    b = Path(path).read_bytes()
+    if b[:8] != b"AOFCTRC1":
+        raise ValueError(f"{path}: not a trace")
+    sb, n_ybar, n, _ = struct.unpack_from("<4I", b, 8)
+    dt = np.dtype("<f8" if sb == 8 else "<f4")
+    rsize = 8 + sb * (2 + n_ybar)
+    recs = []
+    for k in range(n):
+        o = 24 + k * rsize
+        op, arg = struct.unpack_from("<2I", b, o)
+        vals = np.frombuffer(b, dt, 2 + n_ybar, o + 8)
+        recs.append((op, arg, vals[0], vals[1], vals[2:]))
+    return sb, n_ybar, recs, b
+
+
+def _checkpoint_values(st):
+    """NAME_checkpoint_t's reals: each entry in order, an empty one as its placeholder 0."""
+    return np.concatenate([np.asarray(st[k], dtype=np.float64).reshape(-1) if np.size(st[k]) else np.zeros(1)
+                           for k in CHECKPOINT])
+
+
+def reference_outputs(d, recs) -> bytes:
+    """The NumPy reference's output file for a double trace (cross/replay.c's layout)."""
+    from aofc_rt import reference
+    c = reference.Controller(d)
+    slots: dict[int, dict] = {}
+    body = []
+    for op, arg, y_com, y, ybar in recs:
+        rc, u = 0, 0.0
+        if op == STEP:
+            u = c.step(float(y_com), float(y), np.array(ybar, dtype=np.float64))
+        elif op == ENGAGE:
+            c.engage(bool(arg))
+        elif op == SAVE:
+            slots[arg] = c.state()
+        elif op == RESET:
+            c.reset()
+        elif op in (RESTORE, RESTORE_MOD):
+            st = {k: v.copy() for k, v in slots[arg & 0xFF].items()}
+            if op == RESTORE_MOD:
+                st[("W", "x_rm", "nn_on")[arg >> 8]][0] = float(y_com)
+            try:
+                c.set_state(st)
+            except ValueError as exc:
+                msg = str(exc)
+                rc = next(v for k, v in RESULT.items() if k in msg)
+        t = c.telemetry()
+        body.append(struct.pack("<iiII", op, rc, t["status"], t["status"]))
+        body.append(np.array([u] + [t[k] for k in TELEMETRY], dtype="<f8").tobytes())
+        st = c.state()
+        body.append(_checkpoint_values(st).astype("<f8").tobytes())
+        body.append(struct.pack("<ii", d.nn_spacing, d.act_delay))
+    rsize = len(b"".join(body[:4]))
+    return b"AOFCOUT1" + struct.pack("<4I", 8, len(recs), rsize, 0) + b"".join(body)
+
+
+def write(out_dir: Path) -> None:
+    d = design()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "python").mkdir(exist_ok=True)
+    paper, closed_loop_u = paper_records(d)
+    sets = {"paper": paper, "random": random_records(d)}
+    for name, recs in sets.items():
+        for dtype, tag in ((np.float64, "double"), (np.float32, "float")):
+            write_trace(out_dir / f"{name}_{tag}.trc", recs, dtype, d.n_ybar)
+        out = reference_outputs(d, recs)
+        (out_dir / "python" / f"{name}_double.out").write_bytes(out)
+        if name == "paper":  # open-loop replay = the closed-loop run's commands, bit for bit
+            u = np.array([struct.unpack_from("<d", out, 24 + k * _record_bytes(out) + 16)[0]
+                          for k in range(len(recs))])
+            if u.view(np.uint64).tolist() != np.asarray(closed_loop_u, np.float64).view(np.uint64).tolist():
+                raise SystemExit("traces: the replayed paper scenario differs from the closed-loop run")
+    print(f"traces: {', '.join(f'{k} ({len(v)} records)' for k, v in sets.items())} -> {out_dir}")
+
+
+def _record_bytes(out: bytes) -> int:
+    return struct.unpack_from("<4I", out, 8)[2]
+
+
+def _fields(sb: int, rsize: int):
+    """(name, offset, size) of each field of an output record."""
+    f = [("op", 0, 4), ("rc", 4, 4), ("status", 8, 4), ("telemetry.status", 12, 4), ("u", 16, sb)]
+    f += [(f"telemetry.{n}", 16 + sb * (1 + i), sb) for i, n in enumerate(TELEMETRY)]
+    o = 16 + sb * 11
+    n_ck = (rsize - o - 8) // sb
+    f += [(f"checkpoint[{i}]", o + sb * i, sb) for i in range(n_ck)]
+    f += [("nn_spacing", rsize - 8, 4), ("act_delay", rsize - 4, 4)]
+    return f
+
+
+def compare(a: Path, b: Path) -> int:
+    """0 when the two output files are equal byte for byte; else prints the first difference."""
+    x, y = Path(a).read_bytes(), Path(b).read_bytes()
+    if x == y:
+        n = struct.unpack_from("<4I", x, 8)[1]
+        print(f"  identical: {b} == {a} ({n} records, {len(x)} bytes)")
+        return 0
+    if x[:24] != y[:24]:
+        print(f"  DIFFER: headers of {a} and {b}: {x[:24].hex()} vs {y[:24].hex()}")
+        return 1
+    sb, n, rsize, _ = struct.unpack_from("<4I", x, 8)
+    for k in range(n):
+        ra, rb = x[24 + k * rsize: 24 + (k + 1) * rsize], y[24 + k * rsize: 24 + (k + 1) * rsize]
+        if ra != rb:
+            for name, o, size in _fields(sb, rsize):
+                if ra[o:o + size] != rb[o:o + size]:
+                    print(f"  DIFFER: {a} vs {b}: record {k}, {name}: {ra[o:o + size][::-1].hex()} vs "
+                          f"{rb[o:o + size][::-1].hex()}")
+                    return 1
+    print(f"  DIFFER: {a} vs {b}: lengths {len(x)} and {len(y)}")
+    return 1
+
+
+def fnv1a64(records: np.ndarray) -> np.ndarray:
+    """FNV-1a 64 of each row of a (n, record_bytes) uint8 array (cross/replay.c's digest)."""
+    h = np.full(records.shape[0], 0xCBF29CE484222325, dtype=np.uint64)
+    for j in range(records.shape[1]):
+        h = (h ^ records[:, j].astype(np.uint64)) * np.uint64(0x100000001B3)
+    return h
+
+
+def header(out: Path, parts) -> None:
+    """C arrays, for each (name, trace, golden): the trace bytes and one FNV-1a 64 digest per golden
+    output record."""
+    lines = ["/* Generated by cross/traces.py header. */", "#include <stdint.h>"]
+    for name, trace, golden in parts:
+        tb, gb = Path(trace).read_bytes(), Path(golden).read_bytes()
+        _, n, rsize, _ = struct.unpack_from("<4I", gb, 8)
+        digests = fnv1a64(np.frombuffer(gb, np.uint8, n * rsize, 24).reshape(n, rsize)).tolist()
+        words = np.frombuffer(tb + b"\0" * (-len(tb) % 4), "<u4")
+        lines += [f"/* {Path(trace).name}, {Path(golden).name} */",
+                  f"static const uint32_t {name}_trace[{len(words)}] = {{"]
+        lines += ["  " + ", ".join(f"0x{w:08x}u" for w in words[i:i + 8]) + "," for i in range(0, len(words), 8)]
+        lines += ["};", f"static const uint64_t {name}_golden[{n}] = {{"]
+        lines += ["  " + ", ".join(f"0x{v:016x}ull" for v in digests[i:i + 4]) + "," for i in range(0, n, 4)]
+        lines.append("};")
+    Path(out).write_text("\n".join(lines) + "\n")
+
+
+def main(argv):
+    if len(argv) == 2 and argv[0] == "write":
+        write(Path(argv[1]))
+        return 0
+    if len(argv) == 3 and argv[0] == "compare":
+        return compare(Path(argv[1]), Path(argv[2]))
+    if len(argv) >= 3 and argv[0] == "header":  # header OUT NAME=TRACE:GOLDEN ...
+        header(Path(argv[1]), [(a.split("=")[0], *a.split("=")[1].split(":")) for a in argv[2:]])
+        return 0
+    print(__doc__, file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
