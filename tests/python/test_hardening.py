@@ -17,7 +17,7 @@ from conftest import bits
 import aofc_rt
 from aofc_rt import Controller, _core, r50
 from aofc_rt.design import random_design
-from aofc_rt.reference import RECOVER_AFTER, Status
+from aofc_rt.reference import RECOVER_AFTER, TINY, Status
 from aofc_rt.reference import Controller as ReferenceController
 
 BACKENDS = [Controller, ReferenceController]
@@ -440,6 +440,29 @@ def test_tiny_measurements_are_flushed_alike(which, tiny, design, wide):
     if st["y_hist"].size:                          # newest first
         assert bits(st["y_hist"].reshape(-1)[0]) == 0
     assert _fly_both(cs, _valid_samples(g, 50, 4)) == 0
+
+
+def test_states_decaying_through_tiny_are_flushed_alike(design):
+    """After a run, zero input: every state decays geometrically through TINY to 0 (by about 8,000
+    samples here, the commands themselves pass below TINY around 7,850). At every step no stored
+    value is below TINY but non-zero (u_last aside: returned as is, it never enters arithmetic),
+    and the two implementations hold the same bits."""
+    cs = _pair(design, 400)
+    n_tiny_u = 0
+    for k in range(8100):
+        u = [c.step(0.0, 0.0, [0.0]) for c in cs]
+        assert bits(u[0]) == bits(u[1]), k
+        n_tiny_u += 0 < abs(u[0]) < TINY
+        if k < 700:                                   # nothing near TINY yet (measured: from ~830)
+            continue
+        st = [c.state() for c in cs]
+        assert _same(st[0], st[1]), k
+        for key, a in st[0].items():
+            if key == "u_last":
+                continue
+            a = np.abs(np.asarray(a, dtype=np.float64))
+            assert not np.any((a > 0) & (a < TINY)), (k, key)
+    assert n_tiny_u > 0                               # the commands did pass through the tiny range
 
 
 # ---- 9. one rule for numbers and switches ---------------------------------------------------------------
