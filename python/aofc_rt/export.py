@@ -13,6 +13,8 @@ as :meth:`aofc_rt.design.Design.save_text` writes it), or :func:`write`, writes
 The parameter, checkpoint and telemetry entries come from the core's lists (``aofc_rt.spec``); the
 generated code also names them through the core's macros, so a core with a new entry does not
 compile against stale generated files.
+
+``--fmu OUT.fmu [--fmi 2]`` instead of ``--out``, or :func:`fmu`: an FMI co-simulation FMU (:mod:`aofc_rt.fmu`).
 """
 from __future__ import annotations
 
@@ -30,7 +32,7 @@ import numpy as np
 from . import spec, telemetry
 from .design import Design
 
-__all__ = ["write", "generate", "design_id", "storage_bytes", "capacities", "C_KEYWORDS", "main"]
+__all__ = ["write", "generate", "fmu", "design_id", "storage_bytes", "capacities", "C_KEYWORDS", "main"]
 
 # Names a generated NAME may not take: C and C++ keywords, and namespaces the generated code uses.
 C_KEYWORDS = frozenset("""
@@ -506,20 +508,34 @@ def _write_files(files: dict[str, str], out_dir) -> list[str]:
     return paths
 
 
+def fmu(design, name, path, fmi=2):
+    """Write an FMI co-simulation FMU of ``design`` to ``path``; see :func:`aofc_rt.fmu.fmu`."""
+    from .fmu import fmu as _fmu
+    return _fmu(design, name, path, fmi=fmi)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """The command line; returns the exit status (0, or 1 with a one-line message on stderr)."""
     ap = argparse.ArgumentParser(prog="python -m aofc_rt.export", description=__doc__.split("\n")[0])
     ap.add_argument("design_file", help="a design file, as Design.save_text writes it")
     ap.add_argument("--name", required=True, help="C identifier: namespace, file names and C prefix")
-    ap.add_argument("--out", required=True, help="output directory (created if missing)")
+    dest = ap.add_mutually_exclusive_group(required=True)
+    dest.add_argument("--out", help="output directory (created if missing)")
+    dest.add_argument("--fmu", help="write an FMI co-simulation FMU to this file instead (aofc_rt.fmu)")
+    ap.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of --fmu (3: not supported yet)")
     ap.add_argument("--scalar", choices=sorted(_SCALARS), default="double")
     args = ap.parse_args(argv)
     try:
         _check_name(args.name)
         design = Design.load_text(args.design_file)
-        files = generate(design, args.name, args.scalar)
-        paths = _write_files(files, args.out)
-    except (ValueError, OSError) as exc:
+        if args.fmu is not None:
+            if args.scalar != "double":
+                raise ValueError("--scalar: an FMU is built in double (FMI Reals are double)")
+            paths = [fmu(design, args.name, args.fmu, fmi=args.fmi)]
+        else:
+            files = generate(design, args.name, args.scalar)
+            paths = _write_files(files, args.out)
+    except (ValueError, OSError, RuntimeError) as exc:
         print(f"aofc_rt.export: error: {exc}", file=sys.stderr)
         return 1
     print(" ".join(paths))

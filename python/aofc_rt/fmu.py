@@ -1,0 +1,380 @@
+"""The controller as an FMI 2.0 co-simulation FMU (issue 16).
+
+:func:`fmu` (also ``aofc_rt.export.fmu`` and ``python -m aofc_rt.export DESIGN_FILE --name NAME
+--fmu OUT.fmu``) generates the C API of a design (:func:`aofc_rt.export.generate`), compiles it with
+the FMI wrapper ``fmu_template/fmi2_cs.c`` into ``binaries/linux64/NAME.so`` with the system
+``gcc``/``g++`` and the project's flags, and zips it with ``modelDescription.xml`` and the design
+text (``resources/NAME.design``).
+
+Timing: ``fmi2DoStep(t, h)`` takes the inputs set before it (the samples at t), runs one controller
+step and holds the results as the outputs over [t, t + h]; ``h`` must be the design's sample time
+(within 1e-9 relative, as :func:`aofc_rt.sim.run` accepts ``plant.dt``), anything else is refused
+with fmi2Error and a logged message. A master that steps the controller before the plant in each
+interval and gives the plant the ``u_cmd`` read after the controller's step reproduces
+:func:`aofc_rt.sim.run` bit for bit; a master that exchanges all outputs at the communication points
+(Jacobi) adds one sample of delay, as a flight computer applying the command at the next sample.
+
+Building needs ``gcc``, ``g++`` (``CC``, ``CXX`` to choose others), the core's headers (shipped in the
+package as ``aofc_rt/include``; ``AOFC_INCLUDE_DIR`` overrides) and Eigen 3.4 (``libeigen3-dev``;
+``EIGEN3_INCLUDE_DIR`` overrides). FMI 3 is not supported yet.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import uuid
+import zipfile
+from collections.abc import Mapping
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from . import _core, spec
+from .design import Design
+
+__all__ = ["fmu", "model_description", "design_sha256", "guid", "value_references", "CFLAGS", "CXXFLAGS"]
+
+_TEMPLATE = Path(__file__).resolve().parent / "fmu_template"
+
+#: Flags of the wrapper (C11) and of the generated C API (C++17): the project's warnings as errors,
+#: bit-exactness (-ffp-contract=off, no fast-math, the baseline ISA), a shared object exporting only
+#: what is marked (the fmi2* functions), no exceptions or RTTI in the core.
+_WARN = ["-Wall", "-Wextra", "-Wpedantic", "-Wshadow", "-Wconversion", "-Werror"]
+_COMMON = ["-O2", "-ffp-contract=off", "-fno-fast-math", "-fPIC", "-fvisibility=hidden", *_WARN]
+CFLAGS = ["-std=c11", *_COMMON]
+CXXFLAGS = ["-std=c++17", *_COMMON, "-fno-exceptions", "-fno-rtti"]
+# libstdc++ and libgcc linked in (and hidden): the FMU needs only libc and libm of the importer.
+_LDFLAGS = ["-shared", "-Wl,--no-undefined", "-Wl,-z,defs", "-static-libstdc++", "-static-libgcc",
+            "-Wl,--exclude-libs,ALL", "-lm"]
+
+_TELEMETRY_DOC = dict(_core.spec()["telemetry"])
+
+
+def _vr(n_ybar: int) -> dict[str, int]:
+    refs = {"y_com": 1, "y": 2}
+    refs.update({f"ybar_{i + 1}": 3 + i for i in range(n_ybar)})
+    refs["nn_engaged"] = 90
+    refs.update({name: 100 + i for i, name in enumerate(spec.TELEMETRY)})
+    refs["status"] = 100 + len(spec.TELEMETRY)
+    return refs
+
+
+def value_references(design: Design) -> dict[str, int]:
+    """The value reference of every variable of the design's FMU, by name."""
+    return _vr(design.n_ybar)
+
+
+def _design_text(design: Design) -> str:
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "d.design")
+        design.save_text(path)
+        with open(path, encoding="ascii") as f:
+            return f.read()
+
+
+def design_sha256(design: Design) -> str:
+    """The SHA-256 (hex) of the design text (:meth:`Design.save_text`), which the FMU carries as
+    ``resources/NAME.design``."""
+    return hashlib.sha256(_design_text(design).encode("ascii")).hexdigest()
+
+
+def guid(design: Design) -> str:
+    """The FMU's GUID: a UUID from the first 128 bits of :func:`design_sha256`, so the same design
+    gives the same GUID and another design another."""
+    return "{" + str(uuid.UUID(bytes=bytes.fromhex(design_sha256(design))[:16])) + "}"
+
+
+def _units(design: Design) -> tuple[str, str]:
+    units = design.info.get("units")
+    if isinstance(units, Mapping):
+        return str(units.get("y", "rad")), str(units.get("u", "rad"))
+    return "rad", "rad"
+
+
+def _ybar_order(design: Design, i: int) -> tuple[int, float]:
+    """(j, c): ȳ_i = c · y^(j), from the design's C_e row 1 + i (its first nonzero entry)."""
+    row = np.asarray(design.params["C_e"])[1 + i]
+    j = int(np.flatnonzero(row)[0])
+    return j, float(row[j])
+
+
+def _signal_names(design: Design) -> tuple[str, ...]:
+    factory = design.info.get("plant")
+    names = getattr(factory, "output_names", None)
+    if names is not None and len(tuple(names)) == 1 + design.n_ybar:
+        return tuple(str(n) for n in names)
+    return ()
+
+
+def _unit_of_derivative(y_unit: str, j: int) -> str:
+    return y_unit if j == 0 else f"{y_unit}/s" if j == 1 else f"{y_unit}/s{j}"
+
+
+def _unit_xml(name: str) -> str:
+    # Base units for the ones known (rad is a base unit of FMI 2's list); others only by name.
+    if name == "1":
+        return '    <Unit name="1"/>'
+    for base, exps in (("rad", {"rad": 1}), ("s", {"s": 1})):
+        for j in range(0, 5):
+            if name == _unit_of_derivative(base, j):
+                e = dict(exps)
+                if j:
+                    e["s"] = e.get("s", 0) - j
+                attrs = " ".join(f'{k}="{v}"' for k, v in e.items())
+                return f'    <Unit name={quoteattr(name)}>\n      <BaseUnit {attrs}/>\n    </Unit>'
+    return f"    <Unit name={quoteattr(name)}/>"
+
+
+def model_description(design: Design, name: str) -> str:
+    """The text of the FMU's ``modelDescription.xml`` (FMI 2.0, co-simulation)."""
+    from . import export
+    from .reference import Controller as Reference
+
+    export.generate(design, name)  # the same checks (name, design) as the code it describes
+    y_unit, u_unit = _units(design)
+    vr = _vr(design.n_ybar)
+    sha = design_sha256(design)
+    did = export.design_id(design)
+    names = _signal_names(design)
+    start = Reference(design).telemetry()  # the outputs of a freshly initialised controller
+    nn_default = bool(design.params["adaptive"])
+    r, n_c, n_ybar, n1, n2 = design.dims
+    rate = 1.0 / design.dt
+
+    def of(i: int) -> str:
+        return f" ({names[i]} of the design's plant)" if names else ""
+
+    # (name, type, causality, variability, unit, description, start)
+    rows: list[tuple[str, str, str, str, str | None, str, str]] = [
+        ("y_com", "Real", "input", "continuous", y_unit,
+         "command: the value y is to follow, sampled at the start of each step", "0.0"),
+        ("y", "Real", "input", "continuous", y_unit, f"measured output y{of(0)}, sampled at the start of each step",
+         "0.0"),
+    ]
+    for i in range(n_ybar):
+        j, c = _ybar_order(design, i)
+        scale = "" if c == 1.0 else f"{c!r} * "
+        deriv = "y" if j == 0 else "dy/dt" if j == 1 else f"d^{j}y/dt^{j}"
+        rows.append((f"ybar_{i + 1}", "Real", "input", "continuous", _unit_of_derivative(y_unit, j),
+                     f"extra measurement {scale}{deriv}{of(1 + i)}, sampled at the start of each step", "0.0"))
+    rows.append(("nn_engaged", "Boolean", "input", "discrete", None,
+                 "NN adaptation engaged: a change engages/disengages the NN at the next step (its share ramps, "
+                 "no jump); held values re-engage nothing, so the core's safe state (which disengages the NN) "
+                 "stands until the input goes false and true again", "true" if nn_default else "false"))
+    units_of = {"e": y_unit, "y_rm": y_unit, "u_cmd": u_unit, "u_hat": u_unit, "nn_gain": "1"}
+    rows.append(("u_cmd", "Real", "output", "discrete", u_unit,
+                 "actuator command of the last step (eq. 13), held over the step; on a rejected sample the "
+                 "last valid command", repr(float(start["u_cmd"]))))
+    for t in spec.TELEMETRY:
+        if t == "u_cmd":
+            continue
+        rows.append((t, "Real", "output", "discrete", units_of.get(t),
+                     _TELEMETRY_DOC[t] + "; of the last step, held over it", repr(float(start[t]))))
+    bits = ", ".join(f"{k}={int(v)}" for k, v in spec.Status.__members__.items())
+    rows.append(("status", "Integer", "output", "discrete", None,
+                 f"status bits of the last step (aofc_rt.Status: {bits})", str(int(start["status"]))))
+
+    units = sorted({row[4] for row in rows if row[4]} | {"1"})
+    desc = (f"aofc_rt adaptive output-feedback controller, design {name} (id {did}, (r, n_c, n_ybar, n1, n2) = "
+            f"({r}, {n_c}, {n_ybar}, {n1}, {n2}), dt = {design.dt!r} s = {rate:.6g} Hz, design text SHA-256 {sha}); "
+            "doStep samples the inputs at the start of the step and holds the outputs over it; the step size must "
+            "be dt")
+    out = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        '<fmiModelDescription fmiVersion="2.0"',
+        f"  modelName={quoteattr(name)}",
+        f"  guid={quoteattr(guid(design))}",
+        f"  description={quoteattr(desc)}",
+        f"  generationTool={quoteattr('aofc_rt.export ' + export._version())}",
+        f"  version={quoteattr(did)}",
+        '  variableNamingConvention="flat"',
+        '  numberOfEventIndicators="0">',
+        f"  <CoSimulation modelIdentifier={quoteattr(name)} needsExecutionTool=\"false\"",
+        '    canHandleVariableCommunicationStepSize="false" canInterpolateInputs="false"',
+        '    maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false"',
+        '    canNotUseMemoryManagementFunctions="false" canGetAndSetFMUstate="true" canSerializeFMUstate="true"',
+        '    providesDirectionalDerivative="false"/>',
+        "  <UnitDefinitions>",
+        *[_unit_xml(u) for u in units],
+        "  </UnitDefinitions>",
+        "  <LogCategories>",
+        '    <Category name="logStatusError" description="errors: refused calls, a wrong step size, a refused state"/>',
+        '    <Category name="logStatusWarning" description="rejected samples (with debug logging on)"/>',
+        '    <Category name="logAll" description="instantiation (with debug logging on)"/>',
+        "  </LogCategories>",
+        f'  <DefaultExperiment startTime="0.0" stepSize={quoteattr(repr(design.dt))}/>',
+        "  <ModelVariables>",
+    ]
+    for k, (vname, typ, causality, variability, unit, doc, st) in enumerate(rows, start=1):
+        initial = ' initial="exact"' if causality == "output" else ""
+        unit_attr = f" unit={quoteattr(unit)}" if unit else ""
+        out += [
+            f"    <!-- {k} -->",
+            f"    <ScalarVariable name={quoteattr(vname)} valueReference=\"{vr[vname]}\" causality=\"{causality}\" "
+            f"variability=\"{variability}\"{initial}",
+            f"      description={quoteattr(doc)}>",
+            f"      <{typ}{unit_attr} start={quoteattr(st)}/>",
+            "    </ScalarVariable>",
+        ]
+    outputs = [k for k, row in enumerate(rows, start=1) if row[2] == "output"]
+    out += [
+        "  </ModelVariables>",
+        "  <ModelStructure>",
+        "    <Outputs>",
+        # No direct feedthrough: an input set now reaches the outputs only through the next doStep.
+        *[f'      <Unknown index="{k}" dependencies=""/>' for k in outputs],
+        "    </Outputs>",
+        "  </ModelStructure>",
+        "</fmiModelDescription>",
+        "",
+    ]
+    return "\n".join(out)
+
+
+def _config_h(design: Design, name: str) -> str:
+    vr = _vr(design.n_ybar)
+    tel = " ".join(f"X({vr[t]}, {t})" for t in spec.TELEMETRY if t != "u_cmd")
+    return "\n".join([
+        f"/* {name}: what fmi2_cs.c needs to know of the design; written by aofc_rt.fmu. */",
+        "#pragma once",
+        f'#include "{name}.h"',
+        f"#define AOFC_FMU_NAME {name}",
+        f'#define AOFC_FMU_GUID "{guid(design)}"',
+        f"#define AOFC_FMU_DT {design.dt.hex()} /* {design.dt!r} s */",
+        f"#define AOFC_FMU_NN_DEFAULT {'fmi2True' if design.params['adaptive'] else 'fmi2False'}",
+        "#define AOFC_FMU_Y_COM_START 0.0",
+        "#define AOFC_FMU_Y_START 0.0",
+        f"#define AOFC_FMU_VR_Y_COM {vr['y_com']}u",
+        f"#define AOFC_FMU_VR_Y {vr['y']}u",
+        "#define AOFC_FMU_VR_YBAR 3u",
+        f"#define AOFC_FMU_VR_NN_ENGAGED {vr['nn_engaged']}u",
+        f"#define AOFC_FMU_VR_U_CMD {vr['u_cmd']}u",
+        f"#define AOFC_FMU_VR_STATUS {vr['status']}u",
+        "/* The Real outputs besides u_cmd: X(value reference, NAME_telemetry_t field). */",
+        f"#define AOFC_FMU_TELEMETRY(X) {tel}",
+        "",
+    ])
+
+
+def _find(what: str, env: str, candidates: list[Path], probe: str) -> Path:
+    if os.environ.get(env):
+        candidates = [Path(os.environ[env])]
+    for d in candidates:
+        if (d / probe).is_file():
+            return d
+    raise RuntimeError(f"fmu: {what} not found (looked for {probe} in {', '.join(map(str, candidates))}; "
+                       f"set {env})")
+
+
+def _include_dirs() -> list[Path]:
+    here = Path(__file__).resolve().parent
+    core = _find("the aofc core headers", "AOFC_INCLUDE_DIR", [here / "include", here.parents[1] / "cpp" / "include"],
+                 "aofc/aofc.hpp")
+    eigen = _find("Eigen 3 (Debian: libeigen3-dev)", "EIGEN3_INCLUDE_DIR",
+                  [Path("/usr/include/eigen3"), Path("/usr/local/include/eigen3")], "Eigen/Core")
+    return [core, eigen]
+
+
+def _run(cmd: list[str], cwd: Path) -> None:
+    # Without the caller's LD_PRELOAD: a sanitizer runtime preloaded into Python would run inside gcc.
+    env = {k: v for k, v in os.environ.items() if k != "LD_PRELOAD"}
+    p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, env=env)
+    if p.returncode != 0:
+        raise RuntimeError(f"fmu: build failed: {' '.join(cmd)}\n{p.stdout}{p.stderr}")
+
+
+def _build_so(design: Design, name: str, work: Path) -> Path:
+    from . import export
+
+    core, eigen = _include_dirs()
+    for fname, text in export.generate(design, name).items():
+        (work / fname).write_text(text, encoding="utf-8")
+    (work / "aofc_fmu_config.h").write_text(_config_h(design, name), encoding="ascii")
+    cc, cxx = os.environ.get("CC", "gcc"), os.environ.get("CXX", "g++")
+    fmi2 = _TEMPLATE / "fmi2"
+    _run([cxx, *CXXFLAGS, "-I", str(work), "-I", str(core), "-isystem", str(eigen), "-c", f"{name}.cpp",
+          "-o", f"{name}_api.o"], work)
+    _run([cc, *CFLAGS, "-I", str(work), "-isystem", str(fmi2), "-c", str(_TEMPLATE / "fmi2_cs.c"),
+          "-o", "fmi2_cs.o"], work)
+    so = work / f"{name}.so"
+    _run([cxx, "-fPIC", "fmi2_cs.o", f"{name}_api.o", "-o", so.name, *_LDFLAGS], work)
+    return so
+
+
+def _zip_write(z: zipfile.ZipFile, arcname: str, data: bytes, mode: int = 0o644) -> None:
+    info = zipfile.ZipInfo(arcname, date_time=(1980, 1, 1, 0, 0, 0))  # reproducible archives
+    info.external_attr = mode << 16
+    info.compress_type = zipfile.ZIP_DEFLATED
+    z.writestr(info, data)
+
+
+def fmu(design, name, path, fmi=2):
+    """Write a co-simulation FMU of ``design`` to ``path``.
+
+    Parameters
+    ----------
+    design : aofc_rt.design.Design
+        Refused (ValueError ``field: condition``) as ``Controller(design)`` refuses it.
+    name : str
+        A C identifier (as :func:`aofc_rt.export.write` takes it): the model name, the
+        ``modelIdentifier`` and ``binaries/linux64/NAME.so``.
+    path : str or os.PathLike
+        The ``.fmu`` file, written to a temporary name and renamed (nothing written on an error).
+    fmi : {2}
+        The FMI version; 3 is not supported yet (ValueError).
+
+    Returns
+    -------
+    str
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        A bad design, name or ``fmi``.
+    RuntimeError
+        No compiler, core headers or Eigen, or a failed build (with the compiler's messages).
+
+    Notes
+    -----
+    Inputs ``y_com``, ``y``, ``ybar_1..n_ybar`` and the Boolean ``nn_engaged``; outputs ``u_cmd``,
+    the telemetry (``e``, ``v_rm``, ``v_dc``, ``v_ad``, ``v``, ``v_h``, ``u_hat``, ``y_rm``,
+    ``nn_gain``) and the Integer ``status``. Units from ``design.info["units"]`` (``{"y": ..., "u":
+    ...}``) if the design records them, else rad. See the module docstring for the timing.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from aofc_rt import r50, export
+    >>> p = export.fmu(r50.paper_design(), "r50", os.path.join(tempfile.mkdtemp(), "r50.fmu"))  # doctest: +SKIP
+    """
+    if fmi == 3:
+        raise ValueError("fmi: FMI 3 is not supported yet; only fmi=2 (FMI 2.0 co-simulation)")
+    if fmi != 2 or isinstance(fmi, bool):
+        raise ValueError(f"fmi: must be 2 (FMI 2.0), got {fmi!r}")
+    xml = model_description(design, name)  # checks design and name first
+    text = _design_text(design)
+    path = os.fspath(path)
+    out_dir = os.path.dirname(os.path.abspath(path))
+    with tempfile.TemporaryDirectory(prefix="aofc_fmu_") as tmp:
+        so = _build_so(design, name, Path(tmp))
+        fd, part = tempfile.mkstemp(prefix=".fmu.", dir=out_dir)
+        os.close(fd)
+        try:
+            with zipfile.ZipFile(part, "w") as z:
+                _zip_write(z, "modelDescription.xml", xml.encode("utf-8"))
+                _zip_write(z, f"binaries/linux64/{name}.so", so.read_bytes(), 0o755)
+                _zip_write(z, f"resources/{name}.design", text.encode("ascii"))
+                _zip_write(z, "documentation/licenses/fmi2-headers.txt",
+                           (_TEMPLATE / "fmi2" / "LICENSE.txt").read_bytes())
+            os.chmod(part, 0o644)
+            shutil.move(part, path)
+        except BaseException:
+            if os.path.exists(part):
+                os.unlink(part)
+            raise
+    return path

@@ -1,0 +1,423 @@
+"""The controller as an FMI 2.0 co-simulation FMU (aofc_rt.fmu, issue 16), driven by fmpy's FMU2Slave:
+a recorded input stream (bad samples, NN switched) gives the Python Controller's outputs bit for bit;
+the R-50 closed loop with the FMU as the controller reproduces sim.run's columns bit for bit; two
+instances in one process stay independent; a restored FMU state (get/set, serialize/deserialize)
+continues identically; a wrong step size is refused and logged; fmpy's validator accepts the FMU.
+Two FMUs are built once per session (about 6 s each, in parallel).
+"""
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import hashlib
+import struct
+import subprocess
+import sys
+import zipfile
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import bits
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy.validation import validate_fmu
+
+from aofc_rt import Controller, export, fmu, r50, sim, spec
+from aofc_rt.design import Design, random_design
+
+OUT_REAL = ("u_cmd", *(t for t in spec.TELEMETRY if t != "u_cmd"))
+_LIBC = ctypes.CDLL("libc.so.6")
+_LIBC.calloc.restype = ctypes.c_void_p
+_LIBC.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
+_LIBC.free.argtypes = [ctypes.c_void_p]
+
+
+@dataclass
+class Built:
+    design: Design
+    name: str
+    path: Path
+    unzipdir: str
+    md: object
+
+
+@pytest.fixture(scope="session")
+def fmus(request, tmp_path_factory):
+    """The FMUs the selected tests need, each built once, two at a time: the R-50 paper design's
+    (through the command line) and, for the slow tests, one of a random design with two ȳ and a
+    compensator (through the API; no plant recorded: generic names). ``fmus(key) -> Built``."""
+    root = tmp_path_factory.mktemp("fmu")
+    paper = r50.paper_design()
+    paper.save_text(root / "r50.design")
+    generic = random_design(np.random.default_rng(0xF16), 4, 1, 2, 6, 3)
+
+    def cli():
+        p = subprocess.run([sys.executable, "-m", "aofc_rt.export", str(root / "r50.design"), "--name", "r50",
+                            "--fmu", str(root / "r50.fmu")], capture_output=True, text=True)
+        assert p.returncode == 0 and p.stdout.strip() == str(root / "r50.fmu"), p.stderr
+        return root / "r50.fmu"
+
+    def one(key):
+        design = paper if key == "r50" else generic
+        p = cli() if key == "r50" else Path(fmu.fmu(generic, key, root / f"{key}.fmu"))
+        return Built(design, key, p, extract(str(p), str(root / f"{key}_x")), read_model_description(str(p)))
+
+    ids = " ".join(item.nodeid for item in request.session.items)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        futures = {k: pool.submit(one, k) for k in ("r50", "g4") if k == "r50" or "[g4]" in ids}
+        yield lambda key: futures[key].result()
+
+
+@pytest.fixture
+def built(fmus):
+    return {"r50": fmus("r50")}
+
+
+KEYS = ["r50", pytest.param("g4", marks=pytest.mark.slow)]
+
+
+class Slave:
+    """One FMU instance with logging, allocation-counting callbacks: ``step`` sets the inputs, runs
+    one doStep of dt and returns (Real outputs in OUT_REAL order, status)."""
+
+    def __init__(self, b: Built, instance="c", logging=False):
+        self.b, self.design, self.t = b, b.design, 0.0
+        self.log: list[tuple[int, str, str]] = []
+        self.live: set[int] = set()
+        self.allocs = 0
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(self._logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(self._alloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(self._free)
+        self._cb = cb  # ctypes callbacks must outlive the instance
+        self.vr = {v.name: v.valueReference for v in b.md.modelVariables}
+        self.ins = [self.vr["y_com"], self.vr["y"], *(self.vr[f"ybar_{i + 1}"] for i in range(b.design.n_ybar))]
+        self.outs = [self.vr[n] for n in OUT_REAL]
+        self.s = FMU2Slave(guid=b.md.guid, unzipDirectory=b.unzipdir, modelIdentifier=b.name, instanceName=instance)
+        self.s.instantiate(callbacks=cb, loggingOn=logging)
+        self.s.setupExperiment(startTime=0.0)
+        self.s.enterInitializationMode()
+        self.s.exitInitializationMode()
+
+    def _logger(self, env, name, status, category, message):
+        self.log.append((status, category.decode(), message.decode()))
+
+    def _alloc(self, n, size):
+        self.allocs += 1
+        p = _LIBC.calloc(n, size)
+        self.live.add(p)
+        return p
+
+    def _free(self, p):
+        if p:
+            self.live.discard(p)
+            _LIBC.free(p)
+
+    def outputs(self):
+        return np.array(self.s.getReal(self.outs)), self.s.getInteger([self.vr["status"]])[0]
+
+    def step(self, y_com, y, ybar, nn=None, h=None):
+        self.s.setReal(self.ins, [y_com, y, *ybar])
+        if nn is not None:
+            self.s.setBoolean([self.vr["nn_engaged"]], [nn])
+        self.s.doStep(self.t, self.design.dt if h is None else h)
+        self.t += self.design.dt
+        return self.outputs()
+
+    def free(self):
+        self.s.terminate()
+        self.s.freeInstance()
+
+
+def _expected(ctrl, y_com, y, ybar, nn=None):
+    if nn is not None:
+        ctrl.engage(nn)
+    u = ctrl.step(y_com, y, ybar)
+    tel = ctrl.telemetry()
+    return np.array([u, *(tel[n] for n in OUT_REAL[1:])]), tel["status"]
+
+
+# ---- a recorded input stream ------------------------------------------------------------------
+def _stream(design: Design, seed: int, n: int = 700):
+    """(y_com, y, ybar, nn) rows: smooth values within the design's bounds, 5 % bad samples (NaN of
+    either sign, ±inf, the smallest subnormal, -0, 1e300, one ulp beyond a bound), the NN switched
+    off at n/4 and on again at n/2."""
+    rng = np.random.default_rng(seed)
+    ycm, ym = float(design.params["y_com_max"]), float(design.params["y_max"])
+    ybm = np.asarray(design.params["ybar_max"], dtype=float)
+    ph = rng.uniform(0, 2 * np.pi, 3)
+    k = np.arange(n)
+    y_com = 0.3 * min(ycm, 1.0) * np.sign(np.sin(2 * np.pi * k / 240 + ph[0]))
+    y = 0.25 * min(ym, 1.0) * np.sin(2 * np.pi * k / 170 + ph[1]) + 0.01 * rng.standard_normal(n)
+    ybar = 0.2 * np.minimum(ybm, 1.0) * np.cos(2 * np.pi * k[:, None] / 130 + ph[2]) + 0.01 * rng.standard_normal(
+        (n, design.n_ybar))
+    bad = [np.nan, -np.nan, np.inf, -np.inf, 5e-324, -0.0, 1e300]
+    for i in rng.choice(np.arange(5, n), size=n // 20, replace=False):
+        what = rng.integers(0, 4)
+        if what == 3:  # one ulp beyond a bound
+            j = rng.integers(0, 2 + design.n_ybar)
+            bound = [ycm, ym, *ybm][j]
+            v = np.nextafter(bound, np.inf) * (1 if rng.random() < 0.5 else -1)
+        else:
+            j, v = what if what < 2 else 2 + rng.integers(0, max(design.n_ybar, 1)), bad[rng.integers(0, len(bad))]
+        if j == 0:
+            y_com[i] = v
+        elif j == 1:
+            y[i] = v
+        elif design.n_ybar:
+            ybar[i, j - 2] = v
+    nn = [None] * n
+    nn[n // 4], nn[n // 2] = False, True
+    return [(float(y_com[i]), float(y[i]), [float(x) for x in ybar[i]], nn[i]) for i in range(n)]
+
+
+def _assert_same(got, want, where):
+    (g, gs), (w, ws) = got, want
+    assert gs == ws, f"{where}: status {gs:#x} != {ws:#x}"
+    diff = np.flatnonzero(bits(g) != bits(w))
+    assert diff.size == 0, f"{where}: {[OUT_REAL[i] for i in diff]} = {g[diff]} != {w[diff]}"
+
+
+@pytest.mark.parametrize("key", KEYS)
+def test_recorded_stream_equals_controller_bit_for_bit(fmus, key):
+    b = fmus(key)
+    rows = _stream(b.design, seed=0xF00 + len(key))
+    s, ctrl = Slave(b), Controller(b.design)
+    statuses = set()
+    for i, (y_com, y, ybar, nn) in enumerate(rows):
+        want = _expected(ctrl, y_com, y, ybar, nn)
+        _assert_same(s.step(y_com, y, ybar, nn), want, f"{key} step {i}")
+        statuses.add(want[1])
+    # The stream reached rejections of each kind of input and plain steps.
+    assert 0 in statuses
+    for bit in (spec.Status.BAD_Y_COM, spec.Status.BAD_Y, spec.Status.RANGE_Y_COM, spec.Status.RANGE_Y):
+        assert any(st & bit for st in statuses), bit
+    s.free()
+
+
+# ---- the R-50 closed loop ---------------------------------------------------------------------
+def test_closed_loop_reproduces_sim_run(built):
+    """sim.run's loop with the FMU as the controller: at t_k the plant's measurements go in, one doStep,
+    u_cmd to the plant (plant.step holds it over [t_k, t_k+1]). Every column of sim.run's output that
+    the FMU has (all but W and V, the weights, not outputs of the FMU) is equal bit for bit."""
+    b = built["r50"]
+    d = b.design
+    ref = sim.run(d, backend="cpp", duration=13.0)
+    plant, command = d.info["plant"](dt=d.dt), d.info["command"]
+    n = len(ref["t"])
+    got = {k: np.empty(n) for k in ("t", "y", "y_com", "delta_cmd", "delta", *OUT_REAL[1:], "status")}
+    got["ybar"] = np.empty((n, d.n_ybar))
+    s = Slave(b)
+    y, ybar = plant.y
+    for k in range(n):
+        t = k * d.dt
+        y_com = float(command(t))
+        out, status = s.step(y_com, y, [ybar])
+        got["t"][k], got["y"][k], got["ybar"][k], got["y_com"][k] = t, y, ybar, y_com
+        got["delta_cmd"][k] = out[0]
+        for i, name in enumerate(OUT_REAL[1:], start=1):
+            got[name][k] = out[i]
+        got["status"][k] = status
+        got["delta"][k] = plant.delta
+        y, ybar = plant.step(float(out[0]))
+    s.free()
+    compared = [key for key in got if key in ref]
+    assert set(ref) - set(compared) == {"W", "V", "y_rm_unhedged", "Delta", "theta", "q"}
+    for key in compared:
+        assert np.array_equal(bits(got[key]), bits(ref[key])), key
+    assert np.array_equal(bits(ref["theta"]), bits(got["y"])) and abs(ref["theta"]).max() > 0.1
+
+
+# ---- instances, states, step sizes -------------------------------------------------------------
+def test_two_instances_in_one_process_stay_independent(built):
+    b = built["r50"]
+    rows_a, rows_b = _stream(b.design, 1, 300), _stream(b.design, 2, 300)
+    sa, sb = Slave(b, "a"), Slave(b, "b")
+    ca, cb = Controller(b.design), Controller(b.design)
+    for i in range(300):
+        _assert_same(sa.step(*rows_a[i]), _expected(ca, *rows_a[i]), f"a step {i}")
+        _assert_same(sb.step(*rows_b[i]), _expected(cb, *rows_b[i]), f"b step {i}")
+    sa.free()  # the other instance (same shared object, loaded once) carries on
+    for i in range(150):
+        row = rows_a[i]
+        _assert_same(sb.step(*row), _expected(cb, *row), f"b after a freed, step {i}")
+    sb.free()
+
+
+def test_restored_state_continues_identically(built):
+    b = built["r50"]
+    rows = _stream(b.design, 3, 500)
+    s = Slave(b)
+    for row in rows[:250]:
+        s.step(*row)
+    at_save = s.outputs()
+    state = s.s.getFMUstate()
+    blob = s.s.serializeFMUstate(state)
+    first = [s.step(*row) for row in rows[250:]]
+
+    s.s.setFMUstate(state)
+    s.t = 250 * b.design.dt
+    _assert_same(s.outputs(), at_save, "outputs right after fmi2SetFMUstate")
+    for i, row in enumerate(rows[250:]):
+        _assert_same(s.step(*row), first[i], f"after set, step {250 + i}")
+    s.s.freeFMUstate(state)
+
+    other = Slave(b, "other")  # a fresh instance, the state from bytes
+    st2 = other.s.deSerializeFMUstate(blob)
+    other.s.setFMUstate(st2)
+    other.t = 250 * b.design.dt
+    for i, row in enumerate(rows[250:]):
+        _assert_same(other.step(*row), first[i], f"deserialized, step {250 + i}")
+    other.s.freeFMUstate(st2)
+
+    other.s.reset()  # back to a fresh instance
+    other.s.setupExperiment(startTime=0.0)
+    other.s.enterInitializationMode()
+    other.s.exitInitializationMode()
+    ctrl, other.t = Controller(b.design), 0.0
+    for i, row in enumerate(rows[:100]):
+        _assert_same(other.step(*row), _expected(ctrl, *row), f"after reset, step {i}")
+    s.free()
+    other.free()
+
+
+def test_state_is_checked_by_the_core(built):
+    """A serialized state with x_rm[0] = NaN (the checkpoint's first entry, after the 24-byte header)
+    deserializes but fmi2SetFMUstate refuses it with the core's code (1, not finite) and changes nothing;
+    one of another design is refused at fmi2DeSerializeFMUstate."""
+    b = built["r50"]
+    rows = _stream(b.design, 4, 200)
+    s, ctrl = Slave(b), Controller(b.design)
+    for row in rows[:100]:
+        s.step(*row)
+        _expected(ctrl, *row)
+    blob = bytearray(s.s.serializeFMUstate(st := s.s.getFMUstate()))
+    s.s.freeFMUstate(st)
+    assert struct.unpack_from("<d", blob, 24)[0] == ctrl.state()["x_rm"][0]
+    struct.pack_into("<d", blob, 24, float("nan"))
+    bad = s.s.deSerializeFMUstate(bytes(blob))
+    with pytest.raises(FMICallException):
+        s.s.setFMUstate(bad)
+    assert s.log[-1][0] == 3 and "refused the checkpoint (code 1)" in s.log[-1][2]
+    s.s.freeFMUstate(bad)
+    blob[8] ^= 1  # the design id
+    with pytest.raises(FMICallException):
+        s.s.deSerializeFMUstate(bytes(blob))
+    assert "design id" in s.log[-1][2]
+    for i, row in enumerate(rows[100:]):
+        _assert_same(s.step(*row), _expected(ctrl, *row), f"after the refusals, step {100 + i}")
+    s.free()
+
+
+@pytest.mark.parametrize("factor", [2.0, 0.5, 1 + 1e-6])
+def test_wrong_step_size_is_refused_and_logged(built, factor):
+    b = built["r50"]
+    s, ctrl = Slave(b), Controller(b.design)
+    with pytest.raises(FMICallException):
+        s.step(0.1, 0.0, [0.0], h=b.design.dt * factor)
+    status, category, message = s.log[-1]
+    assert status == 3 and category == "logStatusError"
+    assert "communicationStepSize" in message and repr(b.design.dt * factor) in message
+    s.t = 0.0  # nothing changed: the first valid step is the controller's first
+    _assert_same(s.step(0.1, 0.0, [0.0]), _expected(ctrl, 0.1, 0.0, [0.0]), "after the refusal")
+    s.free()
+
+
+def test_memory_only_through_the_callbacks_and_none_in_do_step(built, capfd):
+    """One allocateMemory at instantiation, none in 500 doSteps (debug logging on, rejected samples
+    logged), one per FMU state; all freed; the library itself writes nothing to stdout or stderr."""
+    b = built["r50"]
+    s = Slave(b, logging=True)
+    assert s.allocs == 1 and len(s.live) == 1
+    for row in _stream(b.design, 5, 500):
+        s.step(*row)
+    assert s.allocs == 1
+    assert any(cat == "logStatusWarning" and "sample rejected" in msg for _, cat, msg in s.log)
+    st = s.s.getFMUstate()
+    assert s.allocs == 2
+    s.s.fmi2GetFMUstate(s.s.component, ctypes.byref(st))  # *FMUstate non-NULL: reused, nothing allocated
+    assert s.allocs == 2
+    s.s.freeFMUstate(st)
+    s.free()
+    assert not s.live
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+def test_shared_object_exports_only_fmi2_and_imports_no_heap_or_stdio(built):
+    so = Path(built["r50"].unzipdir) / "binaries" / "linux64" / "r50.so"
+    defined = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True, check=True)
+    names = {line.split()[-1] for line in defined.stdout.splitlines()}
+    assert names and all(n.startswith("fmi2") for n in names), sorted(names)
+    assert len(names) == 34  # every FMI 2 co-simulation function and the common ones
+    undefined = subprocess.run(["nm", "-D", "--undefined-only", str(so)], capture_output=True, text=True, check=True)
+    imported = {line.split()[-1].split("@")[0] for line in undefined.stdout.splitlines()}
+    forbidden = {"malloc", "calloc", "realloc", "free", "_Znwm", "_Znam", "printf", "puts", "putchar", "fwrite",
+                 "fputs", "fprintf", "write", "stdout", "stderr", "__cxa_throw", "__cxa_allocate_exception"}
+    assert not imported & forbidden, imported & forbidden
+
+
+# ---- the model description -----------------------------------------------------------------------
+@pytest.mark.parametrize("key", KEYS)
+def test_validates_and_describes_the_design(fmus, key):
+    b = fmus(key)
+    assert validate_fmu(str(b.path)) == []
+    md, d = b.md, b.design
+    assert md.fmiVersion == "2.0" and md.guid == fmu.guid(d) and md.modelName == key
+    assert export.design_id(d) in md.description and fmu.design_sha256(d) in md.description
+    assert md.generationTool.startswith("aofc_rt.export ")
+    assert float(md.defaultExperiment.stepSize) == d.dt
+    cs = md.coSimulation
+    assert cs.modelIdentifier == key and cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+    assert not cs.canHandleVariableCommunicationStepSize
+    v = {x.name: x for x in md.modelVariables}
+    ins = ["y_com", "y", *(f"ybar_{i + 1}" for i in range(d.n_ybar)), "nn_engaged"]
+    assert [x.name for x in md.modelVariables] == [*ins, *OUT_REAL, "status"]
+    assert {n for n in v if v[n].causality == "input"} == set(ins)
+    assert all(v[n].type == "Real" and v[n].start == "0.0" and v[n].variability == "continuous" for n in ins[:-1])
+    assert v["nn_engaged"].type == "Boolean" and v["nn_engaged"].start == ("true" if d.params["adaptive"] else "false")
+    assert v["status"].type == "Integer" and v["status"].start == "0"
+    assert all(v[n].causality == "output" and v[n].variability == "discrete" and v[n].initial == "exact"
+               for n in [*OUT_REAL, "status"])
+    assert [u.variable.name for u in md.outputs] == [*OUT_REAL, "status"]
+    assert all(not u.dependencies for u in md.outputs)  # no direct feedthrough
+    assert all(x.description for x in md.modelVariables)
+    assert v["y"].unit == v["y_com"].unit == v["u_cmd"].unit == v["e"].unit == "rad"
+    for i in range(d.n_ybar):  # ȳ_i = c y^(j): rad/s^j
+        j = int(np.flatnonzero(d.params["C_e"][1 + i])[0])
+        assert v[f"ybar_{i + 1}"].unit == ("rad" if j == 0 else "rad/s" if j == 1 else f"rad/s{j}")
+    with zipfile.ZipFile(b.path) as z:
+        text = z.read(f"resources/{key}.design")
+    assert hashlib.sha256(text).hexdigest() == fmu.design_sha256(d)
+    # A design file records no plant: generic descriptions. A design that records one (paper_design:
+    # r50.Plant, output_names ("theta", "q")) names its signals.
+    assert "theta" not in v["y"].description
+    if key == "r50":
+        xml = fmu.model_description(r50.paper_design(), "r50")
+        assert "measured output y (theta of the design's plant)" in xml and "dy/dt (q of the design's plant)" in xml
+
+
+def test_fmi3_and_bad_arguments_are_refused(tmp_path, capsys):
+    d = r50.paper_design()
+    with pytest.raises(ValueError, match="fmi: FMI 3 is not supported yet"):
+        export.fmu(d, "r50", tmp_path / "x.fmu", fmi=3)
+    with pytest.raises(ValueError, match="name: "):
+        fmu.fmu(d, "int", tmp_path / "x.fmu")
+    d.save_text(tmp_path / "r50.design")
+    for extra, msg in ((["--fmi", "3"], "FMI 3 is not supported yet"), (["--scalar", "float"], "--scalar"),
+                       (["--out", str(tmp_path)], "not allowed with argument")):
+        with contextlib.suppress(SystemExit):  # argparse's own refusals exit with status 2
+            assert export.main([str(tmp_path / "r50.design"), "--name", "r50", "--fmu", str(tmp_path / "x.fmu"),
+                                *extra]) == 1
+        assert msg in capsys.readouterr().err
+    assert not list(tmp_path.glob("*.fmu")) and not list(tmp_path.glob(".fmu.*"))
