@@ -29,7 +29,7 @@ import scipy.signal
 
 from . import spec
 
-__all__ = ["Design", "make", "PARAM_NAMES", "param_shapes"]
+__all__ = ["Design", "make", "from_state_space", "PARAM_NAMES", "param_shapes"]
 
 # Order and names of the discrete parameters: the core's list (aofc_rt.spec, AOFC_PARAMS).
 PARAM_NAMES = spec.PARAM_NAMES
@@ -451,6 +451,70 @@ def make(
     return Design(dt=dt, r=r, n_c=n_c, n_ybar=n_ybar, n1=n1, n2=n2, nn_spacing=nn_spacing, act_delay=act_delay,
                   params={k: np.array(v, dtype=np.float64, order="C") for k, v in params.items()},
                   info=meta)
+
+
+def from_state_space(sys, *, horizon_s: float = 2.0, rtol: float = 1e-9) -> dict:
+    """The inversion model of :func:`make` (``r``, ``d_r``, ``inv_c``, ``inv_cbar``, ``C_e``) from a linear model.
+
+    ``sys`` is a continuous-time ``scipy.signal.StateSpace`` (or anything with ``A``, ``B``, ``C``,
+    ``D`` and a ``dt`` of None or 0, such as a python-control ``StateSpace``) with one input u and
+    outputs [y, ȳ_1, …], each ȳ_i a derivative of y (C_i = C_0 A^j, 1 <= j < r). The relative degree
+    r is the first k with C_0 A^(k-1) B ≠ 0 (above ``rtol`` |C_0 A^(k-1)| |B|), and
+    d_r = C_0 A^(r-1) B. Each y^(i) = C_0 A^i x, i = 1 … r, is replaced by its least-squares
+    estimate from the measurements m = C x, weighted by the finite-horizon controllability Gramian
+    W = ∫_0^T e^(At) B Bᵀ e^(Aᵀt) dt (T = ``horizon_s``; the spread of x that u produces), so
+    c_i y + c̄_i ȳ = C_0 A^i W Cᵀ (C W Cᵀ)⁻¹ m; a derivative that is measured is kept exactly.
+    ``make(**from_state_space(sys), ...)`` then takes the rest of the choices.
+    """
+    if getattr(sys, "dt", None) not in (None, 0, 0.0):
+        _fail("sys", f"must be continuous-time, got dt = {sys.dt}")
+    try:
+        A, B, C, D = (np.atleast_2d(np.asarray(getattr(sys, k), dtype=np.float64)) for k in "ABCD")
+    except (AttributeError, TypeError, ValueError):
+        _fail("sys", "must have real matrices A, B, C, D (a StateSpace)")
+    n = A.shape[0]
+    if A.shape != (n, n) or B.shape != (n, 1) or C.shape[1] != n or D.shape != (C.shape[0], 1) or n == 0:
+        _fail("sys", f"must have one input and n states, got A {A.shape}, B {B.shape}, C {C.shape}, D {D.shape}")
+    for name, M in zip("ABCD", (A, B, C, D)):
+        if not np.all(np.isfinite(M)):
+            _fail(f"sys.{name}", "must be finite")
+    if np.any(D != 0):
+        _fail("sys.D", "must be zero (relative degree >= 1)")
+    horizon_s = _pos("horizon_s", horizon_s)
+    c0 = C[0]
+    rows, r = [c0], 0
+    for k in range(1, n + 1):
+        # Zero up to rounding: small against |C_0 A^(k-1)| |B|.
+        if abs(float(rows[-1] @ B[:, 0])) > rtol * float(np.linalg.norm(rows[-1]) * np.linalg.norm(B)):
+            r = k
+            break
+        rows.append(rows[-1] @ A)
+    if r == 0:
+        _fail("sys", "u does not reach y (C A^k B = 0 for every k < n)")
+    d_r = float(rows[r - 1] @ B[:, 0])
+    rows.append(rows[-1] @ A)                     # rows[i] = C_0 A^i, i = 0 … r
+    C_e = np.zeros((C.shape[0], r))
+    C_e[0, 0] = 1.0
+    for i in range(1, C.shape[0]):
+        j = [j for j in range(1, r) if np.allclose(C[i], rows[j], rtol=rtol, atol=rtol * np.max(np.abs(C[i])))]
+        if not j:
+            _fail("sys.C", f"output {i} is not a derivative y^(j), 1 <= j < r = {r}, of output 0")
+        C_e[i, j[0]] = 1.0
+    # The Gramian by the trapezoidal rule on e^(At) B (Van Loan's block exponential overflows for fast poles).
+    steps = 400
+    Phi = scipy.linalg.expm(A * (horizon_s / steps))
+    x, W = B[:, 0].copy(), np.zeros((n, n))
+    for k in range(steps + 1):
+        W += (0.5 if k in (0, steps) else 1.0) * np.outer(x, x)
+        x = Phi @ x
+    W *= horizon_s / steps
+    G = C @ W @ C.T
+    if np.linalg.cond(G) > 1e12:
+        _fail("sys", "the measurements are not independent over the horizon (C W Cᵀ singular)")
+    K = np.stack(rows[1:]) @ W @ C.T @ np.linalg.inv(G)    # row i - 1: estimate of y^(i) from m
+    inv_c = np.concatenate(([1.0], K[:, 0]))
+    inv_cbar = np.vstack([np.zeros(C.shape[0] - 1), K[:, 1:]])
+    return {"r": r, "d_r": d_r, "inv_c": inv_c, "inv_cbar": inv_cbar, "C_e": C_e}
 
 
 def _distinct(poles: np.ndarray) -> np.ndarray:

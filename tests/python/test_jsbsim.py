@@ -1,0 +1,178 @@
+"""aofc_rt.jsbsim: the controller on JSBSim aircraft, and design.from_state_space (short runs)."""
+import math
+
+import numpy as np
+import pytest
+import scipy.signal
+from conftest import bits
+
+from aofc_rt import design as _design
+from aofc_rt import metrics, sim
+from aofc_rt.reference import Status
+
+jsb = pytest.importorskip("jsbsim")
+from aofc_rt import jsbsim  # noqa: E402  (after the skip: it needs the extra)
+
+DEG = math.pi / 180
+
+
+@pytest.fixture(scope="module")
+def c172():
+    plant = jsbsim.Plant("c172p", rate_hz=100, airspeed_kt=100, altitude_ft=5000)
+    return plant, jsbsim.identify(plant)
+
+
+def _inputs(n, rng):
+    return 2 * DEG * np.sin(np.arange(n) * 0.05) + rng.normal(0, 0.2 * DEG, n)
+
+
+def test_jsbsim_is_deterministic_for_a_fixed_input_sequence():
+    u = _inputs(300, np.random.default_rng(1))
+    ys = []
+    for _ in range(2):
+        p = jsbsim.Plant("c172p", rate_hz=100)
+        ys.append(np.array([[p.step(x)[0], p.step(x)[1][0], p.delta] for x in u]))
+    assert np.array_equal(bits(ys[0]), bits(ys[1]))
+
+
+def test_trim_and_the_actuator_reach_the_surface():
+    p = jsbsim.Plant("c172p", rate_hz=100, effectiveness=0.5)
+    assert p.y == (0.0, [0.0]) and abs(p.fdm["velocities/vc-kts"] - 100) < 0.5
+    assert p.substeps == 5 and p.n_delay == 10            # 500 Hz FDM, 0.02 s
+    lo, hi = p.pos_limits
+    p.step(1.0)                                            # far beyond the limit
+    n_moving = 0
+    for k in range(60):
+        p.step(1.0)
+        assert abs(p.surface() - 0.5 * p.delta) < 1e-12    # the channel puts the surface where we ask
+        assert p.delta <= hi + 1e-15
+        n_moving += p.delta < hi
+    # Rate limited at 40°/s until it reaches +23° - trim.
+    assert n_moving == math.ceil((hi / (p.rate * p.dt)) - 1e-9) - 1 or abs(p.delta - hi) < 1e-15
+    q = jsbsim.Plant("c172p", rate_hz=100)
+    q.step(0.01)
+    q.step(0.01)
+    assert q.delta == 0.0                                 # inside the 0.02 s delay
+    q.step(0.01)
+    assert q.delta > 0.0
+
+
+def test_untrimmable_condition_raises():
+    with pytest.raises(ValueError, match="cannot be trimmed"):
+        jsbsim.Plant("c172p", airspeed_kt=30)
+    with pytest.raises(ValueError, match="aircraft"):
+        jsbsim.Plant("no-such-aircraft")
+
+
+def test_jsbsims_linearisation_predicts_the_doublet(c172):
+    # Threshold fixed before the run: 5 % of the FDM's RMS on a ±1° surface doublet.
+    _, model = c172
+    assert model.fit["nrmse_theta"] < 0.05 and model.fit["nrmse_q"] < 0.05
+    assert model.fit["M_delta"] < 0                      # trailing edge down pitches nose down
+
+
+def test_cg_shift_moves_the_cg():
+    a, b = jsbsim.Plant("c172p"), jsbsim.Plant("c172p", cg_shift_in=3.0)
+    assert abs(b.fdm["inertia/cg-x-in"] - a.fdm["inertia/cg-x-in"] - 3.0) < 1e-9
+
+
+def test_both_backends_drive_the_same_jsbsim_run_bit_for_bit(c172):
+    plant, model = c172
+    d = jsbsim.design(plant, adaptive=True, hedge=True, model=model)
+    cmd = jsbsim.steps([(0.5, 2 * DEG), (3.0, -2 * DEG)])
+    outs = [sim.run(d, backend=b, duration=5.0, command=cmd, plant=plant.nominal()) for b in ("cpp", "reference")]
+    assert set(outs[0]) == set(outs[1]) >= set(sim.KEYS) | {"delta", "theta", "q"}
+    for key in outs[0]:
+        assert np.array_equal(bits(outs[0][key]), bits(outs[1][key])), key
+    assert np.max(np.abs(outs[0]["v_ad"])) > 0             # the NN is in the loop
+
+
+def test_a_nonfinite_fdm_sample_reaches_the_controller_as_bad(c172):
+    plant, model = c172
+    d = jsbsim.design(plant, model=model)
+
+    class Broken(jsbsim.Plant):
+        def step(self, u):
+            if abs(self.t - 1.0) < 1e-9:
+                self.fdm[self.airframe.cmd_prop] = math.nan   # the FDM's state goes NaN from here
+                self.fdm.run()
+            return super().step(u)
+
+    out = sim.run(d, duration=2.0, command=lambda t: 2 * DEG, plant=Broken("c172p"))
+    bad = ~np.isfinite(out["y"])
+    assert bad.any() and np.all(out["status"][bad].astype(int) & Status.BAD_Y)
+    assert np.all(np.isfinite(out["delta_cmd"]))
+
+
+# The study's claims on 12 s runs of a 5° step; thresholds (fractions of the step) fixed before judging.
+@pytest.fixture(scope="module")
+def steps_runs(c172):
+    plant, model = c172
+    cmd = jsbsim.steps([(1.0, 5 * DEG)])
+    res = {}
+    for dname, (ad, hd) in (("linear + hedge", (False, True)), ("NN + hedge", (True, True))):
+        d = jsbsim.design(plant, adaptive=ad, hedge=hd, model=model)
+        for cname, kw in jsbsim.CASES.items():
+            res[(cname, dname)] = sim.run(d, duration=12.0, command=cmd, plant=jsbsim.Plant("c172p", **kw))
+    return res
+
+
+def test_every_case_stays_in_the_loop(steps_runs):
+    for key, out in steps_runs.items():
+        assert not metrics.diverged(out, y_max=math.pi / 2), key
+        assert np.all(out["status"] == Status.OK), key
+        # Within 60 % of the step, RMS, over the last 6 s (the loop is slow: docs/jsbsim.md).
+        late = out["t"] >= 6.0
+        assert np.sqrt(np.mean((out["y_com"][late] - out["y"][late]) ** 2)) < 0.6 * 5 * DEG, key
+
+
+# ---- design.from_state_space
+
+
+def _r50_with_actuator(tau=0.04):
+    from aofc_rt import r50
+    A = np.zeros((6, 6))
+    A[:5, :5], A[:5, 5], A[5, 5] = r50.A, r50.B, -1 / tau
+    B = np.zeros((6, 1))
+    B[5, 0] = 1 / tau
+    C = np.zeros((2, 6))
+    C[0, 2] = C[1, 1] = 1.0
+    return A, B, C
+
+
+def test_from_state_space_gives_the_relative_degree_and_effectiveness():
+    from aofc_rt import r50
+    A, B, C = _r50_with_actuator()
+    inv = _design.from_state_space(scipy.signal.StateSpace(A, B, C, np.zeros((2, 1))))
+    assert inv["r"] == 3 and math.isclose(inv["d_r"], r50.Md / 0.04, rel_tol=1e-12)
+    assert np.array_equal(inv["C_e"], [[1, 0, 0], [0, 1, 0]])
+    # θ' = q is measured: kept exactly.
+    assert inv["inv_c"][0] == 1.0 and abs(inv["inv_c"][1]) < 1e-12 and abs(inv["inv_cbar"][1, 0] - 1) < 1e-12
+    d = r50.paper_design()
+    made = _design.make(rate_hz=200, b0=d.info["p"], a=[0, 0, d.info["p"]], rm_den=[400.0, 180.0, 36.0],
+                        rm_num=2000.0, d_c=[d.info["K_P"], d.info["K_D"]], n1=5, n2=5,
+                        a_sigma=[2, 1.6, 1.2, 0.8, 0.2], gamma_W=50, gamma_V=10, k_sigma=5, act_tau=0.04,
+                        act_delay=6, act_rate=1.36, act_pos=0.136, **inv)
+    assert made.dims == (3, 0, 1, 5, 5)
+
+
+def test_from_state_space_takes_any_state_space_object_and_refuses_bad_ones():
+    A, B, C = _r50_with_actuator()
+
+    class Duck:                                           # python-control's StateSpace has these members
+        def __init__(self, dt=0):
+            self.A, self.B, self.C, self.D, self.dt = A, B, C, np.zeros((2, 1)), dt
+
+    ref = _design.from_state_space(scipy.signal.StateSpace(A, B, C, np.zeros((2, 1))))
+    duck = _design.from_state_space(Duck())
+    for k in ref:
+        assert np.array_equal(np.asarray(ref[k]), np.asarray(duck[k])), k
+    with pytest.raises(ValueError, match="sys: must be continuous-time"):
+        _design.from_state_space(Duck(dt=0.01))
+    C2 = C.copy()
+    C2[1] = 0.0
+    C2[1, 0] = 1.0                                        # u, not a derivative of θ
+    with pytest.raises(ValueError, match="sys.C: output 1 is not a derivative"):
+        _design.from_state_space(scipy.signal.StateSpace(A, B, C2, np.zeros((2, 1))))
+    with pytest.raises(ValueError, match="sys.D"):
+        _design.from_state_space(scipy.signal.StateSpace(A, B, C, np.ones((2, 1))))
