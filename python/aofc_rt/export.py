@@ -14,7 +14,7 @@ The parameter, checkpoint and telemetry entries come from the core's lists (``ao
 generated code also names them through the core's macros, so a core with a new entry does not
 compile against stale generated files.
 
-``--fmu OUT.fmu [--fmi 2]`` instead of ``--out``, or :func:`fmu`: an FMI co-simulation FMU (:mod:`aofc_rt.fmu`).
+``--fmu OUT.fmu [--fmi 2|3]`` instead of ``--out``, or :func:`fmu`: an FMI co-simulation FMU (:mod:`aofc_rt.fmu`).
 """
 from __future__ import annotations
 
@@ -522,7 +522,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     dest = ap.add_mutually_exclusive_group(required=True)
     dest.add_argument("--out", help="output directory (created if missing)")
     dest.add_argument("--fmu", help="write an FMI co-simulation FMU to this file instead (aofc_rt.fmu)")
-    ap.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of --fmu (3: not supported yet)")
+    ap.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of --fmu (2: FMI 2.0, 3: FMI 3.0)")
     ap.add_argument("--scalar", choices=sorted(_SCALARS), default="double")
     args = ap.parse_args(argv)
     try:

@@ -1,12 +1,17 @@
-"""The controller as an FMI 2.0 co-simulation FMU (issue 16).
+"""The controller as an FMI 2.0 or FMI 3.0 co-simulation FMU (issue 16).
 
 :func:`fmu` (also ``aofc_rt.export.fmu`` and ``python -m aofc_rt.export DESIGN_FILE --name NAME
---fmu OUT.fmu``) generates the C API of a design (:func:`aofc_rt.export.generate`), compiles it with
-the FMI wrapper ``fmu_template/fmi2_cs.c`` into ``binaries/linux64/NAME.so`` with the system
-``gcc``/``g++`` and the project's flags, and zips it with ``modelDescription.xml`` and the design
-text (``resources/NAME.design``).
+--fmu OUT.fmu [--fmi 2|3]``) generates the C API of a design (:func:`aofc_rt.export.generate`),
+compiles it with the FMI wrapper (``fmu_template/fmi2_cs.c`` into ``binaries/linux64/NAME.so``, or
+``fmu_template/fmi3_cs.c`` into ``binaries/x86_64-linux/NAME.so``) with the system ``gcc``/``g++``
+and the project's flags, and zips it with ``modelDescription.xml`` and the design text
+(``resources/NAME.design``). Both versions have the same variables, value references, timing and
+FMU state; FMI 3 adds the independent variable ``time`` (value reference 0), ``status`` is a UInt32
+there (an Integer in FMI 2), and, FMI 3 having no memory callbacks, the instance and each FMU state
+come from ``calloc`` (at instantiation and in fmi3GetFMUState/fmi3DeserializeFMUState, never in
+fmi3DoStep) and go back through ``free``.
 
-Timing: ``fmi2DoStep(t, h)`` takes the inputs set before it (the samples at t), runs one controller
+Timing: ``fmi2DoStep(t, h)`` (``fmi3DoStep``) takes the inputs set before it (the samples at t), runs one controller
 step and holds the results as the outputs over [t, t + h]; ``h`` must be the design's sample time
 (within 1e-9 relative, as :func:`aofc_rt.sim.run` accepts ``plant.dt``), anything else is refused
 with fmi2Error and a logged message. A master that steps the controller before the plant in each
@@ -16,7 +21,7 @@ interval and gives the plant the ``u_cmd`` read after the controller's step repr
 
 Building needs ``gcc``, ``g++`` (``CC``, ``CXX`` to choose others), the core's headers (shipped in the
 package as ``aofc_rt/include``; ``AOFC_INCLUDE_DIR`` overrides) and Eigen 3.4 (``libeigen3-dev``;
-``EIGEN3_INCLUDE_DIR`` overrides). FMI 3 is not supported yet.
+``EIGEN3_INCLUDE_DIR`` overrides).
 """
 from __future__ import annotations
 
@@ -55,7 +60,7 @@ _TELEMETRY_DOC = dict(_core.spec()["telemetry"])
 
 
 def _vr(n_ybar: int) -> dict[str, int]:
-    refs = {"y_com": 1, "y": 2}
+    refs = {"time": 0, "y_com": 1, "y": 2}
     refs.update({f"ybar_{i + 1}": 3 + i for i in range(n_ybar)})
     refs["nn_engaged"] = 90
     refs.update({name: 100 + i for i, name in enumerate(spec.TELEMETRY)})
@@ -63,9 +68,12 @@ def _vr(n_ybar: int) -> dict[str, int]:
     return refs
 
 
-def value_references(design: Design) -> dict[str, int]:
-    """The value reference of every variable of the design's FMU, by name."""
-    return _vr(design.n_ybar)
+def value_references(design: Design, fmi: int = 2) -> dict[str, int]:
+    """The value reference of every variable of the design's FMU, by name (``time``, 0, in FMI 3 only)."""
+    refs = _vr(design.n_ybar)
+    if _check_fmi(fmi) == 2:
+        del refs["time"]
+    return refs
 
 
 def _design_text(design: Design) -> str:
@@ -129,9 +137,21 @@ def _unit_xml(name: str) -> str:
     return f"    <Unit name={quoteattr(name)}/>"
 
 
-def model_description(design: Design, name: str) -> str:
-    """The text of the FMU's ``modelDescription.xml`` (FMI 2.0, co-simulation)."""
+def _check_fmi(fmi: object) -> int:
+    if isinstance(fmi, bool) or fmi not in (2, 3):
+        raise ValueError(f"fmi: must be 2 (FMI 2.0) or 3 (FMI 3.0), got {fmi!r}")
+    return 2 if fmi == 2 else 3
+
+
+def _platform(fmi: int) -> str:
+    return "linux64" if fmi == 2 else "x86_64-linux"  # FMI 3 names platforms by tuple
+
+
+def model_description(design: Design, name: str, fmi: int = 2) -> str:
+    """The text of the FMU's ``modelDescription.xml`` (FMI 2.0 or, ``fmi=3``, FMI 3.0; co-simulation)."""
     from . import export
+
+    fmi = _check_fmi(fmi)
     from .reference import Controller as Reference
 
     export.generate(design, name)  # the same checks (name, design) as the code it describes
@@ -183,6 +203,8 @@ def model_description(design: Design, name: str) -> str:
             f"({r}, {n_c}, {n_ybar}, {n1}, {n2}), dt = {design.dt!r} s = {rate:.6g} Hz, design text SHA-256 {sha}); "
             "doStep samples the inputs at the start of the step and holds the outputs over it; the step size must "
             "be dt")
+    if fmi == 3:
+        return _model_description3(design, name, rows, units, desc)
     out = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         '<fmiModelDescription fmiVersion="2.0"',
@@ -235,17 +257,81 @@ def model_description(design: Design, name: str) -> str:
     return "\n".join(out)
 
 
-def _config_h(design: Design, name: str) -> str:
+_RENAME3 = {"Real": "Float64", "Integer": "UInt32", "Boolean": "Boolean"}
+
+
+def _model_description3(design: Design, name: str, rows: list[tuple[str, str, str, str, str | None, str, str]],
+                        units: list[str], desc: str) -> str:
+    """FMI 3.0: the rows of the FMI 2 description as Float64/UInt32/Boolean variables, the independent
+    ``time`` first, no InitialUnknowns (every output has initial="exact" and a start value)."""
+    from . import export
+
+    vr = _vr(design.n_ybar)
+    units = sorted(set(units) | {"s"})
+    out = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        '<fmiModelDescription fmiVersion="3.0"',
+        f"  modelName={quoteattr(name)}",
+        f"  instantiationToken={quoteattr(guid(design))}",
+        f"  description={quoteattr(desc)}",
+        f"  generationTool={quoteattr('aofc_rt.export ' + export._version())}",
+        f"  version={quoteattr(export.design_id(design))}",
+        '  variableNamingConvention="flat">',
+        f"  <CoSimulation modelIdentifier={quoteattr(name)} needsExecutionTool=\"false\"",
+        '    canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true"',
+        '    providesDirectionalDerivatives="false" providesAdjointDerivatives="false"',
+        '    providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="false"',
+        f"    fixedInternalStepSize={quoteattr(repr(design.dt))} maxOutputDerivativeOrder=\"0\"",
+        '    providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false"',
+        '    canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false"',
+        '    providesEvaluateDiscreteStates="false"/>',
+        "  <UnitDefinitions>",
+        *[_unit_xml(u) for u in units],
+        "  </UnitDefinitions>",
+        "  <LogCategories>",
+        '    <Category name="logStatusError" description="errors: refused or unsupported calls, a wrong step size, '
+        'a refused state"/>',
+        '    <Category name="logStatusWarning" description="rejected samples (with debug logging on)"/>',
+        '    <Category name="logAll" description="instantiation (with debug logging on)"/>',
+        "  </LogCategories>",
+        f'  <DefaultExperiment startTime="0.0" stepSize={quoteattr(repr(design.dt))}/>',
+        "  <ModelVariables>",
+        '    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s"',
+        '      description="simulation time: the end of the last step (the start time before the first)"/>',
+    ]
+    for vname, typ, causality, variability, unit, doc, st in rows:
+        initial = ' initial="exact"' if causality == "output" else ""
+        unit_attr = f" unit={quoteattr(unit)}" if unit else ""
+        out += [
+            f"    <{_RENAME3[typ]} name={quoteattr(vname)} valueReference=\"{vr[vname]}\" causality=\"{causality}\" "
+            f"variability=\"{variability}\"{initial}{unit_attr} start={quoteattr(st)}",
+            f"      description={quoteattr(doc)}/>",
+        ]
+    out += [
+        "  </ModelVariables>",
+        "  <ModelStructure>",
+        # No direct feedthrough: an input set now reaches the outputs only through the next doStep.
+        *[f'    <Output valueReference="{vr[row[0]]}" dependencies=""/>' for row in rows if row[2] == "output"],
+        "  </ModelStructure>",
+        "</fmiModelDescription>",
+        "",
+    ]
+    return "\n".join(out)
+
+
+def _config_h(design: Design, name: str, fmi: int = 2) -> str:
     vr = _vr(design.n_ybar)
     tel = " ".join(f"X({vr[t]}, {t})" for t in spec.TELEMETRY if t != "u_cmd")
+    true, false = f"fmi{fmi}True", f"fmi{fmi}False"
     return "\n".join([
-        f"/* {name}: what fmi2_cs.c needs to know of the design; written by aofc_rt.fmu. */",
+        f"/* {name}: what fmi{fmi}_cs.c needs to know of the design; written by aofc_rt.fmu. */",
         "#pragma once",
         f'#include "{name}.h"',
         f"#define AOFC_FMU_NAME {name}",
-        f'#define AOFC_FMU_GUID "{guid(design)}"',
+        f'#define AOFC_FMU_{"GUID" if fmi == 2 else "TOKEN"} "{guid(design)}"',
         f"#define AOFC_FMU_DT {design.dt.hex()} /* {design.dt!r} s */",
-        f"#define AOFC_FMU_NN_DEFAULT {'fmi2True' if design.params['adaptive'] else 'fmi2False'}",
+        f"#define AOFC_FMU_NN_DEFAULT {true if design.params['adaptive'] else false}",
+        f"#define AOFC_FMU_VR_TIME {vr['time']}u",
         "#define AOFC_FMU_Y_COM_START 0.0",
         "#define AOFC_FMU_Y_START 0.0",
         f"#define AOFC_FMU_VR_Y_COM {vr['y_com']}u",
@@ -287,21 +373,21 @@ def _run(cmd: list[str], cwd: Path) -> None:
         raise RuntimeError(f"fmu: build failed: {' '.join(cmd)}\n{p.stdout}{p.stderr}")
 
 
-def _build_so(design: Design, name: str, work: Path) -> Path:
+def _build_so(design: Design, name: str, work: Path, fmi: int = 2) -> Path:
     from . import export
 
     core, eigen = _include_dirs()
     for fname, text in export.generate(design, name).items():
         (work / fname).write_text(text, encoding="utf-8")
-    (work / "aofc_fmu_config.h").write_text(_config_h(design, name), encoding="ascii")
+    (work / "aofc_fmu_config.h").write_text(_config_h(design, name, fmi), encoding="ascii")
     cc, cxx = os.environ.get("CC", "gcc"), os.environ.get("CXX", "g++")
-    fmi2 = _TEMPLATE / "fmi2"
+    headers, wrapper = _TEMPLATE / f"fmi{fmi}", f"fmi{fmi}_cs"
     _run([cxx, *CXXFLAGS, "-I", str(work), "-I", str(core), "-isystem", str(eigen), "-c", f"{name}.cpp",
           "-o", f"{name}_api.o"], work)
-    _run([cc, *CFLAGS, "-I", str(work), "-isystem", str(fmi2), "-c", str(_TEMPLATE / "fmi2_cs.c"),
-          "-o", "fmi2_cs.o"], work)
+    _run([cc, *CFLAGS, "-I", str(work), "-isystem", str(headers), "-c", str(_TEMPLATE / f"{wrapper}.c"),
+          "-o", f"{wrapper}.o"], work)
     so = work / f"{name}.so"
-    _run([cxx, "-fPIC", "fmi2_cs.o", f"{name}_api.o", "-o", so.name, *_LDFLAGS], work)
+    _run([cxx, "-fPIC", f"{wrapper}.o", f"{name}_api.o", "-o", so.name, *_LDFLAGS], work)
     return so
 
 
@@ -321,11 +407,11 @@ def fmu(design, name, path, fmi=2):
         Refused (ValueError ``field: condition``) as ``Controller(design)`` refuses it.
     name : str
         A C identifier (as :func:`aofc_rt.export.write` takes it): the model name, the
-        ``modelIdentifier`` and ``binaries/linux64/NAME.so``.
+        ``modelIdentifier`` and ``binaries/linux64/NAME.so`` (FMI 3: ``binaries/x86_64-linux/NAME.so``).
     path : str or os.PathLike
         The ``.fmu`` file, written to a temporary name and renamed (nothing written on an error).
-    fmi : {2}
-        The FMI version; 3 is not supported yet (ValueError).
+    fmi : {2, 3}
+        The FMI version: 2 (FMI 2.0 co-simulation) or 3 (FMI 3.0 co-simulation).
 
     Returns
     -------
@@ -343,8 +429,9 @@ def fmu(design, name, path, fmi=2):
     -----
     Inputs ``y_com``, ``y``, ``ybar_1..n_ybar`` and the Boolean ``nn_engaged``; outputs ``u_cmd``,
     the telemetry (``e``, ``v_rm``, ``v_dc``, ``v_ad``, ``v``, ``v_h``, ``u_hat``, ``y_rm``,
-    ``nn_gain``) and the Integer ``status``. Units from ``design.info["units"]`` (``{"y": ..., "u":
-    ...}``) if the design records them, else rad. See the module docstring for the timing.
+    ``nn_gain``) and the Integer (FMI 3: UInt32) ``status``; FMI 3 adds the independent ``time``.
+    Units from ``design.info["units"]`` (``{"y": ..., "u": ...}``) if the design records them, else
+    rad. See the module docstring for the timing.
 
     Examples
     --------
@@ -352,25 +439,22 @@ def fmu(design, name, path, fmi=2):
     >>> from aofc_rt import r50, export
     >>> p = export.fmu(r50.paper_design(), "r50", os.path.join(tempfile.mkdtemp(), "r50.fmu"))  # doctest: +SKIP
     """
-    if fmi == 3:
-        raise ValueError("fmi: FMI 3 is not supported yet; only fmi=2 (FMI 2.0 co-simulation)")
-    if fmi != 2 or isinstance(fmi, bool):
-        raise ValueError(f"fmi: must be 2 (FMI 2.0), got {fmi!r}")
-    xml = model_description(design, name)  # checks design and name first
+    fmi = _check_fmi(fmi)
+    xml = model_description(design, name, fmi)  # checks design and name first
     text = _design_text(design)
     path = os.fspath(path)
     out_dir = os.path.dirname(os.path.abspath(path))
     with tempfile.TemporaryDirectory(prefix="aofc_fmu_") as tmp:
-        so = _build_so(design, name, Path(tmp))
+        so = _build_so(design, name, Path(tmp), fmi)
         fd, part = tempfile.mkstemp(prefix=".fmu.", dir=out_dir)
         os.close(fd)
         try:
             with zipfile.ZipFile(part, "w") as z:
                 _zip_write(z, "modelDescription.xml", xml.encode("utf-8"))
-                _zip_write(z, f"binaries/linux64/{name}.so", so.read_bytes(), 0o755)
+                _zip_write(z, f"binaries/{_platform(fmi)}/{name}.so", so.read_bytes(), 0o755)
                 _zip_write(z, f"resources/{name}.design", text.encode("ascii"))
-                _zip_write(z, "documentation/licenses/fmi2-headers.txt",
-                           (_TEMPLATE / "fmi2" / "LICENSE.txt").read_bytes())
+                _zip_write(z, f"documentation/licenses/fmi{fmi}-headers.txt",
+                           (_TEMPLATE / f"fmi{fmi}" / "LICENSE.txt").read_bytes())
             os.chmod(part, 0o644)
             shutil.move(part, path)
         except BaseException:

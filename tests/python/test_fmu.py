@@ -1,15 +1,18 @@
-"""The controller as an FMI 2.0 co-simulation FMU (aofc_rt.fmu, issue 16), driven by fmpy's FMU2Slave:
-a recorded input stream (bad samples, NN switched) gives the Python Controller's outputs bit for bit;
-the R-50 closed loop with the FMU as the controller reproduces sim.run's columns bit for bit; two
-instances in one process stay independent; a restored FMU state (get/set, serialize/deserialize)
-continues identically; a wrong step size is refused and logged; fmpy's validator accepts the FMU.
-Two FMUs are built once per session (about 6 s each, in parallel).
+"""The controller as an FMI 2.0 and an FMI 3.0 co-simulation FMU (aofc_rt.fmu, issue 16), driven by
+fmpy's FMU2Slave and FMU3Slave: a recorded input stream (bad samples, NN switched) gives the Python
+Controller's outputs bit for bit; the R-50 closed loop with the FMU as the controller reproduces
+sim.run's columns bit for bit; two instances in one process stay independent; a restored FMU state
+(get/set, serialize/deserialize) continues identically; a wrong step size is refused and logged;
+fmpy's validator accepts the FMU; FMI 3's functions that do not apply refuse with a logged "not
+supported". The fast subset builds the R-50 FMU once per FMI version (about 6 s each, in parallel);
+the slow tests add a random design's, once per version.
 """
 from __future__ import annotations
 
 import contextlib
 import ctypes
 import hashlib
+import re
 import struct
 import subprocess
 import sys
@@ -30,6 +33,14 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+from fmpy.fmi3 import (
+    FMU3Slave,
+    fmi3ClockUpdateCallback,
+    fmi3IntermediateUpdateCallback,
+    fmi3LockPreemptionCallback,
+    fmi3LogMessageCallback,
+    fmi3UnlockPreemptionCallback,
+)
 from fmpy.validation import validate_fmu
 
 from aofc_rt import Controller, export, fmu, r50, sim, spec
@@ -49,65 +60,97 @@ class Built:
     path: Path
     unzipdir: str
     md: object
+    fmi: int
+
+    @property
+    def so(self) -> Path:
+        return Path(self.unzipdir) / "binaries" / ("linux64" if self.fmi == 2 else "x86_64-linux") / f"{self.name}.so"
 
 
 @pytest.fixture(scope="session")
 def fmus(request, tmp_path_factory):
-    """The FMUs the selected tests need, each built once, two at a time: the R-50 paper design's
-    (through the command line) and, for the slow tests, one of a random design with two ȳ and a
-    compensator (through the API; no plant recorded: generic names). ``fmus(key) -> Built``."""
+    """The FMUs the selected tests need, each built once, two at a time. Keys: the R-50 paper design's
+    (through the command line) as FMI 2 ("r50") and FMI 3 ("r50_3"), and, for the slow tests, one of a
+    random design with two ȳ and a compensator (through the API; no plant recorded: generic names) as
+    FMI 2 ("g4") and FMI 3 ("g4_3"); the model identifier is "r50" or "g4". ``fmus(key) -> Built``."""
     root = tmp_path_factory.mktemp("fmu")
     paper = r50.paper_design()
     paper.save_text(root / "r50.design")
     generic = random_design(np.random.default_rng(0xF16), 4, 1, 2, 6, 3)
 
-    def cli():
+    def cli(key, fmi):
+        out = root / f"{key}.fmu"
         p = subprocess.run([sys.executable, "-m", "aofc_rt.export", str(root / "r50.design"), "--name", "r50",
-                            "--fmu", str(root / "r50.fmu")], capture_output=True, text=True)
-        assert p.returncode == 0 and p.stdout.strip() == str(root / "r50.fmu"), p.stderr
-        return root / "r50.fmu"
+                            "--fmu", str(out), *(["--fmi", "3"] if fmi == 3 else [])], capture_output=True, text=True)
+        assert p.returncode == 0 and p.stdout.strip() == str(out), p.stderr
+        return out
 
     def one(key):
-        design = paper if key == "r50" else generic
-        p = cli() if key == "r50" else Path(fmu.fmu(generic, key, root / f"{key}.fmu"))
-        return Built(design, key, p, extract(str(p), str(root / f"{key}_x")), read_model_description(str(p)))
+        name, fmi = key.split("_")[0], 3 if key.endswith("_3") else 2
+        design = paper if name == "r50" else generic
+        p = cli(key, fmi) if name == "r50" else Path(fmu.fmu(generic, name, root / f"{key}.fmu", fmi=fmi))
+        return Built(design, name, p, extract(str(p), str(root / f"{key}_x")), read_model_description(str(p)), fmi)
 
     ids = " ".join(item.nodeid for item in request.session.items)
+    wanted = [k for k in ("r50", "r50_3", "g4", "g4_3") if k.startswith("r50") or f"[{k}]" in ids]
     with ThreadPoolExecutor(max_workers=2) as pool:
-        futures = {k: pool.submit(one, k) for k in ("r50", "g4") if k == "r50" or "[g4]" in ids}
+        futures = {k: pool.submit(one, k) for k in wanted}
         yield lambda key: futures[key].result()
 
 
-@pytest.fixture
-def built(fmus):
-    return {"r50": fmus("r50")}
+@pytest.fixture(params=["r50", "r50_3"])
+def built(request, fmus):
+    """The R-50 FMU, once per FMI version."""
+    return fmus(request.param)
 
 
-KEYS = ["r50", pytest.param("g4", marks=pytest.mark.slow)]
+KEYS = ["r50", "r50_3", pytest.param("g4", marks=pytest.mark.slow), pytest.param("g4_3", marks=pytest.mark.slow)]
 
 
 class Slave:
-    """One FMU instance with logging, allocation-counting callbacks: ``step`` sets the inputs, runs
-    one doStep of dt and returns (Real outputs in OUT_REAL order, status)."""
+    """One FMU instance (FMI 2 or 3 as built) with a recording logger and, in FMI 2, allocation-counting
+    callbacks: ``step`` sets the inputs, runs one doStep of dt and returns (Real outputs in OUT_REAL
+    order, status); ``get_state`` … ``deserialize`` and ``restart`` hide the versions' spellings."""
 
     def __init__(self, b: Built, instance="c", logging=False):
-        self.b, self.design, self.t = b, b.design, 0.0
+        self.b, self.design, self.t, self.fmi = b, b.design, 0.0, b.fmi
         self.log: list[tuple[int, str, str]] = []
         self.live: set[int] = set()
         self.allocs = 0
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(self._logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(self._alloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(self._free)
-        self._cb = cb  # ctypes callbacks must outlive the instance
         self.vr = {v.name: v.valueReference for v in b.md.modelVariables}
         self.ins = [self.vr["y_com"], self.vr["y"], *(self.vr[f"ybar_{i + 1}"] for i in range(b.design.n_ybar))]
         self.outs = [self.vr[n] for n in OUT_REAL]
-        self.s = FMU2Slave(guid=b.md.guid, unzipDirectory=b.unzipdir, modelIdentifier=b.name, instanceName=instance)
-        self.s.instantiate(callbacks=cb, loggingOn=logging)
-        self.s.setupExperiment(startTime=0.0)
-        self.s.enterInitializationMode()
+        if b.fmi == 3:
+            self.s = FMU3Slave(guid=b.md.guid, unzipDirectory=b.unzipdir, modelIdentifier=b.name,
+                               instanceName=instance)
+            self.s.instantiate(loggingOn=logging, logMessage=self._log_message)
+        else:
+            cb = fmi2CallbackFunctions()
+            cb.logger = fmi2CallbackLoggerTYPE(self._logger)
+            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(self._alloc)
+            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(self._free)
+            self._cb = cb  # ctypes callbacks must outlive the instance
+            self.s = FMU2Slave(guid=b.md.guid, unzipDirectory=b.unzipdir, modelIdentifier=b.name,
+                               instanceName=instance)
+            self.s.instantiate(callbacks=cb, loggingOn=logging)
+        self._initialize()
+
+    def _initialize(self):
+        if self.fmi == 3:
+            self.s.enterInitializationMode(startTime=0.0)
+        else:
+            self.s.setupExperiment(startTime=0.0)
+            self.s.enterInitializationMode()
         self.s.exitInitializationMode()
+        self.t = 0.0
+
+    def restart(self):
+        """fmiReset and initialise again: a fresh instance."""
+        self.s.reset()
+        self._initialize()
+
+    def _log_message(self, env, status, category, message):
+        self.log.append((status, category.decode(), message.decode()))
 
     def _logger(self, env, name, status, category, message):
         self.log.append((status, category.decode(), message.decode()))
@@ -124,15 +167,32 @@ class Slave:
             _LIBC.free(p)
 
     def outputs(self):
+        if self.fmi == 3:
+            return np.array(self.s.getFloat64(self.outs)), self.s.getUInt32([self.vr["status"]])[0]
         return np.array(self.s.getReal(self.outs)), self.s.getInteger([self.vr["status"]])[0]
 
     def step(self, y_com, y, ybar, nn=None, h=None):
-        self.s.setReal(self.ins, [y_com, y, *ybar])
+        (self.s.setFloat64 if self.fmi == 3 else self.s.setReal)(self.ins, [y_com, y, *ybar])
         if nn is not None:
             self.s.setBoolean([self.vr["nn_engaged"]], [nn])
         self.s.doStep(self.t, self.design.dt if h is None else h)
         self.t += self.design.dt
         return self.outputs()
+
+    def get_state(self):
+        return self.s.getFMUState() if self.fmi == 3 else self.s.getFMUstate()
+
+    def set_state(self, state):
+        (self.s.setFMUState if self.fmi == 3 else self.s.setFMUstate)(state)
+
+    def free_state(self, state):
+        (self.s.freeFMUState if self.fmi == 3 else self.s.freeFMUstate)(state)
+
+    def serialize(self, state) -> bytes:
+        return (self.s.serializeFMUState if self.fmi == 3 else self.s.serializeFMUstate)(state)
+
+    def deserialize(self, blob: bytes):
+        return (self.s.deserializeFMUState if self.fmi == 3 else self.s.deSerializeFMUstate)(blob)
 
     def free(self):
         self.s.terminate()
@@ -191,7 +251,7 @@ def _assert_same(got, want, where):
 @pytest.mark.parametrize("key", KEYS)
 def test_recorded_stream_equals_controller_bit_for_bit(fmus, key):
     b = fmus(key)
-    rows = _stream(b.design, seed=0xF00 + len(key))
+    rows = _stream(b.design, seed=0xF00 + len(b.name))  # the same stream for either FMI version
     s, ctrl = Slave(b), Controller(b.design)
     statuses = set()
     for i, (y_com, y, ybar, nn) in enumerate(rows):
@@ -210,7 +270,7 @@ def test_closed_loop_reproduces_sim_run(built):
     """sim.run's loop with the FMU as the controller: at t_k the plant's measurements go in, one doStep,
     u_cmd to the plant (plant.step holds it over [t_k, t_k+1]). Every column of sim.run's output that
     the FMU has (all but W and V, the weights, not outputs of the FMU) is equal bit for bit."""
-    b = built["r50"]
+    b = built
     d = b.design
     ref = sim.run(d, backend="cpp", duration=13.0)
     plant, command = d.info["plant"](dt=d.dt), d.info["command"]
@@ -240,7 +300,7 @@ def test_closed_loop_reproduces_sim_run(built):
 
 # ---- instances, states, step sizes -------------------------------------------------------------
 def test_two_instances_in_one_process_stay_independent(built):
-    b = built["r50"]
+    b = built
     rows_a, rows_b = _stream(b.design, 1, 300), _stream(b.design, 2, 300)
     sa, sb = Slave(b, "a"), Slave(b, "b")
     ca, cb = Controller(b.design), Controller(b.design)
@@ -255,36 +315,33 @@ def test_two_instances_in_one_process_stay_independent(built):
 
 
 def test_restored_state_continues_identically(built):
-    b = built["r50"]
+    b = built
     rows = _stream(b.design, 3, 500)
     s = Slave(b)
     for row in rows[:250]:
         s.step(*row)
     at_save = s.outputs()
-    state = s.s.getFMUstate()
-    blob = s.s.serializeFMUstate(state)
+    state = s.get_state()
+    blob = s.serialize(state)
     first = [s.step(*row) for row in rows[250:]]
 
-    s.s.setFMUstate(state)
+    s.set_state(state)
     s.t = 250 * b.design.dt
-    _assert_same(s.outputs(), at_save, "outputs right after fmi2SetFMUstate")
+    _assert_same(s.outputs(), at_save, "outputs right after fmiSetFMUState")
     for i, row in enumerate(rows[250:]):
         _assert_same(s.step(*row), first[i], f"after set, step {250 + i}")
-    s.s.freeFMUstate(state)
+    s.free_state(state)
 
     other = Slave(b, "other")  # a fresh instance, the state from bytes
-    st2 = other.s.deSerializeFMUstate(blob)
-    other.s.setFMUstate(st2)
+    st2 = other.deserialize(blob)
+    other.set_state(st2)
     other.t = 250 * b.design.dt
     for i, row in enumerate(rows[250:]):
         _assert_same(other.step(*row), first[i], f"deserialized, step {250 + i}")
-    other.s.freeFMUstate(st2)
+    other.free_state(st2)
 
-    other.s.reset()  # back to a fresh instance
-    other.s.setupExperiment(startTime=0.0)
-    other.s.enterInitializationMode()
-    other.s.exitInitializationMode()
-    ctrl, other.t = Controller(b.design), 0.0
+    other.restart()  # back to a fresh instance
+    ctrl = Controller(b.design)
     for i, row in enumerate(rows[:100]):
         _assert_same(other.step(*row), _expected(ctrl, *row), f"after reset, step {i}")
     s.free()
@@ -293,26 +350,26 @@ def test_restored_state_continues_identically(built):
 
 def test_state_is_checked_by_the_core(built):
     """A serialized state with x_rm[0] = NaN (the checkpoint's first entry, after the 24-byte header)
-    deserializes but fmi2SetFMUstate refuses it with the core's code (1, not finite) and changes nothing;
-    one of another design is refused at fmi2DeSerializeFMUstate."""
-    b = built["r50"]
+    deserializes but fmiSetFMUState refuses it with the core's code (1, not finite) and changes nothing;
+    one of another design is refused at fmiDeserializeFMUState."""
+    b = built
     rows = _stream(b.design, 4, 200)
     s, ctrl = Slave(b), Controller(b.design)
     for row in rows[:100]:
         s.step(*row)
         _expected(ctrl, *row)
-    blob = bytearray(s.s.serializeFMUstate(st := s.s.getFMUstate()))
-    s.s.freeFMUstate(st)
+    blob = bytearray(s.serialize(st := s.get_state()))
+    s.free_state(st)
     assert struct.unpack_from("<d", blob, 24)[0] == ctrl.state()["x_rm"][0]
     struct.pack_into("<d", blob, 24, float("nan"))
-    bad = s.s.deSerializeFMUstate(bytes(blob))
+    bad = s.deserialize(bytes(blob))
     with pytest.raises(FMICallException):
-        s.s.setFMUstate(bad)
+        s.set_state(bad)
     assert s.log[-1][0] == 3 and "refused the checkpoint (code 1)" in s.log[-1][2]
-    s.s.freeFMUstate(bad)
+    s.free_state(bad)
     blob[8] ^= 1  # the design id
     with pytest.raises(FMICallException):
-        s.s.deSerializeFMUstate(bytes(blob))
+        s.deserialize(bytes(blob))
     assert "design id" in s.log[-1][2]
     for i, row in enumerate(rows[100:]):
         _assert_same(s.step(*row), _expected(ctrl, *row), f"after the refusals, step {100 + i}")
@@ -321,7 +378,7 @@ def test_state_is_checked_by_the_core(built):
 
 @pytest.mark.parametrize("factor", [2.0, 0.5, 1 + 1e-6])
 def test_wrong_step_size_is_refused_and_logged(built, factor):
-    b = built["r50"]
+    b = built
     s, ctrl = Slave(b), Controller(b.design)
     with pytest.raises(FMICallException):
         s.step(0.1, 0.0, [0.0], h=b.design.dt * factor)
@@ -333,10 +390,10 @@ def test_wrong_step_size_is_refused_and_logged(built, factor):
     s.free()
 
 
-def test_memory_only_through_the_callbacks_and_none_in_do_step(built, capfd):
-    """One allocateMemory at instantiation, none in 500 doSteps (debug logging on, rejected samples
-    logged), one per FMU state; all freed; the library itself writes nothing to stdout or stderr."""
-    b = built["r50"]
+def test_memory_only_through_the_callbacks_and_none_in_do_step(fmus, capfd):
+    """FMI 2: one allocateMemory at instantiation, none in 500 doSteps (debug logging on, rejected
+    samples logged), one per FMU state; all freed; the library itself writes nothing to stdout or stderr."""
+    b = fmus("r50")
     s = Slave(b, logging=True)
     assert s.allocs == 1 and len(s.live) == 1
     for row in _stream(b.design, 5, 500):
@@ -354,39 +411,161 @@ def test_memory_only_through_the_callbacks_and_none_in_do_step(built, capfd):
     assert out == "" and err == ""
 
 
-def test_shared_object_exports_only_fmi2_and_imports_no_heap_or_stdio(built):
-    so = Path(built["r50"].unzipdir) / "binaries" / "linux64" / "r50.so"
-    defined = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True, check=True)
+def _callers(so: Path, targets: set[str]) -> dict[str, set[str]]:
+    """For each of ``targets`` (imported functions), the functions of ``so`` (its symbol table, static
+    ones included) that call or tail-call it through the PLT."""
+    dis = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(so)], capture_output=True, text=True,
+                         check=True).stdout
+    found: dict[str, set[str]] = {t: set() for t in targets}
+    fn = "?"
+    for line in dis.splitlines():
+        if m := re.match(r"^[0-9a-f]+ <([^>]+)>:$", line):
+            fn = m.group(1)
+        elif m := re.search(r"\b(?:call|jmp)\w*\s+[0-9a-f]+ <(\w+)@plt>", line):
+            if m.group(1) in found:
+                found[m.group(1)].add(fn)
+    return found
+
+
+def test_fmi3_heap_only_at_instantiation_and_states_and_nothing_on_stdout(fmus, capfd):
+    """FMI 3 has no memory callbacks: calloc is called only by fmi3InstantiateCoSimulation,
+    fmi3GetFMUState and fmi3DeserializeFMUState, free only on their failure paths, by fmi3FreeInstance
+    and fmi3FreeFMUState: nothing on the step path (read from the shared object's code). 500 doSteps
+    with debug logging on log rejected samples through logMessage and write nothing to stdout/stderr."""
+    b = fmus("r50_3")
+    calls = _callers(b.so, {"calloc", "malloc", "realloc", "free", "aligned_alloc", "posix_memalign"})
+    assert calls["calloc"] == {"fmi3InstantiateCoSimulation", "fmi3GetFMUState", "fmi3DeserializeFMUState"}, calls
+    assert calls["free"] <= {"fmi3InstantiateCoSimulation", "fmi3FreeInstance", "fmi3GetFMUState",
+                             "fmi3FreeFMUState"}, calls
+    assert {"fmi3FreeInstance", "fmi3FreeFMUState"} <= calls["free"]
+    assert not (calls["malloc"] | calls["realloc"] | calls["aligned_alloc"] | calls["posix_memalign"]), calls
+    s = Slave(b, logging=True)
+    assert s.log and s.log[0][1] == "logAll" and "instance c" in s.log[0][2]
+    for row in _stream(b.design, 5, 500):
+        s.step(*row)
+    assert any(cat == "logStatusWarning" and "sample rejected" in msg for _, cat, msg in s.log)
+    st = s.get_state()
+    s.s.fmi3GetFMUState(s.s.component, ctypes.byref(st))  # *FMUState non-NULL: reused
+    s.free_state(st)
+    assert not st
+    s.free()
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+
+
+def _standard_functions(fmi: int) -> set[str]:
+    """Every function the standard's header declares (fmu_template/fmi3/fmi3Functions.h, or FMI 2's)."""
+    header = Path(fmu.__file__).parent / "fmu_template" / f"fmi{fmi}" / f"fmi{fmi}Functions.h"
+    return set(re.findall(rf"^FMI{fmi}_Export\s+\w+TYPE\s+(fmi{fmi}\w+);", header.read_text(), re.M))
+
+
+def test_shared_object_exports_the_standards_functions_and_imports_no_heap_or_stdio(built):
+    defined = subprocess.run(["nm", "-D", "--defined-only", str(built.so)], capture_output=True, text=True,
+                             check=True)
     names = {line.split()[-1] for line in defined.stdout.splitlines()}
-    assert names and all(n.startswith("fmi2") for n in names), sorted(names)
-    assert len(names) == 34  # every FMI 2 co-simulation function and the common ones
-    undefined = subprocess.run(["nm", "-D", "--undefined-only", str(so)], capture_output=True, text=True, check=True)
+    prefix = f"fmi{built.fmi}"
+    assert names and all(n.startswith(prefix) for n in names), sorted(names)
+    if built.fmi == 2:
+        assert len(names) == 34  # every FMI 2 co-simulation function and the common ones
+    else:  # fmpy loads every fmi3* function of the standard, model exchange and scheduled execution too
+        assert names == _standard_functions(3) and len(names) == 75
+    undefined = subprocess.run(["nm", "-D", "--undefined-only", str(built.so)], capture_output=True, text=True,
+                               check=True)
     imported = {line.split()[-1].split("@")[0] for line in undefined.stdout.splitlines()}
     forbidden = {"malloc", "calloc", "realloc", "free", "_Znwm", "_Znam", "printf", "puts", "putchar", "fwrite",
                  "fputs", "fprintf", "write", "stdout", "stderr", "__cxa_throw", "__cxa_allocate_exception"}
+    if built.fmi == 3:
+        forbidden -= {"calloc", "free"}  # no callbacks in FMI 3: see the test above for where they are called
     assert not imported & forbidden, imported & forbidden
 
 
+def test_fmi3_functions_that_do_not_apply_refuse_and_log(fmus):
+    """Event mode, clocks, derivatives, configuration, model exchange and scheduled execution:
+    fmi3Error and a logged "not supported"; the instance carries on. Step mode is entered by
+    fmi3ExitInitializationMode (fmi3EnterStepMode there is a no-op); doStep reports no event, no
+    termination, no early return and the end of the step as the last successful time."""
+    b = fmus("r50_3")
+    s, ctrl = Slave(b), Controller(b.design)
+    calls = [
+        lambda: s.s.enterEventMode(),
+        lambda: s.s.updateDiscreteStates(),
+        lambda: s.s.fmi3EvaluateDiscreteStates(s.s.component),
+        lambda: s.s.enterConfigurationMode(),
+        lambda: s.s.getClock([1]),
+        lambda: s.s.fmi3GetIntervalDecimal(s.s.component, (ctypes.c_uint32 * 1)(1), 1, (ctypes.c_double * 1)(),
+                                           (ctypes.c_int * 1)()),
+        lambda: s.s.getDirectionalDerivative([s.vr["u_cmd"]], [s.vr["y"]], [1.0]),
+        lambda: s.s.getAdjointDerivative([s.vr["u_cmd"]], [s.vr["y"]], [1.0]),
+        lambda: s.s.fmi3GetNumberOfVariableDependencies(s.s.component, s.vr["u_cmd"], ctypes.byref(ctypes.c_size_t())),
+        lambda: s.s.fmi3EnterContinuousTimeMode(s.s.component),
+        lambda: s.s.fmi3SetTime(s.s.component, 0.0),
+        lambda: s.s.fmi3ActivateModelPartition(s.s.component, 1, 0.0),
+    ]
+    for i, call in enumerate(calls):
+        n = len(s.log)
+        with pytest.raises(FMICallException):
+            call()
+        assert len(s.log) == n + 1 and s.log[-1][0] == 3 and "not supported" in s.log[-1][2], (i, s.log[n:])
+    with pytest.raises(FMICallException):
+        s.s.getInt32([s.vr["status"]])  # status is a UInt32
+    s.s.enterStepMode()
+    (s.s.setFloat64)(s.ins, [0.1, 0.0, 0.0])
+    event, terminate, early, last = s.s.doStep(0.0, b.design.dt)
+    assert (event, terminate, early, last) == (False, False, False, b.design.dt)
+    assert s.s.getFloat64([0]) == [b.design.dt]  # the independent variable time
+    s.t = b.design.dt
+    _assert_same(s.outputs(), _expected(ctrl, 0.1, 0.0, [0.0]), "after the refusals")
+    # Co-simulation only, no event mode: the other instantiations are refused with a logged reason
+    # (while s holds the library: fmpy unloads it in freeInstance).
+    log: list[bytes] = []
+    keep = fmi3LogMessageCallback(lambda env, status, category, message: log.append(message))
+    for instantiate in (lambda f: f.fmi3InstantiateModelExchange(b"m", b.md.guid.encode(), b"", False, False, None,
+                                                                 keep),
+                        lambda f: f.fmi3InstantiateScheduledExecution(b"m", b.md.guid.encode(), b"", False, False,
+                                                                      None, keep, fmi3ClockUpdateCallback(),
+                                                                      fmi3LockPreemptionCallback(),
+                                                                      fmi3UnlockPreemptionCallback()),
+                        lambda f: f.fmi3InstantiateCoSimulation(b"m", b.md.guid.encode(), b"", False, False, True,
+                                                                False, None, 0, None, keep,
+                                                                fmi3IntermediateUpdateCallback()),
+                        lambda f: f.fmi3InstantiateCoSimulation(b"m", b"{not-this-one}", b"", False, False, False,
+                                                                False, None, 0, None, keep,
+                                                                fmi3IntermediateUpdateCallback())):
+        assert not instantiate(s.s)
+    assert [b"not supported" in m for m in log] == [True, True, True, False] and b"instantiationToken" in log[3]
+    s.free()
 # ---- the model description -----------------------------------------------------------------------
 @pytest.mark.parametrize("key", KEYS)
 def test_validates_and_describes_the_design(fmus, key):
     b = fmus(key)
     assert validate_fmu(str(b.path)) == []
     md, d = b.md, b.design
-    assert md.fmiVersion == "2.0" and md.guid == fmu.guid(d) and md.modelName == key
+    fmi3 = b.fmi == 3
+    assert md.fmiVersion == ("3.0" if fmi3 else "2.0") and md.guid == fmu.guid(d) and md.modelName == b.name
     assert export.design_id(d) in md.description and fmu.design_sha256(d) in md.description
     assert md.generationTool.startswith("aofc_rt.export ")
     assert float(md.defaultExperiment.stepSize) == d.dt
     cs = md.coSimulation
-    assert cs.modelIdentifier == key and cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+    assert cs.modelIdentifier == b.name and cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
     assert not cs.canHandleVariableCommunicationStepSize
+    if fmi3:
+        assert md.instantiationToken == fmu.guid(d) and float(cs.fixedInternalStepSize) == d.dt
+        assert not cs.hasEventMode and not cs.providesIntermediateUpdate and not cs.mightReturnEarlyFromDoStep
+        assert not md.initialUnknowns  # every output has initial="exact" and a start value
+    assert {x.name: x.valueReference for x in md.modelVariables} == fmu.value_references(d, b.fmi)
     v = {x.name: x for x in md.modelVariables}
     ins = ["y_com", "y", *(f"ybar_{i + 1}" for i in range(d.n_ybar)), "nn_engaged"]
-    assert [x.name for x in md.modelVariables] == [*ins, *OUT_REAL, "status"]
+    assert [x.name for x in md.modelVariables] == [*(["time"] if fmi3 else []), *ins, *OUT_REAL, "status"]
     assert {n for n in v if v[n].causality == "input"} == set(ins)
-    assert all(v[n].type == "Real" and v[n].start == "0.0" and v[n].variability == "continuous" for n in ins[:-1])
+    real, integer = ("Float64", "UInt32") if fmi3 else ("Real", "Integer")
+    assert all(v[n].type == real and v[n].start == "0.0" and v[n].variability == "continuous" for n in ins[:-1])
     assert v["nn_engaged"].type == "Boolean" and v["nn_engaged"].start == ("true" if d.params["adaptive"] else "false")
-    assert v["status"].type == "Integer" and v["status"].start == "0"
+    assert v["status"].type == integer and v["status"].start == "0"
+    assert all(v[n].type == real for n in OUT_REAL)
+    if fmi3:
+        t = v["time"]
+        assert (t.causality, t.variability, t.type, t.unit, t.start, t.valueReference) == (
+            "independent", "continuous", "Float64", "s", None, 0)
     assert all(v[n].causality == "output" and v[n].variability == "discrete" and v[n].initial == "exact"
                for n in [*OUT_REAL, "status"])
     assert [u.variable.name for u in md.outputs] == [*OUT_REAL, "status"]
@@ -397,24 +576,26 @@ def test_validates_and_describes_the_design(fmus, key):
         j = int(np.flatnonzero(d.params["C_e"][1 + i])[0])
         assert v[f"ybar_{i + 1}"].unit == ("rad" if j == 0 else "rad/s" if j == 1 else f"rad/s{j}")
     with zipfile.ZipFile(b.path) as z:
-        text = z.read(f"resources/{key}.design")
+        text = z.read(f"resources/{b.name}.design")
+        assert f"documentation/licenses/fmi{b.fmi}-headers.txt" in z.namelist()
     assert hashlib.sha256(text).hexdigest() == fmu.design_sha256(d)
     # A design file records no plant: generic descriptions. A design that records one (paper_design:
     # r50.Plant, output_names ("theta", "q")) names its signals.
     assert "theta" not in v["y"].description
-    if key == "r50":
-        xml = fmu.model_description(r50.paper_design(), "r50")
+    if b.name == "r50":
+        xml = fmu.model_description(r50.paper_design(), "r50", b.fmi)
         assert "measured output y (theta of the design's plant)" in xml and "dy/dt (q of the design's plant)" in xml
 
 
-def test_fmi3_and_bad_arguments_are_refused(tmp_path, capsys):
+def test_bad_arguments_are_refused(tmp_path, capsys):
     d = r50.paper_design()
-    with pytest.raises(ValueError, match="fmi: FMI 3 is not supported yet"):
-        export.fmu(d, "r50", tmp_path / "x.fmu", fmi=3)
+    for fmi in (1, 4, True, "3"):
+        with pytest.raises(ValueError, match="fmi: must be 2 .* or 3"):
+            export.fmu(d, "r50", tmp_path / "x.fmu", fmi=fmi)
     with pytest.raises(ValueError, match="name: "):
-        fmu.fmu(d, "int", tmp_path / "x.fmu")
+        fmu.fmu(d, "int", tmp_path / "x.fmu", fmi=3)
     d.save_text(tmp_path / "r50.design")
-    for extra, msg in ((["--fmi", "3"], "FMI 3 is not supported yet"), (["--scalar", "float"], "--scalar"),
+    for extra, msg in ((["--fmi", "4"], "invalid choice"), (["--scalar", "float"], "--scalar"),
                        (["--out", str(tmp_path)], "not allowed with argument")):
         with contextlib.suppress(SystemExit):  # argparse's own refusals exit with status 2
             assert export.main([str(tmp_path / "r50.design"), "--name", "r50", "--fmu", str(tmp_path / "x.fmu"),
