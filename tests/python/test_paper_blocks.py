@@ -598,3 +598,25 @@ def test_controller_hedge_is_zero_when_u_hat_equals_u_cmd(cls, paper):
                 assert t["v_h"] == 0.0
             else:
                 assert t["v_h"] == float(paper.params["hedge_gain"]) * (u_cmd - u_hat) != 0.0
+
+
+# ---- observer.hpp: eq. 32-33 ----------------------------------------------------------------------------
+@pytest.mark.parametrize("cls", BACKENDS)
+def test_one_step_of_the_observer_is_eq_33_on_z_of_eq_32(cls, spaced3):
+    """Ê+ = Φ_o Ê + Γ_o z with z = [e_m, η(k)] (eq. 32): the compensator state of this sample, before
+    its own update (eq. 27), all of it. Written out here from the design's matrices; with n_c = 2
+    (the R-50 has no compensator state). Catches η left out of z, or η(k+1) taken for η(k)."""
+    g, p = spaced3, spaced3.params
+    rng = np.random.default_rng(32)
+    c = cls(g)
+    x_rm, eta, E_hat = rng.normal(0, 0.05, g.r), rng.normal(0, 0.2, g.n_c), rng.normal(0, 0.05, g.n_e)
+    _set(c, x_rm=x_rm, eta=eta, E_hat=E_hat)
+    y, ybar = 0.03, [0.02] * g.n_ybar
+    c.step(0.01, y, ybar)
+    assert c.telemetry()["status"] == 0
+    e_m = np.asarray(p["C_e"]) @ x_rm - np.concatenate([[y], ybar])
+    z = np.concatenate([e_m, eta])
+    expected = np.asarray(p["Phi_o"]) @ E_hat + np.asarray(p["Gamma_o"]) @ z
+    np.testing.assert_allclose(c.state()["E_hat"], expected, rtol=REL, atol=1e-15)
+    # and the terms of η do matter here: without them the result is measurably different
+    assert np.max(np.abs(np.asarray(p["Gamma_o"])[:, g.n_m:] @ eta)) > 1e-6

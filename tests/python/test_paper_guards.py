@@ -515,3 +515,21 @@ def test_observer_hurwitz_margin(pole, ok):
     else:
         with pytest.raises(ValueError, match=r"K \(Abar - K Cbar\): must be Hurwitz"):
             make(**_generic(K=K))
+
+
+# ---- the compiled capacities, exactly at their bounds ------------------------------------------------
+@pytest.mark.parametrize("cls", [Controller, ReferenceController])
+def test_capacities_are_exact(cls):
+    """act_delay = DCAP fills the delay line and nn_spacing = 16 the history (n1 = 5: 4 d = HCAP
+    samples of y): both accepted and run; one more of either is refused naming its field, by both."""
+    from aofc_rt.spec import DCAP, HCAP
+    assert HCAP == 64                                 # the spacing below is chosen for it
+    for kw in ({"act_delay": DCAP}, {"nn_spacing": 16}):
+        g = make(**_generic(**kw))
+        assert g.act_delay <= DCAP and g.len_y_hist <= HCAP and max(g.act_delay, g.len_y_hist) in (DCAP, HCAP)
+        c = cls(g)
+        c.step(0.01, 0.0, [0.0])
+        assert c.telemetry()["status"] == Status.OK
+    for kw, field in (({"act_delay": DCAP + 1}, "act_delay"), ({"nn_spacing": 17}, "nn_spacing")):
+        with pytest.raises(ValueError, match=f"^{field}: "):
+            cls(make(**_generic(**kw)))
