@@ -533,3 +533,16 @@ def test_capacities_are_exact(cls):
     for kw, field in (({"act_delay": DCAP + 1}, "act_delay"), ({"nn_spacing": 17}, "nn_spacing")):
         with pytest.raises(ValueError, match=f"^{field}: "):
             cls(make(**_generic(**kw)))
+
+
+@pytest.mark.parametrize("cls", [Controller, ReferenceController])
+def test_actuator_model_factor_interval_is_half_open(cls, paper):
+    """act_alpha = 1 - exp(-T/τ) is in (0, 1]: 1 (no lag, τ -> 0) is accepted and runs; one ulp
+    above 1 and 0 are refused, by both."""
+    c = cls(_crafted(paper, act_alpha=1.0))
+    for _ in range(paper.act_delay + 1):
+        c.step(0.01, 0.0, [0.0])
+    assert c.telemetry()["status"] == Status.OK
+    for bad in (float(np.nextafter(1.0, 2.0)), 0.0):
+        with pytest.raises(ValueError, match=r"^act_alpha: must be in \(0, 1\]"):
+            cls(_crafted(paper, act_alpha=bad))
