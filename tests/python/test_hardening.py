@@ -693,3 +693,74 @@ def test_a_controller_busy_in_another_thread_refuses_calls(design):
     assert refused and "in use by step_many" in refused[0]
     c.step(0.1, 0.0, [0.0])  # usable again once the other thread is done
     assert c.telemetry()["status"] == Status.OK
+
+
+# ---- the catalogue's last survivors: safe state, reset, bounds -------------------------------------------
+def test_recover_after_is_the_documented_three():
+    """README, status RECOVERED: the safe state after RECOVER_AFTER = 3 internal rejections in a row
+    (the reference reads the constant from the core, so only the documented value can tell)."""
+    assert RECOVER_AFTER == 3
+
+
+def test_no_safe_state_for_an_output_beyond_the_model_bound():
+    """With y_max = +Inf an output may be valid yet beyond the bound of x_rm (here 1e147 > 4e146,
+    and within the history bound 6e147): the safe state, which puts x_rm at y, is then impossible,
+    so every sample stays rejected, in both implementations alike."""
+    g = r50.paper_design()
+    new = dict(g.params)
+    new["y_max"] = np.array(np.inf)
+    g = dataclasses.replace(g, params=new)
+    b = ReferenceController(g).bounds
+    y = 1e147
+    assert b["x_rm"] < y <= b["y_hist"]
+    cs = [cls(g) for cls in BACKENDS]
+    for _ in range(2 * RECOVER_AFTER):
+        u = [c.step(0.1, y, [0.0]) for c in cs]
+        assert bits(u[0]) == bits(u[1])
+        tel = [c.telemetry()["status"] for c in cs]
+        assert tel[0] == tel[1] and tel[0] & Status.NONFINITE_INTERNAL and not tel[0] & Status.RECOVERED
+    assert _same(cs[0].state(), cs[1].state())
+
+
+@pytest.mark.parametrize("which", ["W0", "V0"])
+def test_reset_flushes_tiny_initial_weights(which):
+    """A design's W0 or V0 with a subnormal entry: reset stores it as +0 in both implementations."""
+    g = r50.paper_design()
+    new = dict(g.params)
+    w = np.array(new[which], dtype=np.float64).copy()
+    w.reshape(-1)[-1] = 5e-310
+    new[which] = w
+    g = dataclasses.replace(g, params=new)
+    cs = [cls(g) for cls in BACKENDS]
+    key = "W" if which == "W0" else "V"
+    for c in cs:
+        assert bits(c.state()[key].reshape(-1)[-1]) == 0
+    assert _same(cs[0].state(), cs[1].state())
+
+
+def test_history_bound_is_its_closed_form_with_a_small_V_max():
+    """v and y enter μ = mu_scale ⊙ [...] and then z = Vᵀμ, so the history bound is
+    STATE_LIMIT / max(1, Σ|mu_scale| · max(1, V_max)): with V_max = 0.25 the floor of 1 is what holds."""
+    from aofc_rt.spec import STATE_LIMIT
+    g = r50.paper_design()
+    new = dict(g.params)
+    new["V_max"] = np.array(0.25)
+    new["V0"] = np.zeros_like(np.asarray(new["V0"]))
+    g = dataclasses.replace(g, params=new)
+    s = float(np.sum(np.abs(np.asarray(g.params["mu_scale"]))))
+    expected = STATE_LIMIT / max(1.0, s * max(1.0, 0.25))
+    b = ReferenceController(g).bounds
+    assert b["v_hist"] == pytest.approx(expected, rel=1e-15) and b["y_hist"] == b["v_hist"]
+
+
+def test_each_ybar_has_its_own_bound(wide):
+    """ybar_max[i] bounds ȳ_i: with ybar_max = [0.5, 2], ȳ = [0.1, 1.5] is valid and [0.6, 0.1] is not."""
+    new = dict(wide.params)
+    new["ybar_max"] = np.array([0.5, 2.0])
+    g = dataclasses.replace(wide, params=new)
+    for cls in BACKENDS:
+        c = cls(g)
+        c.step(0.01, 0.0, [0.1, 1.5])
+        assert not c.telemetry()["status"] & Status.REJECTED, cls
+        c.step(0.01, 0.0, [0.6, 0.1])
+        assert c.telemetry()["status"] == Status.RANGE_YBAR, cls
