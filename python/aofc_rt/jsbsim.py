@@ -26,8 +26,9 @@ import scipy.signal
 
 from . import design as _design
 
-__all__ = ["Plant", "Airframe", "AIRFRAMES", "Model", "identify", "design", "DEG", "doublet", "steps", "CASES",
-           "DESIGNS", "scenario_command", "evaluate", "study", "main"]
+__all__ = ["Plant", "Airframe", "AIRFRAMES", "Model", "METHODS", "identify", "input_3211", "design",
+           "OMEGA_PER_ACTUATOR", "DEG", "doublet", "steps", "CASES", "DESIGNS", "CONDITIONS", "scenario_command",
+           "evaluate", "study", "FIGURE_CASES", "FIGURES", "figure_pitch", "figure_nn", "main"]
 
 DEG = math.pi / 180.0
 
@@ -54,6 +55,10 @@ class Airframe:
     trim_prop: str = "fcs/pitch-trim-cmd-norm"
     pos_prop: str = "fcs/elevator-pos-rad"
     setup: Mapping[str, float] = dataclasses.field(default_factory=dict)
+    #: :func:`identify`'s default method and input (amplitude [deg], doublet width [s]).
+    model: str = "linearisation"
+    ident_deg: float = 1.0
+    ident_width: float = 1.0
 
     def position(self, n: float) -> float:
         """Surface position [rad] for the channel's summed normalised input n."""
@@ -76,9 +81,10 @@ AIRFRAMES: dict[str, Airframe] = {
     "c182": Airframe(*_GA),
     # fcs/fbw-override = 1 takes the FBW pitch law out: the stick sum goes to the surface
     # (through a 0.3 s full-travel kinematic that our slower actuator never reaches).
-    # Actuator of the F-16 model in Stevens & Lewis: 20.2 rad/s lag, 60 deg/s.
+    # Actuator of the F-16 model in Stevens & Lewis: 20.2 rad/s lag, 60 deg/s. Identified on ±0.5°, 0.5 s,
+    # which keeps α within about 1° of trim: its aero tables break every 5° of α (docs/jsbsim.md).
     "f16": Airframe(k_pos=0.436, k_neg=0.436, norm_range=(-1.0, 0.44), tau=1 / 20.2, delay=0.01, rate=60 * DEG,
-                    setup={"fcs/fbw-override": 1.0}),
+                    setup={"fcs/fbw-override": 1.0}, model="fit", ident_deg=0.5, ident_width=0.5),
 }
 
 
@@ -88,6 +94,19 @@ def _jsbsim():
     except ImportError as exc:  # the optional extra
         raise ImportError("aofc_rt.jsbsim needs JSBSim: pip install 'aofc_rt[jsbsim]'") from exc
     return jsbsim
+
+
+def _root_dir(jsb) -> str:
+    """The wheel's data folder (aircraft/, engine/, systems/).
+
+    ``get_default_root_dir`` searches only the interpreter's own site folders, so it fails when the
+    package is reached through a ``.pth`` or ``PYTHONPATH``; the wheel keeps the data beside its module.
+    """
+    try:
+        return jsb.get_default_root_dir()
+    except OSError:
+        import os
+        return os.path.dirname(jsb.__file__)
 
 
 def _silence(jsb) -> None:
@@ -213,7 +232,7 @@ class Plant:
     def _trimmed_fdm(self):
         jsb = _jsbsim()
         _silence(jsb)
-        f = jsb.FGFDMExec(jsb.get_default_root_dir())
+        f = jsb.FGFDMExec(_root_dir(jsb))
         f.set_debug_level(0)
         f.disable_output()
         if not f.load_model(self.aircraft):
@@ -297,19 +316,23 @@ class Plant:
 class Model:
     """The identified pitch model of a trimmed aircraft.
 
-    ``airframe``: x = [V_t ft/s, α, θ, q] deviations from trim, u = surface deflection [rad],
-    outputs [θ, q] (JSBSim's linearisation, longitudinal block); ``with_actuator``: the same with
-    the actuator lag appended (x = [..., δ], u = δ_cmd), which :func:`design` inverts.
-    ``fit``: the doublet check, from :func:`identify`.
+    ``airframe``: u = surface deflection from trim [rad], outputs [θ, q]; its states are
+    [V_t ft/s, α, θ, q] (``source`` ``"linearisation"``, JSBSim's longitudinal block) or [α, θ, q]
+    (``"fit"``, the short-period model fitted to a 3-2-1-1). ``with_actuator``: the same with the
+    actuator lag appended (x = [..., δ], u = δ_cmd), which :func:`design` inverts. ``fit``: how
+    well it predicts the FDM, from :func:`identify`.
     """
 
     airframe: scipy.signal.StateSpace
     with_actuator: scipy.signal.StateSpace
     fit: Mapping[str, Any]
     trim: Mapping[str, float]
+    source: str = "linearisation"
 
 
 _LONG = ("Vt", "Alpha", "Theta", "Q")
+#: The identification methods of :func:`identify`.
+METHODS = ("linearisation", "fit")
 
 
 def _linearise(plant: Plant) -> tuple[np.ndarray, np.ndarray]:
@@ -331,6 +354,12 @@ def doublet(amplitude: float, t_on: float, width: float) -> Callable[[float], fl
     return _Pulses(((t_on, amplitude), (t_on + width, -amplitude), (t_on + 2 * width, 0.0)))
 
 
+def input_3211(amplitude: float, t_on: float, unit: float) -> Callable[[float], float]:
+    """The 3-2-1-1 of flight-test identification: +a for 3 units, -a for 2, +a for 1, -a for 1, then 0."""
+    edges = np.cumsum([0.0, 3, 2, 1, 1]) * unit + t_on
+    return _Pulses(tuple(zip(edges.tolist(), (amplitude, -amplitude, amplitude, -amplitude, 0.0))))
+
+
 def steps(levels: Sequence[tuple[float, float]]) -> Callable[[float], float]:
     """Piecewise constant: 0 before the first time, then each (time, level) from its time on."""
     return _Pulses(tuple((float(t), float(v)) for t, v in levels))
@@ -350,70 +379,144 @@ class _Pulses:
         return v
 
 
-def identify(plant: Plant, *, doublet_deg: float = 1.0, width: float = 1.0, duration: float = 4.0) -> Model:
-    """The pitch model of ``plant``'s nominal aircraft: JSBSim's linearisation, checked on a doublet.
+def _fly_surface(plant: Plant, cmd: Callable[[float], float], duration: float) -> dict[str, np.ndarray]:
+    """Move the surface of a fresh nominal twin of ``plant`` by ``cmd`` (no actuator), one value per FDM step.
 
-    The linearisation runs on :meth:`Plant.nominal` (it perturbs the FDM), so ``plant`` is left as
-    it was and its degradations stay unknown to the model. The check flies a surface doublet of
-    ±``doublet_deg`` (``width`` s each, from 0.5 s) on another nominal twin, at the surface
-    (no actuator), and compares θ and q with the linear model's response: ``fit["nrmse_theta"]``,
-    ``fit["nrmse_q"]`` are RMS(FDM − model) / RMS(FDM) over ``duration`` s.
+    Returns t, u and the FDM's θ − θ_trim, q, α − α_trim, α' and q' at each t (u[k] held over [t_k, t_k+1)).
     """
+    p = plant.nominal()
+    f = p.fdm
+    n = int(round(duration / p.h))
+    t = np.arange(n + 1) * p.h
+    u = np.array([cmd(tk) for tk in t])
+    alpha0 = f["aero/alpha-rad"]
+    rec = np.empty((n + 1, 5))
+    for k in range(n + 1):
+        rec[k] = (f["attitude/theta-rad"] - p.theta_trim, f["velocities/q-rad_sec"], f["aero/alpha-rad"] - alpha0,
+                  f["aero/alphadot-rad_sec"], f["accelerations/qdot-rad_sec2"])
+        if k < n:
+            p._write(u[k])
+            f.run()
+    return {"t": t, "u": u, "h": np.float64(p.h), "theta": rec[:, 0], "q": rec[:, 1], "alpha": rec[:, 2],
+            "alphadot": rec[:, 3], "qdot": rec[:, 4]}
+
+
+def _response(A: np.ndarray, b: np.ndarray, C: np.ndarray, u: np.ndarray, h: float) -> np.ndarray:
+    """Outputs C x of x' = A x + b u from x = 0, u held over each step h (exact ZOH)."""
+    Phi, Gam = _design.zoh(A, b[:, None], h)
+    _, y, _ = scipy.signal.dlsim((Phi, Gam, C, np.zeros((C.shape[0], 1)), h), u)
+    return y
+
+
+def _nrmse(meas: np.ndarray, pred: np.ndarray) -> np.ndarray:
+    """RMS(meas − pred) / RMS(meas), per column."""
+    return np.sqrt(np.mean((meas - pred) ** 2, axis=0) / np.mean(meas ** 2, axis=0))
+
+
+def _short_period(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """x = [α, θ, q]: α' = Z_α α + q + Z_δ δ, θ' = q, q' = M_α α + M_q q + M_δ δ; p = (Z_α, Z_δ, M_α, M_q, M_δ)."""
+    Za, Zd, Ma, Mq, Md = p
+    A = np.array([[Za, 0.0, 1.0], [0.0, 0.0, 1.0], [Ma, 0.0, Mq]])
+    return A, np.array([Zd, 0.0, Md])
+
+
+def _fit_short_period(rec: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, dict]:
+    """The short-period model fitted to a record of :func:`_fly_surface`.
+
+    The start is the equation-error least-squares estimate (α' − q and q' regressed on α, q, δ, with
+    the FDM's own α' and q'); ``scipy.optimize.least_squares`` then fits the simulated θ, q and α
+    (output error, each scaled by its RMS), which does not need the derivatives to be consistent.
+    """
+    import scipy.optimize
+    u, h = rec["u"], float(rec["h"])
+    al, q = rec["alpha"], rec["q"]
+    Z = np.linalg.lstsq(np.column_stack([al, u]), rec["alphadot"] - q, rcond=None)[0]
+    M = np.linalg.lstsq(np.column_stack([al, q, u]), rec["qdot"], rcond=None)[0]
+    p0 = np.array([Z[0], Z[1], M[0], M[1], M[2]])
+    meas = np.column_stack([rec["theta"], q, al])
+    scale = np.sqrt(np.mean(meas ** 2, axis=0))
+    C = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])   # θ, q, α
+
+    def residual(p):
+        A, b = _short_period(p)
+        return ((_response(A, b, C, u, h) - meas) / scale).ravel()
+
+    sol = scipy.optimize.least_squares(residual, p0, x_scale=np.maximum(np.abs(p0), 1e-3))
+    A, b = _short_period(sol.x)
+    return A, b, {"p0": p0, "p": sol.x, "cost": float(sol.cost), "status": int(sol.status)}
+
+
+def identify(plant: Plant, method: str | None = None, *, doublet_deg: float | None = None,
+             width: float | None = None, duration: float = 4.0) -> Model:
+    """The pitch model of ``plant``'s nominal aircraft, and how well it predicts the FDM.
+
+    ``method`` (default: the airframe's ``model``): ``"linearisation"``, JSBSim's own
+    (``jsbsim.FGLinearization``, longitudinal block); or ``"fit"``, the short-period model
+    (:func:`_short_period`) fitted by least squares to the FDM's θ, q, α on a surface 3-2-1-1 of
+    ±``doublet_deg`` (unit ``width`` / 2 s, from 0.5 s, ``duration`` s). Either is then validated on
+    a different input: a surface doublet of ±``doublet_deg``, ``width`` s each way, from 0.5 s.
+    Everything runs on nominal twins (:meth:`Plant.nominal`) at the surface (no actuator), so
+    ``plant`` is left as it was and its degradations stay unknown to the model.
+    ``fit["nrmse_theta"]``, ``fit["nrmse_q"]``: RMS(FDM − model) / RMS(FDM) on the doublet;
+    ``fit["fit_nrmse_theta"]``, ``fit["fit_nrmse_q"]``: the same on the 3-2-1-1.
+    """
+    af = plant.airframe
+    method = af.model if method is None else method
+    if method not in METHODS:
+        raise ValueError(f"method: must be one of {METHODS}, got {method!r}")
+    amp = (af.ident_deg if doublet_deg is None else doublet_deg) * DEG
+    width = af.ident_width if width is None else width
     twin = plant.nominal()
-    A, b = _linearise(twin)
-    C = np.zeros((2, 4))
-    C[0, 2] = C[1, 3] = 1.0
+    train = _fly_surface(twin, input_3211(amp, 0.5, width / 2), duration)
+    info: dict[str, Any] = {}
+    if method == "linearisation":
+        A, b = _linearise(twin)
+        C = np.zeros((2, 4))
+        C[0, 2] = C[1, 3] = 1.0
+        source = "jsbsim.FGLinearization (Vt, Alpha, Theta, Q; per rad of surface)"
+    else:
+        A, b, info = _fit_short_period(train)
+        C = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+        source = f"least-squares short-period fit (α, θ, q) to a ±{amp / DEG:g}° surface 3-2-1-1"
+    n = A.shape[0]
     airframe = scipy.signal.StateSpace(A, b[:, None], C, np.zeros((2, 1)))
     tau = twin.tau
-    Aa = np.zeros((5, 5))
-    Aa[:4, :4], Aa[:4, 4], Aa[4, 4] = A, b, -1.0 / tau
-    Ba = np.zeros((5, 1))
-    Ba[4, 0] = 1.0 / tau
-    Ca = np.zeros((2, 5))
-    Ca[:, :4] = C
+    Aa = np.zeros((n + 1, n + 1))
+    Aa[:n, :n], Aa[:n, n], Aa[n, n] = A, b, -1.0 / tau
+    Ba = np.zeros((n + 1, 1))
+    Ba[n, 0] = 1.0 / tau
+    Ca = np.zeros((2, n + 1))
+    Ca[:, :n] = C
     with_act = scipy.signal.StateSpace(Aa, Ba, Ca, np.zeros((2, 1)))
 
-    # The doublet on the nonlinear FDM, the surface moved directly (held over each FDM step).
-    check = plant.nominal()
-    cmd = doublet(doublet_deg * DEG, 0.5, width)
-    n = int(round(duration / check.h))
-    t = np.arange(n + 1) * check.h
-    u = np.array([cmd(tk) for tk in t])
-    meas = np.empty((n + 1, 2))
-    meas[0] = check.y[0], check.y[1][0]
-    for k in range(n):
-        check._write(u[k])
-        check.fdm.run()
-        meas[k + 1] = check.y[0], check.y[1][0]
-    Phi, Gam = _design.zoh(A, b[:, None], check.h)
-    x, pred = np.zeros(4), np.empty((n + 1, 2))
-    for k in range(n + 1):
-        pred[k] = x[2], x[3]
-        x = Phi @ x + Gam[:, 0] * u[k]
-    err = meas - pred
-    nrmse = np.sqrt(np.mean(err ** 2, axis=0)) / np.sqrt(np.mean(meas ** 2, axis=0))
-    sp = np.linalg.eigvals(A)
-    fit = {"source": "jsbsim.FGLinearization (Vt, Alpha, Theta, Q; per rad of surface)",
-           "doublet_deg": doublet_deg, "width_s": width, "duration_s": duration,
+    check = _fly_surface(twin, doublet(amp, 0.5, width), duration)
+    meas = np.column_stack([check["theta"], check["q"]])
+    pred = _response(A, b, C, check["u"], float(check["h"]))
+    nrmse = _nrmse(meas, pred)
+    fit_nrmse = _nrmse(np.column_stack([train["theta"], train["q"]]), _response(A, b, C, train["u"], float(train["h"])))
+    fit = {"source": source, "method": method, "doublet_deg": amp / DEG, "width_s": width, "duration_s": duration,
            "nrmse_theta": float(nrmse[0]), "nrmse_q": float(nrmse[1]),
-           "eig": sp, "M_delta": float(b[3]), "t": t, "fdm": meas, "model": pred}
+           "fit_nrmse_theta": float(fit_nrmse[0]), "fit_nrmse_q": float(fit_nrmse[1]),
+           "eig": np.linalg.eigvals(A), "M_delta": float(b[-1]), "t": check["t"], "u": check["u"], "fdm": meas,
+           "model": pred, **info}
     trim = {"theta_rad": twin.theta_trim, "delta_rad": twin.delta_trim,
             "alpha_rad": twin.fdm["aero/alpha-rad"], "vt_fps": twin.fdm["velocities/vt-fps"]}
-    return Model(airframe=airframe, with_actuator=with_act, fit=fit, trim=trim)
+    return Model(airframe=airframe, with_actuator=with_act, fit=fit, trim=trim, source=method)
 
 
 # ---- design
 
-#: Closed-loop choices per airframe where the defaults do not fit: reference model ω [rad/s].
-_OMEGA = {"c172p": 3.0, "c182": 3.0, "f16": 5.0}
+#: The reference model's bandwidth as a fraction of the actuator's, 1/τ: the loop as fast as the
+#: actuator allows with a margin of 3 (c172p and f16: about 6.7 rad/s, the c172p's short period 7 rad/s).
+OMEGA_PER_ACTUATOR = 1.0 / 3.0
 
 
-def design(plant: Plant, adaptive: bool = True, hedge: bool = True, *, model: Model | None = None,
+def design(plant: Plant, adaptive: bool = True, hedge: bool = True, *, model: Model | str | None = None,
            omega: float | None = None, zeta: float = 0.8, pole_ratio: float = 2.0,
            n1: int = 5, nn_spacing_s: float = 0.02, n2: int = 5,
            a_sigma: Sequence[float] = (2.0, 1.6, 1.2, 0.8, 0.2), gamma_W: float = 50.0, gamma_V: float = 10.0,
            k_sigma: float = 5.0, q_lyap: float = 1.0, observer_speed: float = 4.0, horizon_s: float = 2.0,
-           integral: bool = True,
+           integral: bool = True, mu_ref: float | None = None,
            y_com_max: float = 30 * DEG, y_max: float = math.pi / 2, q_max: float = 5.0,
            W_max: float = 20.0, V_max: float = 20.0, **overrides) -> _design.Design:
     """A design for ``plant`` from its identified model (:func:`identify`), by the project's tools.
@@ -422,13 +525,17 @@ def design(plant: Plant, adaptive: bool = True, hedge: bool = True, *, model: Mo
     degree, control effectiveness and the inversion model from θ and q), then
     :func:`aofc_rt.design.make` with the paper's structure (eq. 71-81): desired dynamics
     a = [0, 0, p], b0 = p, the error poles (−``pole_ratio`` ω, ω (−0.8 ± 0.6j)) placed by p, K_P,
-    K_D, a third-order reference model of bandwidth ``omega`` and damping ``zeta``, the plant's
+    K_D, a third-order reference model of bandwidth ``omega`` (default :data:`OMEGA_PER_ACTUATOR` / τ)
+    and damping ``zeta``, the plant's
     actuator (lag, delay in whole samples, rate limit, the surface's margin about trim) as the
-    hedge's model. ``overrides`` go to ``make`` last. ``info`` records the model, ``"plant"`` (a
+    hedge's model. ``mu_ref`` [rad], when given, scales the NN's inputs μ = [1, v…, θ…] to order 1
+    for attitude changes of that size (θ by 1/mu_ref, v by 1/(ω³ mu_ref), the reference model's
+    pseudo-control for such a step); unscaled, as in the paper, when None. ``overrides`` go to
+    ``make`` last. ``info`` records the model, ``"plant"`` (a
     factory for a nominal twin) and the identified numbers.
     """
-    model = identify(plant) if model is None else model
-    omega = _OMEGA.get(plant.aircraft, 3.0) if omega is None else float(omega)
+    model = identify(plant, model) if model is None or isinstance(model, str) else model
+    omega = OMEGA_PER_ACTUATOR / plant.tau if omega is None else float(omega)
     inv = _design.from_state_space(model.with_actuator, horizon_s=horizon_s)
     if inv["r"] != 3:
         raise ValueError(f"model: relative degree {inv['r']}, the design expects 3 (elevator, lag, θ)")
@@ -449,6 +556,9 @@ def design(plant: Plant, adaptive: bool = True, hedge: bool = True, *, model: Mo
         a_sigma = (*a_sigma, 0.4) if len(a_sigma) == 5 else a_sigma
     rm = np.real(np.poly([-2 * omega, *np.roots([1, 2 * zeta * omega, omega ** 2])]))
     dt = plant.dt
+    if mu_ref is not None:
+        n_v = 2 * n1 - 3 - n1                     # μ = [1, v(k−1), …, y(k), …]: 2 n1 − r + 1 entries
+        overrides.setdefault("mu_scale", [1.0] + [1.0 / (omega ** 3 * mu_ref)] * n_v + [1.0 / mu_ref] * n1)
     args: dict[str, Any] = dict(
         rate_hz=1.0 / dt, r=3, b0=p, a=[0.0, 0.0, p], inv_c=inv["inv_c"], inv_cbar=inv["inv_cbar"],
         d_r=inv["d_r"], rm_den=rm[:0:-1], rm_num=2 * omega ** 3, C_e=inv["C_e"], d_c=[K_P, K_D],
@@ -512,29 +622,48 @@ def evaluate(out: dict, dsg: _design.Design, amplitude: float) -> dict:
 
 
 def study(aircraft: str = "c172p", *, duration: float = 30.0, amplitude: float = 5 * DEG,
-          backend: str = "cpp", **plant_kw) -> tuple[Model, dict]:
-    """Every case × design on ``aircraft``: {(case, design): (design, run, numbers)}."""
+          backend: str = "cpp", method: str | None = None, design_kw: Mapping[str, Any] | None = None,
+          designs: Sequence[str] = tuple(DESIGNS), cases: Sequence[str] = tuple(CASES),
+          **plant_kw) -> tuple[Model, dict]:
+    """Every case × design on ``aircraft``: {(case, design): (design, run, numbers)}.
+
+    ``method`` goes to :func:`identify`, ``design_kw`` to :func:`design`.
+    """
     from . import sim
     nominal = Plant(aircraft, **plant_kw)
-    model = identify(nominal)
+    model = identify(nominal, method)
     cmd = scenario_command(amplitude)
+    kw_d = dict(design_kw or {})
     runs = {}
-    for dname, (ad, hd) in DESIGNS.items():
-        dsg = design(nominal, adaptive=ad, hedge=hd, model=model)
-        for cname, kw in CASES.items():
+    for dname in designs:
+        ad, hd = DESIGNS[dname]
+        dsg = design(nominal, adaptive=ad, hedge=hd, model=model, **kw_d)
+        for cname in cases:
+            kw = CASES[cname]
             out = sim.run(dsg, backend=backend, duration=duration, command=cmd,
                           plant=Plant(aircraft, **plant_kw, **kw))
             runs[(cname, dname)] = (dsg, out, evaluate(out, dsg, amplitude))
     return model, runs
 
 
-def _table(aircraft: str, model: Model, runs: dict) -> str:
+#: The study's flight conditions (the F-16 where its trim α sits inside a segment of its tables).
+CONDITIONS: dict[str, dict[str, Any]] = {"c172p": dict(airspeed_kt=100, altitude_ft=5000),
+                                           "f16": dict(airspeed_kt=300, altitude_ft=10000)}
+
+
+def _model_line(model: Model) -> str:
     f = model.fit
-    lines = [f"### {aircraft}", "",
-             f"Model: {f['source']}; on a ±{f['doublet_deg']:g}° surface doublet NRMSE θ {f['nrmse_theta']:.4f}, "
-             f"q {f['nrmse_q']:.4f}; poles {', '.join(f'{z:.3g}' for z in f['eig'])}; Mδ {f['M_delta']:.4g} /s².", "",
-             "| case | design | RMS(y_rm − θ) away [°] | RMS(y_com − θ) [°] | max residual p2p / step | on a limit "
-             "| max overshoot |", "|---|---|---|---|---|---|---|"]
+    return (f"{f['source']}: NRMSE θ {f['nrmse_theta']:.4f}, q {f['nrmse_q']:.4f} on a ±{f['doublet_deg']:g}° "
+            f"surface doublet ({f['width_s']:g} s each way), θ {f['fit_nrmse_theta']:.4f}, q {f['fit_nrmse_q']:.4f} on "
+            f"the 3-2-1-1; poles {', '.join(f'{z:.3g}' for z in f['eig'])}; Mδ {f['M_delta']:.4g} /s²")
+
+
+def _table(aircraft: str, models: Sequence[Model], runs: dict) -> str:
+    """The metrics table of one aircraft; ``models[0]`` is the one its designs use."""
+    lines = [f"### {aircraft}", "", f"Design model: {_model_line(models[0])}.", ""]
+    lines += [f"Also: {_model_line(m)}." for m in models[1:]] + [""]
+    lines += ["| case | design | RMS(y_rm − θ) away [°] | RMS(y_com − θ) [°] | max residual p2p / step | on a limit "
+              "| max overshoot |", "|---|---|---|---|---|---|---|"]
     for (cname, dname), (_, _, r) in runs.items():
         if r["diverged"]:
             lines.append(f"| {cname} | {dname} | diverged | | | | |")
@@ -544,33 +673,86 @@ def _table(aircraft: str, model: Model, runs: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _figures(aircraft: str, runs: dict, out_dir) -> list[str]:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    names = []
-    for cname in CASES:
-        fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
-        for dname in ("linear + hedge", "NN + hedge"):
-            _, out, _ = runs[(cname, dname)]
-            ax[0].plot(out["t"], out["y"] / DEG, label=f"θ − θ_trim, {dname}")
-            ax[1].plot(out["t"], out["delta"] / DEG, label=f"δ, {dname}")
-            ax[2].plot(out["t"], out["v_ad"], label=f"v_ad, {dname}")
-        _, out, _ = runs[(cname, "NN + hedge")]
-        ax[0].plot(out["t"], out["y_com"] / DEG, "k:", label="command")
-        ax[0].plot(out["t"], out["y_rm"] / DEG, "k--", lw=0.8, label="y_rm (hedged, NN)")
-        ax[0].set_ylabel("deg")
-        ax[1].set_ylabel("deg")
-        ax[2].set_xlabel("t [s]")
-        for a in ax:
-            a.legend(fontsize=7)
-            a.grid(True, lw=0.3)
-        fig.suptitle(f"{aircraft}, {cname}")
-        name = f"jsbsim_{aircraft}_{cname.split()[0].replace('.', '')}.png"
-        fig.savefig(f"{out_dir}/{name}", dpi=90)
-        plt.close(fig)
-        names.append(name)
-    return names
+#: The two cases each figure shows side by side.
+FIGURE_CASES = ("nominal", "effectiveness -50 %")
+
+
+def figure_pitch(runs: dict, dname: str, path, title: str, dpi: int = 90) -> None:
+    """Fig. 5/6 (as ``aofc_rt.r50.paper``): tracking, δ_cmd and δ with the limits, δ rate; a column per case."""
+    from . import metrics
+    from .r50 import _plot
+    plt = _plot.pyplot()
+    fig, ax = plt.subplots(3, len(FIGURE_CASES), figsize=(12, 8.5), sharex=True, squeeze=False,
+                           gridspec_kw={"height_ratios": [1.3, 1, 0.8]})
+    for j, cname in enumerate(FIGURE_CASES):
+        dsg, out, res = runs[(cname, dname)]
+        t = out["t"]
+        a = ax[:, j]
+        a[0].plot(t, out["y_com"] / DEG, ":", color="0.4", label="command y_com")
+        a[0].plot(t, out["y_rm_unhedged"] / DEG, "-.", color="tab:blue", label="unhedged reference model")
+        a[0].plot(t, out["y_rm"] / DEG, "--", color="tab:orange", label="hedged reference model y_rm")
+        a[0].plot(t, out["y"] / DEG, "-", color="k", lw=1.2, label="θ − θ_trim")
+        a[0].set_title(f"a) {cname}: RMS(y_rm − θ) away "
+                       + ("diverged" if res["diverged"] else f"{res['rms_e_hedged_away_deg']:.2f}°"),
+                       fontsize=9, loc="left")
+        lim, rl = metrics.actuator_limits(dsg)
+        a[1].plot(t, out["delta_cmd"] / DEG, color="tab:red", lw=0.9, label="δ_cmd")
+        a[1].plot(t, out["delta"] / DEG, color="k", lw=1.2, label="actuator δ (from trim)")
+        for sgn in (-1, 1):
+            a[1].axhline(sgn * lim / DEG, color="gray", ls=":", lw=1)
+        a[1].set_ylim(-1.5 * lim / DEG, 1.5 * lim / DEG)
+        a[1].set_title(f"b) command and actuator, limits ±{lim / DEG:.3g}° (δ_cmd clipped to the axes)",
+                       fontsize=9, loc="left")
+        a[2].plot(t, np.gradient(out["delta"], t) / DEG, color="k", lw=1)
+        for sgn in (-1, 1):
+            a[2].axhline(sgn * rl / DEG, color="gray", ls=":", lw=1)
+        a[2].set_ylim(-1.3 * rl / DEG, 1.3 * rl / DEG)
+        a[2].set_title(f"c) actuator rate, limits ±{rl / DEG:.3g}°/s", fontsize=9, loc="left")
+        a[2].set_xlabel("time [s]")
+    ax[0, 0].legend(fontsize=7, loc="lower left")
+    ax[1, 0].legend(fontsize=7, loc="lower left", ncol=2)
+    ax[0, 0].set_ylabel("pitch [deg]")
+    ax[1, 0].set_ylabel("δ [deg]")
+    ax[2, 0].set_ylabel("dδ/dt [deg/s]")
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+
+
+def figure_nn(runs: dict, dname: str, path, title: str, dpi: int = 90) -> None:
+    """Fig. 7 (as ``aofc_rt.r50.paper``): W, V and v_ad with v_h; a column per case (no Δ: see :class:`Plant`)."""
+    from .r50 import _plot
+    plt = _plot.pyplot()
+    fig, ax = plt.subplots(3, len(FIGURE_CASES), figsize=(12, 8.5), sharex=True, squeeze=False)
+    for j, cname in enumerate(FIGURE_CASES):
+        _, out, _ = runs[(cname, dname)]
+        t, n = out["t"], len(out["t"])
+        a = ax[:, j]
+        a[0].plot(t, out["W"], lw=0.9)
+        a[0].set_title(f"a) {cname}: output-layer weights W (bias first)", fontsize=9, loc="left")
+        a[1].plot(t, out["V"].reshape(n, -1), lw=0.6)
+        a[1].set_title("b) input-layer weights V", fontsize=9, loc="left")
+        a[2].plot(t, out["v_h"], color="tab:green", lw=0.8, label="v_h (hedge)")
+        a[2].plot(t, out["v_ad"], color="k", lw=1.2, label="v_ad")
+        a[2].set_title("c) NN output v_ad and hedge signal v_h (JSBSim gives no Δ)", fontsize=9, loc="left")
+        a[2].set_xlabel("time [s]")
+    ax[0, 0].set_ylabel("W")
+    ax[1, 0].set_ylabel("V")
+    ax[2, 0].set_ylabel("[rad/s³]")
+    ax[2, 0].legend(fontsize=7, loc="upper right")
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+
+
+#: The figures of :func:`main`: file stem, figure function, design, title.
+FIGURES = (("fig5", figure_pitch, "linear + hedge", "Fig. 5 — pitch tracking without NN (hedge on)"),
+           ("fig6", figure_pitch, "NN + hedge", "Fig. 6 — pitch tracking with NN (hedge on)"),
+           ("fig7", figure_nn, "NN + hedge", "Fig. 7 — NN weights and output (hedge on)"),
+           ("fig5_nohedge", figure_pitch, "linear", "Fig. 5 without the hedge — linear design"),
+           ("fig6_nohedge", figure_pitch, "NN", "Fig. 6 without the hedge — NN"))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -579,21 +761,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     import pathlib
     ap = argparse.ArgumentParser(prog="python -m aofc_rt.jsbsim", description=main.__doc__)
     ap.add_argument("out", nargs="?", default="jsbsim_out")
-    ap.add_argument("--aircraft", nargs="*", default=["c172p", "f16"])
+    ap.add_argument("--aircraft", nargs="*", default=list(CONDITIONS))
+    ap.add_argument("--dpi", type=int, default=90)
     args = ap.parse_args(argv)
     out_dir = pathlib.Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
-    conditions: dict[str, dict[str, Any]] = {"c172p": dict(airspeed_kt=100, altitude_ft=5000),
-                                             "f16": dict(airspeed_kt=400, altitude_ft=10000)}
     text = ["# JSBSim scenarios (python -m aofc_rt.jsbsim)", ""]
     for ac in args.aircraft:
-        model, runs = study(ac, **conditions.get(ac, {}))
-        text.append(_table(ac, model, runs))
+        cond = CONDITIONS.get(ac, {})
+        model, runs = study(ac, **cond)
+        other = [identify(Plant(ac, **cond), m) for m in METHODS if m != model.source]
+        text.append(_table(ac, [model, *other], runs))
         try:
-            figs = _figures(ac, runs, out_dir)
-        except ImportError:
-            figs = []
-        text += [f"![{n}]({n})" for n in figs] + [""]
+            for stem, fn, dname, title in FIGURES:
+                name = f"jsbsim_{ac}_{stem}.png"
+                fn(runs, dname, out_dir / name, f"{ac}: {title}", args.dpi)
+                text.append(f"![{ac} {stem}]({name})")
+        except ImportError as exc:
+            text.append(f"(no figures: {exc})")
+        text.append("")
     (out_dir / "metrics.md").write_text("\n".join(text), encoding="utf-8")
     print("\n".join(text))
     return 0
