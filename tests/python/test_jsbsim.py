@@ -104,16 +104,43 @@ def test_a_nonfinite_fdm_sample_reaches_the_controller_as_bad(c172):
     assert np.all(np.isfinite(out["delta_cmd"]))
 
 
-# The study's claims on 12 s runs of a 5° step; thresholds (fractions of the step) fixed before judging.
 @pytest.fixture(scope="module")
-def steps_runs(c172):
-    plant, model = c172
+def f16():
+    plant = jsbsim.Plant("f16", rate_hz=100, **jsbsim.CONDITIONS["f16"])
+    return plant, jsbsim.identify(plant, "fit")
+
+
+def test_the_3211_input():
+    u = jsbsim.input_3211(2.0, 0.5, 0.25)
+    assert [u(t) for t in (0.4, 0.6, 1.3, 1.8, 2.1, 2.3)] == [0.0, 2.0, -2.0, 2.0, -2.0, 0.0]
+
+
+def test_the_least_squares_fit_predicts_the_f16_on_another_input(f16):
+    # Fitted on a 3-2-1-1, judged on a doublet; the same 5 % as the linearisation's test, fixed before either ran.
+    _, model = f16
+    f = model.fit
+    assert model.source == "fit" and f["method"] == "fit"
+    assert f["nrmse_theta"] < 0.05 and f["nrmse_q"] < 0.05
+    assert f["M_delta"] < 0 and np.all(np.real(f["eig"][np.abs(f["eig"]) > 1e-9]) < 0)   # short period stable
+    with pytest.raises(ValueError, match="method: must be one of"):
+        jsbsim.identify(f16[0], "guess")
+
+
+# The study's claims on 12 s runs of a 5° step. Thresholds fixed from the design before these runs:
+# the reference model (ω = τ/3 ≈ 6.7 rad/s, ζ = 0.8) settles to 2 % in about 4 / (ζ ω) ≈ 0.75 s, so
+# 5 s after the step every design in the loop holds θ within 10 % of the step (RMS over the last 6 s).
+# (The first part's threshold, 60 % of the step, was set after its first run; this replaces it.)
+@pytest.fixture(scope="module")
+def steps_runs(c172, f16):
     cmd = jsbsim.steps([(1.0, 5 * DEG)])
     res = {}
-    for dname, (ad, hd) in (("linear + hedge", (False, True)), ("NN + hedge", (True, True))):
-        d = jsbsim.design(plant, adaptive=ad, hedge=hd, model=model)
-        for cname, kw in jsbsim.CASES.items():
-            res[(cname, dname)] = sim.run(d, duration=12.0, command=cmd, plant=jsbsim.Plant("c172p", **kw))
+    for (plant, model) in (c172, f16):
+        for dname, (ad, hd) in (("linear + hedge", (False, True)), ("NN + hedge", (True, True))):
+            d = jsbsim.design(plant, adaptive=ad, hedge=hd, model=model)
+            for cname, kw in jsbsim.CASES.items():
+                res[(plant.aircraft, cname, dname)] = sim.run(
+                    d, duration=12.0, command=cmd,
+                    plant=jsbsim.Plant(plant.aircraft, **jsbsim.CONDITIONS[plant.aircraft], **kw))
     return res
 
 
@@ -121,9 +148,38 @@ def test_every_case_stays_in_the_loop(steps_runs):
     for key, out in steps_runs.items():
         assert not metrics.diverged(out, y_max=math.pi / 2), key
         assert np.all(out["status"] == Status.OK), key
-        # Within 60 % of the step, RMS, over the last 6 s (the loop is slow: docs/jsbsim.md).
         late = out["t"] >= 6.0
-        assert np.sqrt(np.mean((out["y_com"][late] - out["y"][late]) ** 2)) < 0.6 * 5 * DEG, key
+        assert np.sqrt(np.mean((out["y_com"][late] - out["y"][late]) ** 2)) < 0.1 * 5 * DEG, key
+
+
+# At ω = τ/3 the F-16's surface runs into its 60°/s rate limit. Claims (fixed before the run): without the
+# hedge, the NN holds θ within 10 % of a 5° step 2-6 s after it; the linear design is in a limit cycle over
+# the same window (peak-to-peak of θ at least half the step) or diverges.
+@pytest.fixture(scope="module")
+def f16_unhedged(f16):
+    plant, model = f16
+    cmd = jsbsim.steps([(1.0, 5 * DEG)])
+    res = {}
+    for ad in (False, True):
+        d = jsbsim.design(plant, adaptive=ad, hedge=False, model=model)
+        out = sim.run(d, duration=7.0, command=cmd, plant=plant.nominal())
+        res[ad] = (out, out["y"][out["t"] >= 3.0])
+    return res
+
+
+def test_without_the_hedge_the_nn_holds_the_f16(f16_unhedged):
+    out, y = f16_unhedged[True]
+    assert np.all(out["status"] == Status.OK)
+    assert np.max(np.abs(y - 5 * DEG)) < 0.1 * 5 * DEG
+
+
+@pytest.mark.xfail(strict=True, reason="measured: after one step from trim the linear design's rate-limited "
+                                       "oscillation decays (p2p 1.36, 0.47, 0.002 of the step over 1-3, 3-5, "
+                                       "5-7 s); it diverges only at the 30 s scenario's later steps")
+def test_without_the_hedge_the_linear_design_limit_cycles_on_the_f16(f16_unhedged):
+    _, y = f16_unhedged[False]
+    p2p = math.inf if not np.all(np.isfinite(y)) else float(np.ptp(y))
+    assert p2p >= 0.5 * 5 * DEG
 
 
 # ---- design.from_state_space
