@@ -28,7 +28,8 @@ from . import design as _design
 
 __all__ = ["Plant", "Airframe", "AIRFRAMES", "Model", "METHODS", "identify", "input_3211", "design",
            "OMEGA_PER_ACTUATOR", "DEG", "doublet", "steps", "CASES", "DESIGNS", "CONDITIONS", "scenario_command",
-           "evaluate", "study", "FIGURE_CASES", "FIGURES", "figure_pitch", "figure_nn", "main"]
+           "SLOW_NN", "DESIGN_KW", "evaluate", "study", "TUNING", "tuning", "FIGURE_CASES", "FIGURES",
+           "figure_pitch", "figure_nn", "main"]
 
 DEG = math.pi / 180.0
 
@@ -592,9 +593,15 @@ class _Twin:
 #: The cases: plant keyword arguments the design does not know.
 CASES: dict[str, dict[str, float]] = {"nominal": {}, "effectiveness -50 %": {"effectiveness": 0.5},
                                       "c.g. 3 in aft": {"cg_shift_in": 3.0}, "delay x2": {"delay_factor": 2.0}}
-#: The designs: (adaptive, hedge).
+#: The designs: (adaptive, hedge); "NN" learns at the paper's rates, "slow NN" at :data:`SLOW_NN`'s.
 DESIGNS: dict[str, tuple[bool, bool]] = {"linear": (False, False), "linear + hedge": (False, True),
-                                         "NN": (True, False), "NN + hedge": (True, True)}
+                                         "NN": (True, False), "NN + hedge": (True, True),
+                                         "slow NN": (True, False), "slow NN + hedge": (True, True)}
+#: Learning slower than the loop: the weights forget in 1/(Γ_W k_σ) = 0.4 s, about 2.7/ω, where the
+#: paper's Γ_W = 50 forgets in 4 ms and makes v_ad a static gain on the learning signal (docs/jsbsim.md).
+SLOW_NN: dict[str, float] = {"gamma_W": 0.5, "gamma_V": 0.1}
+#: :func:`design` keywords of each design beyond (adaptive, hedge).
+DESIGN_KW: dict[str, dict[str, float]] = {"slow NN": SLOW_NN, "slow NN + hedge": SLOW_NN}
 
 
 def scenario_command(amplitude: float = 5 * DEG) -> Callable[[float], float]:
@@ -637,7 +644,7 @@ def study(aircraft: str = "c172p", *, duration: float = 30.0, amplitude: float =
     runs = {}
     for dname in designs:
         ad, hd = DESIGNS[dname]
-        dsg = design(nominal, adaptive=ad, hedge=hd, model=model, **kw_d)
+        dsg = design(nominal, adaptive=ad, hedge=hd, model=model, **{**DESIGN_KW.get(dname, {}), **kw_d})
         for cname in cases:
             kw = CASES[cname]
             out = sim.run(dsg, backend=backend, duration=duration, command=cmd,
@@ -751,8 +758,48 @@ def figure_nn(runs: dict, dname: str, path, title: str, dpi: int = 90) -> None:
 FIGURES = (("fig5", figure_pitch, "linear + hedge", "Fig. 5 — pitch tracking without NN (hedge on)"),
            ("fig6", figure_pitch, "NN + hedge", "Fig. 6 — pitch tracking with NN (hedge on)"),
            ("fig7", figure_nn, "NN + hedge", "Fig. 7 — NN weights and output (hedge on)"),
+           ("fig6_slow", figure_pitch, "slow NN + hedge", "Fig. 6 — with the slow NN (hedge on)"),
+           ("fig7_slow", figure_nn, "slow NN + hedge", "Fig. 7 — slow NN weights and output (hedge on)"),
            ("fig5_nohedge", figure_pitch, "linear", "Fig. 5 without the hedge — linear design"),
            ("fig6_nohedge", figure_pitch, "NN", "Fig. 6 without the hedge — NN"))
+
+
+#: The tuning sweep of ``--tuning`` (docs/jsbsim.md): label, design, :func:`design` keywords.
+TUNING: tuple[tuple[str, str, dict[str, Any]], ...] = (
+    ("ω = 3 rad/s (the first part's c172p choice)", "linear + hedge", {"omega": 3.0}),
+    ("ω = 3 rad/s (the first part's c172p choice)", "NN + hedge", {"omega": 3.0}),
+    ("ω = τ/3 (the study's)", "linear + hedge", {}),
+    ("ω = τ/3, paper NN: Γ_W 50, Γ_V 10, k_σ 5 (the study's)", "NN + hedge", {}),
+    ("k_σ = 2.5", "NN + hedge", {"k_sigma": 2.5}),
+    ("k_σ = 10", "NN + hedge", {"k_sigma": 10.0}),
+    ("Γ_W = 0.5, Γ_V = 0.1 (slow NN)", "NN + hedge", dict(SLOW_NN)),
+    ("Γ_W = 200", "NN + hedge", {"gamma_W": 200.0}),
+    ("μ scaled to order 1 for 5° (mu_ref)", "NN + hedge", {"mu_ref": 5 * DEG}),
+    ("Q = 2 diag(100, 1, 1, 1, 1) (the R-50's tuned Q, smaller)", "NN + hedge",
+     {"Q": 2.0 * np.diag([100.0, 1.0, 1.0, 1.0, 1.0])}),
+)
+
+
+def tuning(aircraft: str, cases: Sequence[str] = ("nominal", "effectiveness -50 %")) -> str:
+    """The sweep :data:`TUNING` on ``aircraft`` over ``cases``: a markdown table."""
+    from . import sim
+    cond = CONDITIONS.get(aircraft, {})
+    nominal = Plant(aircraft, **cond)
+    model = identify(nominal)
+    cmd = scenario_command()
+    lines = [f"### Tuning, {aircraft} (scenario as above; RMS(y_rm − θ) away / RMS(y_com − θ) [°])", "",
+             "| choice | design | " + " | ".join(cases) + " |", "|---|---|" + "---|" * len(cases)]
+    for label, dname, kw in TUNING:
+        ad, hd = DESIGNS[dname]
+        dsg = design(nominal, adaptive=ad, hedge=hd, model=model, **kw)
+        cells = []
+        for cname in cases:
+            out = sim.run(dsg, duration=30.0, command=cmd, plant=Plant(aircraft, **cond, **CASES[cname]))
+            r = evaluate(out, dsg, 5 * DEG)
+            cells.append("diverged" if r["diverged"] else
+                         f"{r['rms_e_hedged_away_deg']:.3f} / {r['rms_e_command_deg']:.3f}")
+        lines.append(f"| {label} | {dname} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -763,6 +810,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("out", nargs="?", default="jsbsim_out")
     ap.add_argument("--aircraft", nargs="*", default=list(CONDITIONS))
     ap.add_argument("--dpi", type=int, default=90)
+    ap.add_argument("--tuning", action="store_true", help="also the tuning sweep (TUNING) into tuning.md")
     args = ap.parse_args(argv)
     out_dir = pathlib.Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -782,6 +830,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         text.append("")
     (out_dir / "metrics.md").write_text("\n".join(text), encoding="utf-8")
     print("\n".join(text))
+    if args.tuning:
+        tun = "\n".join(tuning(ac) for ac in args.aircraft)
+        (out_dir / "tuning.md").write_text(tun, encoding="utf-8")
+        print(tun)
     return 0
 
 

@@ -182,6 +182,22 @@ def test_without_the_hedge_the_linear_design_limit_cycles_on_the_f16(f16_unhedge
     assert p2p >= 0.5 * 5 * DEG
 
 
+def test_with_the_hedge_the_slow_nn_tracks_the_weakened_f16_better_than_the_linear_design(f16):
+    # Claim (fixed before the run): with the elevator's effectiveness halved, the slow NN lowers RMS(y_rm − θ)
+    # away from onsets below the linear design's, both hedged, on steps of +5°, 0, −5°.
+    plant, model = f16
+    cmd = jsbsim.steps([(1.0, 5 * DEG), (5.0, 0.0), (9.0, -5 * DEG)])
+    rms = {}
+    for dname in ("linear + hedge", "slow NN + hedge"):
+        ad, hd = jsbsim.DESIGNS[dname]
+        d = jsbsim.design(plant, adaptive=ad, hedge=hd, model=model, **jsbsim.DESIGN_KW.get(dname, {}))
+        out = sim.run(d, duration=13.0, command=cmd,
+                      plant=jsbsim.Plant("f16", **jsbsim.CONDITIONS["f16"], effectiveness=0.5))
+        assert np.all(out["status"] == Status.OK)
+        rms[dname] = metrics.rms_tracking_error(out, "y_rm", metrics.away_from_onsets(out))
+    assert rms["slow NN + hedge"] < rms["linear + hedge"], rms
+
+
 # ---- design.from_state_space
 
 
