@@ -768,8 +768,8 @@ FIGURES = (("fig5", figure_pitch, "linear + hedge", "Fig. 5 — pitch tracking w
 TUNING: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("ω = 3 rad/s (the first part's c172p choice)", "linear + hedge", {"omega": 3.0}),
     ("ω = 3 rad/s (the first part's c172p choice)", "NN + hedge", {"omega": 3.0}),
-    ("ω = τ/3 (the study's)", "linear + hedge", {}),
-    ("ω = τ/3, paper NN: Γ_W 50, Γ_V 10, k_σ 5 (the study's)", "NN + hedge", {}),
+    ("ω = 1/(3τ) (the study's)", "linear + hedge", {}),
+    ("ω = 1/(3τ), paper NN: Γ_W 50, Γ_V 10, k_σ 5 (the study's)", "NN + hedge", {}),
     ("k_σ = 2.5", "NN + hedge", {"k_sigma": 2.5}),
     ("k_σ = 10", "NN + hedge", {"k_sigma": 10.0}),
     ("Γ_W = 0.5, Γ_V = 0.1 (slow NN)", "NN + hedge", dict(SLOW_NN)),

@@ -127,7 +127,7 @@ def test_the_least_squares_fit_predicts_the_f16_on_another_input(f16):
 
 
 # The study's claims on 12 s runs of a 5° step. Thresholds fixed from the design before these runs:
-# the reference model (ω = τ/3 ≈ 6.7 rad/s, ζ = 0.8) settles to 2 % in about 4 / (ζ ω) ≈ 0.75 s, so
+# the reference model (ω = 1/(3τ) ≈ 6.7 rad/s, ζ = 0.8) settles to 2 % in about 4 / (ζ ω) ≈ 0.75 s, so
 # 5 s after the step every design in the loop holds θ within 10 % of the step (RMS over the last 6 s).
 # (The first part's threshold, 60 % of the step, was set after its first run; this replaces it.)
 @pytest.fixture(scope="module")
@@ -152,7 +152,7 @@ def test_every_case_stays_in_the_loop(steps_runs):
         assert np.sqrt(np.mean((out["y_com"][late] - out["y"][late]) ** 2)) < 0.1 * 5 * DEG, key
 
 
-# At ω = τ/3 the F-16's surface runs into its 60°/s rate limit. Claims (fixed before the run): without the
+# At ω = 1/(3τ) the F-16's surface runs into its 60°/s rate limit. Claims (fixed before the run): without the
 # hedge, the NN holds θ within 10 % of a 5° step 2-6 s after it; the linear design is in a limit cycle over
 # the same window (peak-to-peak of θ at least half the step) or diverges.
 @pytest.fixture(scope="module")
