@@ -76,8 +76,9 @@ def test_cg_shift_moves_the_cg():
     assert abs(b.fdm["inertia/cg-x-in"] - a.fdm["inertia/cg-x-in"] - 3.0) < 1e-9
 
 
-def test_both_backends_drive_the_same_jsbsim_run_bit_for_bit(c172):
-    plant, model = c172
+@pytest.mark.parametrize("aircraft", ["c172", "f16"])
+def test_both_backends_drive_the_same_jsbsim_run_bit_for_bit(aircraft, request):
+    plant, model = request.getfixturevalue(aircraft)
     d = jsbsim.design(plant, adaptive=True, hedge=True, model=model)
     cmd = jsbsim.steps([(0.5, 2 * DEG), (3.0, -2 * DEG)])
     outs = [sim.run(d, backend=b, duration=5.0, command=cmd, plant=plant.nominal()) for b in ("cpp", "reference")]
