@@ -12,91 +12,35 @@
    and holds the results (u_cmd and the telemetry) as the outputs over [t, t + h]; h must be the
    design's sample time. No event mode, clocks, intermediate update, derivatives or model exchange:
    those functions exist (the standard's full set is exported) and return fmi3Error with a logged
-   "not supported". */
-#include <math.h>
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <stdio.h>
+   "not supported". What it shares with the FMI 2 wrapper is in fmu_common.h. */
 #include <stdlib.h>
-#include <string.h>
 
 #include "fmi3Functions.h"
 
 #include "aofc_fmu_config.h"
 
-#define AOFC_CAT_(a, b) a##b
-#define AOFC_CAT(a, b) AOFC_CAT_(a, b)
-#define API(x) AOFC_CAT(AOFC_FMU_NAME, x)
-#define N_YBAR API(_N_YBAR)
-#define YBAR_LEN (N_YBAR > 0 ? N_YBAR : 1)
-
-typedef API(_t) ctl_t;
-typedef API(_telemetry_t) tel_t;
-typedef API(_checkpoint_t) ckpt_t;
-
-enum phase { PH_INSTANTIATED, PH_INIT, PH_STEP, PH_TERMINATED, PH_ERROR };
-
-/* What the FMU holds besides the controller: the inputs, the outputs of the last step and the
-   NN switch as the master last set it and as it was last applied (engage acts on a change only,
-   so the core's own safe state, which disengages the NN, is not undone by a held input). */
-typedef struct {
-    double y_com, y, ybar[YBAR_LEN];
-    double u_cmd;
-    tel_t tel;
-    double time;
-    fmi3Boolean nn_engaged, nn_applied;
-} io_t;
-
-typedef struct {
-    ctl_t ctl; /* first: the allocation is aligned for it */
-    io_t io;
-    int phase;
-    fmi3Boolean logging;
-    fmi3LogMessageCallback log_message;
+#define FMU_FN(x) "fmi3" x
+#define FMU_STATUS fmi3Status
+#define FMU_OK fmi3OK
+#define FMU_WARNING fmi3Warning
+#define FMU_ERROR fmi3Error
+#define FMU_BOOLEAN fmi3Boolean
+#define FMU_TRUE fmi3True
+#define FMU_FALSE fmi3False
+#define FMU_VR fmi3ValueReference
+#define FMU_STATE_MAGIC 0x33554D46u /* "FMU3": the layout's version */
+#define FMU_STATE_NAME "FMUState"
+#define FMU_INSTANCE_FIELDS \
+    fmi3LogMessageCallback log_message; \
     fmi3InstanceEnvironment env;
-    void *raw; /* what calloc returned (the instance is aligned inside it) */
-    char *name;
-    char msg[320];
-} instance_t;
+#define FMU_HAS_LOGGER(in) ((in)->log_message != NULL)
+#define FMU_LOG(in, status, category, message) (in)->log_message((in)->env, status, category, message)
+/* FMI 3 has no allocator callbacks: the instance and each FMU state are one calloc each. */
+#define FMU_ALLOC(in, n) calloc(1, n)
+#define FMU_FREE(in, p) free(p)
+#define FMU_NO_MEMORY "out of memory"
 
-/* An FMU state: the core's checkpoint (NAME_save/NAME_restore) and the wrapper's io_t. */
-#define STATE_MAGIC 0x33554D46u /* "FMU3": the layout's version */
-typedef struct {
-    uint32_t magic;
-    uint32_t bytes;
-    char design_id[16];
-    ckpt_t ckpt;
-    io_t io;
-} fmu_state_t;
-
-/* ---- logging */
-
-static void say(instance_t *in, fmi3Status status, const char *category, const char *fmt, ...)
-    __attribute__((format(printf, 4, 5)));
-
-static void say(instance_t *in, fmi3Status status, const char *category, const char *fmt, ...) {
-    /* Errors always reach the logger; the rest only with debug logging on. */
-    if (in == NULL || in->log_message == NULL || (status < fmi3Error && !in->logging)) return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(in->msg, sizeof in->msg, fmt, ap);
-    va_end(ap);
-    /* As the FMI 2 wrapper: no '%' reaches a logger that might treat the message as a format. */
-    for (char *p = in->msg; *p != '\0'; ++p)
-        if (*p == '%') *p = '?';
-    in->log_message(in->env, status, category, in->msg);
-}
-
-static fmi3Status fail(instance_t *in, const char *fn, const char *why) {
-    say(in, fmi3Error, "logStatusError", "%s: %s", fn, why);
-    return fmi3Error;
-}
-
-#define CHECK_INSTANCE(c, fn) \
-    if ((c) == NULL) return fmi3Error; \
-    instance_t *in = (instance_t *)(c); \
-    if (in->phase == PH_ERROR) return fail(in, fn, "the instance is in the error state (call fmi3Reset)")
+#include "fmu_common.h"
 
 /* A function of the standard this FMU does not provide: fmi3Error and a logged reason. */
 #define NOT_SUPPORTED(c, fn, why) \
@@ -104,17 +48,6 @@ static fmi3Status fail(instance_t *in, const char *fn, const char *why) {
         if ((c) == NULL) return fmi3Error; \
         return fail((instance_t *)(c), fn, "not supported: " why); \
     } while (0)
-
-static void io_start(io_t *io, const ctl_t *ctl) {
-    memset(io, 0, sizeof *io);
-    io->y_com = AOFC_FMU_Y_COM_START;
-    io->y = AOFC_FMU_Y_START;
-    for (int i = 0; i < YBAR_LEN; ++i) io->ybar[i] = 0.0;
-    io->u_cmd = 0.0;
-    API(_telemetry)(ctl, &io->tel);
-    io->time = 0.0;
-    io->nn_engaged = io->nn_applied = AOFC_FMU_NN_DEFAULT;
-}
 
 /* ---- inquiry, logging, instantiation */
 
@@ -171,29 +104,20 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                         "not supported: intermediate variables (providesIntermediateUpdate=false)");
         return NULL;
     }
-    const size_t align = API(_STORAGE_ALIGN);
-    const size_t name_len = strlen(instanceName) + 1;
     /* The instance's only allocation (FMI 3 has no allocator callbacks), freed in fmi3FreeInstance. */
-    unsigned char *raw = (unsigned char *)calloc(1, sizeof(instance_t) + align + name_len);
+    unsigned char *raw = (unsigned char *)calloc(1, instance_bytes(instanceName));
     if (raw == NULL) {
         refuse_instance(instanceEnvironment, logMessage, fn, "out of memory");
         return NULL;
     }
-    instance_t *in = (instance_t *)(raw + (align - (uintptr_t)raw % align) % align);
-    in->raw = raw;
-    in->name = (char *)in + sizeof *in;
-    memcpy(in->name, instanceName, name_len);
+    instance_t *in = instance_in(raw, instanceName);
     in->log_message = logMessage;
     in->env = instanceEnvironment;
     in->logging = loggingOn;
-    const int rc = API(_init)(&in->ctl);
-    if (rc != API(_OK)) {
-        say(in, fmi3Error, "logStatusError", "%s: the core refused the design (code %d)", fn, rc);
+    if (!instance_start(in, fn)) {
         free(raw);
         return NULL;
     }
-    io_start(&in->io, &in->ctl);
-    in->phase = PH_INSTANTIATED;
     say(in, fmi3OK, "logAll", "%s: instance %s, design %s, dt = %.17g s", fn, in->name, API(_DESIGN_ID), AOFC_FMU_DT);
     return in;
 }
@@ -274,41 +198,10 @@ fmi3Status fmi3Terminate(fmi3Instance c) {
 
 fmi3Status fmi3Reset(fmi3Instance c) {
     if (c == NULL) return fmi3Error;
-    instance_t *in = (instance_t *)c;
-    API(_reset)(&in->ctl);
-    io_start(&in->io, &in->ctl);
-    in->phase = PH_INSTANTIATED;
-    return fmi3OK;
+    return instance_reset((instance_t *)c);
 }
 
 /* ---- values (scalars only: nValues must equal nValueReferences) */
-
-static double *real_input(instance_t *in, fmi3ValueReference vr) {
-    if (vr == AOFC_FMU_VR_Y_COM) return &in->io.y_com;
-    if (vr == AOFC_FMU_VR_Y) return &in->io.y;
-    if (vr >= AOFC_FMU_VR_YBAR && vr < AOFC_FMU_VR_YBAR + (fmi3ValueReference)N_YBAR)
-        return &in->io.ybar[vr - AOFC_FMU_VR_YBAR];
-    return NULL;
-}
-
-static int real_output(const instance_t *in, fmi3ValueReference vr, double *out) {
-    if (vr == AOFC_FMU_VR_TIME) {
-        *out = in->io.time;
-        return 1;
-    }
-    if (vr == AOFC_FMU_VR_U_CMD) {
-        *out = in->io.u_cmd;
-        return 1;
-    }
-#define AOFC_FMU_GET(ref, field) \
-    if (vr == (ref)) { \
-        *out = in->io.tel.field; \
-        return 1; \
-    }
-    AOFC_FMU_TELEMETRY(AOFC_FMU_GET)
-#undef AOFC_FMU_GET
-    return 0;
-}
 
 static fmi3Status check_arrays(instance_t *in, const char *fn, const void *vr, size_t nvr, const void *values,
                                size_t nValues) {
@@ -321,30 +214,14 @@ fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t 
                           size_t nValues) {
     CHECK_INSTANCE(c, "fmi3GetFloat64");
     if (check_arrays(in, "fmi3GetFloat64", vr, nvr, values, nValues) != fmi3OK) return fmi3Error;
-    for (size_t i = 0; i < nvr; ++i) {
-        const double *p = real_input(in, vr[i]);
-        if (p != NULL) values[i] = *p;
-        else if (!real_output(in, vr[i], &values[i])) {
-            say(in, fmi3Error, "logStatusError", "fmi3GetFloat64: no Float64 variable has value reference %u", vr[i]);
-            return fmi3Error;
-        }
-    }
-    return fmi3OK;
+    return get_reals(in, "fmi3GetFloat64", "Float64", vr, nvr, 1, values);
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
                           size_t nValues) {
     CHECK_INSTANCE(c, "fmi3SetFloat64");
     if (check_arrays(in, "fmi3SetFloat64", vr, nvr, values, nValues) != fmi3OK) return fmi3Error;
-    for (size_t i = 0; i < nvr; ++i) {
-        double *p = real_input(in, vr[i]);
-        if (p == NULL) {
-            say(in, fmi3Error, "logStatusError", "fmi3SetFloat64: value reference %u is not a Float64 input", vr[i]);
-            return fmi3Error;
-        }
-        *p = values[i]; /* any value, NaN included: the core rejects the sample and says why (status) */
-    }
-    return fmi3OK;
+    return set_reals(in, "fmi3SetFloat64", "Float64", vr, nvr, values);
 }
 
 fmi3Status fmi3GetUInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3UInt32 values[],
@@ -352,10 +229,7 @@ fmi3Status fmi3GetUInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n
     CHECK_INSTANCE(c, "fmi3GetUInt32");
     if (check_arrays(in, "fmi3GetUInt32", vr, nvr, values, nValues) != fmi3OK) return fmi3Error;
     for (size_t i = 0; i < nvr; ++i) {
-        if (vr[i] != AOFC_FMU_VR_STATUS) {
-            say(in, fmi3Error, "logStatusError", "fmi3GetUInt32: no UInt32 variable has value reference %u", vr[i]);
-            return fmi3Error;
-        }
+        if (!status_vr(in, "fmi3GetUInt32", "UInt32", vr[i])) return fmi3Error;
         values[i] = (fmi3UInt32)in->io.tel.status;
     }
     return fmi3OK;
@@ -374,28 +248,14 @@ fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t 
                           size_t nValues) {
     CHECK_INSTANCE(c, "fmi3GetBoolean");
     if (check_arrays(in, "fmi3GetBoolean", vr, nvr, values, nValues) != fmi3OK) return fmi3Error;
-    for (size_t i = 0; i < nvr; ++i) {
-        if (vr[i] != AOFC_FMU_VR_NN_ENGAGED) {
-            say(in, fmi3Error, "logStatusError", "fmi3GetBoolean: no Boolean variable has value reference %u", vr[i]);
-            return fmi3Error;
-        }
-        values[i] = in->io.nn_engaged;
-    }
-    return fmi3OK;
+    return get_booleans(in, "fmi3GetBoolean", vr, nvr, values);
 }
 
 fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Boolean values[],
                           size_t nValues) {
     CHECK_INSTANCE(c, "fmi3SetBoolean");
     if (check_arrays(in, "fmi3SetBoolean", vr, nvr, values, nValues) != fmi3OK) return fmi3Error;
-    for (size_t i = 0; i < nvr; ++i) {
-        if (vr[i] != AOFC_FMU_VR_NN_ENGAGED) {
-            say(in, fmi3Error, "logStatusError", "fmi3SetBoolean: value reference %u is not a Boolean input", vr[i]);
-            return fmi3Error;
-        }
-        in->io.nn_engaged = values[i] ? fmi3True : fmi3False;
-    }
-    return fmi3OK;
+    return set_booleans(in, "fmi3SetBoolean", vr, nvr, values);
 }
 
 /* The types the FMU has no variable of: nothing to get or set (an empty call is fine). */
@@ -486,53 +346,14 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance c, fmi3ValueReference depend
 
 /* ---- FMU state: the core's checkpoint and the wrapper's io_t */
 
-static fmi3Status state_into(instance_t *in, fmu_state_t *s, const char *fn) {
-    memset(s, 0, sizeof *s);
-    s->magic = STATE_MAGIC;
-    s->bytes = (uint32_t)sizeof *s;
-    memcpy(s->design_id, API(_DESIGN_ID), sizeof s->design_id);
-    const int rc = API(_save)(&in->ctl, &s->ckpt);
-    if (rc != API(_OK)) {
-        say(in, fmi3Error, "logStatusError", "%s: the core's checkpoint failed (code %d)", fn, rc);
-        return fmi3Error;
-    }
-    s->io = in->io;
-    return fmi3OK;
-}
-
-static int state_valid(const fmu_state_t *s) {
-    return s->magic == STATE_MAGIC && s->bytes == sizeof *s &&
-           memcmp(s->design_id, API(_DESIGN_ID), sizeof s->design_id) == 0;
-}
-
 fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState *FMUState) {
     CHECK_INSTANCE(c, "fmi3GetFMUState");
-    if (FMUState == NULL) return fail(in, "fmi3GetFMUState", "FMUState is NULL");
-    fmu_state_t *s = (fmu_state_t *)*FMUState; /* non-NULL: one this FMU allocated, reused */
-    if (s == NULL) {
-        s = (fmu_state_t *)calloc(1, sizeof *s); /* freed in fmi3FreeFMUState */
-        if (s == NULL) return fail(in, "fmi3GetFMUState", "out of memory");
-    }
-    const fmi3Status st = state_into(in, s, "fmi3GetFMUState");
-    if (st != fmi3OK && *FMUState == NULL) {
-        free(s);
-        return st;
-    }
-    *FMUState = s;
-    return st;
+    return get_state(in, "fmi3GetFMUState", FMUState, "FMUState is NULL");
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState FMUState) {
     CHECK_INSTANCE(c, "fmi3SetFMUState");
-    const fmu_state_t *s = (const fmu_state_t *)FMUState;
-    if (s == NULL || !state_valid(s)) return fail(in, "fmi3SetFMUState", "not an FMU state of this FMU and design");
-    const int rc = API(_restore)(&in->ctl, &s->ckpt);
-    if (rc != API(_OK)) {
-        say(in, fmi3Error, "logStatusError", "fmi3SetFMUState: the core refused the checkpoint (code %d)", rc);
-        return fmi3Error; /* nothing changed */
-    }
-    in->io = s->io;
-    return fmi3OK;
+    return set_state(in, "fmi3SetFMUState", FMUState);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *FMUState) {
@@ -553,31 +374,13 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState FMUState, siz
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState FMUState, fmi3Byte serializedState[], size_t size) {
     CHECK_INSTANCE(c, "fmi3SerializeFMUState");
-    const fmu_state_t *s = (const fmu_state_t *)FMUState;
-    if (s == NULL || !state_valid(s)) return fail(in, "fmi3SerializeFMUState", "not an FMU state of this FMU");
-    if (serializedState == NULL || size < sizeof *s)
-        return fail(in, "fmi3SerializeFMUState", "the buffer is NULL or smaller than fmi3SerializedFMUStateSize");
-    memcpy(serializedState, s, sizeof *s);
-    return fmi3OK;
+    return serialize_state(in, "fmi3SerializeFMUState", FMUState, (unsigned char *)serializedState, size);
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
     CHECK_INSTANCE(c, "fmi3DeserializeFMUState");
-    if (serializedState == NULL || FMUState == NULL) return fail(in, "fmi3DeserializeFMUState", "NULL pointer");
-    fmu_state_t tmp;
-    if (size != sizeof tmp) return fail(in, "fmi3DeserializeFMUState", "the size is not this FMU's state size");
-    memcpy(&tmp, serializedState, sizeof tmp);
-    if (!state_valid(&tmp))
-        return fail(in, "fmi3DeserializeFMUState", "not a state of this FMU (layout or design id differs)");
-    fmu_state_t *s = (fmu_state_t *)*FMUState;
-    if (s == NULL) {
-        s = (fmu_state_t *)calloc(1, sizeof *s); /* freed in fmi3FreeFMUState */
-        if (s == NULL) return fail(in, "fmi3DeserializeFMUState", "out of memory");
-    }
-    *s = tmp; /* the checkpoint's values are checked by the core in fmi3SetFMUState */
-    *FMUState = s;
-    return fmi3OK;
+    return deserialize_state(in, "fmi3DeserializeFMUState", (const unsigned char *)serializedState, size, FMUState);
 }
 
 /* ---- derivatives, configuration, clocks, events, model exchange, scheduled execution: none */
@@ -794,24 +597,7 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi
     if (earlyReturn != NULL) *earlyReturn = fmi3False;
     if (lastSuccessfulTime != NULL) *lastSuccessfulTime = io->time;
     if (in->phase != PH_STEP) return fail(in, "fmi3DoStep", "only in step mode (after fmi3ExitInitializationMode)");
-    /* One controller sample per step; the tolerance is the one aofc_rt.sim.run allows plant.dt. */
-    if (!(fabs(communicationStepSize - AOFC_FMU_DT) <= 1e-9 * AOFC_FMU_DT)) {
-        say(in, fmi3Error, "logStatusError",
-            "fmi3DoStep: communicationStepSize %.17g s is not the design's sample time %.17g s "
-            "(one step per sample, canHandleVariableCommunicationStepSize=false)",
-            communicationStepSize, AOFC_FMU_DT);
-        return fmi3Error; /* nothing changed */
-    }
-    if (io->nn_engaged != io->nn_applied) {
-        API(_engage)(&in->ctl, io->nn_engaged ? 1 : 0);
-        io->nn_applied = io->nn_engaged;
-    }
-    io->u_cmd = API(_step)(&in->ctl, io->y_com, io->y, io->ybar);
-    API(_telemetry)(&in->ctl, &io->tel);
-    io->time = currentCommunicationPoint + communicationStepSize;
+    const fmi3Status st = do_step(in, "fmi3DoStep", currentCommunicationPoint, communicationStepSize);
     if (lastSuccessfulTime != NULL) *lastSuccessfulTime = io->time;
-    if ((io->tel.status & API(_STATUS_REJECTED)) != 0u)
-        say(in, fmi3Warning, "logStatusWarning", "fmi3DoStep: t = %.17g s, sample rejected (status 0x%X)",
-            currentCommunicationPoint, (unsigned)io->tel.status);
-    return fmi3OK;
+    return st;
 }

@@ -1,0 +1,334 @@
+/* What the FMI 2 and FMI 3 co-simulation wrappers (fmi2_cs.c, fmi3_cs.c) share: the instance, the
+   wrapper's inputs and outputs, logging, the Float64 / Boolean variables, the FMU state and one
+   step. Each wrapper includes it after its fmiXFunctions.h and aofc_fmu_config.h, having defined:
+
+     FMU_FN(x)           the standard's function name as a string ("fmi2" x)
+     FMU_STATUS, FMU_OK, FMU_WARNING, FMU_ERROR, FMU_BOOLEAN, FMU_TRUE, FMU_FALSE, FMU_VR
+     FMU_STATE_MAGIC     the FMU state layout's version
+     FMU_STATE_NAME      "FMUstate" (FMI 2) or "FMUState" (FMI 3), as the function names spell it
+     FMU_INSTANCE_FIELDS the version's own members of instance_t (logger, environment, allocator)
+     FMU_HAS_LOGGER(in), FMU_LOG(in, status, category, message)
+     FMU_ALLOC(in, n), FMU_FREE(in, p), FMU_NO_MEMORY (the message when FMU_ALLOC gives NULL)
+
+   Every function here is static: each wrapper is one translation unit with the standard's
+   functions as its only exported symbols. */
+#ifndef AOFC_FMU_COMMON_H
+#define AOFC_FMU_COMMON_H
+
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#define AOFC_CAT_(a, b) a##b
+#define AOFC_CAT(a, b) AOFC_CAT_(a, b)
+#define API(x) AOFC_CAT(AOFC_FMU_NAME, x)
+#define N_YBAR API(_N_YBAR)
+#define YBAR_LEN (N_YBAR > 0 ? N_YBAR : 1)
+
+typedef API(_t) ctl_t;
+typedef API(_telemetry_t) tel_t;
+typedef API(_checkpoint_t) ckpt_t;
+
+enum phase { PH_INSTANTIATED, PH_INIT, PH_STEP, PH_TERMINATED, PH_ERROR };
+
+/* What the FMU holds besides the controller: the inputs, the outputs of the last step and the
+   NN switch as the master last set it and as it was last applied (engage acts on a change only,
+   so the core's own safe state, which disengages the NN, is not undone by a held input). */
+typedef struct {
+    double y_com, y, ybar[YBAR_LEN];
+    double u_cmd;
+    tel_t tel;
+    double time;
+    FMU_BOOLEAN nn_engaged, nn_applied;
+} io_t;
+
+typedef struct {
+    ctl_t ctl; /* first: the allocation is aligned for it */
+    io_t io;
+    int phase;
+    FMU_BOOLEAN logging;
+    FMU_INSTANCE_FIELDS
+    void *raw; /* what the allocation returned (the instance is aligned inside it) */
+    char *name;
+    char msg[320];
+} instance_t;
+
+/* An FMU state: the core's checkpoint (NAME_save/NAME_restore) and the wrapper's io_t. */
+typedef struct {
+    uint32_t magic;
+    uint32_t bytes;
+    char design_id[16];
+    ckpt_t ckpt;
+    io_t io;
+} fmu_state_t;
+
+/* ---- logging */
+
+static void say(instance_t *in, FMU_STATUS status, const char *category, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+
+static void say(instance_t *in, FMU_STATUS status, const char *category, const char *fmt, ...) {
+    /* Errors always reach the logger; the rest only with debug logging on. */
+    if (in == NULL || !FMU_HAS_LOGGER(in) || (status < FMU_ERROR && !in->logging)) return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(in->msg, sizeof in->msg, fmt, ap);
+    va_end(ap);
+    /* Loggers may treat the message as a printf format: no '%' may reach them unescaped. */
+    for (char *p = in->msg; *p != '\0'; ++p)
+        if (*p == '%') *p = '?';
+    FMU_LOG(in, status, category, in->msg);
+}
+
+static FMU_STATUS fail(instance_t *in, const char *fn, const char *why) {
+    say(in, FMU_ERROR, "logStatusError", "%s: %s", fn, why);
+    return FMU_ERROR;
+}
+
+#define CHECK_INSTANCE(c, fn) \
+    if ((c) == NULL) return FMU_ERROR; \
+    instance_t *in = (instance_t *)(c); \
+    if (in->phase == PH_ERROR) return fail(in, fn, "the instance is in the error state (call " FMU_FN("Reset") ")")
+
+/* The instance inside raw (aligned for the controller), its name after it; NULL if not aligned
+   storage of sizeof(instance_t) + API(_STORAGE_ALIGN) + strlen(name) + 1 bytes. */
+static instance_t *instance_in(unsigned char *raw, const char *name) {
+    const size_t align = API(_STORAGE_ALIGN);
+    instance_t *in = (instance_t *)(raw + (align - (uintptr_t)raw % align) % align);
+    memset(in, 0, sizeof *in);
+    in->raw = raw;
+    in->name = (char *)in + sizeof *in;
+    memcpy(in->name, name, strlen(name) + 1);
+    return in;
+}
+
+static size_t instance_bytes(const char *name) { return sizeof(instance_t) + API(_STORAGE_ALIGN) + strlen(name) + 1; }
+
+static void io_start(io_t *io, const ctl_t *ctl) {
+    memset(io, 0, sizeof *io);
+    io->y_com = AOFC_FMU_Y_COM_START;
+    io->y = AOFC_FMU_Y_START;
+    for (int i = 0; i < YBAR_LEN; ++i) io->ybar[i] = 0.0;
+    io->u_cmd = 0.0;
+    API(_telemetry)(ctl, &io->tel);
+    io->time = 0.0;
+    io->nn_engaged = io->nn_applied = AOFC_FMU_NN_DEFAULT;
+}
+
+/* The core's init and the wrapper's start values; the logged refusal names fn. */
+static int instance_start(instance_t *in, const char *fn) {
+    const int rc = API(_init)(&in->ctl);
+    if (rc != API(_OK)) {
+        say(in, FMU_ERROR, "logStatusError", "%s: the core refused the design (code %d)", fn, rc);
+        return 0;
+    }
+    io_start(&in->io, &in->ctl);
+    in->phase = PH_INSTANTIATED;
+    return 1;
+}
+
+static FMU_STATUS instance_reset(instance_t *in) {
+    API(_reset)(&in->ctl);
+    io_start(&in->io, &in->ctl);
+    in->phase = PH_INSTANTIATED;
+    return FMU_OK;
+}
+
+/* ---- values: the Float64 inputs and outputs, the Boolean nn_engaged */
+
+static double *real_input(instance_t *in, FMU_VR vr) {
+    if (vr == AOFC_FMU_VR_Y_COM) return &in->io.y_com;
+    if (vr == AOFC_FMU_VR_Y) return &in->io.y;
+    if (vr >= AOFC_FMU_VR_YBAR && vr < AOFC_FMU_VR_YBAR + (FMU_VR)N_YBAR) return &in->io.ybar[vr - AOFC_FMU_VR_YBAR];
+    return NULL;
+}
+
+/* with_time: FMI 3's independent variable "time" is a variable too. */
+static int real_output(const instance_t *in, FMU_VR vr, int with_time, double *out) {
+    if (with_time && vr == AOFC_FMU_VR_TIME) {
+        *out = in->io.time;
+        return 1;
+    }
+    if (vr == AOFC_FMU_VR_U_CMD) {
+        *out = in->io.u_cmd;
+        return 1;
+    }
+#define AOFC_FMU_GET(ref, field) \
+    if (vr == (ref)) { \
+        *out = in->io.tel.field; \
+        return 1; \
+    }
+    AOFC_FMU_TELEMETRY(AOFC_FMU_GET)
+#undef AOFC_FMU_GET
+    return 0;
+}
+
+/* type: the standard's name of the Float64 type ("Real" in FMI 2); arrays checked by the caller. */
+static FMU_STATUS get_reals(instance_t *in, const char *fn, const char *type, const FMU_VR vr[], size_t nvr,
+                            int with_time, double value[]) {
+    for (size_t i = 0; i < nvr; ++i) {
+        const double *p = real_input(in, vr[i]);
+        if (p != NULL) value[i] = *p;
+        else if (!real_output(in, vr[i], with_time, &value[i])) {
+            say(in, FMU_ERROR, "logStatusError", "%s: no %s variable has value reference %u", fn, type, vr[i]);
+            return FMU_ERROR;
+        }
+    }
+    return FMU_OK;
+}
+
+static FMU_STATUS set_reals(instance_t *in, const char *fn, const char *type, const FMU_VR vr[], size_t nvr,
+                            const double value[]) {
+    for (size_t i = 0; i < nvr; ++i) {
+        double *p = real_input(in, vr[i]);
+        if (p == NULL) {
+            say(in, FMU_ERROR, "logStatusError", "%s: value reference %u is not a %s input", fn, vr[i], type);
+            return FMU_ERROR;
+        }
+        *p = value[i]; /* any value, NaN included: the core rejects the sample and says why (status) */
+    }
+    return FMU_OK;
+}
+
+static FMU_STATUS get_booleans(instance_t *in, const char *fn, const FMU_VR vr[], size_t nvr, FMU_BOOLEAN value[]) {
+    for (size_t i = 0; i < nvr; ++i) {
+        if (vr[i] != AOFC_FMU_VR_NN_ENGAGED) {
+            say(in, FMU_ERROR, "logStatusError", "%s: no Boolean variable has value reference %u", fn, vr[i]);
+            return FMU_ERROR;
+        }
+        value[i] = in->io.nn_engaged;
+    }
+    return FMU_OK;
+}
+
+static FMU_STATUS set_booleans(instance_t *in, const char *fn, const FMU_VR vr[], size_t nvr,
+                               const FMU_BOOLEAN value[]) {
+    for (size_t i = 0; i < nvr; ++i) {
+        if (vr[i] != AOFC_FMU_VR_NN_ENGAGED) {
+            say(in, FMU_ERROR, "logStatusError", "%s: value reference %u is not a Boolean input", fn, vr[i]);
+            return FMU_ERROR;
+        }
+        in->io.nn_engaged = value[i] ? FMU_TRUE : FMU_FALSE;
+    }
+    return FMU_OK;
+}
+
+/* The status word (the Integer or UInt32 output) for each value reference, else the refusal. */
+static int status_vr(instance_t *in, const char *fn, const char *type, FMU_VR vr) {
+    if (vr == AOFC_FMU_VR_STATUS) return 1;
+    say(in, FMU_ERROR, "logStatusError", "%s: no %s variable has value reference %u", fn, type, vr);
+    return 0;
+}
+
+/* ---- FMU state: the core's checkpoint and the wrapper's io_t */
+
+static FMU_STATUS state_into(instance_t *in, fmu_state_t *s, const char *fn) {
+    memset(s, 0, sizeof *s);
+    s->magic = FMU_STATE_MAGIC;
+    s->bytes = (uint32_t)sizeof *s;
+    memcpy(s->design_id, API(_DESIGN_ID), sizeof s->design_id);
+    const int rc = API(_save)(&in->ctl, &s->ckpt);
+    if (rc != API(_OK)) {
+        say(in, FMU_ERROR, "logStatusError", "%s: the core's checkpoint failed (code %d)", fn, rc);
+        return FMU_ERROR;
+    }
+    s->io = in->io;
+    return FMU_OK;
+}
+
+static int state_valid(const fmu_state_t *s) {
+    return s->magic == FMU_STATE_MAGIC && s->bytes == sizeof *s &&
+           memcmp(s->design_id, API(_DESIGN_ID), sizeof s->design_id) == 0;
+}
+
+/* The two helpers that allocate are always inlined: every allocation then sits in the standard's
+   function that asked for it (tests/python/test_fmu.py checks where each calloc comes from). */
+#define FMU_ALLOCATES static inline __attribute__((always_inline))
+
+/* fmiXGetFMUstate: *state non-NULL is one this FMU allocated, reused; the null message names the
+   argument as the standard spells it. */
+FMU_ALLOCATES FMU_STATUS get_state(instance_t *in, const char *fn, void **state, const char *null_message) {
+    if (state == NULL) return fail(in, fn, null_message);
+    fmu_state_t *s = (fmu_state_t *)*state;
+    if (s == NULL) {
+        s = (fmu_state_t *)FMU_ALLOC(in, sizeof *s); /* freed in fmiXFreeFMUstate */
+        if (s == NULL) return fail(in, fn, FMU_NO_MEMORY);
+    }
+    const FMU_STATUS st = state_into(in, s, fn);
+    if (st != FMU_OK && *state == NULL) {
+        FMU_FREE(in, s);
+        return st;
+    }
+    *state = s;
+    return st;
+}
+
+static FMU_STATUS set_state(instance_t *in, const char *fn, const void *state) {
+    const fmu_state_t *s = (const fmu_state_t *)state;
+    if (s == NULL || !state_valid(s)) return fail(in, fn, "not an FMU state of this FMU and design");
+    const int rc = API(_restore)(&in->ctl, &s->ckpt);
+    if (rc != API(_OK)) {
+        say(in, FMU_ERROR, "logStatusError", "%s: the core refused the checkpoint (code %d)", fn, rc);
+        return FMU_ERROR; /* nothing changed */
+    }
+    in->io = s->io;
+    return FMU_OK;
+}
+
+static FMU_STATUS serialize_state(instance_t *in, const char *fn, const void *state, unsigned char out[], size_t size) {
+    const fmu_state_t *s = (const fmu_state_t *)state;
+    if (s == NULL || !state_valid(s)) return fail(in, fn, "not an FMU state of this FMU");
+    if (out == NULL || size < sizeof *s)
+        return fail(in, fn, "the buffer is NULL or smaller than " FMU_FN("Serialized" FMU_STATE_NAME "Size"));
+    memcpy(out, s, sizeof *s);
+    return FMU_OK;
+}
+
+FMU_ALLOCATES FMU_STATUS deserialize_state(instance_t *in, const char *fn, const unsigned char bytes[], size_t size,
+                                           void **state) {
+    if (bytes == NULL || state == NULL) return fail(in, fn, "NULL pointer");
+    fmu_state_t tmp;
+    if (size != sizeof tmp) return fail(in, fn, "the size is not this FMU's state size");
+    memcpy(&tmp, bytes, sizeof tmp);
+    if (!state_valid(&tmp)) return fail(in, fn, "not a state of this FMU (layout or design id differs)");
+    fmu_state_t *s = (fmu_state_t *)*state;
+    if (s == NULL) {
+        s = (fmu_state_t *)FMU_ALLOC(in, sizeof *s); /* freed in fmiXFreeFMUstate */
+        if (s == NULL) return fail(in, fn, FMU_NO_MEMORY);
+    }
+    *s = tmp; /* the checkpoint's values are checked by the core in fmiXSetFMUstate */
+    *state = s;
+    return FMU_OK;
+}
+
+/* ---- one step */
+
+/* The inputs set before it (those at t) sampled, one controller step, its results held as the
+   outputs over [t, t + h]; h must be the design's sample time (nothing changes otherwise). */
+static FMU_STATUS do_step(instance_t *in, const char *fn, double t, double h) {
+    /* The tolerance is the one aofc_rt.sim.run allows plant.dt. */
+    if (!(fabs(h - AOFC_FMU_DT) <= 1e-9 * AOFC_FMU_DT)) {
+        say(in, FMU_ERROR, "logStatusError",
+            "%s: communicationStepSize %.17g s is not the design's sample time %.17g s "
+            "(one step per sample, canHandleVariableCommunicationStepSize=false)",
+            fn, h, AOFC_FMU_DT);
+        return FMU_ERROR;
+    }
+    io_t *io = &in->io;
+    if (io->nn_engaged != io->nn_applied) {
+        API(_engage)(&in->ctl, io->nn_engaged ? 1 : 0);
+        io->nn_applied = io->nn_engaged;
+    }
+    io->u_cmd = API(_step)(&in->ctl, io->y_com, io->y, io->ybar);
+    API(_telemetry)(&in->ctl, &io->tel);
+    io->time = t + h;
+    if ((io->tel.status & API(_STATUS_REJECTED)) != 0u)
+        say(in, FMU_WARNING, "logStatusWarning", "%s: t = %.17g s, sample rejected (status 0x%X)", fn, t,
+            (unsigned)io->tel.status);
+    return FMU_OK;
+}
+
+#endif
