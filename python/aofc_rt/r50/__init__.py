@@ -170,8 +170,9 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
 
     p, K_P, K_D place the error dynamics (eq. 72) at ``poles``; the reference model is eq. 80;
     M̂δ = md_hat_ratio Mδ, M̂q = mq_hat_ratio Mq; the NN window is ``n1`` with spacing
-    ``nn_spacing_s`` rounded to whole samples; the controller's actuator model has lag ``act_tau``
-    and delay ``act_delay_s`` rounded to whole samples. Guards: commands beyond ±``y_com_max``,
+    ``nn_spacing_s`` rounded to whole samples, at least one (not a positive number: refused as
+    ``nn_spacing``); the controller's actuator model has lag ``act_tau`` and delay ``act_delay_s``
+    rounded to whole samples (not a number >= 0: refused as ``act_delay``). Guards: commands beyond ±``y_com_max``,
     pitch beyond ±``y_max`` or pitch rate beyond ±``q_max`` [rad/s] are rejected as absurd;
     ‖W‖ <= ``W_max``, ‖V‖ <= ``V_max`` (the paper's run needs under 2).
 
@@ -187,7 +188,9 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
     rm = np.real(np.poly([-2 * omega, *np.roots([1, 2 * zeta * omega, omega ** 2])]))
     mq_hat, md_hat = mq_hat_ratio * Mq, md_hat_ratio * Md
     dt = 1.0 / rate_hz
-    nn_spacing = max(1, int(round(nn_spacing_s / dt))) if math.isfinite(nn_spacing_s) else 1
+    # A spacing that is not a positive number becomes 0 (and an act_delay_s that is not a number >= 0,
+    # -1): design.make then refuses it, naming the field, instead of a silent default or an OverflowError.
+    nn_spacing = max(1, int(round(nn_spacing_s / dt))) if math.isfinite(nn_spacing_s) and nn_spacing_s > 0 else 0
     act_delay = int(round(act_delay_s / dt)) if math.isfinite(act_delay_s) and act_delay_s >= 0 else -1
     return _design.make(
         rate_hz=rate_hz, r=3, b0=p, a=[0.0, 0.0, p],
