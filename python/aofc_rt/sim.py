@@ -86,6 +86,13 @@ def _measurement(m, n_ybar: int):
     return y, ybar
 
 
+def _row_dot(row, x) -> float:
+    acc = 0.0
+    for a, b in zip(row, x):
+        acc = acc + a * b
+    return acc
+
+
 def _output_names(plant, n_ybar: int):
     names = getattr(plant, "output_names", None)
     if names is None:
@@ -144,8 +151,11 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
     inversion_error: Any = getattr(plant, "inversion_error", None)  # optional members: not in Plant
 
     n = int(round(duration / design.dt))
-    Phi, Gam = design.params["Phi_rm"], design.params["Gamma_rm"][:, 0]
-    x_u = np.zeros(design.r)
+    # The unhedged model on Python floats, each row summed in column order from 0.0 (not BLAS's @):
+    # the compiled closed loop of aofc/sim/closed_loop.hpp gives the same bits.
+    Phi = tuple(tuple(float(v) for v in row) for row in design.params["Phi_rm"])
+    Gam = tuple(float(v) for v in design.params["Gamma_rm"][:, 0])
+    x_u = [0.0] * design.r
     col = {k: np.empty(n) for k in ("t", "y", "y_com", "y_rm_unhedged", "delta_cmd", *_TELEMETRY)}
     if has_delta:
         col["delta"] = np.empty(n)
@@ -173,7 +183,7 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
             Delta[k] = inversion_error(u, design)
         for key in _TELEMETRY:
             col[key][k] = tel[key]
-        x_u = Phi @ x_u + Gam * y_com
+        x_u = [_row_dot(row, x_u) + g * y_com for row, g in zip(Phi, Gam)]
         y, ybar = _measurement(plant.step(u), n_ybar)
     out: dict[str, np.ndarray] = dict(col)
     out["ybar"], out["W"], out["V"] = Ybar, W, V

@@ -22,8 +22,9 @@ import scipy.linalg
 
 from .. import design as _design
 
-__all__ = ["A", "B", "Plant", "paper_design", "paper_command", "inversion_error", "save_airframe_text",
-           "DEG", "TAU", "T_D", "POS_LIMIT", "RATE_LIMIT", "THETA_MAX"]
+__all__ = ["A", "B", "COEFFICIENTS", "airframe", "Plant", "paper_design", "paper_command", "inversion_error",
+           "save_airframe_text", "DEG", "TAU", "T_D", "POS_LIMIT", "RATE_LIMIT", "THETA_MAX", "MAX_DELAY_SUBSTEPS",
+           "MAX_SUBSTEPS"]
 
 DEG = math.pi / 180.0
 
@@ -43,11 +44,60 @@ A = np.array([
 ])
 B = np.array([Xd, Md, 0.0, Bd, Zd])
 
+#: The coefficients of eq. 69 by name, as in the paper (the airframe's dispersable numbers).
+COEFFICIENTS = {"Xu": Xu, "Xq": Xq, "Xth": Xth, "Xb": Xb, "Xw": Xw, "Mu": Mu, "Mq": Mq, "Mb": Mb, "Mw": Mw,
+                "Bu": Bu, "Bb": Bb, "Zu": Zu, "Zq": Zq, "Zth": Zth, "Zb": Zb, "Zw": Zw,
+                "Xd": Xd, "Md": Md, "Bd": Bd, "Zd": Zd}
+
+
+def airframe(**coefficients: float) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of eq. 69 with some :data:`COEFFICIENTS` replaced; no arguments: :data:`A`, :data:`B`.
+
+    Examples
+    --------
+    >>> A1, B1 = airframe(Md=-30.0)
+    >>> float(B1[1]), float(A1[1, 1]) == Mq
+    (-30.0, True)
+    """
+    unknown = sorted(set(coefficients) - set(COEFFICIENTS))
+    if unknown:
+        raise ValueError(f"coefficients: unknown {', '.join(unknown)}; known: {', '.join(COEFFICIENTS)}")
+    c = {**COEFFICIENTS, **{k: float(v) for k, v in coefficients.items()}}
+    for k, v in c.items():
+        if not math.isfinite(v):
+            raise ValueError(f"coefficients: {k} must be finite, got {v}")
+    a = np.array([
+        [c["Xu"], c["Xq"], c["Xth"], c["Xb"], c["Xw"]],
+        [c["Mu"], c["Mq"], 0.0, c["Mb"], c["Mw"]],
+        [0.0, 1.0, 0.0, 0.0, 0.0],
+        [c["Bu"], -1.0, 0.0, c["Bb"], 0.0],
+        [c["Zu"], c["Zq"], c["Zth"], c["Zb"], c["Zw"]],
+    ])
+    return a, np.array([c["Xd"], c["Md"], 0.0, c["Bd"], c["Zd"]])
+
 TAU = 0.04                 # actuator lag [s] (eq. 70)
 T_D = 0.03                 # time delay [s]
 POS_LIMIT = 7.8 * DEG      # actuator position limit [rad]
 RATE_LIMIT = 78.0 * DEG    # actuator rate limit [rad/s]
 THETA_MAX = math.pi / 2    # beyond this pitch a run has left the linear model (metrics.diverged)
+MAX_DELAY_SUBSTEPS = 4096  # the compiled plant's delay queue (aofc/sim/r50_plant.hpp: kMaxDelay)
+MAX_SUBSTEPS = 1000        # and its sub-steps per sample (kMaxSubsteps)
+
+
+def _rows(M) -> tuple:
+    return tuple(tuple(float(v) for v in row) for row in M)
+
+
+def _affine(M: tuple, x, b: tuple, s: float) -> list[float]:
+    """M x + b s: each row summed over the columns in order from 0.0, then + b_i s, on Python
+    floats one IEEE operation at a time as ``aofc/sim/r50_plant.hpp`` (BLAS's ``@`` rounds otherwise)."""
+    out = []
+    for row, bi in zip(M, b):
+        acc = 0.0
+        for mij, xj in zip(row, x):
+            acc = acc + mij * xj
+        out.append(acc + bi * s)
+    return out
 
 
 class Plant:
@@ -62,16 +112,27 @@ class Plant:
     It is an :class:`aofc_rt.sim.Plant` with every optional member: ``y`` = (θ, q), ``step`` returns
     (θ, q), ``delta`` is the actuator position, ``inversion_error`` the true Δ of eq. 78, and
     ``output_names`` = ("theta", "q") names the columns of ``sim.run``'s output.
+
+    ``coefficients`` replaces some of eq. 69's :data:`COEFFICIENTS` (a dispersed airframe; the
+    design keeps the nominal ones). Every sum runs in a fixed order on Python floats, so the
+    compiled plant ``aofc/sim/r50_plant.hpp`` (``aofc_rt.campaign``) gives the same bits.
+
+    Examples
+    --------
+    >>> p = Plant(0.005, coefficients={"Md": -35.0}, T_D=0.04)
+    >>> p.n_delay, p.step(0.01)[0] != 0.0
+    (40, True)
     """
 
     output_names = ("theta", "q")
 
     def __init__(self, dt: float = 0.005, *, substeps: int = 10, tau: float = TAU, T_D: float = T_D,
-                 pos_limit: float = POS_LIMIT, rate_limit: float = RATE_LIMIT, x0=None):
+                 pos_limit: float = POS_LIMIT, rate_limit: float = RATE_LIMIT, x0=None,
+                 coefficients: dict | None = None):
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"dt: must be positive and finite, got {dt}")
-        if substeps < 1:
-            raise ValueError("substeps: must be >= 1")
+        if not 1 <= substeps <= MAX_SUBSTEPS:
+            raise ValueError(f"substeps: must be in [1, {MAX_SUBSTEPS}], got {substeps}")
         for name, val in (("tau", tau), ("pos_limit", pos_limit), ("rate_limit", rate_limit)):
             if not val > 0:
                 raise ValueError(f"{name}: must be positive, got {val}")
@@ -80,8 +141,14 @@ class Plant:
         self.dt, self.h, self.substeps = dt, dt / substeps, substeps
         self.tau, self.pos_limit, self.rate_limit = tau, pos_limit, rate_limit
         self.n_delay = int(round(T_D / self.h))
+        if self.n_delay > MAX_DELAY_SUBSTEPS:
+            raise ValueError(f"T_D: at most {MAX_DELAY_SUBSTEPS} sub-steps of {self.h} s, got {T_D}")
         self.T_D = self.n_delay * self.h
-        self._Phi, self._G0, self._G1 = _foh(self.h)
+        self.coefficients = {k: float(v) for k, v in (coefficients or {}).items()}
+        self.A, self.B = airframe(**self.coefficients)
+        self._Phi, self._G0, self._G1 = _foh(self.h, self.A, self.B)
+        self._rows = _rows(self._Phi), tuple(map(float, self._G0)), tuple(map(float, self._G1))
+        self._A_rows, self._B_t = _rows(self.A), tuple(map(float, self.B))
         self.x = np.zeros(5) if x0 is None else np.array(x0, dtype=float).reshape(5)
         self.delta = 0.0
         self._queue = collections.deque([0.0] * self.n_delay)
@@ -104,14 +171,16 @@ class Plant:
 
     def derivatives(self, delta_cmd: float):
         """(x', delta') now, with delta_cmd the command being issued now."""
-        return A @ self.x + B * self.delta, self._delta_dot(self.delta, self.delayed_command(delta_cmd))
+        xdot = _affine(self._A_rows, [float(v) for v in self.x], self._B_t, float(self.delta))
+        return np.array(xdot), self._delta_dot(self.delta, self.delayed_command(delta_cmd))
 
     def step(self, delta_cmd: float) -> tuple[float, float]:
         delta_cmd = float(delta_cmd)
         if not math.isfinite(delta_cmd):
             raise ValueError(f"delta_cmd: must be finite, got {delta_cmd}")
         h, f, lim = self.h, self._delta_dot, self.pos_limit
-        x, d0 = self.x, self.delta
+        Phi, G0, G1 = self._rows
+        x, d0 = [float(v) for v in self.x], self.delta
         for _ in range(self.substeps):
             if self.n_delay:
                 self._queue.append(delta_cmd)
@@ -123,9 +192,9 @@ class Plant:
             k3 = f(d0 + 0.5 * h * k2, dc)
             k4 = f(d0 + h * k3, dc)
             d1 = min(max(d0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4), -lim), lim)
-            x = self._Phi @ x + self._G0 * d0 + self._G1 * (d1 - d0)
+            x = [xi + g1 * (d1 - d0) for xi, g1 in zip(_affine(Phi, x, G0, d0), G1)]
             d0 = d1
-        self.x, self.delta = x, d0
+        self.x, self.delta = np.array(x), d0
         self.t += self.dt
         return self.y
 
@@ -134,10 +203,10 @@ class Plant:
         return inversion_error(self, delta_cmd, design)
 
 
-def _foh(h: float):
+def _foh(h: float, a=A, b=B):
     """Exact airframe step over h for an input linear in time (Van Loan's block exponential)."""
     M = np.zeros((7, 7))
-    M[:5, :5], M[:5, 5], M[5, 6] = A, B, 1.0 / h
+    M[:5, :5], M[:5, 5], M[5, 6] = a, b, 1.0 / h
     F = scipy.linalg.expm(M * h)
     return F[:5, :5].copy(), F[:5, 5].copy(), F[:5, 6].copy()
 
@@ -149,9 +218,10 @@ def inversion_error(plant: Plant, delta_cmd: float, design: _design.Design) -> f
     """
     p, mq, md, tau = (design.info[k] for k in ("p", "Mq_hat", "Md_hat", "tau_hat"))
     xdot, ddot = plant.derivatives(delta_cmd)
-    q = plant.x[1]
-    th2 = xdot[1]                                   # θ'' = q'
-    th3 = A[1] @ xdot + B[1] * ddot                 # θ''' = q''
+    q = float(plant.x[1])
+    a, b = getattr(plant, "A", A), getattr(plant, "B", B)
+    th2 = float(xdot[1])                                                       # θ'' = q'
+    th3 = _affine(_rows(a[1:2]), [float(v) for v in xdot], (float(b[1]),), float(ddot))[0]  # θ''' = q''
     return (th3 - (mq * mq * q + (md / tau) * delta_cmd) + p * (th2 - mq * q)) / p
 
 
