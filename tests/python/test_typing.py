@@ -71,7 +71,7 @@ def test_controller_pickles_and_initialises_as_the_stub_says(stub):
         assert hasattr(_core.Controller, name) and name in members, name
 
 
-@pytest.mark.parametrize("name", ["spec", "dims", "instantiations"])
+@pytest.mark.parametrize("name", ["spec", "dims", "instantiations", "fly_r50"])
 def test_function_signatures_match_the_stub(stub, name):
     assert _stub_params(stub[name]) == _runtime_params(getattr(_core, name))
 

@@ -6,18 +6,27 @@ Each point is one run of the paper's scenario (:mod:`aofc_rt.r50.study`), classi
 - ``oscillating``: bounded, but some hold's residual p2p exceeds ``CLAIMS["sustained_p2p"]`` of the step;
 - ``stable``: otherwise.
 The T_D sweep changes the plant only: the controller keeps its actuator model of T_D = 0.03 s.
+
+The maps are a campaign (:mod:`aofc_rt.campaign`): each point flies in the compiled closed loop
+(``_core.fly_r50``), which gives the same bits as ``sim.run`` on ``r50.Plant``, so every cell is
+the one the per-case runs of :func:`map_cases` through :func:`aofc_rt.r50.runner.run_cases` give
+(tested), about a hundred times faster.
 """
 from __future__ import annotations
 
+import os
+from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
 
 from . import T_D, _plot
 from .cases import Case
-from .runner import run_cases
+from .evaluation import evaluate
+from .runner import Progress
 
-__all__ = ["MD_RATIOS", "MQ_RATIOS", "TD_VALUES", "grid_cases", "td_cases", "run_maps", "figure", "STATES"]
+__all__ = ["MD_RATIOS", "MQ_RATIOS", "TD_VALUES", "grid_cases", "td_cases", "map_cases", "run_maps", "figure",
+           "STATES"]
 
 MD_RATIOS = tuple(np.round(np.linspace(0.5, 2.0, 16), 3))   # from the contraction bound 0.5
 MQ_RATIOS = tuple(np.round(np.linspace(0.0, 3.0, 13), 3))
@@ -42,8 +51,8 @@ def _cell(res):
     return {k: res.get(k) for k in keep}
 
 
-def run_maps(designs=("paper", "tuned"), *, md=MD_RATIOS, mq=MQ_RATIOS, td=TD_VALUES, jobs=None) -> dict:
-    """All maps for ``designs``; the T_D sweep also without the NN. Runs on ``jobs`` processes."""
+def map_cases(designs=("paper", "tuned"), *, md=MD_RATIOS, mq=MQ_RATIOS, td=TD_VALUES):
+    """The maps' cases (:class:`~aofc_rt.r50.cases.Case`) and their keys (kind, design, a, b)."""
     cases, keys = [], []
     for d in designs:
         for c in grid_cases(d, md, mq):
@@ -55,14 +64,66 @@ def run_maps(designs=("paper", "tuned"), *, md=MD_RATIOS, mq=MQ_RATIOS, td=TD_VA
             for c in td_cases(d, adaptive, td):
                 cases.append(c)
                 keys.append(("td", d if adaptive else f"{d} no NN", c.plant["T_D"], None))
-    results = run_cases(cases, jobs=jobs, label="robustness maps")
+    return cases, keys
+
+
+def _campaign_case(case: Case, i: int) -> dict:
+    """``case`` as a case of a campaign without dispersions (the nominal values otherwise)."""
+    from ..campaign.spec import NOMINAL
+    c: dict[str, Any] = {"case": i, "sample": i, "seed": 0, "design": case.design, "base": case.design,
+                         "adaptive": bool(case.overrides.get("adaptive", True)),
+                         "hedge": bool(case.overrides.get("hedge", True)), **NOMINAL}
+    c["design.md_hat_ratio"] = float(case.overrides.get("md_hat_ratio", NOMINAL["design.md_hat_ratio"]))
+    c["design.mq_hat_ratio"] = float(case.overrides.get("mq_hat_ratio", NOMINAL["design.mq_hat_ratio"]))
+    c["plant.T_D"] = float(case.plant.get("T_D", T_D))
+    c["command.amplitude_deg"] = float(case.amplitude_deg)
+    return c
+
+
+def _cells(cases: list) -> list[dict]:
+    """The cells of ``cases`` through the compiled loop (one process)."""
+    from ..campaign import engine, spec
+    s = spec.loads(f"[campaign]\nduration = {cases[0].duration!r}\n", "robustness")
+    built = [engine.build(s, _campaign_case(c, i)) for i, c in enumerate(cases)]
+    ok = [i for i, b in enumerate(built) if b.error is None]
+    cells = [_cell({"state": "infeasible"}) for _ in cases]
+    for k in range(0, len(ok), engine.BATCH):
+        part = ok[k:k + engine.BATCH]
+        for i, out in zip(part, engine.fly([built[i] for i in part])):
+            cells[i] = _cell(evaluate(cases[i], built[i].design, out))
+    return cells
+
+
+def run_maps(designs=("paper", "tuned"), *, md=MD_RATIOS, mq=MQ_RATIOS, td=TD_VALUES, jobs=None) -> dict:
+    """All maps for ``designs``; the T_D sweep also without the NN. Runs on ``jobs`` processes.
+
+    Examples
+    --------
+    >>> maps = run_maps(("paper",), md=(0.7,), mq=(2.0,), td=(0.03,), jobs=1)   # doctest: +SKIP
+    >>> maps["grid"]["paper"]["0.7,2"]["state"]                                  # doctest: +SKIP
+    'oscillating'
+    """
+    cases, keys = map_cases(designs, md=md, mq=mq, td=td)
+    jobs = jobs or os.cpu_count() or 1
+    chunks = [cases[i:i + 8] for i in range(0, len(cases), 8)]
+    bar = Progress(len(cases), "robustness maps")
+    cells: list[dict] = []
+    if jobs == 1:
+        for ch in chunks:
+            cells += _cells(ch)
+            bar.update(len(ch))
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as ex:
+            for ch, res in zip(chunks, ex.map(_cells, chunks)):
+                cells += res
+                bar.update(len(ch))
     maps: dict[str, Any] = {"md_ratios": [float(x) for x in md], "mq_ratios": [float(x) for x in mq],
             "td_values": [float(x) for x in td], "grid": {}, "td": {}}
-    for (kind, d, a, b), (res, _) in zip(keys, results):
+    for (kind, d, a, b), cell in zip(keys, cells):
         if kind == "grid":
-            maps["grid"].setdefault(d, {})[f"{a:g},{b:g}"] = _cell(res)
+            maps["grid"].setdefault(d, {})[f"{a:g},{b:g}"] = cell
         else:
-            maps["td"].setdefault(d, {})[f"{a:g}"] = _cell(res)
+            maps["td"].setdefault(d, {})[f"{a:g}"] = cell
     return maps
 
 

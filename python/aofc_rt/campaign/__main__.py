@@ -1,0 +1,106 @@
+"""``python -m aofc_rt.campaign run SPEC --cases N --out RESULTS | report RESULTS | rerun RESULTS --case I``."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+
+def _run(args) -> int:
+    from . import cluster
+    from .spec import load
+    spec = load(args.spec)                      # every check before anything runs
+    res = cluster.run(spec, args.cases, args.out, scheduler=args.scheduler, workers=args.workers,
+                      cases_per_task=args.cases_per_task, progress=not args.no_progress)
+    rate = res["ran"] / res["seconds"] if res["ran"] else math.nan
+    print(f"campaign: {res['ran']} cases in {res['tasks']} tasks, {res['seconds']:.1f} s ({rate:.1f} cases/s); "
+          f"results in {args.out}; python -m aofc_rt.campaign report {args.out}")
+    return 0
+
+
+def _report(args) -> int:
+    from . import report
+    folder = report.write(args.results, figures=not args.no_figures)
+    print((folder / "report.md").read_text(encoding="utf-8"))
+    print(f"wrote {folder}/")
+    return 0
+
+
+def _rerun(args) -> int:
+    from ..r50 import _plot
+    from . import engine, results
+    spec = results.load_spec(args.results)
+    case = spec.case(args.case)
+    b = engine.build(spec, case)
+    if b.error:
+        print(f"case {args.case}: infeasible: {b.error}")
+        return 0
+    out = engine.simulate(b)                    # the Python path: sim.run on r50.Plant
+    row = engine.row(spec, b, out)
+    folder = pathlib.Path(args.out or pathlib.Path(args.results) / f"case-{args.case}")
+    folder.mkdir(parents=True, exist_ok=True)
+    keep = {k: v for k, v in row.items() if not (isinstance(v, float) and not math.isfinite(v))}
+    (folder / "case.json").write_text(json.dumps(keep, indent=1) + "\n", encoding="utf-8")
+    plt = _plot.pyplot()
+    deg = 180 / math.pi
+    fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    t = out["t"]
+    ax[0].plot(t, out["y_com"] * deg, "k:", label="command")
+    ax[0].plot(t, out["y_rm"] * deg, label="hedged reference model")
+    ax[0].plot(t, out["y"] * deg, label="θ measured")
+    ax[0].set_ylabel("deg")
+    ax[0].legend(fontsize=8)
+    ax[1].plot(t, out["delta_cmd"] * deg, label="δ_cmd")
+    ax[1].plot(t, out["delta"] * deg, label="δ")
+    ax[1].set_ylabel("deg")
+    ax[1].legend(fontsize=8)
+    ax[2].plot(t, out["v_ad"], label="v_ad")
+    ax[2].plot(t, out["Delta"], label="Δ")
+    ax[2].plot(t, np.linalg.norm(out["W"], axis=1), label="‖W‖")
+    ax[2].set_xlabel("t [s]")
+    ax[2].legend(fontsize=8)
+    fig.suptitle(f"case {args.case} ({case['design']}, sample {case['sample']}, seed {case['seed']}): {row['state']}")
+    fig.tight_layout()
+    fig.savefig(folder / "case.png", dpi=90)
+    plt.close(fig)
+    print(json.dumps(keep, indent=1))
+    print(f"wrote {folder}/case.json, case.png")
+    return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m aofc_rt.campaign", description=__doc__)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run", help="run (or resume) a campaign")
+    r.add_argument("spec", help="the dispersion spec (TOML)")
+    r.add_argument("--cases", type=int, required=True, help="number of cases")
+    r.add_argument("--out", required=True, help="results directory (Parquet parts)")
+    r.add_argument("--scheduler", default=None, help="address of a running Dask scheduler (default: a LocalCluster)")
+    r.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: one per core)")
+    r.add_argument("--cases-per-task", type=int, default=None, help="override the spec's cases_per_task")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.set_defaults(func=_run)
+    p = sub.add_parser("report", help="figures and tables of a campaign's results")
+    p.add_argument("results")
+    p.add_argument("--no-figures", action="store_true")
+    p.set_defaults(func=_report)
+    q = sub.add_parser("rerun", help="re-run one case alone (sim.run) with figures")
+    q.add_argument("results")
+    q.add_argument("--case", type=int, required=True)
+    q.add_argument("--out", default=None, help="folder (default RESULTS/case-I)")
+    q.set_defaults(func=_rerun)
+    args = ap.parse_args(argv)
+    from .spec import SpecError
+    try:
+        return args.func(args)
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,214 @@
+"""One campaign case end to end: its design, plant and inputs, the compiled run, the metrics row.
+
+:func:`fly` runs cases through the compiled closed loop (``_core.fly_r50``: the controller and
+the R-50 plant in C++, a batch with the GIL released); :func:`simulate` runs one case through
+``aofc_rt.sim.run`` on the Python ``r50.Plant`` (the reference path, the same bits). Both give a
+``sim.run``-style output, so :func:`row` measures either with ``r50.evaluation.evaluate``.
+Nothing here imports Dask or pyarrow.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .. import _core, sim
+from .. import r50 as _r50
+from ..r50 import cases as _cases
+from ..r50 import evaluation as _evaluation
+from .spec import Spec
+
+__all__ = ["Built", "build", "fly", "simulate", "row", "run_cases", "run_task", "METRICS", "Sensors", "BATCH"]
+
+#: Cases per call of the compiled loop: bounds the memory of one call's arrays (about 1 MB a case).
+BATCH = 16
+
+#: The metric columns of a row (floats; NaN where a run has none) and ``state``, ``error``.
+METRICS = ("rms_e_hedged_deg", "rms_e_unhedged_deg", "rms_e_hedged_away_deg", "max_residual_p2p_deg",
+           "max_overshoot", "max_settling_s", "limits_position", "limits_rate", "limits_either",
+           "projected_fraction", "max_W", "max_V", "corr_v_ad_Delta_away", "nrms_v_ad_Delta_away")
+
+
+@functools.lru_cache(maxsize=64)
+def _design(base: str, md: float, mq: float, adaptive: bool, hedge: bool, rate_hz: float):
+    return _cases.DESIGNS[base](md_hat_ratio=md, mq_hat_ratio=mq, adaptive=adaptive, hedge=hedge, rate_hz=rate_hz)
+
+
+class Built:
+    """A case made ready to fly: design, plant, command samples and sensor noise (or None)."""
+
+    def __init__(self, spec: Spec, case: dict):
+        self.case = case
+        self.error: str | None = None
+        self.design: Any = None
+        self.plant: Any = None
+        try:
+            self.design = _design(case["base"], case["design.md_hat_ratio"], case["design.mq_hat_ratio"],
+                                  case["adaptive"], case["hedge"], spec.rate_hz)
+            coef = {k.split(".", 1)[1]: case[k] for k in case if k.startswith("plant.") and
+                    k.split(".", 1)[1] in _r50.COEFFICIENTS}
+            self.plant = _r50.Plant(self.design.dt, substeps=spec.substeps, tau=case["plant.tau"],
+                                    T_D=case["plant.T_D"], pos_limit=case["plant.pos_limit"],
+                                    rate_limit=case["plant.rate_limit"], coefficients=coef)
+        except ValueError as exc:            # e.g. M̂δ below the contraction bound (eq. 22)
+            self.error = str(exc)
+            return
+        self.n = int(round(spec.duration / self.design.dt))
+        self.command = _r50.paper_command(case["command.amplitude_deg"] * _r50.DEG, case["command.t_on"],
+                                          case["command.hold"])
+        dt = self.design.dt
+        self.y_com = np.array([float(self.command(k * dt)) for k in range(self.n)])
+        self.noise: Any = None
+        self.bias: Any = None
+        if spec.noisy:
+            z = spec.noise_rng(case["sample"]).standard_normal((self.n, 2))
+            self.noise = z * np.array([case["sensors.theta_noise"], case["sensors.q_noise"]])
+            self.bias = np.array([case["sensors.theta_bias"], case["sensors.q_bias"]])
+
+    def r50_case(self) -> _cases.Case:
+        """The case as an ``r50.cases.Case`` (what ``evaluate`` reads: labels and the amplitude)."""
+        c = self.case
+        return _cases.Case(f"case {c['case']}", c["base"],
+                           {"md_hat_ratio": c["design.md_hat_ratio"], "mq_hat_ratio": c["design.mq_hat_ratio"],
+                            "adaptive": c["adaptive"], "hedge": c["hedge"]},
+                           {}, c["command.amplitude_deg"], self.n * self.design.dt if self.design else math.nan)
+
+
+def build(spec: Spec, case: dict) -> Built:
+    return Built(spec, case)
+
+
+class Sensors:
+    """A plant's measurements with a bias and a noise sample per controller sample (sim.Plant).
+
+    Measurement k is ``(theta + bias[0]) + noise[k, 0]`` and ``(q + bias[1]) + noise[k, 1]``, as
+    ``aofc/sim/closed_loop.hpp``; ``delta`` and ``inversion_error`` are the plant's own.
+    """
+
+    def __init__(self, plant, noise: np.ndarray, bias: np.ndarray):
+        self.plant, self.dt = plant, plant.dt
+        self._noise = [tuple(float(v) for v in r) for r in noise]
+        self._bias = (float(bias[0]), float(bias[1]))
+        self._k = 0
+
+    def _measure(self):
+        th, q = self.plant.y
+        nz = self._noise[min(self._k, len(self._noise) - 1)]   # the last step's is never read
+        return th + self._bias[0] + nz[0], q + self._bias[1] + nz[1]
+
+    @property
+    def y(self):
+        return self._measure()
+
+    @property
+    def delta(self):
+        return self.plant.delta
+
+    def step(self, u):
+        self.plant.step(u)
+        self._k += 1
+        return self._measure()
+
+    def inversion_error(self, u, design):
+        return self.plant.inversion_error(u, design)
+
+
+def _inputs(b: Built) -> dict:
+    p = b.plant
+    return {"A": p.A, "B": p.B, "Phi": p._Phi, "G0": p._G0, "G1": p._G1, "x0": p.x, "h": p.h, "tau": p.tau,
+            "pos_limit": p.pos_limit, "rate_limit": p.rate_limit, "substeps": p.substeps, "n_delay": p.n_delay}
+
+
+def _with_time(out: dict, b: Built) -> dict:
+    out["t"] = np.arange(b.n) * b.design.dt          # sim.run's k * dt, the same bits
+    out["y_com"] = b.y_com
+    out["theta"], out["q"] = out["y"], np.ascontiguousarray(out["ybar"][:, 0])
+    return out
+
+
+def fly(built: Sequence[Built]) -> list[dict]:
+    """The compiled runs of ``built`` (feasible, all of one duration and design dimensions).
+
+    Returns one ``sim.run``-style output per case (plus ``u_cmd``, ``nn_gain``).
+    """
+    if not built:
+        return []
+    n = built[0].n
+    keys = ("A", "B", "Phi", "G0", "G1", "x0", "h", "tau", "pos_limit", "rate_limit", "substeps", "n_delay")
+    ins = [_inputs(b) for b in built]
+    plant = {k: np.array([i[k] for i in ins], dtype=float) for k in keys}
+    inv = np.array([[b.design.info[k] for k in ("p", "Mq_hat", "Md_hat", "tau_hat")] for b in built])
+    y_com = np.stack([b.y_com for b in built])
+    noisy = built[0].noise is not None
+    noise = np.stack([b.noise for b in built]) if noisy else None
+    bias = np.stack([b.bias for b in built]) if noisy else None
+    res = _core.fly_r50([b.design for b in built], plant, y_com, inv, noise, bias)
+    outs = []
+    for i, b in enumerate(built):
+        assert b.n == n
+        outs.append(_with_time({k: v[i] for k, v in res.items()}, b))
+    return outs
+
+
+def simulate(b: Built) -> dict:
+    """The same run through ``aofc_rt.sim.run`` with the Python plant (and :class:`Sensors`)."""
+    plant = b.plant if b.noise is None else Sensors(b.plant, b.noise, b.bias)
+    return sim.run(b.design, duration=b.n * b.design.dt, command=b.command, plant=plant)
+
+
+def _f(x) -> float:
+    return math.nan if x is None else float(x)
+
+
+def row(spec: Spec, b: Built, out: dict | None) -> dict:
+    """The case's inputs and metrics (``r50.evaluation.evaluate`` of ``out``), flat."""
+    r = dict(b.case)
+    r.update({k: math.nan for k in METRICS})
+    r["error"] = b.error or ""
+    if out is None:
+        r["state"] = "infeasible"
+        return r
+    ev = _evaluation.evaluate(b.r50_case(), b.design, out)
+    r["state"] = ev["state"]
+    r["projected_fraction"] = ev["projected_fraction"]
+    if ev["state"] == "diverged":
+        return r
+    for k in ("rms_e_hedged_deg", "rms_e_unhedged_deg", "rms_e_hedged_away_deg", "max_residual_p2p_deg",
+              "max_overshoot"):
+        r[k] = _f(ev[k])
+    settle = [s["theta"]["settling_s"] for s in ev["steps"]]
+    r["max_settling_s"] = math.inf if any(s is None for s in settle) else max(settle, default=math.nan)
+    for k in ("position", "rate", "either"):
+        r[f"limits_{k}"] = ev["limits"][k]
+    r["max_W"] = max((w["W_max"] for w in ev["weights"]), default=math.nan)
+    r["max_V"] = max((w["V_max"] for w in ev["weights"]), default=math.nan)
+    r["corr_v_ad_Delta_away"] = _f(ev["v_ad_vs_Delta"]["corr_away"])
+    r["nrms_v_ad_Delta_away"] = _f(ev["v_ad_vs_Delta"]["nrms_away"])
+    return r
+
+
+def run_cases(spec: Spec, cases: Sequence[dict], *, keep: bool = False):
+    """Rows (and, with ``keep``, outputs) of ``cases`` through the compiled loop, in order."""
+    built = [build(spec, c) for c in cases]
+    outs: list[dict | None] = [None] * len(built)
+    groups: dict[tuple, list[int]] = {}
+    for i, b in enumerate(built):
+        if b.error is None:
+            groups.setdefault((b.n, b.design.dims), []).append(i)
+    for idx in groups.values():
+        for s in range(0, len(idx), BATCH):
+            part = idx[s:s + BATCH]
+            for i, o in zip(part, fly([built[i] for i in part])):
+                outs[i] = o
+    rows = [row(spec, b, o) for b, o in zip(built, outs)]
+    return (rows, outs) if keep else rows
+
+
+def run_task(spec_text: str, source: str, start: int, stop: int) -> list[dict]:
+    """Cases ``start`` to ``stop - 1`` of the spec with this text: what a Dask task runs."""
+    from .spec import loads
+    spec = loads(spec_text, source)
+    return run_cases(spec, [spec.case(i) for i in range(start, stop)])
