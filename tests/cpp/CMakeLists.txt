@@ -17,6 +17,10 @@ aofc_test(test_freestanding)
 target_compile_options(test_freestanding PRIVATE -fno-exceptions -fno-rtti)
 add_test(NAME freestanding COMMAND test_freestanding)
 
+# aofc/sim: the R-50 plant and closed loop of aofc_rt.campaign (test_freestanding builds them too).
+aofc_test(test_sim)
+add_test(NAME sim COMMAND test_sim ${AOFC_TEST_DESIGN} ${AOFC_TEST_AIRFRAME})
+
 aofc_test(soak)
 add_test(NAME soak COMMAND soak ${AOFC_TEST_DESIGN} ${AOFC_TEST_AIRFRAME} ${AOFC_SOAK_STEPS})
 # Label slow: the soak and the valgrind runs; make check runs ctest -LE slow (the quick loop).

@@ -1,6 +1,8 @@
 // The core builds and runs with -fno-exceptions -fno-rtti (a microcontroller's flags), in float and
-// double, with no design file: parameters filled by hand.
+// double, with no design file: parameters filled by hand. aofc/sim (the R-50 plant and closed loop of
+// aofc_rt.campaign) builds with them too.
 #include <aofc/aofc.hpp>
+#include <aofc/sim/closed_loop.hpp>
 
 #include "check.hpp"
 
@@ -56,6 +58,32 @@ static void run() {
     for (int k = 0; k < 1000; ++k) u = c.step(S(0.1), S(0), yb);
     CHECK(c.telemetry().status == aofc::kOk);
     CHECK(u == u);
+    if constexpr (T::n_ybar == 1) {  // the R-50 closed loop of aofc/sim on an inert airframe
+        static aofc::sim::R50Plant<S> plant;
+        aofc::sim::R50Config<S> cfg;
+        for (int i = 0; i < 5; ++i) cfg.Phi[i][i] = S(1);
+        cfg.h = S(0.0005);
+        cfg.tau = S(0.04);
+        cfg.pos_limit = S(0.1);
+        cfg.rate_limit = S(1);
+        cfg.substeps = 10;
+        cfg.n_delay = 3;
+        CHECK(plant.init(cfg) == nullptr);
+        constexpr int n = 20;
+        static S y_com[n], out[20][n], W[n * T::n_w], V[n * T::n_mu * T::n2];
+        for (int k = 0; k < n; ++k) y_com[k] = S(0.1);
+        aofc::sim::Trace<T> tr;
+        S** fields[] = {&tr.y, &tr.ybar, &tr.y_rm_unhedged, &tr.delta_cmd, &tr.delta, &tr.Delta, &tr.status,
+                        &tr.e, &tr.v_rm, &tr.v_dc, &tr.v_ad, &tr.v, &tr.v_h, &tr.u_cmd, &tr.u_hat, &tr.y_rm,
+                        &tr.nn_gain};
+        int f = 0;
+        for (S** q : fields) *q = out[f++];
+        tr.W = W;
+        tr.V = V;
+        c.reset();
+        aofc::sim::fly_r50<T>(c, plant, aofc::sim::InversionModel<S>{}, y_com, n, aofc::sim::Sensors<S>{}, tr);
+        CHECK(tr.delta[n - 1] > S(0) && tr.delta_cmd[n - 1] == tr.delta_cmd[n - 1]);
+    }
 }
 
 int main() {

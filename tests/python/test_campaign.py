@@ -328,3 +328,13 @@ def test_robustness_maps_campaign_same_numbers_as_per_case_runs():
     for (kind, d, a, b), res in zip(keys, per_case):
         cell = maps["grid"][d][f"{a:g},{b:g}"] if kind == "grid" else maps["td"][d][f"{a:g}"]
         assert cell == robustness._cell(res)
+
+
+def test_command_samples_are_the_command_at_each_sample():
+    """The campaign's vectorised command is sim.run's command(k dt), bit for bit."""
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        cmd = r50.paper_command(rng.uniform(0.0, 0.3), rng.uniform(0.5, 2.0), rng.uniform(0.2, 3.0))
+        dt = 1.0 / rng.choice([100.0, 200.0, 333.0])
+        t = np.arange(3000) * dt
+        assert np.array_equal(bits(cmd.samples(t)), bits([cmd(k * dt) for k in range(3000)]))

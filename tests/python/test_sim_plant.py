@@ -191,9 +191,11 @@ def test_nothing_outside_r50_imports_r50():
     root = pathlib.Path(aofc_rt.__file__).parent
     # The two entry points kept for `python -m aofc_rt.paper` / `aofc_rt.demo` forward to r50.
     forwarders = {root / "paper.py", root / "demo.py"}
+    # The studies on top: r50 itself and campaign (Monte Carlo campaigns of the R-50 loop).
+    studies = {root / "r50", root / "campaign"}
     checked = 0
     for path in root.rglob("*.py"):
-        if root / "r50" in path.parents or path in forwarders:
+        if studies & set(path.parents) or path in forwarders:
             continue
         checked += 1
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):

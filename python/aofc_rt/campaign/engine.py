@@ -60,7 +60,7 @@ class Built:
         self.command = _r50.paper_command(case["command.amplitude_deg"] * _r50.DEG, case["command.t_on"],
                                           case["command.hold"])
         dt = self.design.dt
-        self.y_com = np.array([float(self.command(k * dt)) for k in range(self.n)])
+        self.y_com = self.command.samples(np.arange(self.n) * dt)    # sim.run's command(k * dt)
         self.noise: Any = None
         self.bias: Any = None
         if spec.noisy:

@@ -287,6 +287,14 @@ class _StepCommand:
         k = int((t - self.t_on) // self.hold) if t >= self.t_on else -1
         return (self.amplitude, 0.0, -self.amplitude, 0.0)[k] if 0 <= k < 4 else 0.0
 
+    def samples(self, t: np.ndarray) -> np.ndarray:
+        """``[self(x) for x in t]`` at once: the same arithmetic (NumPy's // is Python's)."""
+        t = np.asarray(t, dtype=float)
+        k = np.where(t >= self.t_on, np.floor_divide(t - self.t_on, self.hold), -1.0)
+        levels = np.array([self.amplitude, 0.0, -self.amplitude, 0.0])
+        inside = (k >= 0) & (k < 4)
+        return np.where(inside, levels[np.where(inside, k, 0).astype(np.int64)], 0.0)
+
 
 def paper_command(amplitude: float = 10 * DEG, t_on: float = 1.0, hold: float = 3.0):
     """The paper's command: positive, zero and negative pitch steps of ``amplitude`` [rad].
