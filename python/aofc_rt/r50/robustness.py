@@ -10,7 +10,7 @@ The T_D sweep changes the plant only: the controller keeps its actuator model of
 The maps are a campaign (:mod:`aofc_rt.campaign`): each point flies in the compiled closed loop
 (``_core.fly_r50``), which gives the same bits as ``sim.run`` on ``r50.Plant``, so every cell is
 the one the per-case runs of :func:`map_cases` through :func:`aofc_rt.r50.runner.run_cases` give
-(tested), about a hundred times faster.
+(tested). What remains per point is building its design and metrics.
 """
 from __future__ import annotations
 
