@@ -34,7 +34,7 @@ def main() -> None:
 
     from distributed import Client, LocalCluster
 
-    from aofc_rt import campaign, sim
+    from aofc_rt import campaign
     from aofc_rt.campaign import cluster, engine, results
 
     spec = campaign.load(ROOT / "examples" / "campaigns" / "r50.toml")
@@ -50,8 +50,7 @@ def main() -> None:
     res["run_sim_ms"] = 1e3 * statistics.median(_time(lambda: engine.simulate(b)) for _ in range(3))
     plain = campaign.loads("[campaign]\n[[designs]]\nname = 'paper'\n", "nominal")
     bp = engine.build(plain, plain.case(0))
-    res["run_sim_no_sensors_ms"] = 1e3 * statistics.median(
-        _time(lambda: sim.run(bp.design, duration=13.0, command=bp.command, plant=bp.plant)) for _ in range(3))
+    res["run_sim_no_sensors_ms"] = 1e3 * statistics.median(_time(lambda: engine.simulate(bp)) for _ in range(3))
 
     # One case in one process: build (design cached), fly, evaluate, the row.
     cases = [spec.case(i) for i in range(16, 416)]

@@ -107,8 +107,8 @@ def test_compiled_loop_is_sim_run_bit_for_bit(spec):
     built = [engine.build(spec, spec.case(i)) for i in range(4)]
     assert all(b.error is None for b in built)
     assert len({b.plant.n_delay for b in built}) > 1 and built[0].noise is not None
-    for b, out in zip(built, engine.fly(built)):
-        ref = engine.simulate(b)
+    refs = [engine.simulate(b) for b in built]          # first: neither path changes a built case
+    for b, out, ref in zip(built, engine.fly(built), refs):
         assert set(sim.KEYS + sim.OPTIONAL_KEYS) <= set(ref)
         for key in ref:
             assert np.array_equal(bits(out[key]), bits(ref[key])), key

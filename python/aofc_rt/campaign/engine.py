@@ -50,9 +50,10 @@ class Built:
                                   case["adaptive"], case["hedge"], spec.rate_hz)
             coef = {k.split(".", 1)[1]: case[k] for k in case if k.startswith("plant.") and
                     k.split(".", 1)[1] in _r50.COEFFICIENTS}
-            self.plant = _r50.Plant(self.design.dt, substeps=spec.substeps, tau=case["plant.tau"],
-                                    T_D=case["plant.T_D"], pos_limit=case["plant.pos_limit"],
-                                    rate_limit=case["plant.rate_limit"], coefficients=coef)
+            self.plant_kwargs = {"dt": self.design.dt, "substeps": spec.substeps, "tau": case["plant.tau"],
+                                 "T_D": case["plant.T_D"], "pos_limit": case["plant.pos_limit"],
+                                 "rate_limit": case["plant.rate_limit"], "coefficients": coef}
+            self.plant = _r50.Plant(**self.plant_kwargs)     # its numbers: never stepped here
         except ValueError as exc:            # e.g. M̂δ below the contraction bound (eq. 22)
             self.error = str(exc)
             return
@@ -133,6 +134,14 @@ def fly(built: Sequence[Built]) -> list[dict]:
     """The compiled runs of ``built`` (feasible, all of one duration and design dimensions).
 
     Returns one ``sim.run``-style output per case (plus ``u_cmd``, ``nn_gain``).
+
+    Examples
+    --------
+    >>> from aofc_rt import campaign
+    >>> s = campaign.loads('[[designs]]\\nname = "paper"\\n')
+    >>> out = fly([build(s, s.case(0))])[0]
+    >>> out["y"].shape, out["W"].shape
+    ((2600,), (2600, 6))
     """
     if not built:
         return []
@@ -154,8 +163,18 @@ def fly(built: Sequence[Built]) -> list[dict]:
 
 
 def simulate(b: Built) -> dict:
-    """The same run through ``aofc_rt.sim.run`` with the Python plant (and :class:`Sensors`)."""
-    plant = b.plant if b.noise is None else Sensors(b.plant, b.noise, b.bias)
+    """The same run through ``aofc_rt.sim.run`` on a new ``r50.Plant`` (and :class:`Sensors`).
+
+    Examples
+    --------
+    >>> from aofc_rt import campaign
+    >>> s = campaign.loads('[[designs]]\\nname = "paper"\\n')
+    >>> b = build(s, s.case(0))
+    >>> bool((simulate(b)["y"] == fly([b])[0]["y"]).all())
+    True
+    """
+    fresh = _r50.Plant(**b.plant_kwargs)
+    plant = fresh if b.noise is None else Sensors(fresh, b.noise, b.bias)
     return sim.run(b.design, duration=b.n * b.design.dt, command=b.command, plant=plant)
 
 
@@ -191,7 +210,15 @@ def row(spec: Spec, b: Built, out: dict | None) -> dict:
 
 
 def run_cases(spec: Spec, cases: Sequence[dict], *, keep: bool = False):
-    """Rows (and, with ``keep``, outputs) of ``cases`` through the compiled loop, in order."""
+    """Rows (and, with ``keep``, outputs) of ``cases`` through the compiled loop, in order.
+
+    Examples
+    --------
+    >>> from aofc_rt import campaign
+    >>> s = campaign.load("examples/campaigns/r50.toml")                 # doctest: +SKIP
+    >>> [r["state"] for r in run_cases(s, [s.case(i) for i in range(2)])]  # doctest: +SKIP
+    ['stable', 'stable']
+    """
     built = [build(spec, c) for c in cases]
     outs: list[dict | None] = [None] * len(built)
     groups: dict[tuple, list[int]] = {}

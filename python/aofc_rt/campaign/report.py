@@ -44,6 +44,12 @@ def summarise(out, *, worst: int = 5, confidence: float = 0.95) -> dict:
     intervals (``scipy.stats.binomtest(k, n).proportion_ci``), metric quantiles, the ``worst``
     cases (diverged first, then by largest residual oscillation) with their seeds and a re-run
     command, and each dispersed parameter's Spearman correlation with any failure.
+
+    Examples
+    --------
+    >>> s = summarise("out/r50")                             # doctest: +SKIP
+    >>> s["designs"]["paper"]["failures"]["diverged"]        # doctest: +SKIP
+    {'count': 0, 'p': 0.0, 'low': 0.0, 'high': 0.0036...}
     """
     spec = results.load_spec(out)
     cols = _columns(out)
@@ -126,7 +132,13 @@ def _markdown(s: dict, out) -> str:
 
 
 def write(out, *, figures: bool = True) -> pathlib.Path:
-    """``RESULTS/report/report.md`` and, with ``figures``, a histogram per metric; returns the folder."""
+    """``RESULTS/report/report.md`` and, with ``figures``, a histogram per metric; returns the folder.
+
+    Examples
+    --------
+    >>> write("out/r50")                                     # doctest: +SKIP
+    PosixPath('out/r50/report')
+    """
     folder = pathlib.Path(out) / "report"
     folder.mkdir(exist_ok=True)
     s = summarise(out)

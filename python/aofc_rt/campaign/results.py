@@ -62,7 +62,13 @@ def done(out) -> list[tuple[int, int]]:
 
 
 def missing_ranges(out, n: int, size: int) -> list[tuple[int, int]]:
-    """Cases 0 .. n-1 not on disk, as (start, stop) tasks of at most ``size`` cases."""
+    """Cases 0 .. n-1 not on disk, as (start, stop) tasks of at most ``size`` cases.
+
+    Examples
+    --------
+    >>> missing_ranges("out/r50", 10, 4)      # doctest: +SKIP
+    [(0, 4), (4, 8), (8, 10)]
+    """
     have = [False] * n
     for a, b in done(out):
         for i in range(a, min(b, n)):
@@ -108,7 +114,14 @@ def write_part(out, start: int, stop: int, rows: list[dict]) -> pathlib.Path:
 
 
 def read(out) -> pa.Table:
-    """Every row on disk, sorted by case; ValueError if two parts hold the same case."""
+    """Every row on disk, sorted by case; ValueError if two parts hold the same case.
+
+    Examples
+    --------
+    >>> t = read("out/r50")                                  # doctest: +SKIP
+    >>> t.column("state").to_pylist()[:3]                    # doctest: +SKIP
+    ['stable', 'oscillating', 'stable']
+    """
     ranges = done(out)
     for (_, b0), (a1, _) in zip(ranges, ranges[1:]):
         if a1 < b0:

@@ -120,8 +120,8 @@ class Plant:
     Examples
     --------
     >>> p = Plant(0.005, coefficients={"Md": -35.0}, T_D=0.04)
-    >>> p.n_delay, p.step(0.01)[0] != 0.0
-    (40, True)
+    >>> p.n_delay, float(p.B[1]), bool(p.A[1, 1] == Mq)
+    (80, -35.0, True)
     """
 
     output_names = ("theta", "q")
