@@ -2,6 +2,7 @@
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -304,12 +305,14 @@ def test_report_and_rerun(spec, serial, tmp_path):
         assert {d["parameter"] for d in e["drivers"]} == set(spec.dispersed)
         w = e["worst"][0]
         assert w["rerun"] == f"python -m aofc_rt.campaign rerun {out} --case {w['case']}"
-    folder = report.write(out, figures=False)
-    assert "Clopper-Pearson" in (folder / "report.md").read_text()
+    folder = report.write(out)
+    text = (folder / "report.md").read_text()
+    assert "Clopper-Pearson" in text
+    drawn = re.search(r"!\[metric distributions: (.*)\]\(metrics\.png\)", text).group(1).split(", ")
+    assert {"rms_e_hedged_away_deg", "max_residual_p2p_deg", "limits_either"} <= set(drawn)
+    assert (folder / "metrics.png").stat().st_size > 0
     case = s["designs"]["paper"]["worst"][0]["case"]
-    p = subprocess.run([sys.executable, "-m", "aofc_rt.campaign", "rerun", str(out), "--case", str(case)],
-                       capture_output=True, text=True, cwd=tmp_path)
-    assert p.returncode == 0, p.stderr
+    assert campaign.main(["rerun", str(out), "--case", str(case)]) == 0
     again = json.loads((out / f"case-{case}" / "case.json").read_text())
     want = serial[case]
     assert again["state"] == want["state"] and again["max_residual_p2p_deg"] == want["max_residual_p2p_deg"]

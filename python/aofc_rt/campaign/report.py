@@ -20,7 +20,6 @@ __all__ = ["summarise", "write", "FAILURES", "rerun_command"]
 #: Failure modes: (name, test on a row's columns). ``limits``: the actuator on a limit more than
 #: the spec's ``limits_max`` of the run.
 FAILURES = ("oscillating", "diverged", "limits", "infeasible")
-_FIGURE_METRICS = ("rms_e_hedged_away_deg", "max_residual_p2p_deg", "max_overshoot", "limits_either", "max_W")
 
 
 def _columns(out) -> dict[str, np.ndarray]:
@@ -57,7 +56,7 @@ def summarise(out, *, worst: int = 5, confidence: float = 0.95) -> dict:
     anyf = np.zeros(len(cols["case"]), dtype=bool)
     for f in fails.values():
         anyf |= f
-    res: dict = {"spec": spec.source, "cases": int(len(cols["case"])), "dispersed": list(spec.dispersed),
+    res: dict = {"spec": spec.name, "cases": int(len(cols["case"])), "dispersed": list(spec.dispersed),
                  "limits_max": spec.limits_max, "designs": {}}
     for d in spec.designs:
         m = cols["design"] == d.name
@@ -132,7 +131,8 @@ def _markdown(s: dict, out) -> str:
 
 
 def write(out, *, figures: bool = True) -> pathlib.Path:
-    """``RESULTS/report/report.md`` and, with ``figures``, a histogram per metric; returns the folder.
+    """``RESULTS/report/report.md`` and, with ``figures``, ``metrics.png`` (a histogram per metric and
+    design); returns the folder.
 
     Examples
     --------
@@ -147,19 +147,28 @@ def write(out, *, figures: bool = True) -> pathlib.Path:
         from ..r50 import _plot
         plt = _plot.pyplot()
         cols = _columns(out)
-        for key in _FIGURE_METRICS:
-            fig, ax = plt.subplots(figsize=(6, 3.6))
-            for name in s["designs"]:
-                v = cols[key][cols["design"] == name].astype(float)
-                v = v[np.isfinite(v)]
+        per_metric = {}
+        for key in METRICS:
+            per = {name: cols[key][cols["design"] == name].astype(float) for name in s["designs"]}
+            per = {name: v[np.isfinite(v)] for name, v in per.items()}
+            if any(v.size for v in per.values()):     # none, e.g., when no run settles within the band
+                per_metric[key] = per
+        ncol = 4
+        nrow = -(-len(per_metric) // ncol)
+        fig, axes = plt.subplots(nrow, ncol, figsize=(4 * ncol, 2.8 * nrow), squeeze=False)
+        for ax, (key, per) in zip(axes.flat, per_metric.items()):
+            for name, v in per.items():
                 if v.size:
                     ax.hist(v, bins=40, alpha=0.55, label=f"{name} ({v.size})")
-            ax.set_xlabel(key)
-            ax.set_ylabel("cases")
-            ax.legend(fontsize=8)
-            fig.tight_layout()
-            fig.savefig(folder / f"{key}.png", dpi=90)
-            plt.close(fig)
-        text += "\n" + "\n".join(f"![{k}]({k}.png)" for k in _FIGURE_METRICS) + "\n"
+            ax.set_title(key, fontsize=9)
+            ax.tick_params(labelsize=7)
+        for ax in list(axes.flat)[len(per_metric):]:
+            ax.set_visible(False)
+        axes.flat[0].legend(fontsize=7)
+        fig.suptitle(f"{s['spec']}: {s['cases']} cases, finite values per design")
+        fig.subplots_adjust(left=0.05, right=0.98, bottom=0.06, top=0.9, hspace=0.5, wspace=0.25)
+        fig.savefig(folder / "metrics.png", dpi=80)
+        plt.close(fig)
+        text += f"\n![metric distributions: {', '.join(per_metric)}](metrics.png)\n"
     (folder / "report.md").write_text(text, encoding="utf-8")
     return folder
