@@ -42,8 +42,15 @@ struct Shape {
 
 std::string shape_str(const Shape& s) {
     std::string out = "(";
-    for (int i = 0; i < s.ndim; ++i) out += (i ? ", " : "") + std::to_string(s.dim[i]);
-    return out + (s.ndim == 1 ? ",)" : ")");
+    for (int i = 0; i < s.ndim && i < 2; ++i) out += (i ? ", " : "") + std::to_string(s.dim[i]);
+    return out + (s.ndim == 1 ? ",)" : s.ndim > 2 ? ", ...)" : ")");
+}
+
+// Any number of dimensions (a Shape holds two): for arrays as given.
+std::string shape_str_nd(const py::array& a) {
+    std::string out = "(";
+    for (py::ssize_t i = 0; i < a.ndim(); ++i) out += (i ? ", " : "") + std::to_string(a.shape(i));
+    return out + (a.ndim() == 1 ? ",)" : ")");
 }
 
 Shape shape_of(const py::array& a) {
@@ -82,7 +89,7 @@ CArray as_array(py::handle obj, const std::string& name, const Shape& shape) {
         raise_from(e, PyExc_ValueError, name + ": must be real numbers");
     }
     const Shape got = shape_of(a);
-    if (!same(got, shape)) throw py::value_error(name + ": has shape " + shape_str(got) + ", expected " + shape_str(shape));
+    if (!same(got, shape)) throw py::value_error(name + ": has shape " + shape_str_nd(a) + ", expected " + shape_str(shape));
     return a;
 }
 
@@ -228,7 +235,7 @@ void read_ybar(py::handle h, Eigen::Matrix<double, N, 1>& out) {
         throw py::type_error("ybar must be a list, tuple or integer or float array of " + std::to_string(N) + " real numbers");
     const CArray a = CArray(py::reinterpret_borrow<py::object>(h));
     if (a.ndim() != 1 || a.shape(0) != N)
-        throw py::value_error("ybar must have length " + std::to_string(N) + ", got shape " + shape_str(shape_of(a)));
+        throw py::value_error("ybar must have length " + std::to_string(N) + ", got shape " + shape_str_nd(a));
     for (int i = 0; i < N; ++i) out(i) = a.data()[i];
 }
 
@@ -287,7 +294,7 @@ std::vector<double> samples(py::handle h, const char* name, py::ssize_t n, py::s
     const CArray a = CArray(py::reinterpret_borrow<py::object>(h));
     const Shape want = matrix ? Shape{2, {n, cols}} : Shape{1, {n, 0}};
     if (n < 0 ? a.ndim() != 1 : !same(shape_of(a), want))
-        throw py::value_error(std::string(name) + ": has shape " + shape_str(shape_of(a)) +
+        throw py::value_error(std::string(name) + ": has shape " + shape_str_nd(a) +
                               (n < 0 ? ", expected 1-d" : ", expected " + shape_str(want)));
     return std::vector<double>(a.data(), a.data() + a.size());
 }
@@ -508,7 +515,13 @@ std::vector<double> float_array(py::handle h, const char* name, std::initializer
     bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size());
     std::size_t i = 0;
     for (py::ssize_t s : shape) ok = ok && a.shape(static_cast<py::ssize_t>(i++)) == s;
-    if (!ok) throw py::value_error(std::string(name) + ": has shape " + shape_str(shape_of(a)) + ", the wrong shape");
+    if (!ok) {
+        std::string want = "(";
+        i = 0;
+        for (py::ssize_t s : shape) want += (i++ ? ", " : "") + std::to_string(s);
+        throw py::value_error(std::string(name) + ": has shape " + shape_str_nd(a) + ", expected " + want +
+                              (shape.size() == 1 ? ",)" : ")"));
+    }
     return std::vector<double>(a.data(), a.data() + a.size());
 }
 
@@ -529,7 +542,7 @@ py::dict fly_r50_batch(const py::list& designs, py::handle plant, py::handle y_c
         if (!numeric_array(y_com)) throw py::type_error("y_com must be an integer or float NumPy array");
         const CArray yc_a = CArray(py::reinterpret_borrow<py::object>(y_com));
         if (yc_a.ndim() != 2 || yc_a.shape(0) != N || yc_a.shape(1) < 1 || yc_a.shape(1) > 100000000)
-            throw py::value_error("y_com: has shape " + shape_str(shape_of(yc_a)) + ", expected (len(designs), n) with n >= 1");
+            throw py::value_error("y_com: has shape " + shape_str_nd(yc_a) + ", expected (len(designs), n) with n >= 1");
         const py::ssize_t n = yc_a.shape(1);
         const std::vector<double> yc(yc_a.data(), yc_a.data() + yc_a.size());
         const std::vector<double> inv = float_array(inversion, "inversion", {N, 4});

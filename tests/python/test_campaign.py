@@ -341,3 +341,21 @@ def test_command_samples_are_the_command_at_each_sample():
         dt = 1.0 / rng.choice([100.0, 200.0, 333.0])
         t = np.arange(3000) * dt
         assert np.array_equal(bits(cmd.samples(t)), bits([cmd(k * dt) for k in range(3000)]))
+
+
+def test_binding_names_the_shape_of_arrays_of_any_dimension():
+    """Arrays of 3 or 4 dimensions where fewer are expected: ValueError with their whole shape (a
+    shape of the binding holds two dimensions; reading a third was out of bounds, seen under ASan)."""
+    d, plant, y_com, inv = _inputs()
+    with pytest.raises(ValueError, match=r"noise: has shape \(1, 10, 2, 1\), expected \(1, 10, 2\)"):
+        _core.fly_r50([d], plant, y_com, inv, np.zeros((1, 10, 2, 1)), np.zeros((1, 2)))
+    with pytest.raises(ValueError, match=r"y_com: has shape \(1, 10, 1\)"):
+        _core.fly_r50([d], plant, np.zeros((1, 10, 1)), inv)
+    c = _core.Controller(d)
+    with pytest.raises(ValueError, match=r"ybar: has shape \(4, 1, 1\), expected \(4, 1\)"):
+        c.step_many(np.zeros(4), np.zeros(4), np.zeros((4, 1, 1)))
+    with pytest.raises(ValueError, match=r"got shape \(1, 1, 1\)"):
+        c.step(0.0, 0.0, np.zeros((1, 1, 1)))
+    st = c.state()
+    with pytest.raises(ValueError, match=r"W: has shape \(6, 1, 1\)"):
+        c.set_state({**st, "W": np.zeros((6, 1, 1))})
