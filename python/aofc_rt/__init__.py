@@ -3,7 +3,8 @@
 ``Controller`` is the C++ core; ``aofc_rt.reference.Controller`` the NumPy reference of the same
 step; ``aofc_rt.design`` computes a design, ``aofc_rt.sim`` flies it on any plant (``sim.Plant``)
 and ``aofc_rt.metrics`` measures the run. ``aofc_rt.r50`` is the paper's R-50 example and its
-study, built on these; nothing else in the package imports it.
+study, built on these; nothing in the library imports it (``aofc_rt.campaign``, Monte Carlo
+campaigns of its loop, is a study on top of it).
 """
 from importlib import metadata as _metadata
 

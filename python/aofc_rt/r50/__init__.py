@@ -1,10 +1,11 @@
 """The paper's R-50 helicopter pitch example: plant (eq. 68-70), true inversion error (eq. 78), paper design.
 
-This package is the example and its study, built on the library and not part of it: nothing else in
-``aofc_rt`` imports it. Its modules: :mod:`.cases` (the scenario as named cases and one run per
-case), :mod:`.evaluation` (a run's numbers), :mod:`.claims` (the paper's claims, thresholds and
-judgement), :mod:`.runner` (runs on all cores, progress bar), :mod:`.report` (JSON and Markdown),
-:mod:`.study` (all of their names in one place), :mod:`.robustness` (maps), :mod:`.paper`
+This package is the example and its study, built on the library and not part of it: nothing in the
+library imports it (the campaign study ``aofc_rt.campaign`` sits on top of it). Its modules:
+:mod:`.cases` (the scenario as named cases and one run per case), :mod:`.evaluation` (a run's
+numbers), :mod:`.claims` (the paper's claims, thresholds and judgement), :mod:`.runner` (runs on
+all cores, progress bar), :mod:`.report` (JSON and Markdown), :mod:`.study` (all of their names in
+one place), :mod:`.robustness` (maps), :mod:`.paper`
 (``python -m aofc_rt.r50.paper``: figures and report) and :mod:`.demo` (``python -m aofc_rt.r50.demo``).
 
 :func:`paper_design` records the R-50 :class:`Plant` and :func:`paper_command` in the design's
