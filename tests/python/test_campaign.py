@@ -359,3 +359,22 @@ def test_binding_names_the_shape_of_arrays_of_any_dimension():
     st = c.state()
     with pytest.raises(ValueError, match=r"W: has shape \(6, 1, 1\)"):
         c.set_state({**st, "W": np.zeros((6, 1, 1))})
+
+
+def test_fly_r50_in_many_threads_bit_identical_to_serial(spec):
+    """Batches in four threads at once (the loop runs without the GIL) give the serial bits."""
+    import threading
+    built = [engine.build(spec, spec.case(i)) for i in range(8)]
+    serial = [engine.fly(built[i:i + 2]) for i in range(0, 8, 2)]
+    results = [None] * 4
+
+    def work(k):
+        results[k] = engine.fly(built[2 * k:2 * k + 2])
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for want, got in zip(serial, results):
+        for a, b in zip(want, got):
+            assert all(np.array_equal(bits(a[key]), bits(b[key])) for key in a)
