@@ -113,8 +113,7 @@ def test_compiled_loop_is_sim_run_bit_for_bit(spec):
         assert set(sim.KEYS + sim.OPTIONAL_KEYS) <= set(ref)
         for key in ref:
             assert np.array_equal(bits(out[key]), bits(ref[key])), key
-        assert engine.row(spec, b, out) == engine.row(spec, b, ref) or _nan_equal(engine.row(spec, b, out),
-                                                                                  engine.row(spec, b, ref))
+        assert _nan_equal(engine.row(spec, b, out), engine.row(spec, b, ref))
 
 
 def _nan_equal(a, b):
@@ -378,3 +377,11 @@ def test_fly_r50_in_many_threads_bit_identical_to_serial(spec):
     for want, got in zip(serial, results):
         for a, b in zip(want, got):
             assert all(np.array_equal(bits(a[key]), bits(b[key])) for key in a)
+
+
+def test_a_worker_of_another_version_refuses(spec):
+    with pytest.raises(RuntimeError, match="the client 0.0.0"):
+        engine.run_task(spec.text, spec.source, 0, 1, "0.0.0")
+    import aofc_rt
+    rows = engine.run_task(spec.text, spec.source, 0, 2, aofc_rt.__version__)
+    assert all(_nan_equal(a, b) for a, b in zip(rows, engine.run_cases(spec, [spec.case(0), spec.case(1)])))

@@ -12,6 +12,7 @@ import sys
 import time
 from collections.abc import Callable
 
+from .. import __version__
 from . import results
 from .engine import run_task
 from .spec import Spec
@@ -58,8 +59,8 @@ def run(spec: Spec, n: int, out, *, scheduler: str | None = None, workers: int |
               f"{len(client.scheduler_info(n_workers=-1)['workers'])} workers ({where})",
               file=stream)
         print(f"campaign: Dask dashboard {link or 'not available (pip install bokeh)'}", file=stream, flush=True)
-        futures = {client.submit(run_task, spec.text, spec.source, a, b, key=f"cases-{a}-{b}-{spec.digest[:12]}",
-                                 pure=False): (a, b) for a, b in tasks}
+        futures = {client.submit(run_task, spec.text, spec.source, a, b, __version__,
+                                 key=f"cases-{a}-{b}-{spec.digest[:12]}", pure=False): (a, b) for a, b in tasks}
         bar = _bar(todo, stream) if progress else None
         for fut in as_completed(futures):
             a, b = futures[fut]

@@ -234,8 +234,15 @@ def run_cases(spec: Spec, cases: Sequence[dict], *, keep: bool = False):
     return (rows, outs) if keep else rows
 
 
-def run_task(spec_text: str, source: str, start: int, stop: int) -> list[dict]:
-    """Cases ``start`` to ``stop - 1`` of the spec with this text: what a Dask task runs."""
+def run_task(spec_text: str, source: str, start: int, stop: int, version: str | None = None) -> list[dict]:
+    """Cases ``start`` to ``stop - 1`` of the spec with this text: what a Dask task runs.
+
+    ``version``: the client's ``aofc_rt.__version__``; a worker with another refuses (RuntimeError),
+    since another version may not give the same bits.
+    """
+    from .. import __version__
     from .spec import loads
+    if version is not None and version != __version__:
+        raise RuntimeError(f"campaign: this worker has aofc_rt {__version__}, the client {version}")
     spec = loads(spec_text, source)
     return run_cases(spec, [spec.case(i) for i in range(start, stop)])
