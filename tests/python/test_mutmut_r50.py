@@ -89,6 +89,12 @@ def test_delayed_command_is_the_command_T_D_ago():
         p.step(c)
     assert p.delayed_command(99.0) == commands[4]   # the newest 60 sub-steps are samples 4..9
     assert r50.Plant(T_D=0.0).delayed_command(0.123) == 0.123
+    one = r50.Plant(substeps=1)         # one sub-step a sample: the queue holds one command each
+    for c in commands:
+        one.step(c)
+    assert one.n_delay == 6 and one.delayed_command(99.0) == commands[4]
+    one.step(0.5)
+    assert one.delayed_command(99.0) == commands[5]
 
 
 def test_inversion_error_without_delay_is_eq_78():
@@ -213,3 +219,105 @@ def test_actuator_model_delay_rounds_to_whole_samples(delay_s, want):
 def test_actuator_model_delay_that_is_not_a_number_at_least_zero_is_refused(delay_s):
     with pytest.raises(ValueError, match="^act_delay: must be"):
         r50.paper_design(act_delay_s=delay_s)
+
+
+# ---- Dispersed airframes (eq. 69's coefficients by name) and the compiled plant's capacities
+
+# Where each coefficient of eq. 69 sits, x = [u, q, theta, beta, w]: A[i, j] or B[i].
+LAYOUT = {"Xu": (0, 0), "Xq": (0, 1), "Xth": (0, 2), "Xb": (0, 3), "Xw": (0, 4),
+          "Mu": (1, 0), "Mq": (1, 1), "Mb": (1, 3), "Mw": (1, 4), "Bu": (3, 0), "Bb": (3, 3),
+          "Zu": (4, 0), "Zq": (4, 1), "Zth": (4, 2), "Zb": (4, 3), "Zw": (4, 4),
+          "Xd": 0, "Md": 1, "Bd": 3, "Zd": 4}
+
+
+def test_airframe_puts_each_coefficient_in_its_place():
+    A0, B0 = r50.airframe()
+    assert np.array_equal(A0, r50.A) and np.array_equal(B0, r50.B)
+    assert set(r50.COEFFICIENTS) == set(LAYOUT)
+    for name, where in LAYOUT.items():
+        A1, B1 = r50.airframe(**{name: 1234})          # an int: stored as the float
+        want_A, want_B = r50.A.copy(), r50.B.copy()
+        if isinstance(where, tuple):
+            want_A[where] = 1234.0
+        else:
+            want_B[where] = 1234.0
+        assert np.array_equal(A1, want_A) and np.array_equal(B1, want_B), name
+        assert A1.dtype == B1.dtype == np.float64
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"Foo": 1.0}, "^coefficients: unknown Foo"), ({"Md": math.nan}, "^coefficients: Md must be finite"),
+    ({"Mq": math.inf}, "^coefficients: Mq must be finite"),
+])
+def test_airframe_refuses_unknown_or_non_finite_coefficients(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        r50.airframe(**kwargs)
+    with pytest.raises(ValueError, match=message):
+        r50.Plant(coefficients=kwargs)
+
+
+def test_dispersed_plant_flies_its_own_airframe():
+    # No limits, no delay: the exact response of the dispersed 6-state model (as test_r50's nominal one).
+    co = {"Md": -30, "Mq": -5.5, "Bd": -3.0}
+    dt, u = 0.005, 0.01
+    plant = r50.Plant(dt, T_D=0.0, pos_limit=1e9, rate_limit=1e9, coefficients=co)
+    A1, B1 = r50.airframe(**co)
+    assert plant.coefficients == {"Md": -30.0, "Mq": -5.5, "Bd": -3.0}
+    assert np.array_equal(plant.A, A1) and np.array_equal(plant.B, B1)
+    M = np.zeros((7, 7))
+    M[:5, :5], M[:5, 5], M[5, 5], M[5, 6] = A1, B1, -1 / r50.TAU, 1 / r50.TAU
+    F = scipy.linalg.expm(M * dt)
+    z = np.zeros(6)
+    for _ in range(200):
+        plant.step(u)
+        z = F[:6, :6] @ z + F[:6, 6] * u
+    np.testing.assert_allclose(np.append(plant.x, plant.delta), z, rtol=2e-5, atol=1e-12)
+
+
+def test_inversion_error_uses_the_plants_own_airframe():
+    d = r50.paper_design()
+    for plant in (r50.Plant(d.dt, T_D=0.0, coefficients={"Mq": -5.0, "Md": -30.0}), r50.Plant(d.dt, T_D=0.0)):
+        for u in (0.01, -0.02):
+            plant.step(u)
+        u = 0.003
+        xdot = plant.A @ plant.x + plant.B * plant.delta
+        th3 = plant.A[1] @ xdot + plant.B[1] * ((u - plant.delta) / r50.TAU)
+        mq, md, tau, p = d.info["Mq_hat"], d.info["Md_hat"], d.info["tau_hat"], d.info["p"]
+        want = (th3 - (mq * mq * plant.x[1] + md / tau * u) + p * (xdot[1] - mq * plant.x[1])) / p
+        assert plant.inversion_error(u, d) == pytest.approx(want, rel=1e-12, abs=1e-15)
+
+    class Bare:                          # a plant-like object without A and B: the nominal eq. 69
+        def __init__(self, inner):
+            self.x, self.derivatives = inner.x, inner.derivatives
+    nominal = r50.Plant(d.dt, T_D=0.0)
+    nominal.step(0.01)
+    assert r50.inversion_error(Bare(nominal), 0.002, d) == nominal.inversion_error(0.002, d)
+    dispersed = r50.Plant(d.dt, T_D=0.0, coefficients={"Mq": -5.0})
+    dispersed.step(0.01)
+    assert r50.inversion_error(Bare(dispersed), 0.002, d) != dispersed.inversion_error(0.002, d)
+
+
+def test_plant_capacities_of_the_compiled_twin_exactly_at_their_bounds():
+    assert r50.Plant(substeps=r50.MAX_SUBSTEPS, T_D=0.0).substeps == 1000
+    with pytest.raises(ValueError, match="^substeps: must be in"):
+        r50.Plant(substeps=r50.MAX_SUBSTEPS + 1, T_D=0.0)
+    h = 0.005 / 10
+    assert r50.Plant(T_D=r50.MAX_DELAY_SUBSTEPS * h).n_delay == 4096
+    with pytest.raises(ValueError, match="^T_D: at most 4096"):
+        r50.Plant(T_D=(r50.MAX_DELAY_SUBSTEPS + 1) * h)
+
+
+def test_plant_state_is_float_whatever_x0_is():
+    assert r50.Plant(x0=[1, 2, 3, 4, 5]).x.dtype == np.float64
+
+
+def test_command_level_changes_when_t_reaches_the_boundary_exactly():
+    # Floor division on the stored binary values: 0.03 is below 3 x 0.01 in binary, so t = 0.03 is
+    # still in the third hold (a rounded quotient, 0.03 / 0.01 = 3.0, would put it in the fourth).
+    c = r50.paper_command(1.0, t_on=0.0, hold=0.01)
+    assert c(0.03) == -1.0 and c(0.0301) == 0.0
+
+
+def test_tuned_design_passes_its_overrides_on():
+    g = cases.tuned_design(adaptive=False, md_hat_ratio=0.8)
+    assert not g.params["adaptive"] and g.info["Md_hat"] == 0.8 * r50.Md
