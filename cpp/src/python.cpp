@@ -394,12 +394,16 @@ struct Impl final : AnyController {
     Sizes sizes() const { return Sizes{aofc::sizes_of(c.params())}; }
 };
 
+[[noreturn]] void no_instantiation(const Dims& dims) {
+    std::string msg = "no compiled instantiation for (r, n_c, n_ybar, n1, n2) = (";
+    for (int i = 0; i < 5; ++i) msg += (i ? ", " : "") + std::to_string(dims[static_cast<std::size_t>(i)]);
+    throw py::value_error(msg + "); see aofc_rt.instantiations()");
+}
+
 template <std::size_t I = 0>
 std::unique_ptr<AnyController> make(const Dims& dims, py::handle params) {
     if constexpr (I == std::tuple_size_v<Instantiations>) {
-        std::string msg = "no compiled instantiation for (r, n_c, n_ybar, n1, n2) = (";
-        for (int i = 0; i < 5; ++i) msg += (i ? ", " : "") + std::to_string(dims[static_cast<std::size_t>(i)]);
-        throw py::value_error(msg + "); see aofc_rt.instantiations()");
+        no_instantiation(dims);
     } else {
         using T = std::tuple_element_t<I, Instantiations>;
         if (dims == dims_of<T>()) return std::make_unique<Impl<T>>(params);
@@ -479,9 +483,7 @@ struct Tag {
 template <std::size_t I = 0, class F>
 py::object dispatch(const Dims& dims, F&& f) {
     if constexpr (I == std::tuple_size_v<Instantiations>) {
-        std::string msg = "no compiled instantiation for (r, n_c, n_ybar, n1, n2) = (";
-        for (int i = 0; i < 5; ++i) msg += (i ? ", " : "") + std::to_string(dims[static_cast<std::size_t>(i)]);
-        throw py::value_error(msg + "); see aofc_rt.instantiations()");
+        no_instantiation(dims);
     } else {
         using T = std::tuple_element_t<I, Instantiations>;
         if (dims == dims_of<T>()) return f(Tag<T>{});
