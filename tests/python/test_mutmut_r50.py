@@ -321,3 +321,13 @@ def test_command_level_changes_when_t_reaches_the_boundary_exactly():
 def test_tuned_design_passes_its_overrides_on():
     g = cases.tuned_design(adaptive=False, md_hat_ratio=0.8)
     assert not g.params["adaptive"] and g.info["Md_hat"] == 0.8 * r50.Md
+
+
+def test_paper_design_passes_the_observer_choices_on():
+    # observer_speed: Ā − K C̄'s eigenvalues that many times Ā's (|eig Ā| = 10, 10, 20 for the paper's poles)
+    for speed in (4.0, 6.0):
+        eig = np.sort(np.abs(r50.paper_design(observer_speed=speed).info["eig_Atil"]))
+        np.testing.assert_allclose(eig, speed * np.array([10.0, 10.0, 20.0]), rtol=1e-12)
+    p = r50.paper_design().info["p"]
+    assert np.array_equal(r50.paper_design().info["Bbar"].ravel(), [0.0, 0.0, p])          # B̄ = b̄ b0
+    assert np.array_equal(r50.paper_design(bbar_b0=False).info["Bbar"].ravel(), [0.0, 0.0, 1.0])
