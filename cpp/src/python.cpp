@@ -491,6 +491,19 @@ py::object dispatch(const Dims& dims, F&& f) {
     }
 }
 
+// "(a, b)", or "(a,)" for one dimension.
+std::string tuple_str(const std::vector<py::ssize_t>& shape) {
+    std::string out = "(";
+    for (std::size_t i = 0; i < shape.size(); ++i) out += (i ? ", " : "") + std::to_string(shape[i]);
+    return out + (shape.size() == 1 ? ",)" : ")");
+}
+
+bool has_shape(const CArray& a, const std::vector<py::ssize_t>& shape) {
+    bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size());
+    for (std::size_t i = 0; ok && i < shape.size(); ++i) ok = a.shape(static_cast<py::ssize_t>(i)) == shape[i];
+    return ok;
+}
+
 // plant[name] as a float64 array of shape (N, ...rest), copied.
 std::vector<double> batch_array(py::handle d, const char* name, py::ssize_t N, std::initializer_list<py::ssize_t> rest) {
     if (!PyDict_Check(d.ptr())) throw py::type_error("plant must be a dict of arrays");
@@ -501,29 +514,15 @@ std::vector<double> batch_array(py::handle d, const char* name, py::ssize_t N, s
     const CArray a = CArray(obj);
     std::vector<py::ssize_t> want{N};
     want.insert(want.end(), rest.begin(), rest.end());
-    bool ok = a.ndim() == static_cast<py::ssize_t>(want.size());
-    for (std::size_t i = 0; ok && i < want.size(); ++i) ok = a.shape(static_cast<py::ssize_t>(i)) == want[i];
-    if (!ok) {
-        std::string w = "(";
-        for (std::size_t i = 0; i < want.size(); ++i) w += (i ? ", " : "") + std::to_string(want[i]);
-        throw py::value_error(std::string("plant[") + name + "]: wrong shape, expected " + w + (want.size() == 1 ? ",)" : ")"));
-    }
+    if (!has_shape(a, want)) throw py::value_error(std::string("plant[") + name + "]: wrong shape, expected " + tuple_str(want));
     return std::vector<double>(a.data(), a.data() + a.size());
 }
 
-std::vector<double> float_array(py::handle h, const char* name, std::initializer_list<py::ssize_t> shape) {
+std::vector<double> float_array(py::handle h, const char* name, const std::vector<py::ssize_t>& shape) {
     if (!numeric_array(h)) throw py::type_error(std::string(name) + " must be an integer or float NumPy array");
     const CArray a = CArray(py::reinterpret_borrow<py::object>(h));
-    bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size());
-    std::size_t i = 0;
-    for (py::ssize_t s : shape) ok = ok && a.shape(static_cast<py::ssize_t>(i++)) == s;
-    if (!ok) {
-        std::string want = "(";
-        i = 0;
-        for (py::ssize_t s : shape) want += (i++ ? ", " : "") + std::to_string(s);
-        throw py::value_error(std::string(name) + ": has shape " + shape_str_nd(a) + ", expected " + want +
-                              (shape.size() == 1 ? ",)" : ")"));
-    }
+    if (!has_shape(a, shape))
+        throw py::value_error(std::string(name) + ": has shape " + shape_str_nd(a) + ", expected " + tuple_str(shape));
     return std::vector<double>(a.data(), a.data() + a.size());
 }
 
