@@ -22,6 +22,7 @@ import numpy as np
 import scipy.linalg
 
 from .. import design as _design
+from ..sim import _row_dot
 
 __all__ = ["A", "B", "COEFFICIENTS", "airframe", "Plant", "paper_design", "paper_command", "inversion_error",
            "save_airframe_text", "DEG", "TAU", "T_D", "POS_LIMIT", "RATE_LIMIT", "THETA_MAX", "MAX_DELAY_SUBSTEPS",
@@ -90,15 +91,10 @@ def _rows(M) -> tuple:
 
 
 def _affine(M: tuple, x, b: tuple, s: float) -> list[float]:
-    """M x + b s: each row summed over the columns in order from 0.0, then + b_i s, on Python
-    floats one IEEE operation at a time as ``aofc/sim/r50_plant.hpp`` (BLAS's ``@`` rounds otherwise)."""
-    out = []
-    for row, bi in zip(M, b):
-        acc = 0.0
-        for mij, xj in zip(row, x):
-            acc = acc + mij * xj
-        out.append(acc + bi * s)
-    return out
+    """M x + b s: each row summed over the columns in order from 0.0 (``sim``'s row sum), then
+    + b_i s, on Python floats one IEEE operation at a time as ``aofc/sim/r50_plant.hpp`` (BLAS's
+    ``@`` rounds otherwise)."""
+    return [_row_dot(row, x) + bi * s for row, bi in zip(M, b)]
 
 
 class Plant:
@@ -222,7 +218,7 @@ def inversion_error(plant: Plant, delta_cmd: float, design: _design.Design) -> f
     q = float(plant.x[1])
     a, b = getattr(plant, "A", A), getattr(plant, "B", B)
     th2 = float(xdot[1])                                                       # θ'' = q'
-    th3 = _affine(_rows(a[1:2]), [float(v) for v in xdot], (float(b[1]),), float(ddot))[0]  # θ''' = q''
+    th3 = _row_dot(_rows(a)[1], [float(v) for v in xdot]) + float(b[1]) * float(ddot)      # θ''' = q''
     return (th3 - (mq * mq * q + (md / tau) * delta_cmd) + p * (th2 - mq * q)) / p
 
 
