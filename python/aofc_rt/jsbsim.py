@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import scipy.signal
 
+from . import _plot
 from . import design as _design
 
 __all__ = ["Plant", "Airframe", "AIRFRAMES", "Model", "METHODS", "identify", "input_3211", "design",
@@ -680,17 +681,6 @@ def _table(aircraft: str, models: Sequence[Model], runs: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _pyplot() -> Any:
-    """``matplotlib.pyplot`` on the Agg backend (the extra ``aofc_rt[plot]``); ImportError naming it when missing."""
-    try:
-        import matplotlib
-    except ImportError as exc:
-        raise ImportError("aofc_rt.jsbsim's figures need matplotlib: pip install 'aofc_rt[plot]'") from exc
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
 #: The two cases each figure shows side by side.
 FIGURE_CASES = ("nominal", "effectiveness -50 %")
 
@@ -698,7 +688,7 @@ FIGURE_CASES = ("nominal", "effectiveness -50 %")
 def figure_pitch(runs: dict, dname: str, path, title: str, dpi: int = 90) -> None:
     """Fig. 5/6 (as ``aofc_rt.r50.paper``): tracking, δ_cmd and δ with the limits, δ rate; a column per case."""
     from . import metrics
-    plt = _pyplot()
+    plt = _plot.pyplot()
     fig, ax = plt.subplots(3, len(FIGURE_CASES), figsize=(12, 8.5), sharex=True, squeeze=False,
                            gridspec_kw={"height_ratios": [1.3, 1, 0.8]})
     for j, cname in enumerate(FIGURE_CASES):
@@ -739,7 +729,7 @@ def figure_pitch(runs: dict, dname: str, path, title: str, dpi: int = 90) -> Non
 
 def figure_nn(runs: dict, dname: str, path, title: str, dpi: int = 90) -> None:
     """Fig. 7 (as ``aofc_rt.r50.paper``): W, V and v_ad with v_h; a column per case (no Δ: see :class:`Plant`)."""
-    plt = _pyplot()
+    plt = _plot.pyplot()
     fig, ax = plt.subplots(3, len(FIGURE_CASES), figsize=(12, 8.5), sharex=True, squeeze=False)
     for j, cname in enumerate(FIGURE_CASES):
         _, out, _ = runs[(cname, dname)]

@@ -31,7 +31,7 @@ def _report(args) -> int:
 
 
 def _rerun(args) -> int:
-    from ..r50 import _plot
+    from .. import _plot
     from . import engine, results
     spec = results.load_spec(args.results)
     case = spec.case(args.case)

@@ -144,7 +144,7 @@ def write(out, *, figures: bool = True) -> pathlib.Path:
     s = summarise(out)
     text = _markdown(s, out)
     if figures:
-        from ..r50 import _plot
+        from .. import _plot
         plt = _plot.pyplot()
         cols = _columns(out)
         per_metric = {}
