@@ -211,8 +211,8 @@ bool numeric_array(py::handle h) {
 }
 
 // ȳ from a list or tuple of real numbers or an integer or float NumPy array (as the reference).
-template <int N>
-void read_ybar(py::handle h, Eigen::Matrix<double, N, 1>& out) {
+template <int N, class Out>
+void read_ybar(py::handle h, Out& out) {  // Out: T::VecNYB
     if (PyList_Check(h.ptr()) || PyTuple_Check(h.ptr())) {
         // Exact floats: reading them runs no Python code, so the sequence cannot change meanwhile.
         const py::ssize_t len = PySequence_Fast_GET_SIZE(h.ptr());

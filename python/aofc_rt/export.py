@@ -72,11 +72,11 @@ def capacities(design: Design) -> tuple[int, int]:
 
 
 def _eigen(n: int, s: int) -> tuple[int, int]:
-    """(size, alignment) of a fixed-size Eigen matrix of n scalars of s bytes with 16-byte static
-    alignment (Eigen's rule: 16 when the bytes are a multiple of 16; an empty one is 1 byte)."""
+    """(size, alignment) of a fixed-size Eigen matrix of n scalars of s bytes as aofc::Traits
+    declares them (Eigen::DontAlign: the scalar's alignment; an empty one is 1 byte)."""
     if n == 0:
         return 1, 1
-    return n * s, 16 if (n * s) % 16 == 0 else s
+    return n * s, s
 
 
 def _struct(members: Sequence[tuple[int, int]]) -> tuple[int, int]:
@@ -101,12 +101,12 @@ def storage_bytes(design: Design, scalar: str = "double") -> int:
     kinds = {"count": (4, 4), "flag": (1, 1)}
     params = _struct([kinds[p.kind] if p.kind in kinds else (s, s) if not p.shape else _eigen(n(p.shape), s)
                       for p in spec.PARAMS])
-    bounds = _struct([(s, s)] * 7)  # aofc::StateBounds
+    bounds = _struct([(s, s)] * 4)  # aofc::StateBounds
     state = _struct([_eigen(design.r, s), _eigen(design.n_c, s), _eigen(sz["n_e"], s), _eigen(sz["n_w"], s),
                      _eigen(sz["n_mu"] * design.n2, s), _eigen(hcap, s), _eigen(hcap, s), _eigen(dcap, s),
                      (4, 4), (4, 4), (s, s), (s, s), (s, s), (1, 1)])  # aofc::State
     tel = _struct([(s, s)] * len(spec.TELEMETRY) + [(4, 4)])
-    ctl, _ = _struct([params, bounds, state, state, tel, (4, 4), (1, 1)])
+    ctl, _ = _struct([params, bounds, state, tel, (s, s), (4, 4), (1, 1)])  # + g_V_big_, rejections_, ready_
     return -(-(_OFFSET + ctl) // _ALIGN) * _ALIGN
 
 

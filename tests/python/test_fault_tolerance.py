@@ -82,6 +82,42 @@ def test_internal_overflow_is_rejected(cls):
     assert _same_state(before, c.state())
 
 
+def test_V_law_near_overflow_decided_as_the_reference():
+    """V's law alone overflowing, across the threshold: the core decides from a bound and, within a
+    factor 16 of overflow, from the exact values without writing them (nn.hpp update_V_finite); the
+    reference computes every value. Both must agree on every sample: output, status and state."""
+    design = r50.paper_design(W_max=1e250, hedge=False)
+    c, ref = Controller(design), ReferenceController(design)
+    _warm(c)
+    _warm(ref)
+    base = c.state()
+    assert _same_state(base, ref.state())
+    # μ_1 = scale · v[k-1] huge, V's row 1 zero so that z does not see it, W huge and the NN's
+    # share tiny so that v stays within its bound: only V's update μ_1 s_j can overflow.
+    base["W"] = np.full_like(base["W"], 1e150)  # its norm's squares stay finite
+    base["V"] = base["V"].copy()
+    base["V"][1] = 0.0
+    base["E_hat"] = np.full_like(base["E_hat"], 1e30)
+    base["nn_gain"] = np.array([1e-99])
+    outcomes = []
+    for m in np.logspace(100, 147, 471):
+        st = {k: np.array(v, copy=True) for k, v in base.items()}
+        st["v_hist"][0] = m
+        c.set_state(st)
+        ref.set_state(st)
+        u, u_ref = c.step(0.1, 0.01, [0.0]), ref.step(0.1, 0.01, [0.0])
+        assert bits(u) == bits(u_ref), m
+        assert c.telemetry()["status"] == ref.telemetry()["status"], m
+        assert _same_state(c.state(), ref.state()), m
+        outcomes.append((m, c.telemetry()["status"]))
+    rejected = [m for m, s in outcomes if s == Status.NONFINITE_INTERNAL]
+    accepted = [m for m, s in outcomes if s == Status.V_PROJECTED]
+    assert len(rejected) + len(accepted) + sum(s == 0 for _, s in outcomes) == len(outcomes)
+    assert rejected and accepted and max(accepted) < min(rejected)
+    # Accepted within a factor 2 of the first overflow: the exact path decided those.
+    assert max(accepted) > min(rejected) / 2, (max(accepted), min(rejected))
+
+
 def test_weight_projection_bounds_weights_bit_exact():
     design = r50.paper_design(W_max=0.3, V_max=0.05)
     a = sim.run(design, backend="cpp", duration=6.0)

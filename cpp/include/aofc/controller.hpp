@@ -33,6 +33,8 @@ public:
         if (c.result != Result::kOk) return c;
         p_ = p;
         bounds_ = state_bounds(p_);
+        g_V_big_ = S(1);
+        for (int i = 0; i < T::n_mu; ++i) g_V_big_ = std::abs(p_.g_V(i)) > g_V_big_ ? std::abs(p_.g_V(i)) : g_V_big_;
         ready_ = true;
         reset();
         return c;
@@ -132,11 +134,11 @@ public:
         if (!(linalg::frobenius(c.W) <= p_.W_max)) return {Result::kOutOfRange, "W", "norm exceeds W_max"};
         if (!(linalg::frobenius(c.V) <= p_.V_max)) return {Result::kOutOfRange, "V", "norm exceeds V_max"};
         if (!all_within(v_hist, b.v_hist)) return {Result::kOutOfRange, "v_hist", beyond};
-        if (!all_within(y_hist, b.y_hist)) return {Result::kOutOfRange, "y_hist", beyond};
-        if (!all_within(u_hist, b.u_hist)) return {Result::kOutOfRange, "u_hist", beyond};
+        if (!all_within(y_hist, b.y_hist())) return {Result::kOutOfRange, "y_hist", beyond};
+        if (!all_within(u_hist, b.u_hist())) return {Result::kOutOfRange, "u_hist", beyond};
         if (!(c.u_hat >= -p_.act_pos && c.u_hat <= p_.act_pos))
             return {Result::kOutOfRange, "u_hat", "beyond the actuator position limit"};
-        if (!(std::abs(c.u_last) <= b.u_last)) return {Result::kOutOfRange, "u_last", beyond};
+        if (!(std::abs(c.u_last) <= b.u_last())) return {Result::kOutOfRange, "u_last", beyond};
         if (!(c.nn_gain >= S(0) && c.nn_gain <= S(1))) return {Result::kOutOfRange, "nn_gain", "must be in [0, 1]"};
         using linalg::flush;
         using linalg::flush_into;
@@ -163,7 +165,7 @@ public:
     }
 
     // One sample: command y_com, output y, extra measurements ȳ -> actuator command u_cmd.
-    // Check the inputs, compute every new state into next_, commit only when all are finite.
+    // Check the inputs, then advance, which commits only when every new value is finite.
     S step(S y_com, S y, const typename T::VecNYB& ybar_in) noexcept {
         using linalg::finite;
         using linalg::flush;
@@ -183,24 +185,26 @@ public:
         typename T::VecNYB ybar;
         for (int i = 0; i < T::n_ybar; ++i) ybar(i) = flush(ybar_in(i));
 
-        Telemetry<S> t;
-        if (compute(y_com, y, ybar, t)) {
+        if (advance(y_com, y, ybar, kOk)) {
             rejections_ = 0;
-            return commit(t, y, kOk);
+            return tel_.u_cmd;
         }
         // A state step cannot compute on: after kRecoverAfter valid samples, the safe state.
         if (++rejections_ < kRecoverAfter || !safe_state_possible(y, ybar)) return reject(kNonFiniteInternal);
         take_safe_state(y, ybar);
         rejections_ = 0;
-        if (compute(y_com, y, ybar, t)) return commit(t, y, kRecovered);
+        if (advance(y_com, y, ybar, kRecovered)) return tel_.u_cmd;
         rejections_ = 1;
         return reject(kNonFiniteInternal | kRecovered);
     }
 
 private:
-    // The signals of one step into t and every new state into next_; false if any is not finite.
-    bool compute(S y_com, S y, const typename T::VecNYB& ybar, Telemetry<S>& t) noexcept {
-        const State<T>& s = s_;
+    // One step: the signals, then every new state; committed, with the telemetry, only when every
+    // output and new state is finite and within its bound. Otherwise false and nothing changed.
+    // The small new states are locals; V (the largest) is updated in place once the step is known
+    // to commit (nn::update_V_finite decides that without writing), so no second State is kept.
+    bool advance(S y_com, S y, const typename T::VecNYB& ybar, Status extra) noexcept {
+        State<T>& s = s_;
         const S y_rm = s.x_rm(0);
         // Reference model and v_RM (eq. 24, 51).
         const S y_rm_r = reference_model::derivative(p_, s.x_rm, y_com);
@@ -231,37 +235,58 @@ private:
         const S v_h = actuator_model::hedge(p_, u_cmd, u_hat);
         const S u_del = actuator_model::delayed_command(p_, s, u_cmd);
 
-        // New states, committed only when every value is finite.
-        State<T>& n = next_;
-        reference_model::update(p_, s.x_rm, y_com, v_h, n.x_rm);
-        compensator::update(p_, s.eta, e_m, n.eta);
+        // New states.
+        typename T::VecR x_rm;
+        reference_model::update(p_, s.x_rm, y_com, v_h, x_rm);
+        typename T::VecNC eta;
+        compensator::update(p_, s.eta, e_m, eta);
         typename T::VecZ z;
         observer::z<T>(e_m, s.eta, z);
-        observer::update(p_, s.E_hat, z, n.E_hat);
-        n.u_hat = actuator_model::update(p_, u_hat, u_del);
-        Status guards = kOk;
-        if (nn_active) {
-            nn::update(p_, s.W, s.V, mu, f, s.E_hat, n.W, n.V);
-        } else {
-            n.W = s.W;
-            n.V = s.V;
-        }
-        n.nn_gain = linalg::clamp(s.nn_on ? nn_gain + p_.nn_fade_step : nn_gain - p_.nn_fade_step, S(0), S(1));
+        typename T::VecNE E_hat;
+        observer::update(p_, s.E_hat, z, E_hat);
+        const S u_hat_next = actuator_model::update(p_, u_hat, u_del);
+        typename T::VecW W;
+        typename T::VecN2 sv;  // V's learning vector
+        if (nn_active) nn::update_W(p_, s.W, f, s.E_hat, W, sv);
+        const S nn_gain_next =
+            linalg::clamp(s.nn_on ? nn_gain + p_.nn_fade_step : nn_gain - p_.nn_fade_step, S(0), S(1));
         using linalg::zero_sum;
-        const S zero = S(0) * v_rm + S(0) * v_dc + S(0) * v_ad + S(0) * v + S(0) * v_h + S(0) * u_cmd +
-                       S(0) * n.u_hat + zero_sum(n.x_rm) + zero_sum(n.eta) + zero_sum(n.E_hat) + zero_sum(n.W) +
-                       zero_sum(n.V);
+        S zero = S(0) * v_rm + S(0) * v_dc + S(0) * v_ad + S(0) * v + S(0) * v_h + S(0) * u_cmd +
+                 S(0) * u_hat_next + zero_sum(x_rm) + zero_sum(eta) + zero_sum(E_hat);
+        if (nn_active) zero = zero + zero_sum(W);
         if (!(zero == S(0))) return false;  // an output or new state not finite (linalg::zero_sum)
+        if (nn_active && !nn::update_V_finite(p_, s.V, mu, sv, g_V_big_)) return false;
         // Nor beyond what set_state accepts: every state step reaches is one it can restore.
         const StateBounds<S>& b = bounds_;
         using linalg::all_within;
-        if (!(all_within(n.x_rm, b.x_rm) && all_within(n.eta, b.eta) && all_within(n.E_hat, b.E_hat) &&
-              std::abs(v) <= b.v_hist && std::abs(y) <= b.y_hist && std::abs(u_cmd) <= b.u_hist &&
-              std::abs(u_cmd) <= b.u_last))
+        if (!(all_within(x_rm, b.x_rm) && all_within(eta, b.eta) && all_within(E_hat, b.E_hat) &&
+              std::abs(v) <= b.v_hist && std::abs(y) <= b.y_hist() && std::abs(u_cmd) <= b.u_hist() &&
+              std::abs(u_cmd) <= b.u_last()))
             return false;
-        if (linalg::project(n.W, p_.W_max)) guards |= kWProjected;
-        if (linalg::project(n.V, p_.V_max)) guards |= kVProjected;
 
+        // Commit: nothing below can fail. Every stored value flushed; the weights projected back
+        // into their balls (an unchanged W, V is inside already: the NN off changes neither).
+        using linalg::flush;
+        using linalg::flush_into;
+        Status guards = kOk;
+        if (nn_active) {
+            if (linalg::flush_project_into(W, s.W, p_.W_max)) guards |= kWProjected;
+            nn::update_V(p_, s.V, mu, sv);
+            if (linalg::flush_project_into(s.V, s.V, p_.V_max)) guards |= kVProjected;
+        }
+        flush_into(x_rm, s.x_rm);
+        flush_into(eta, s.eta);
+        flush_into(E_hat, s.E_hat);
+        s.u_hat = flush(u_hat_next);
+        s.u_last = u_cmd;  // returned as is on a rejected sample; never enters arithmetic
+        s.nn_gain = flush(nn_gain_next);
+        s.head_h = (s.head_h + 1) % T::hcap;
+        s.v_ring(s.head_h) = flush(v);
+        s.y_ring(s.head_h) = y;
+        s.head_d = (s.head_d + 1) % T::dcap;
+        s.u_ring(s.head_d) = flush(u_cmd);
+
+        Telemetry<S>& t = tel_;
         t.e = e_m(0);
         t.v_rm = v_rm;
         t.v_dc = v_dc;
@@ -272,36 +297,13 @@ private:
         t.u_hat = u_hat;
         t.y_rm = y_rm;
         t.nn_gain = nn_gain;
-        t.status = guards;
+        t.status = guards | extra;
         return true;
-    }
-
-    // next_ into the state, every stored value flushed; the rings advance by one sample.
-    S commit(const Telemetry<S>& t, S y, Status extra) noexcept {
-        using linalg::flush;
-        using linalg::flush_into;
-        const State<T>& n = next_;
-        flush_into(n.x_rm, s_.x_rm);
-        flush_into(n.eta, s_.eta);
-        flush_into(n.E_hat, s_.E_hat);
-        flush_into(n.W, s_.W);
-        flush_into(n.V, s_.V);
-        s_.u_hat = flush(n.u_hat);
-        s_.u_last = t.u_cmd;  // returned as is on a rejected sample; never enters arithmetic
-        s_.nn_gain = flush(n.nn_gain);
-        s_.head_h = (s_.head_h + 1) % T::hcap;
-        s_.v_ring(s_.head_h) = flush(t.v);
-        s_.y_ring(s_.head_h) = y;
-        s_.head_d = (s_.head_d + 1) % T::dcap;
-        s_.u_ring(s_.head_d) = flush(t.u_cmd);
-        tel_ = t;
-        tel_.status = t.status | extra;
-        return t.u_cmd;
     }
 
     // The safe state holds the measurements: only when they are within the state bounds.
     bool safe_state_possible(S y, const typename T::VecNYB& ybar) const noexcept {
-        bool ok = std::abs(y) <= bounds_.x_rm && std::abs(y) <= bounds_.y_hist;
+        bool ok = std::abs(y) <= bounds_.x_rm && std::abs(y) <= bounds_.y_hist();
         for (int i = 0; i < T::n_ybar; ++i) {
             bool done = false;
             for (int j = 0; j < T::r; ++j) {
@@ -351,8 +353,8 @@ private:
     Params<T> p_{};
     StateBounds<S> bounds_{};
     State<T> s_{};
-    State<T> next_{};
     Telemetry<S> tel_{};
+    S g_V_big_ = S(1);  // max(1, |g_V|), for nn::update_V_finite
     int rejections_ = 0;
     bool ready_ = false;
 };

@@ -102,6 +102,29 @@ inline bool project(Eigen::MatrixBase<Derived>& x, typename Derived::Scalar boun
     return true;
 }
 
+// dst = src flushed, then projected as project() would project src, then flushed again: one pass
+// that sums the squares of src (in frobenius' order) while it stores; a second only to scale. The
+// same bits as project(src) followed by flush_into(src, dst): a flushed value |x| < tiny() scales
+// to |x f| < tiny() (f < 1), flushed to +0 either way. dst may be src.
+template <typename A, typename B>
+inline bool flush_project_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBase<B>& dst,
+                               typename A::Scalar bound) noexcept {
+    using S = typename A::Scalar;
+    S sq(0);
+    for (Eigen::Index i = 0; i < src.rows(); ++i)
+        for (Eigen::Index j = 0; j < src.cols(); ++j) {
+            const S x = src(i, j);
+            sq = sq + x * x;
+            dst(i, j) = flush(x);
+        }
+    const S n = std::sqrt(sq);
+    if (!(n > bound)) return false;
+    const S f = bound / n * (S(1) - project_margin<S>());
+    for (Eigen::Index i = 0; i < dst.rows(); ++i)
+        for (Eigen::Index j = 0; j < dst.cols(); ++j) dst(i, j) = flush(dst(i, j) * f);
+    return true;
+}
+
 // out = A x + B u (a discrete state update), each product summed in order, then added.
 template <typename MA, typename X, typename MB, typename U, typename Y>
 inline void affine(const Eigen::MatrixBase<MA>& A, const Eigen::MatrixBase<X>& x, const Eigen::MatrixBase<MB>& B,

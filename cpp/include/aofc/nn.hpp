@@ -1,6 +1,9 @@
 // Single-hidden-layer NN: forward (eq. 36, 39, 79) and weight laws with σ-modification (eq. 66).
 #pragma once
 
+#include <cmath>
+#include <limits>
+
 #include "exp.hpp"
 #include "linalg.hpp"
 #include "params.hpp"
@@ -51,14 +54,13 @@ inline void forward(const Params<T>& p, const typename T::VecW& W, const typenam
 
 // X+ = X0 + λ (X - X0) - g ⊙ grad: eq. 66 integrated exactly in the leakage k(X - X0) with the
 // learning term held over the sample, stable at any rate (forward Euler is not, docs/notes.md).
+// W's law into W_out, and s = Êᵀ P B̄ (W ⊙ σ′), the vector V's law needs (update_V).
 template <class T>
-inline void update(const Params<T>& p, const typename T::VecW& W, const typename T::MatV& V,
-                   const typename T::VecMu& mu, const Forward<T>& f, const typename T::VecNE& E_hat,
-                   typename T::VecW& W_out, typename T::MatV& V_out) noexcept {
+inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forward<T>& f,
+                     const typename T::VecNE& E_hat, typename T::VecW& W_out, typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
     const S rerr = linalg::dot(E_hat, p.PB);  // Êᵀ P B̄
     typename T::VecW grad_W;
-    typename T::VecN2 s;
     grad_W(0) = rerr;  // output bias: σ̄_0 = 1, σ̄'_0 = 0
     for (int j = 0; j < T::n2; ++j) {
         const S dsig = p.a_sigma(j) * f.sig(j) * (S(1) - f.sig(j));  // σ'
@@ -67,10 +69,46 @@ inline void update(const Params<T>& p, const typename T::VecW& W, const typename
     }
     for (int j = 0; j < T::n2 + 1; ++j)
         W_out(j) = p.W0(j) + p.lambda_W(j) * (W(j) - p.W0(j)) - p.g_W(j) * grad_W(j);
-    // Row by row as Eigen element-wise packets: the same operations per element, in the same order.
+}
+
+// V's law in place: the step calls it only once the sample is known to commit (update_V_finite).
+// Row by row as Eigen element-wise packets: the same operations per element, in the same order.
+template <class T>
+inline void update_V(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
+                     const typename T::VecN2& s) noexcept {
     for (int i = 0; i < T::n_mu; ++i)
-        V_out.row(i).array() = p.V0.row(i).array() + p.lambda_V(i) * (V.row(i).array() - p.V0.row(i).array()) -
-                               p.g_V(i) * (mu(i) * s.transpose().array());
+        V.row(i).array() = p.V0.row(i).array() + p.lambda_V(i) * (V.row(i).array() - p.V0.row(i).array()) -
+                           p.g_V(i) * (mu(i) * s.transpose().array());
+}
+
+// Eq. 66 for both layers out of place (aofc_rt.reference.nn_update): the block as a whole.
+template <class T>
+inline void update(const Params<T>& p, const typename T::VecW& W, const typename T::MatV& V,
+                   const typename T::VecMu& mu, const Forward<T>& f, const typename T::VecNE& E_hat,
+                   typename T::VecW& W_out, typename T::MatV& V_out) noexcept {
+    typename T::VecN2 s;
+    update_W(p, W, f, E_hat, W_out, s);
+    V_out = V;
+    update_V(p, V_out, mu, s);
+}
+
+// Whether every value update_V would write is finite, without writing any. First a bound:
+// |V|, |V0| <= V_max (the weights never leave that ball), so each value is at most
+// 3 V_max + max(1, |g_V|) Σ|μ| Σ|s| in size, and far below the overflow threshold it is finite
+// (NaN and Inf fail the test too). Only otherwise the exact values, summed as 0·x.
+template <class T>
+inline bool update_V_finite(const Params<T>& p, const typename T::MatV& V, const typename T::VecMu& mu,
+                            const typename T::VecN2& s, typename T::Scalar g_V_big) noexcept {
+    using S = typename T::Scalar;
+    S mu_sum(0), s_sum(0);
+    for (int i = 0; i < T::n_mu; ++i) mu_sum = mu_sum + std::abs(mu(i));
+    for (int j = 0; j < T::n2; ++j) s_sum = s_sum + std::abs(s(j));
+    if (S(3) * p.V_max + g_V_big * (mu_sum * s_sum) < std::numeric_limits<S>::max() / S(16)) return true;
+    S z(0);
+    for (int i = 0; i < T::n_mu; ++i)
+        for (int j = 0; j < T::n2; ++j)
+            z = z + S(0) * (p.V0(i, j) + p.lambda_V(i) * (V(i, j) - p.V0(i, j)) - p.g_V(i) * (mu(i) * s(j)));
+    return z == S(0);
 }
 
 }  // namespace nn

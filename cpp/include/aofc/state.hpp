@@ -137,9 +137,14 @@ struct Checkpoint {
 template <typename S>
 constexpr S state_limit() noexcept { return sizeof(S) >= 8 ? S(1e150) : S(1e18); }
 
+// Bounds on |each entry|. Three follow from the others and are not stored (a controller's RAM):
+// y enters μ as v does; u_hist enters only act_alpha (u_del - û), act_alpha <= 1; u_last never.
 template <typename S>
 struct StateBounds {
-    S x_rm, eta, E_hat, v_hist, y_hist, u_hist, u_last;  // bounds on |each entry|
+    S x_rm, eta, E_hat, v_hist;
+    S y_hist() const noexcept { return v_hist; }
+    static constexpr S u_hist() noexcept { return state_limit<S>(); }
+    static constexpr S u_last() noexcept { return state_limit<S>(); }
 };
 
 template <class T>
@@ -156,9 +161,6 @@ StateBounds<typename T::Scalar> state_bounds(const Params<T>& p) noexcept {
                     max_abs_row_sum(p.Gamma_o.template rightCols<T::n_c>())));
     b.E_hat = lim(big(big(S(1), abs_sum(p.PB)), max_abs_row_sum(p.Phi_o)));
     b.v_hist = lim(big(S(1), abs_sum(p.mu_scale) * big(S(1), p.V_max)));  // μ, then z = Vᵀ μ
-    b.y_hist = b.v_hist;
-    b.u_hist = lim(S(1));  // enters only act_alpha (u_del - û), act_alpha <= 1
-    b.u_last = lim(S(1));
     return b;
 }
 

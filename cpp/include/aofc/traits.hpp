@@ -58,10 +58,12 @@ struct Traits {
     static constexpr int hcap = HCAP;
     static constexpr int dcap = DCAP;
 
+    // Row-major as NumPy. DontAlign: no padding to 16 bytes between members (a controller's RAM
+    // is the size of its numbers); Eigen then uses unaligned vector loads, which cost the same here.
     template <int Rows, int Cols>
-    using Mat = Eigen::Matrix<Scalar, Rows, Cols, Cols == 1 ? Eigen::ColMajor : Eigen::RowMajor>;  // row-major as NumPy
+    using Mat = Eigen::Matrix<Scalar, Rows, Cols, (Cols == 1 ? Eigen::ColMajor : Eigen::RowMajor) | Eigen::DontAlign>;
     template <int Rows>
-    using Vec = Eigen::Matrix<Scalar, Rows, 1>;
+    using Vec = Eigen::Matrix<Scalar, Rows, 1, Eigen::ColMajor | Eigen::DontAlign>;
 
     using VecR = Vec<R>;
     using MatRR = Mat<R, R>;
