@@ -271,8 +271,7 @@ private:
         Status guards = kOk;
         if (nn_active) {
             if (linalg::flush_project_into(W, s.W, p_.W_max)) guards |= kWProjected;
-            nn::update_V(p_, s.V, mu, sv);
-            if (linalg::flush_project_into(s.V, s.V, p_.V_max)) guards |= kVProjected;
+            if (nn::update_V_flush_project(p_, s.V, mu, sv)) guards |= kVProjected;
         }
         flush_into(x_rm, s.x_rm);
         flush_into(eta, s.eta);

@@ -70,26 +70,28 @@ inline float polynomial(float r) noexcept {
 // over the N lanes without branches, so that the compiler runs them as vectors (SSE2: two doubles);
 // every lane sees the same operations in the same order as the scalar det_exp.
 template <typename S, int N>
-inline void det_exp(const S (&x)[N], S (&y)[N]) noexcept {
+inline void det_exp(const S (&x)[N], S (&y)[N]) noexcept {  // x may be y
     using C = detail::ExpConstants<S>;
     using U = typename C::U;
-    S xc[N], t[N];
+    S t[N];
     U kb[N];
     for (int i = 0; i < N; ++i) {
-        xc[i] = x[i] < C::lo ? C::lo : (x[i] > C::hi ? C::hi : x[i]);  // NaN stays NaN to the end
-        t[i] = xc[i] * C::inv_ln2 + C::shifter;  // round(x / ln2) + shifter: k in the low bits
+        const S xc = x[i] < C::lo ? C::lo : (x[i] > C::hi ? C::hi : x[i]);  // NaN stays NaN to the end
+        t[i] = xc * C::inv_ln2 + C::shifter;  // round(x / ln2) + shifter: k in the low bits
+        y[i] = xc;                            // y holds the clamped x until the last loop
     }
     std::memcpy(kb, t, sizeof kb);
     // 2^k: the shifter's bits are bits(shifter) + k, and bits(shifter) << mantissa is 0 (mod 2^w).
     for (int i = 0; i < N; ++i) kb[i] = static_cast<U>((kb[i] + C::bias) << C::mantissa);
-    std::memcpy(y, kb, sizeof kb);  // y holds 2^k until the last loop
     for (int i = 0; i < N; ++i) {
         const S kd = t[i] - C::shifter;  // k, exact
-        const S hi = xc[i] - kd * C::ln2_hi;  // exact (Sterbenz; k ln2_hi exact)
+        const S hi = y[i] - kd * C::ln2_hi;  // exact (Sterbenz; k ln2_hi exact)
         const S lo = kd * C::ln2_lo;
         const S r = hi - lo;
         const S e = S(1) + (hi - (lo - (r * r) * detail::polynomial(r)));  // exp(r)
-        y[i] = e * y[i];
+        S two_k;
+        std::memcpy(&two_k, &kb[i], sizeof two_k);
+        y[i] = e * two_k;
     }
 }
 

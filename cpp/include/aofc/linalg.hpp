@@ -102,6 +102,19 @@ inline bool project(Eigen::MatrixBase<Derived>& x, typename Derived::Scalar boun
     return true;
 }
 
+// The second half of project() on x already flushed, n the norm of x before the flush: scaled
+// and flushed again when n exceeds the bound.
+template <typename Derived>
+inline bool project_flushed(Eigen::MatrixBase<Derived>& x, typename Derived::Scalar n,
+                            typename Derived::Scalar bound) noexcept {
+    using S = typename Derived::Scalar;
+    if (!(n > bound)) return false;
+    const S f = bound / n * (S(1) - project_margin<S>());
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j) x(i, j) = flush(x(i, j) * f);
+    return true;
+}
+
 // dst = src flushed, then projected as project() would project src, then flushed again: one pass
 // that sums the squares of src (in frobenius' order) while it stores; a second only to scale. The
 // same bits as project(src) followed by flush_into(src, dst): a flushed value |x| < tiny() scales
@@ -117,12 +130,7 @@ inline bool flush_project_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBas
             sq = sq + x * x;
             dst(i, j) = flush(x);
         }
-    const S n = std::sqrt(sq);
-    if (!(n > bound)) return false;
-    const S f = bound / n * (S(1) - project_margin<S>());
-    for (Eigen::Index i = 0; i < dst.rows(); ++i)
-        for (Eigen::Index j = 0; j < dst.cols(); ++j) dst(i, j) = flush(dst(i, j) * f);
-    return true;
+    return project_flushed(dst, std::sqrt(sq), bound);
 }
 
 // out = A x + B u (a discrete state update), each product summed in order, then added.

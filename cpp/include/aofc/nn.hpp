@@ -42,10 +42,10 @@ inline void forward(const Params<T>& p, const typename T::VecW& W, const typenam
     for (int j = 0; j < T::n2; ++j) f.z(j) = S(0);
     for (int i = 0; i < T::n_mu; ++i)
         for (int j = 0; j < T::n2; ++j) f.z(j) = f.z(j) + V(i, j) * mu(i);
-    S maz[T::n2], e[T::n2];  // -a z clipped, then exp of it for all neurons at once (exp.hpp)
+    S e[T::n2];  // -a z clipped, then exp of it for all neurons at once, in place (exp.hpp)
     for (int j = 0; j < T::n2; ++j)
-        maz[j] = -linalg::clamp(p.a_sigma(j) * f.z(j), -sigmoid_clip<S>(), sigmoid_clip<S>());
-    det_exp(maz, e);
+        e[j] = -linalg::clamp(p.a_sigma(j) * f.z(j), -sigmoid_clip<S>(), sigmoid_clip<S>());
+    det_exp(e, e);
     for (int j = 0; j < T::n2; ++j) f.sig(j) = S(1) / (S(1) + e[j]);
     S v_ad = W(0);
     for (int j = 0; j < T::n2; ++j) v_ad = v_ad + W(j + 1) * f.sig(j);
@@ -79,6 +79,23 @@ inline void update_V(const Params<T>& p, typename T::MatV& V, const typename T::
     for (int i = 0; i < T::n_mu; ++i)
         V.row(i).array() = p.V0.row(i).array() + p.lambda_V(i) * (V.row(i).array() - p.V0.row(i).array()) -
                            p.g_V(i) * (mu(i) * s.transpose().array());
+}
+
+// update_V, then linalg::flush_project_into(V, V, V_max), fused into one pass over V (the step's
+// commit): each value computed as update_V computes it, its square summed in frobenius' order,
+// stored flushed; a second pass only to scale. Says whether it projected.
+template <class T>
+inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
+                                   const typename T::VecN2& s) noexcept {
+    using S = typename T::Scalar;
+    S sq(0);
+    for (int i = 0; i < T::n_mu; ++i)
+        for (int j = 0; j < T::n2; ++j) {
+            const S x = p.V0(i, j) + p.lambda_V(i) * (V(i, j) - p.V0(i, j)) - p.g_V(i) * (mu(i) * s(j));
+            sq = sq + x * x;
+            V(i, j) = linalg::flush(x);
+        }
+    return linalg::project_flushed(V, std::sqrt(sq), p.V_max);
 }
 
 // Eq. 66 for both layers out of place (aofc_rt.reference.nn_update): the block as a whole.
