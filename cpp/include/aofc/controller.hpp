@@ -226,6 +226,9 @@ private:
         if (nn_active) {
             nn::forward(p_, s.W, s.V, mu, f);
             v_ad = nn_gain * f.v_ad;
+        } else {  // not used: set so that no compiler sees them uninitialised
+            f.z.setZero();
+            f.sig.setZero();
         }
         // Pseudo-control (eq. 16) and inversion (eq. 13).
         const S v = v_rm + v_dc - v_ad;
@@ -247,7 +250,12 @@ private:
         const S u_hat_next = actuator_model::update(p_, u_hat, u_del);
         typename T::VecW W;
         typename T::VecN2 sv;  // V's learning vector
-        if (nn_active) nn::update_W(p_, s.W, f, s.E_hat, W, sv);
+        if (nn_active) {
+            nn::update_W(p_, s.W, f, s.E_hat, W, sv);
+        } else {  // not used: set so that no compiler sees them uninitialised
+            W = s.W;
+            sv.setZero();
+        }
         const S nn_gain_next =
             linalg::clamp(s.nn_on ? nn_gain + p_.nn_fade_step : nn_gain - p_.nn_fade_step, S(0), S(1));
         using linalg::zero_sum;

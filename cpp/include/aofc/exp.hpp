@@ -14,6 +14,8 @@
 #include <cstdint>
 #include <cstring>
 
+#include "unroll.hpp"
+
 namespace aofc {
 
 namespace detail {
@@ -75,6 +77,7 @@ inline void det_exp(const S (&x)[N], S (&y)[N]) noexcept {  // x may be y
     using U = typename C::U;
     S t[N];
     U kb[N];
+    AOFC_UNROLL
     for (int i = 0; i < N; ++i) {
         const S xc = x[i] < C::lo ? C::lo : (x[i] > C::hi ? C::hi : x[i]);  // NaN stays NaN to the end
         t[i] = xc * C::inv_ln2 + C::shifter;  // round(x / ln2) + shifter: k in the low bits
@@ -82,7 +85,9 @@ inline void det_exp(const S (&x)[N], S (&y)[N]) noexcept {  // x may be y
     }
     std::memcpy(kb, t, sizeof kb);
     // 2^k: the shifter's bits are bits(shifter) + k, and bits(shifter) << mantissa is 0 (mod 2^w).
+    AOFC_UNROLL
     for (int i = 0; i < N; ++i) kb[i] = static_cast<U>((kb[i] + C::bias) << C::mantissa);
+    AOFC_UNROLL
     for (int i = 0; i < N; ++i) {
         const S kd = t[i] - C::shifter;  // k, exact
         const S hi = y[i] - kd * C::ln2_hi;  // exact (Sterbenz; k ln2_hi exact)

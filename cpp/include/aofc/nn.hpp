@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "exp.hpp"
+#include "unroll.hpp"
 #include "linalg.hpp"
 #include "params.hpp"
 #include "state.hpp"
@@ -39,15 +40,20 @@ template <class T>
 inline void forward(const Params<T>& p, const typename T::VecW& W, const typename T::MatV& V,
                     const typename T::VecMu& mu, Forward<T>& f) noexcept {
     using S = typename T::Scalar;
+    AOFC_UNROLL
     for (int j = 0; j < T::n2; ++j) f.z(j) = S(0);
     for (int i = 0; i < T::n_mu; ++i)
+        AOFC_UNROLL
         for (int j = 0; j < T::n2; ++j) f.z(j) = f.z(j) + V(i, j) * mu(i);
     S e[T::n2];  // -a z clipped, then exp of it for all neurons at once, in place (exp.hpp)
+    AOFC_UNROLL
     for (int j = 0; j < T::n2; ++j)
         e[j] = -linalg::clamp(p.a_sigma(j) * f.z(j), -sigmoid_clip<S>(), sigmoid_clip<S>());
     det_exp(e, e);
+    AOFC_UNROLL
     for (int j = 0; j < T::n2; ++j) f.sig(j) = S(1) / (S(1) + e[j]);
     S v_ad = W(0);
+    AOFC_UNROLL
     for (int j = 0; j < T::n2; ++j) v_ad = v_ad + W(j + 1) * f.sig(j);
     f.v_ad = v_ad;
 }
@@ -62,11 +68,13 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
     const S rerr = linalg::dot(E_hat, p.PB);  // Êᵀ P B̄
     typename T::VecW grad_W;
     grad_W(0) = rerr;  // output bias: σ̄_0 = 1, σ̄'_0 = 0
+    AOFC_UNROLL
     for (int j = 0; j < T::n2; ++j) {
         const S dsig = p.a_sigma(j) * f.sig(j) * (S(1) - f.sig(j));  // σ'
         grad_W(j + 1) = (f.sig(j) - dsig * f.z(j)) * rerr;
         s(j) = rerr * (W(j + 1) * dsig);                              // Êᵀ P B̄ Wᵀ σ'
     }
+    AOFC_UNROLL
     for (int j = 0; j < T::n2 + 1; ++j)
         W_out(j) = p.W0(j) + p.lambda_W(j) * (W(j) - p.W0(j)) - p.g_W(j) * grad_W(j);
 }
@@ -90,6 +98,7 @@ inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, cons
     using S = typename T::Scalar;
     S sq(0);
     for (int i = 0; i < T::n_mu; ++i)
+        AOFC_UNROLL
         for (int j = 0; j < T::n2; ++j) {
             const S x = p.V0(i, j) + p.lambda_V(i) * (V(i, j) - p.V0(i, j)) - p.g_V(i) * (mu(i) * s(j));
             sq = sq + x * x;
@@ -118,7 +127,9 @@ inline bool update_V_finite(const Params<T>& p, const typename T::MatV& V, const
                             const typename T::VecN2& s, typename T::Scalar g_V_big) noexcept {
     using S = typename T::Scalar;
     S mu_sum(0), s_sum(0);
+    AOFC_UNROLL
     for (int i = 0; i < T::n_mu; ++i) mu_sum = mu_sum + std::abs(mu(i));
+    AOFC_UNROLL
     for (int j = 0; j < T::n2; ++j) s_sum = s_sum + std::abs(s(j));
     if (S(3) * p.V_max + g_V_big * (mu_sum * s_sum) < std::numeric_limits<S>::max() / S(16)) return true;
     S z(0);
