@@ -89,12 +89,17 @@ inline void update_V(const Params<T>& p, typename T::MatV& V, const typename T::
                            p.g_V(i) * (mu(i) * s.transpose().array());
 }
 
-// update_V, then linalg::flush_project_into(V, V, V_max), fused into one pass over V (the step's
-// commit): each value computed as update_V computes it, its square summed in frobenius' order,
-// stored flushed; a second pass only to scale. Says whether it projected.
+// update_V, then linalg::flush_project_into(V, V, V_max) (the step's commit); says whether it
+// projected. Without vector registers (Cortex-M) fused into one pass over V: each value computed
+// as update_V computes it, its square summed in frobenius' order, stored flushed. The same bits.
 template <class T>
 inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
                                    const typename T::VecN2& s) noexcept {
+#if defined(__SSE2__) || defined(__ARM_NEON)
+    // With vector registers: update_V's packets, then the norm and flush pass (the same values).
+    update_V(p, V, mu, s);
+    return linalg::flush_project_into(V, V, p.V_max);
+#else
     using S = typename T::Scalar;
     S sq(0);
     for (int i = 0; i < T::n_mu; ++i)
@@ -105,6 +110,7 @@ inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, cons
             V(i, j) = linalg::flush(x);
         }
     return linalg::project_flushed(V, std::sqrt(sq), p.V_max);
+#endif
 }
 
 // Eq. 66 for both layers out of place (aofc_rt.reference.nn_update): the block as a whole.
