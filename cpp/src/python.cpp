@@ -1,9 +1,11 @@
 // pybind11 module aofc_rt._core: converts between Python and aofc::Controller; nothing else.
 //
 // Memory rules: every Python object whose buffer or items are read is held by a strong reference
-// for as long as it is read (conversions run Python code: __float__, __array__, __eq__); the
-// binding keeps no state outside the instance; exceptions other than a failed conversion
-// (KeyboardInterrupt, MemoryError, ...) propagate unchanged.
+// for as long as it is read (conversions run Python code: __float__, __array__, __eq__), except on
+// step's fast path, which reads its borrowed arguments only while no Python code can run (see
+// fast_ybar); the binding keeps no state outside the instance but constants set once at import
+// (the types and the general function of step's fast path); exceptions other than a failed
+// conversion (KeyboardInterrupt, MemoryError, ...) propagate unchanged.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
@@ -239,6 +241,57 @@ void read_ybar(py::handle h, Eigen::Matrix<double, N, 1>& out) {
     for (int i = 0; i < N; ++i) out(i) = a.data()[i];
 }
 
+// ---- the fast path of step (Controller.step's arguments of the common types) ----------------------
+// Set once at import, in PYBIND11_MODULE, with strong references kept for the process's life.
+PyTypeObject* g_float64 = nullptr;  // numpy.float64
+PyTypeObject* g_ndarray = nullptr;  // numpy.ndarray
+
+// x of a common type as a double, reading it runs no Python code and raises nothing: an exact float,
+// a numpy.float64 (a float subclass whose float() is its value), an exact int within the double
+// range. false: anything else (the caller takes the general path, to_real, which gives the same
+// value for these types or raises its error).
+inline bool fast_real(PyObject* o, double& out) {
+    if (PyFloat_CheckExact(o) || Py_TYPE(o) == g_float64) {
+        out = PyFloat_AS_DOUBLE(o);
+        return true;
+    }
+    if (PyLong_CheckExact(o)) {
+        const double v = PyLong_AsDouble(o);  // an OverflowError beyond the double range: to_real's
+        if (v == -1.0 && PyErr_Occurred()) {
+            PyErr_Clear();
+            return false;
+        }
+        out = v;
+        return true;
+    }
+    return false;
+}
+
+// ȳ of a common type, as read_ybar reads it: an exact list or tuple of N items that fast_real
+// reads, or an exact, aligned, native-order, C-contiguous 1-d float64 ndarray of N numbers. No
+// Python code runs between the checks and the reads, so the borrowed sequence and its items, or
+// the array's buffer, cannot change or go away meanwhile (the caller holds ybar for the call).
+// false: anything else (read_ybar then reads it or raises its error).
+template <int N>
+bool fast_ybar(PyObject* h, Eigen::Matrix<double, N, 1>& out) {
+    if (PyList_CheckExact(h) || PyTuple_CheckExact(h)) {
+        if (PySequence_Fast_GET_SIZE(h) != N) return false;
+        PyObject** items = PySequence_Fast_ITEMS(h);
+        for (int i = 0; i < N; ++i)
+            if (!fast_real(items[i], out(i))) return false;
+        return true;
+    }
+    if (Py_TYPE(h) != g_ndarray) return false;
+    const auto* a = py::detail::array_proxy(h);
+    constexpr int want = py::detail::npy_api::NPY_ARRAY_C_CONTIGUOUS_ | py::detail::npy_api::NPY_ARRAY_ALIGNED_;
+    if (a->nd != 1 || a->dimensions[0] != N || (a->flags & want) != want) return false;
+    const auto* d = py::detail::array_descriptor_proxy(a->descr);
+    if (d->type_num != py::detail::npy_api::NPY_DOUBLE_ || d->byteorder != '=') return false;  // '=': native
+    const auto* data = reinterpret_cast<const double*>(a->data);
+    for (int i = 0; i < N; ++i) out(i) = data[i];
+    return true;
+}
+
 bool to_bool(py::handle x) {
     if (x.ptr() == Py_True) return true;
     if (x.ptr() == Py_False) return false;
@@ -279,6 +332,8 @@ py::array_t<double> to_array(double x, const Shape&) {
 struct AnyController {
     virtual ~AnyController() = default;
     virtual double step(double y_com, double y, py::handle ybar) = 0;
+    // step when ybar is of a common type (fast_ybar); false, nothing touched, when it is not.
+    virtual bool step_fast(double y_com, double y, PyObject* ybar, double& u) noexcept = 0;
     virtual py::tuple step_many(py::handle y_com, py::handle y, py::handle ybar) = 0;
     virtual void reset() = 0;
     virtual void engage(bool on) = 0;
@@ -314,13 +369,24 @@ struct Impl final : AnyController {
         return c.step(y_com, y, yb);
     }
 
+    bool step_fast(double y_com, double y, PyObject* ybar, double& u) noexcept override {
+        typename T::VecNYB yb;
+        if (!fast_ybar<T::n_ybar>(ybar, yb)) return false;
+        u = c.step(y_com, y, yb);
+        return true;
+    }
+
     py::tuple step_many(py::handle y_com, py::handle y, py::handle ybar) override {
         const std::vector<double> yc = samples(y_com, "y_com", -1, 0, false);
         const auto n = static_cast<py::ssize_t>(yc.size());
         const std::vector<double> ys = samples(y, "y", n, 0, false);
         const std::vector<double> yb = samples(ybar, "ybar", n, T::n_ybar, true);
-        std::vector<double> u(yc.size());
-        std::vector<std::uint32_t> status(yc.size());
+        // The outputs are written in place: arrays made here, with the GIL held, that nothing else
+        // references until they are returned.
+        py::array_t<double> u_out(n);
+        py::array_t<std::uint32_t> s_out(n);
+        double* u = u_out.mutable_data();
+        std::uint32_t* status = s_out.mutable_data();
         {
             py::gil_scoped_release release;
             typename T::VecNYB b;
@@ -330,10 +396,6 @@ struct Impl final : AnyController {
                 status[k] = static_cast<std::uint32_t>(c.telemetry().status);
             }
         }
-        py::array_t<double> u_out(n);
-        py::array_t<std::uint32_t> s_out(n);
-        std::copy(u.begin(), u.end(), u_out.mutable_data());
-        std::copy(status.begin(), status.end(), s_out.mutable_data());
         return py::make_tuple(u_out, s_out);
     }
 
@@ -433,6 +495,13 @@ public:
         impl_ = make(design_dims(design_), design_.attr("params"));
     }
     double step(double y_com, double y, py::handle ybar) { return use().step(y_com, y, ybar); }
+    // step on arguments of the common types (fast_real, fast_ybar) when the controller is free;
+    // false, nothing touched and no error set, when step must take the general path.
+    bool step_fast(PyObject* y_com, PyObject* y, PyObject* ybar, double& u) noexcept {
+        double yc = 0.0, yv = 0.0;
+        if (busy_ || !fast_real(y_com, yc) || !fast_real(y, yv)) return false;
+        return impl_->step_fast(yc, yv, ybar, u);
+    }
     py::tuple step_many(py::handle y_com, py::handle y, py::handle ybar) {
         AnyController& c = use();
         busy_ = true;  // set and cleared with the GIL held: other threads see it
@@ -470,6 +539,69 @@ PyController& self_of(py::handle self) {
     if (!vh.holder_constructed()) throw std::runtime_error("Controller: __init__ has not run; create it as Controller(design)");
     return *vh.template value_ptr<PyController>();
 }
+
+// ---- Controller.step --------------------------------------------------------------------------------
+// step is a METH_FASTCALL method (a method_descriptor: a vectorcall, no pybind11 dispatcher) in front
+// of the general function, pybind11's step (the .def below). A call on an initialised, free
+// Controller with y_com, y and ybar of the common types (fast_real, fast_ybar), by position or by
+// name, goes straight to the core; any other call (other types, missing, extra or unknown
+// arguments, an instance without __init__ or of a subclass, a controller busy in step_many) is
+// handed unchanged to the general function, which converts, checks and raises as it always has.
+// The fast checks run no Python code, raise nothing and touch no state, so handing over after them
+// gives exactly what the general function alone gives. Set once at import:
+PyObject* g_general_step = nullptr;                          // pybind11's step (a strong reference)
+const py::detail::type_info* g_controller_type = nullptr;    // PyController's pybind11 type
+const std::string* g_step_doc = nullptr;                     // pybind11's docstring of step (never freed)
+
+PyObject* general_step(PyObject* self, PyObject* const* args, Py_ssize_t nargs, PyObject* kwnames) {
+    const Py_ssize_t total = nargs + (kwnames != nullptr ? PyTuple_GET_SIZE(kwnames) : 0);
+    PyObject* small[8];
+    PyObject** v = total < 8 ? small : static_cast<PyObject**>(PyMem_Malloc(sizeof(PyObject*) * static_cast<size_t>(total + 1)));
+    if (v == nullptr) return PyErr_NoMemory();
+    v[0] = self;  // borrowed, as args: the caller holds them for the call
+    for (Py_ssize_t i = 0; i < total; ++i) v[i + 1] = args[i];
+    PyObject* r = PyObject_Vectorcall(g_general_step, v, static_cast<size_t>(nargs + 1), kwnames);
+    if (v != small) PyMem_Free(v);
+    return r;
+}
+
+// 0, 1, 2 for "y_com", "y", "ybar"; -1 for any other name. Keyword names in calls are interned
+// strings as a rule, so the interned names (set at import) usually match by identity.
+const char* const g_step_names[3] = {"y_com", "y", "ybar"};
+PyObject* g_step_interned[3] = {nullptr, nullptr, nullptr};
+
+int step_param(PyObject* name) {
+    for (int i = 0; i < 3; ++i)
+        if (name == g_step_interned[i]) return i;
+    for (int i = 0; i < 3; ++i)
+        if (PyUnicode_CompareWithASCIIString(name, g_step_names[i]) == 0) return i;
+    return -1;
+}
+
+PyObject* step_method(PyObject* self, PyObject* const* args, Py_ssize_t nargs, PyObject* kwnames) {
+    PyObject* a[3] = {nullptr, nullptr, nullptr};
+    const Py_ssize_t nkw = kwnames != nullptr ? PyTuple_GET_SIZE(kwnames) : 0;
+    if (nargs + nkw != 3) return general_step(self, args, nargs, kwnames);
+    for (Py_ssize_t i = 0; i < nargs; ++i) a[i] = args[i];
+    for (Py_ssize_t j = 0; j < nkw; ++j) {
+        const int i = step_param(PyTuple_GET_ITEM(kwnames, j));  // keyword names are str
+        if (i < 0 || a[i] != nullptr) return general_step(self, args, nargs, kwnames);
+        a[i] = args[nargs + j];
+    }
+    // The method descriptor has checked that self is a Controller; only the exact type here (a
+    // subclass's instance needs pybind11's search, which may raise).
+    if (Py_TYPE(self) != g_controller_type->type) return general_step(self, args, nargs, kwnames);
+    auto* inst = reinterpret_cast<py::detail::instance*>(self);
+    const py::detail::value_and_holder vh = inst->get_value_and_holder(g_controller_type, false);
+    if (vh.inst == nullptr || !vh.holder_constructed()) return general_step(self, args, nargs, kwnames);
+    double u = 0.0;
+    if (!vh.template value_ptr<PyController>()->step_fast(a[0], a[1], a[2], u))
+        return general_step(self, args, nargs, kwnames);
+    return PyFloat_FromDouble(u);
+}
+
+PyMethodDef g_step_def = {"step", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(step_method)),
+                          METH_FASTCALL | METH_KEYWORDS, nullptr};
 
 
 // ---- the compiled R-50 closed loop (aofc/sim/closed_loop.hpp), for aofc_rt.campaign -------------
@@ -729,6 +861,27 @@ PYBIND11_MODULE(_core, m) {
                             c.set_state(t[1]);
                             return c;
                         }));
+    // step: the METH_FASTCALL method step_method in front of the general function just defined.
+    {
+        PyObject* entry = PyDict_GetItemString(reinterpret_cast<PyTypeObject*>(cls.ptr())->tp_dict, "step");  // borrowed
+        if (entry == nullptr) throw std::logic_error("Controller.step: not defined");
+        PyObject* fn = PyInstanceMethod_Check(entry) ? PyInstanceMethod_GET_FUNCTION(entry) : entry;
+        g_step_doc = new std::string(py::str(py::handle(fn).attr("__doc__")));  // the method's, for good
+        g_general_step = py::reinterpret_borrow<py::object>(fn).release().ptr();  // kept for the process's life
+        g_controller_type = py::detail::get_type_info(typeid(PyController));
+        const py::module_ np = py::module_::import("numpy");
+        g_float64 = reinterpret_cast<PyTypeObject*>(py::object(np.attr("float64")).release().ptr());
+        g_ndarray = reinterpret_cast<PyTypeObject*>(py::object(np.attr("ndarray")).release().ptr());
+        for (int i = 0; i < 3; ++i) {
+            g_step_interned[i] = PyUnicode_InternFromString(g_step_names[i]);  // a strong reference, kept
+            if (g_step_interned[i] == nullptr) throw py::error_already_set();
+        }
+        g_step_def.ml_doc = g_step_doc->c_str();  // "step(self: ...) -> float\n\n...": no "--" line, so all of it is __doc__
+        const py::object method = py::reinterpret_steal<py::object>(
+            PyDescr_NewMethod(reinterpret_cast<PyTypeObject*>(cls.ptr()), &g_step_def));
+        if (!method) throw py::error_already_set();
+        cls.attr("step") = method;
+    }
     // pybind11 ignores a second __init__ (and any function named __init__ is its constructor, so
     // this one has another name): a controller's design does not change under it.
     py::object init = cls.attr("__init__");
