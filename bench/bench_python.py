@@ -1,25 +1,41 @@
 """Python-side step cost on the realistic R-50 replay: ``aofc_rt.Controller.step`` (the C++ core
-through pybind11) and ``aofc_rt.reference.Controller.step`` (the NumPy reference), per call.
+through the binding) with each common form of ybar, ``Controller.step_many`` (the replay as arrays,
+looped in C++) per sample against the C++ step, and ``aofc_rt.reference.Controller.step`` (the
+NumPy reference), per call.
 
 Calls are timed in batches with ``time.perf_counter_ns`` (one clock pair per batch, so the clock
 costs nothing per call); the figure is the median over batches of the batch time / batch size. The
-same loop calling a no-op Python function is timed too and reported, not subtracted.
+same loop calling a no-op Python function is timed too and reported, not subtracted. step_many is
+timed over the whole replay per call, each from ``reset()`` (outside the timing), as bench_step
+replays it; the C++ step per sample it is compared with is bench_step's realistic batch figure
+(``--cpp-step-ns``, as run_bench.py passes it, or ``--bench-step EXE``: run bench_step here, on the
+same inputs, with the CPU affinity of this process).
 
     python bench/bench_python.py --inputs realistic.txt [--calls 200000] [--ref-calls 5200]
+        [--cpp-step-ns NS | --bench-step build/bench/bench/bench_step]
 
-prints one JSON object. ``run_bench.py`` runs it pinned to one CPU (make bench).
+prints one JSON object on stdout and a summary on stderr. ``run_bench.py`` runs it pinned to one
+CPU (make bench); the inputs are its realistic case (``y_com theta q flag u_expected`` per line).
 """
 from __future__ import annotations
 
 import argparse
 import gc
 import json
+import os
 import platform
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
+
+# Issue 13's goals. The 170 ns is for the Intel Sapphire Rapids machine (where a pybind11 method of
+# step's signature that does nothing costs 75-78 ns); elsewhere the flag only says how far off it is.
+GOAL_STEP_NS = 170.0
+GOAL_STEP_MANY_OVER_CPP = 1.2
 
 
 def load_inputs(path: str) -> list[tuple[float, float, list[float]]]:
@@ -37,7 +53,8 @@ def load_inputs(path: str) -> list[tuple[float, float, list[float]]]:
 def per_call_ns(step, args, calls: int, batch: int, new_list: bool = False) -> list[float]:
     """Per-call ns of each batch of ``batch`` consecutive calls, ``calls`` calls in all.
 
-    ``new_list``: build the ybar list in the call, as ``aofc_rt.sim`` does.
+    ``new_list``: build the ybar list in the call, as ``aofc_rt.sim`` does. ``args``: (y_com, y,
+    ybar) per sample, ybar in the form to time.
     """
     n = len(args)
     out = []
@@ -64,6 +81,37 @@ def per_call_ns(step, args, calls: int, batch: int, new_list: bool = False) -> l
     return out
 
 
+def step_many_ns(ctrl, args, replays: int) -> list[float]:
+    """Per-sample ns of ``step_many`` over the whole replay, each call from ``reset()``."""
+    y_com = np.array([a for a, _, _ in args], dtype=np.float64)
+    y = np.array([b for _, b, _ in args], dtype=np.float64)
+    ybar = np.array([c for _, _, c in args], dtype=np.float64)
+    clock = time.perf_counter_ns
+    out = []
+    for _ in range(replays):
+        ctrl.reset()
+        t0 = clock()
+        ctrl.step_many(y_com, y, ybar)
+        t1 = clock()
+        out.append((t1 - t0) / len(y_com))
+    return out
+
+
+def bench_step_ns(exe: str, inputs: str, steps: int) -> float:
+    """bench_step's realistic batch figure (mean per step over batches of 1000, median over batches)
+    on these inputs and the R-50 design, with this process's CPU affinity (inherited)."""
+    from aofc_rt import r50
+
+    with tempfile.TemporaryDirectory() as d:
+        design = os.path.join(d, "r50.design")
+        r50.paper_design().save_text(design)
+        cmd = [exe, "time", "--n1", "5", "--n2", "5", "--design", design, "--inputs", inputs, "--steps", str(steps)]
+        p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise SystemExit(f"failed: {' '.join(cmd)}\n{p.stderr}")
+    return float(json.loads(p.stdout)["batch"]["p50_ns"])
+
+
 def summary(xs: list[float]) -> dict:
     xs = sorted(xs)
     q = lambda p: xs[min(len(xs) - 1, int(p * (len(xs) - 1)))]  # noqa: E731
@@ -78,6 +126,11 @@ def main(argv=None) -> int:
     ap.add_argument("--batch", type=int, default=1000)
     ap.add_argument("--ref-calls", type=int, default=5200, help="reference Controller.step calls")
     ap.add_argument("--ref-batch", type=int, default=100)
+    ap.add_argument("--replays", type=int, default=100, help="step_many calls, each over the whole replay")
+    cpp = ap.add_mutually_exclusive_group()
+    cpp.add_argument("--cpp-step-ns", type=float, help="the C++ step per sample (bench_step's realistic batch figure)")
+    cpp.add_argument("--bench-step", help="bench_step to run here for that figure")
+    ap.add_argument("--bench-step-steps", type=int, default=200_000)
     a = ap.parse_args(argv)
 
     from aofc_rt import Controller, r50
@@ -85,32 +138,88 @@ def main(argv=None) -> int:
 
     design = r50.paper_design()
     args = load_inputs(a.inputs)
+    # The same samples with ybar as a tuple and as a float64 array, and y_com, y as numpy.float64.
+    args_tuple = [(y_com, y, tuple(ybar)) for y_com, y, ybar in args]
+    args_array = [(y_com, y, np.array(ybar, dtype=np.float64)) for y_com, y, ybar in args]
+    args_f64 = [(np.float64(y_com), np.float64(y), ybar) for y_com, y, ybar in args]
     gc.disable()  # a collection inside a batch is the harness, not the step
     try:
         ctrl = Controller(design)
         per_call_ns(ctrl.step, args, len(args) - len(args) % a.batch, a.batch)   # warm-up
         cpp = per_call_ns(ctrl.step, args, a.calls, a.batch)
+        cpp_tuple = per_call_ns(ctrl.step, args_tuple, a.calls // 4, a.batch)
         # The same call with the list made per call, as aofc_rt.sim does.
         cpp_list = per_call_ns(ctrl.step, args, a.calls // 4, a.batch, new_list=True)
+        cpp_array = per_call_ns(ctrl.step, args_array, a.calls // 4, a.batch)
+        cpp_f64 = per_call_ns(ctrl.step, args_f64, a.calls // 4, a.batch)
         # Baseline: the same loop calling a no-op Python function (loop, unpacking, one call).
         empty = per_call_ns(lambda *_: None, args, a.calls // 4, a.batch)
+        step_many_ns(ctrl, args, 5)                                              # warm-up
+        many = step_many_ns(ctrl, args, a.replays)
         ref = ReferenceController(design)
         per_call_ns(ref.step, args, a.ref_batch * 5, a.ref_batch)               # warm-up
         refs = per_call_ns(ref.step, args, a.ref_calls, a.ref_batch)
     finally:
         gc.enable()
+    cpp_step = a.cpp_step_ns
+    if a.bench_step:
+        cpp_step = bench_step_ns(a.bench_step, a.inputs, a.bench_step_steps)
     out = {
         "python_step_ns": summary(cpp),
+        "python_step_tuple_ns": summary(cpp_tuple),
         "python_step_with_list_ns": summary(cpp_list),
+        "python_step_ndarray_ns": summary(cpp_array),
+        "python_step_float64_ns": summary(cpp_f64),
         "python_empty_call_ns": summary(empty),
+        "step_many_per_sample_ns": summary(many),
         "reference_step_ns": summary(refs),
         "calls": a.calls, "batch": a.batch, "ref_calls": a.ref_calls, "ref_batch": a.ref_batch,
+        "replays": a.replays, "replay_samples": len(args),
         "python": sys.version.split()[0], "implementation": platform.python_implementation(),
         "numpy": np.__version__,
     }
+    step_ns = out["python_step_ns"]["median"]
+    out["goal_step_ns"] = {"target": GOAL_STEP_NS, "measured": step_ns, "over": step_ns > GOAL_STEP_NS,
+                           "note": "the 170 ns goal is for the Intel Sapphire Rapids machine"}
+    if cpp_step is not None:
+        ratio = out["step_many_per_sample_ns"]["median"] / cpp_step
+        out["cpp_step_ns"] = cpp_step
+        out["cpp_step_source"] = "bench_step run here" if a.bench_step else "given (--cpp-step-ns)"
+        out["goal_step_many_over_cpp"] = {"target": GOAL_STEP_MANY_OVER_CPP, "measured": ratio,
+                                          "over": ratio > GOAL_STEP_MANY_OVER_CPP}
     json.dump(out, sys.stdout)
     sys.stdout.write("\n")
+    print_summary(out, sys.stderr)
     return 0
+
+
+LABELS = (
+    ("python_step_ns", "Controller.step, ybar a list prepared"),
+    ("python_step_tuple_ns", "Controller.step, ybar a tuple prepared"),
+    ("python_step_with_list_ns", "Controller.step, ybar list built in the call"),
+    ("python_step_ndarray_ns", "Controller.step, ybar a float64 ndarray"),
+    ("python_step_float64_ns", "Controller.step, y_com, y numpy.float64"),
+    ("python_empty_call_ns", "no-op Python function, same loop"),
+    ("step_many_per_sample_ns", "Controller.step_many, per sample"),
+    ("reference_step_ns", "reference.Controller.step (NumPy)"),
+)
+
+
+def print_summary(out: dict, f) -> None:
+    """The figures and the goals' flags, for a reader (run_bench.py renders its own table)."""
+    for key, label in LABELS:
+        s = out[key]
+        f.write(f"{label:46s} {s['median']:10,.1f} ns  (p10 {s['p10']:,.1f}, p90 {s['p90']:,.1f})\n")
+    g = out["goal_step_ns"]
+    f.write(f"Controller.step {g['measured']:.0f} ns vs goal <= {g['target']:.0f} ns: "
+            f"{'OVER' if g['over'] else 'met'} ({g['note']})\n")
+    if "cpp_step_ns" in out:
+        r = out["goal_step_many_over_cpp"]
+        f.write(f"step_many {out['step_many_per_sample_ns']['median']:.1f} ns/sample vs C++ step "
+                f"{out['cpp_step_ns']:.1f} ns ({out['cpp_step_source']}): {r['measured']:.2f}x, goal <= "
+                f"{r['target']}x: {'OVER' if r['over'] else 'met'}\n")
+    else:
+        f.write("step_many vs C++ step: no C++ figure (--cpp-step-ns or --bench-step)\n")
 
 
 if __name__ == "__main__":

@@ -30,6 +30,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from bench_python import GOAL_STEP_MANY_OVER_CPP
+from bench_python import GOAL_STEP_NS as GOAL_PYTHON_STEP_NS
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -43,6 +45,8 @@ GOAL_P50_NS = 200.0
 GOAL_P999_NS = 1000.0
 GOAL_INSTRUCTIONS = 3000.0
 GOAL_PYTHON_NS = 1500.0
+# Issue 13's, written once in bench_python.py (imported above): GOAL_PYTHON_STEP_NS, Controller.step
+# on the Intel Sapphire Rapids machine; GOAL_STEP_MANY_OVER_CPP, step_many per sample / C++ step.
 GOAL_REFERENCE_RATIO = 200.0
 GOAL_WORST_OVER_REALISTIC = 1.5
 
@@ -549,13 +553,24 @@ def markdown(R: dict) -> str:
     L.append("")
     L.append("| call | median ns/call | p10 | p90 |")
     L.append("|---|--:|--:|--:|")
-    for label, key in (("`Controller.step` (C++ core via pybind11), ybar list prepared", "python_step_ns"),
+    for label, key in (("`Controller.step` (C++ core via the binding), ybar list prepared", "python_step_ns"),
+                       ("`Controller.step`, ybar tuple prepared", "python_step_tuple_ns"),
                        ("`Controller.step`, ybar list built in the call (as `sim.run`)", "python_step_with_list_ns"),
+                       ("`Controller.step`, ybar a float64 ndarray", "python_step_ndarray_ns"),
+                       ("`Controller.step`, y_com and y `numpy.float64`", "python_step_float64_ns"),
                        ("no-op Python function, same loop (baseline)", "python_empty_call_ns"),
+                       ("`Controller.step_many`, per sample of the replay", "step_many_per_sample_ns"),
                        ("`reference.Controller.step` (NumPy reference)", "reference_step_ns")):
+        if key not in p:  # an older results.json
+            continue
         s = p[key]
         L.append(f"| {label} | {fmt(s['median'])} | {fmt(s['p10'])} | {fmt(s['p90'])} |")
     L.append("")
+    if "cpp_step_ns" in p:
+        L.append(f"`step_many` per sample / C++ step per sample (realistic batch figure, {p['cpp_step_ns']:.1f} ns): "
+                 f"**{p['goal_step_many_over_cpp']['measured']:.2f}×**. The {GOAL_PYTHON_STEP_NS:.0f} ns goal of "
+                 "`Controller.step` is for the Intel Sapphire Rapids machine.")
+        L.append("")
     L.append(f"Reference / C++ step (p50): **{R['reference_over_cpp']:,.0f}×**. "
              f"Flops per R-50 step: {R['flops_per_step']['total']} (+ {R['flops_per_step']['exp']} exp), i.e. "
              f"{R['cpp_instructions_per_step'] / R['flops_per_step']['total']:.1f} instructions per flop.")
@@ -675,7 +690,10 @@ def main(argv=None) -> int:
 
     # (5) Python.
     print("timing the Python calls ...", flush=True)
-    py_cmd = [sys.executable, str(HERE / "bench_python.py"), "--inputs", real_inputs]
+    # step_many per sample is compared with the C++ step's realistic batch figure (the median over
+    # repetitions of the mean per step in batches of 1000, as in the table).
+    real_batch = statistics.median(r["batch"]["p50_ns"] for r in runs["realistic"])
+    py_cmd = [sys.executable, str(HERE / "bench_python.py"), "--inputs", real_inputs, "--cpp-step-ns", repr(real_batch)]
     if a.quick:
         py_cmd += ["--calls", "20000", "--ref-calls", "300"]
     if bench.taskset:
@@ -741,6 +759,12 @@ def main(argv=None) -> int:
          "met": R["cpp_instructions_per_step"] <= GOAL_INSTRUCTIONS},
         {"goal": "`Controller.step` from Python", "target": f"≤ {GOAL_PYTHON_NS:.0f} ns", "measured": f"{py['python_step_ns']['median']:.0f} ns",
          "met": py["python_step_ns"]["median"] <= GOAL_PYTHON_NS},
+        {"goal": "`Controller.step` from Python (goal for the Intel Sapphire Rapids machine)",
+         "target": f"≤ {GOAL_PYTHON_STEP_NS:.0f} ns", "measured": f"{py['python_step_ns']['median']:.0f} ns",
+         "met": py["python_step_ns"]["median"] <= GOAL_PYTHON_STEP_NS},
+        {"goal": "`step_many` per sample / C++ step", "target": f"≤ {GOAL_STEP_MANY_OVER_CPP}×",
+         "measured": f"{py['goal_step_many_over_cpp']['measured']:.2f}×",
+         "met": py["goal_step_many_over_cpp"]["measured"] <= GOAL_STEP_MANY_OVER_CPP},
         {"goal": "NumPy reference / C++ step", "target": f"≥ {GOAL_REFERENCE_RATIO:.0f}×", "measured": f"{R['reference_over_cpp']:.0f}×",
          "met": R["reference_over_cpp"] >= GOAL_REFERENCE_RATIO},
         {"goal": "worst-case p50 / realistic p50", "target": f"≤ {GOAL_WORST_OVER_REALISTIC}", "measured": f"{worst_ratio:.2f} ({worst_name.replace('_', ' ')})",
