@@ -272,8 +272,8 @@ inline bool fast_real(PyObject* o, double& out) {
 // Python code runs between the checks and the reads, so the borrowed sequence and its items, or
 // the array's buffer, cannot change or go away meanwhile (the caller holds ybar for the call).
 // false: anything else (read_ybar then reads it or raises its error).
-template <int N>
-bool fast_ybar(PyObject* h, Eigen::Matrix<double, N, 1>& out) {
+template <int N, class Out>
+bool fast_ybar(PyObject* h, Out& out) {  // Out: T::VecNYB
     if (PyList_CheckExact(h) || PyTuple_CheckExact(h)) {
         if (PySequence_Fast_GET_SIZE(h) != N) return false;
         PyObject** items = PySequence_Fast_ITEMS(h);
