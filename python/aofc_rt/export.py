@@ -189,7 +189,7 @@ def _hpp(design: Design, name: str, scalar: str, source: str) -> str:
         "}  // namespace data",
         "",
         "// The parameters for aofc::Controller<Traits>::init (every field through AOFC_PARAMS).",
-        "inline aofc::Params<Traits> params() noexcept {",
+        "AOFC_COLD inline aofc::Params<Traits> params() noexcept {",
         "    aofc::Params<Traits> p;",
         f"#define {name.upper()}_LOAD(field, kind, type, shape, doc) aofc::c_api::load(data::field, p.field);",
         f"    AOFC_PARAMS({name.upper()}_LOAD)",
@@ -372,7 +372,7 @@ const Ctl* get(const {P}_t* c) noexcept {{ return c != nullptr ? api::get<T>(c->
 
 extern "C" {{
 
-int {P}_init({P}_t* c) noexcept {{
+AOFC_COLD int {P}_init({P}_t* c) noexcept {{
     if (c == nullptr) return {P}_E_NULL_POINTER;
     return static_cast<int>(api::construct<T>(c->opaque)->init({name}::params()).result);
 }}

@@ -108,7 +108,7 @@ inline void take(const S& src, int, S& x) noexcept { x = src; }
 
 // The controller's checkpoint into the C struct (entries as AOFC_CHECKPOINT names them).
 template <class T, class C>
-inline void save(const Controller<T>& c, C& out) noexcept {
+AOFC_COLD inline void save(const Controller<T>& c, C& out) noexcept {
     const Checkpoint<T> k = c.checkpoint();
     const Sizes sz = sizes_of(c.params());
 #define AOFC_C_SAVE(name, type, shape, doc) detail::put(k.name, detail::used(sz, shape), out.name);
@@ -120,7 +120,7 @@ inline void save(const Controller<T>& c, C& out) noexcept {
 
 // Restores the C struct; returns 0 or the refusal's Result code (nothing changed then).
 template <class T, class C>
-inline int restore(Controller<T>& c, const C& in) noexcept {
+AOFC_COLD inline int restore(Controller<T>& c, const C& in) noexcept {
     Checkpoint<T> k;
     const Sizes sz = sizes_of(c.params());
 #define AOFC_C_TAKE(name, type, shape, doc) detail::take(in.name, detail::used(sz, shape), k.name);

@@ -9,6 +9,7 @@
 
 #include "actuator_model.hpp"
 #include "compensator.hpp"
+#include "hints.hpp"
 #include "inversion.hpp"
 #include "linalg.hpp"
 #include "nn.hpp"
@@ -28,13 +29,12 @@ public:
     using S = typename T::Scalar;
 
     // Validates and takes the parameters, then resets. On failure nothing changes.
-    ParamCheck init(const Params<T>& p) noexcept {
+    AOFC_COLD ParamCheck init(const Params<T>& p) noexcept {
         const ParamCheck c = p.validate();
         if (c.result != Result::kOk) return c;
         p_ = p;
         bounds_ = state_bounds(p_);
-        g_V_big_ = S(1);
-        for (int i = 0; i < T::n_mu; ++i) g_V_big_ = std::abs(p_.g_V(i)) > g_V_big_ ? std::abs(p_.g_V(i)) : g_V_big_;
+        mu_law_ = nn::v_law_bound(p_, bounds_.v_hist);
         ready_ = true;
         reset();
         return c;
@@ -48,7 +48,7 @@ public:
     // Consecutive internal rejections of valid samples (kRecoverAfter of them take the safe state).
     int internal_rejections() const noexcept { return rejections_; }
 
-    void reset() noexcept {
+    AOFC_COLD void reset() noexcept {
         s_.x_rm.setZero();
         s_.eta.setZero();
         s_.E_hat.setZero();
@@ -72,7 +72,7 @@ public:
     void engage(bool on) noexcept { s_.nn_on = on; }
 
     // The state as a checkpoint: histories newest first, the rest of each array zero.
-    Checkpoint<T> checkpoint() const noexcept {
+    AOFC_COLD Checkpoint<T> checkpoint() const noexcept {
         Checkpoint<T> c;
         c.x_rm = s_.x_rm;
         c.eta = s_.eta;
@@ -100,7 +100,7 @@ public:
     // position, NN share, weight norms); nn_on must be 0 or 1. Values below tiny() are stored as
     // +0, as step stores them; u_last is kept as it is (it never enters arithmetic). Entries of
     // the histories past their lengths are ignored. aofc_rt.reference checks in the same order.
-    ParamCheck set_state(const Checkpoint<T>& c) noexcept {
+    AOFC_COLD ParamCheck set_state(const Checkpoint<T>& c) noexcept {
         using linalg::all_finite;
         using linalg::all_within;
         using linalg::finite;
@@ -263,7 +263,6 @@ private:
                  S(0) * u_hat_next + zero_sum(x_rm) + zero_sum(eta) + zero_sum(E_hat);
         if (nn_active) zero = zero + zero_sum(W);
         if (!(zero == S(0))) return false;  // an output or new state not finite (linalg::zero_sum)
-        if (nn_active && !nn::update_V_finite(p_, s.V, mu, sv, g_V_big_)) return false;
         // Nor beyond what set_state accepts: every state step reaches is one it can restore.
         const StateBounds<S>& b = bounds_;
         using linalg::all_within;
@@ -271,6 +270,8 @@ private:
               std::abs(v) <= b.v_hist && std::abs(y) <= b.y_hist() && std::abs(u_cmd) <= b.u_hist() &&
               std::abs(u_cmd) <= b.u_last()))
             return false;
+        // V's new values finite (after the bounds: its bound takes |y| within b.y_hist()).
+        if (nn_active && !nn::update_V_finite(p_, s.V, mu, sv, mu_law_)) return false;
 
         // Commit: nothing below can fail. Every stored value flushed; the weights projected back
         // into their balls (an unchanged W, V is inside already: the NN off changes neither).
@@ -287,10 +288,10 @@ private:
         s.u_hat = flush(u_hat_next);
         s.u_last = u_cmd;  // returned as is on a rejected sample; never enters arithmetic
         s.nn_gain = flush(nn_gain_next);
-        s.head_h = (s.head_h + 1) % T::hcap;
+        s.head_h = State<T>::ring(s.head_h + 1, T::hcap);
         s.v_ring(s.head_h) = flush(v);
         s.y_ring(s.head_h) = y;
-        s.head_d = (s.head_d + 1) % T::dcap;
+        s.head_d = State<T>::ring(s.head_d + 1, T::dcap);
         s.u_ring(s.head_d) = flush(u_cmd);
 
         Telemetry<S>& t = tel_;
@@ -309,7 +310,7 @@ private:
     }
 
     // The safe state holds the measurements: only when they are within the state bounds.
-    bool safe_state_possible(S y, const typename T::VecNYB& ybar) const noexcept {
+    AOFC_COLD bool safe_state_possible(S y, const typename T::VecNYB& ybar) const noexcept {
         bool ok = std::abs(y) <= bounds_.x_rm && std::abs(y) <= bounds_.y_hist();
         for (int i = 0; i < T::n_ybar; ++i) {
             bool done = false;
@@ -328,7 +329,7 @@ private:
     // (y_RM = y, and the derivative that row 1 + i of C_e picks, its first non-zero, from ȳ_i), so
     // e_m = 0; compensator and observer at zero; the NN's history at y and v = 0. The actuator
     // model, its delay line and the last command are the actuator's and stay.
-    void take_safe_state(S y, const typename T::VecNYB& ybar) noexcept {
+    AOFC_COLD void take_safe_state(S y, const typename T::VecNYB& ybar) noexcept {
         using linalg::flush;
         s_.x_rm.setZero();
         s_.x_rm(0) = y;
@@ -361,7 +362,7 @@ private:
     StateBounds<S> bounds_{};
     State<T> s_{};
     Telemetry<S> tel_{};
-    S g_V_big_ = S(1);  // max(1, |g_V|), for nn::update_V_finite
+    S mu_law_ = S(0);  // nn::v_law_bound, for nn::update_V_finite
     int rejections_ = 0;
     bool ready_ = false;
 };

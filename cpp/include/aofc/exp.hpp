@@ -14,7 +14,7 @@
 #include <cstdint>
 #include <cstring>
 
-#include "unroll.hpp"
+#include "hints.hpp"
 
 namespace aofc {
 

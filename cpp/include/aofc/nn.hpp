@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "exp.hpp"
-#include "unroll.hpp"
+#include "hints.hpp"
 #include "linalg.hpp"
 #include "params.hpp"
 #include "state.hpp"
@@ -66,17 +66,15 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
                      const typename T::VecNE& E_hat, typename T::VecW& W_out, typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
     const S rerr = linalg::dot(E_hat, p.PB);  // Êᵀ P B̄
-    typename T::VecW grad_W;
-    grad_W(0) = rerr;  // output bias: σ̄_0 = 1, σ̄'_0 = 0
+    // Each weight's gradient is used where it is made: no array of them on the stack.
+    const auto law = [&p, &W](int j, S grad) { return p.W0(j) + p.lambda_W(j) * (W(j) - p.W0(j)) - p.g_W(j) * grad; };
+    W_out(0) = law(0, rerr);  // output bias: σ̄_0 = 1, σ̄'_0 = 0
     AOFC_UNROLL
     for (int j = 0; j < T::n2; ++j) {
         const S dsig = p.a_sigma(j) * f.sig(j) * (S(1) - f.sig(j));  // σ'
-        grad_W(j + 1) = (f.sig(j) - dsig * f.z(j)) * rerr;
         s(j) = rerr * (W(j + 1) * dsig);                              // Êᵀ P B̄ Wᵀ σ'
+        W_out(j + 1) = law(j + 1, (f.sig(j) - dsig * f.z(j)) * rerr);
     }
-    AOFC_UNROLL
-    for (int j = 0; j < T::n2 + 1; ++j)
-        W_out(j) = p.W0(j) + p.lambda_W(j) * (W(j) - p.W0(j)) - p.g_W(j) * grad_W(j);
 }
 
 // V's law in place: the step calls it only once the sample is known to commit (update_V_finite).
@@ -124,20 +122,32 @@ inline void update(const Params<T>& p, const typename T::VecW& W, const typename
     update_V(p, V_out, mu, s);
 }
 
+// mu_law of update_V_finite, from the parameters and the v_hist state bound (once, at init).
+template <class T>
+inline typename T::Scalar v_law_bound(const Params<T>& p, typename T::Scalar v_hist_bound) noexcept {
+    using S = typename T::Scalar;
+    S g(1), m(0);
+    for (int i = 0; i < T::n_mu; ++i) {
+        g = std::abs(p.g_V(i)) > g ? std::abs(p.g_V(i)) : g;
+        m = m + std::abs(p.mu_scale(i));
+    }
+    return g * (m * (v_hist_bound > S(1) ? v_hist_bound : S(1)));
+}
+
 // Whether every value update_V would write is finite, without writing any. First a bound:
-// |V|, |V0| <= V_max (the weights never leave that ball), so each value is at most
-// 3 V_max + max(1, |g_V|) Σ|μ| Σ|s| in size, and far below the overflow threshold it is finite
-// (NaN and Inf fail the test too). Only otherwise the exact values, summed as 0·x.
+// |V|, |V0| <= V_max (the weights never leave that ball) and |μ_i| <= |mu_scale_i| max(1, the
+// v_hist bound) (every history entry and y is within it: check that first), so each value is at
+// most 3 V_max + mu_law Σ|s| in size, mu_law = max(1, |g_V|) Σ|mu_scale| max(1, v_hist bound)
+// (v_law_bound); far below the overflow threshold it is finite (NaN and Inf fail the test too).
+// Only otherwise the exact values, summed as 0·x.
 template <class T>
 inline bool update_V_finite(const Params<T>& p, const typename T::MatV& V, const typename T::VecMu& mu,
-                            const typename T::VecN2& s, typename T::Scalar g_V_big) noexcept {
+                            const typename T::VecN2& s, typename T::Scalar mu_law) noexcept {
     using S = typename T::Scalar;
-    S mu_sum(0), s_sum(0);
-    AOFC_UNROLL
-    for (int i = 0; i < T::n_mu; ++i) mu_sum = mu_sum + std::abs(mu(i));
+    S s_sum(0);
     AOFC_UNROLL
     for (int j = 0; j < T::n2; ++j) s_sum = s_sum + std::abs(s(j));
-    if (S(3) * p.V_max + g_V_big * (mu_sum * s_sum) < std::numeric_limits<S>::max() / S(16)) return true;
+    if (S(3) * p.V_max + mu_law * s_sum < std::numeric_limits<S>::max() / S(16)) return true;
     S z(0);
     for (int i = 0; i < T::n_mu; ++i)
         for (int j = 0; j < T::n2; ++j)

@@ -1,6 +1,7 @@
 // Every number step() needs, computed by the design (python/aofc_rt/design.py, same names).
 #pragma once
 
+#include "hints.hpp"
 #include "linalg.hpp"
 #include "status.hpp"
 #include "traits.hpp"
@@ -67,7 +68,7 @@ struct Params {
     int len_v_hist() const noexcept { return aofc::len_v_hist(T::dims, nn_spacing); }
     int len_y_hist() const noexcept { return aofc::len_y_hist(T::dims, nn_spacing); }
 
-    ParamCheck validate() const noexcept {
+    AOFC_COLD ParamCheck validate() const noexcept {
         using linalg::all_finite;
         using linalg::all_positive;
         using linalg::finite;

@@ -3,6 +3,7 @@
 // Python's state() dict, the checkpoint text file and a flight program share) and its bounds.
 #pragma once
 
+#include "hints.hpp"
 #include "linalg.hpp"
 #include "params.hpp"
 #include "status.hpp"
@@ -64,7 +65,7 @@ struct Sizes {
 
     // The dimensions of a shape string into dims[0..1]; returns how many (0 for a scalar), -1 if
     // a token is unknown or there are more than two.
-    int dims_of(const char* spec, int dims[2]) const noexcept {
+    AOFC_COLD int dims_of(const char* spec, int dims[2]) const noexcept {
         int ndim = 0, start = 0;
         for (int i = 0; i < 64; ++i) {
             if (spec[i] == ',' || spec[i] == '\0') {
@@ -112,9 +113,13 @@ struct State {
     S nn_gain = S(0);                 // NN weight in v, in [0, 1]
     bool nn_on = false;               // NN engaged (nn_gain ramps toward 1) or not (toward 0)
 
-    S v_hist(int j) const noexcept { return v_ring((head_h - j + T::hcap) % T::hcap); }
-    S y_hist(int j) const noexcept { return y_ring((head_h - j + T::hcap) % T::hcap); }
-    S u_hist(int j) const noexcept { return u_ring((head_d - j + T::dcap) % T::dcap); }
+    // i mod cap for 0 <= i < 2 cap, in unsigned arithmetic: a power-of-two capacity is one AND.
+    static int ring(int i, int cap) noexcept {
+        return static_cast<int>(static_cast<unsigned>(i) % static_cast<unsigned>(cap));
+    }
+    S v_hist(int j) const noexcept { return v_ring(ring(head_h - j + T::hcap, T::hcap)); }
+    S y_hist(int j) const noexcept { return y_ring(ring(head_h - j + T::hcap, T::hcap)); }
+    S u_hist(int j) const noexcept { return u_ring(ring(head_d - j + T::dcap, T::dcap)); }
 };
 
 // A checkpoint: fixed size, histories newest first with len_v_hist(), len_y_hist() and act_delay
@@ -148,7 +153,7 @@ struct StateBounds {
 };
 
 template <class T>
-StateBounds<typename T::Scalar> state_bounds(const Params<T>& p) noexcept {
+AOFC_COLD StateBounds<typename T::Scalar> state_bounds(const Params<T>& p) noexcept {
     using S = typename T::Scalar;
     using linalg::abs_sum;
     using linalg::max_abs_row_sum;

@@ -1,0 +1,22 @@
+// Code-generation hints; neither changes what is computed (the same bits with or without them).
+//
+// AOFC_UNROLL before a loop over a neuron or lane index: unrolled (in full up to 16 iterations;
+// the bounds are dimensions, known at compile time). At -O2 GCC keeps such loops rolled, and on a
+// Cortex-M the counter, compare and branch are a large share of a small loop's instructions. Only
+// the step's loops carry it.
+//
+// AOFC_COLD on what a flight program calls rarely (init, validate, set_state, checkpoint, the safe
+// state): compiled for size, which keeps the whole C API's flash small, and kept out of the step's
+// hot path.
+#pragma once
+
+#if defined(__clang__)
+#define AOFC_UNROLL _Pragma("unroll")
+#define AOFC_COLD __attribute__((cold))
+#elif defined(__GNUC__)
+#define AOFC_UNROLL _Pragma("GCC unroll 16")
+#define AOFC_COLD __attribute__((cold))
+#else
+#define AOFC_UNROLL
+#define AOFC_COLD
+#endif
