@@ -101,9 +101,9 @@ public:
     // +0, as step stores them; u_last is kept as it is (it never enters arithmetic). Entries of
     // the histories past their lengths are ignored. aofc_rt.reference checks in the same order.
     AOFC_COLD ParamCheck set_state(const Checkpoint<T>& c) noexcept {
-        using linalg::all_finite;
-        using linalg::all_within;
         using linalg::finite;
+        using linalg::finite_all;
+        using linalg::within_all;
         const StateBounds<S>& b = bounds_;
         if (!ready_) return {Result::kNotInitialised, "state", "controller not initialised"};
         if (c.nn_spacing != p_.nn_spacing)
@@ -114,28 +114,28 @@ public:
         const auto y_hist = c.y_hist.head(p_.len_y_hist());
         const auto u_hist = c.u_hist.head(p_.act_delay);
         // Every value finite, in checkpoint order.
-        if (!all_finite(c.x_rm)) return {Result::kNonFinite, "x_rm", "must be finite"};
-        if (!all_finite(c.eta)) return {Result::kNonFinite, "eta", "must be finite"};
-        if (!all_finite(c.E_hat)) return {Result::kNonFinite, "E_hat", "must be finite"};
-        if (!all_finite(c.W)) return {Result::kNonFinite, "W", "must be finite"};
-        if (!all_finite(c.V)) return {Result::kNonFinite, "V", "must be finite"};
-        if (!all_finite(v_hist)) return {Result::kNonFinite, "v_hist", "must be finite"};
-        if (!all_finite(y_hist)) return {Result::kNonFinite, "y_hist", "must be finite"};
-        if (!all_finite(u_hist)) return {Result::kNonFinite, "u_hist", "must be finite"};
+        if (!finite_all(c.x_rm)) return {Result::kNonFinite, "x_rm", "must be finite"};
+        if (!finite_all(c.eta)) return {Result::kNonFinite, "eta", "must be finite"};
+        if (!finite_all(c.E_hat)) return {Result::kNonFinite, "E_hat", "must be finite"};
+        if (!finite_all(c.W)) return {Result::kNonFinite, "W", "must be finite"};
+        if (!finite_all(c.V)) return {Result::kNonFinite, "V", "must be finite"};
+        if (!finite_all(v_hist)) return {Result::kNonFinite, "v_hist", "must be finite"};
+        if (!finite_all(y_hist)) return {Result::kNonFinite, "y_hist", "must be finite"};
+        if (!finite_all(u_hist)) return {Result::kNonFinite, "u_hist", "must be finite"};
         if (!finite(c.u_hat)) return {Result::kNonFinite, "u_hat", "must be finite"};
         if (!finite(c.u_last)) return {Result::kNonFinite, "u_last", "must be finite"};
         if (!finite(c.nn_gain)) return {Result::kNonFinite, "nn_gain", "must be finite"};
         if (!(c.nn_on == S(0) || c.nn_on == S(1))) return {Result::kOutOfRange, "nn_on", "must be 0 or 1"};
         // Then every range, in checkpoint order.
         constexpr const char* beyond = "beyond the bound that step can compute on";
-        if (!all_within(c.x_rm, b.x_rm)) return {Result::kOutOfRange, "x_rm", beyond};
-        if (!all_within(c.eta, b.eta)) return {Result::kOutOfRange, "eta", beyond};
-        if (!all_within(c.E_hat, b.E_hat)) return {Result::kOutOfRange, "E_hat", beyond};
-        if (!(linalg::frobenius(c.W) <= p_.W_max)) return {Result::kOutOfRange, "W", "norm exceeds W_max"};
-        if (!(linalg::frobenius(c.V) <= p_.V_max)) return {Result::kOutOfRange, "V", "norm exceeds V_max"};
-        if (!all_within(v_hist, b.v_hist)) return {Result::kOutOfRange, "v_hist", beyond};
-        if (!all_within(y_hist, b.y_hist())) return {Result::kOutOfRange, "y_hist", beyond};
-        if (!all_within(u_hist, b.u_hist())) return {Result::kOutOfRange, "u_hist", beyond};
+        if (!within_all(c.x_rm, b.x_rm)) return {Result::kOutOfRange, "x_rm", beyond};
+        if (!within_all(c.eta, b.eta)) return {Result::kOutOfRange, "eta", beyond};
+        if (!within_all(c.E_hat, b.E_hat)) return {Result::kOutOfRange, "E_hat", beyond};
+        if (!(linalg::frobenius_all(c.W) <= p_.W_max)) return {Result::kOutOfRange, "W", "norm exceeds W_max"};
+        if (!(linalg::frobenius_all(c.V) <= p_.V_max)) return {Result::kOutOfRange, "V", "norm exceeds V_max"};
+        if (!within_all(v_hist, b.v_hist)) return {Result::kOutOfRange, "v_hist", beyond};
+        if (!within_all(y_hist, b.y_hist())) return {Result::kOutOfRange, "y_hist", beyond};
+        if (!within_all(u_hist, b.u_hist())) return {Result::kOutOfRange, "u_hist", beyond};
         if (!(c.u_hat >= -p_.act_pos && c.u_hat <= p_.act_pos))
             return {Result::kOutOfRange, "u_hat", "beyond the actuator position limit"};
         if (!(std::abs(c.u_last) <= b.u_last())) return {Result::kOutOfRange, "u_last", beyond};

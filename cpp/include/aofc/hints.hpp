@@ -7,16 +7,19 @@
 //
 // AOFC_COLD on what a flight program calls rarely (init, validate, set_state, checkpoint, the safe
 // state): compiled for size, which keeps the whole C API's flash small, and kept out of the step's
-// hot path.
+// hot path. AOFC_NOINLINE: a helper those paths call once per field instead of inlining a loop each.
 #pragma once
 
 #if defined(__clang__)
 #define AOFC_UNROLL _Pragma("unroll")
 #define AOFC_COLD __attribute__((cold))
+#define AOFC_NOINLINE __attribute__((noinline))
 #elif defined(__GNUC__)
 #define AOFC_UNROLL _Pragma("GCC unroll 16")
 #define AOFC_COLD __attribute__((cold))
+#define AOFC_NOINLINE __attribute__((noinline))
 #else
 #define AOFC_UNROLL
 #define AOFC_COLD
+#define AOFC_NOINLINE
 #endif

@@ -8,6 +8,8 @@
 
 #include <Eigen/Core>
 
+#include "hints.hpp"
+
 namespace aofc {
 namespace linalg {
 
@@ -175,6 +177,46 @@ inline bool all_within(const Eigen::MatrixBase<Derived>& x, typename Derived::Sc
     for (Eigen::Index i = 0; i < x.rows(); ++i)
         for (Eigen::Index j = 0; j < x.cols(); ++j) ok = ok && std::abs(x(i, j)) <= bound;
     return ok;
+}
+
+// The cold paths' checks (validate, set_state) over contiguous storage (DontAlign matrices and
+// vector heads), out of line: one call per field instead of a loop inlined for each. The same
+// answers as all_finite and all_within, and frobenius' sum in its order (row-major storage).
+template <typename S>
+AOFC_NOINLINE bool finite_n(const S* x, Eigen::Index n) noexcept {
+    S z(0);
+    for (Eigen::Index i = 0; i < n; ++i) z = z + S(0) * x[i];
+    return z == S(0);
+}
+
+template <typename S>
+AOFC_NOINLINE bool within_n(const S* x, Eigen::Index n, S bound) noexcept {
+    bool ok = true;
+    for (Eigen::Index i = 0; i < n; ++i) ok = ok && std::abs(x[i]) <= bound;
+    return ok;
+}
+
+template <typename S>
+AOFC_NOINLINE S frobenius_n(const S* x, Eigen::Index n) noexcept {
+    S s(0);
+    for (Eigen::Index i = 0; i < n; ++i) s = s + x[i] * x[i];
+    return std::sqrt(s);
+}
+
+template <typename Derived>
+inline bool finite_all(const Eigen::DenseBase<Derived>& x) noexcept { return finite_n(x.derived().data(), x.size()); }
+
+template <typename S, typename = std::enable_if_t<std::is_arithmetic<S>::value>>
+inline bool finite_all(S x) noexcept { return finite(x); }
+
+template <typename Derived>
+inline bool within_all(const Eigen::DenseBase<Derived>& x, typename Derived::Scalar bound) noexcept {
+    return within_n(x.derived().data(), x.size(), bound);
+}
+
+template <typename Derived>
+inline typename Derived::Scalar frobenius_all(const Eigen::DenseBase<Derived>& x) noexcept {
+    return frobenius_n(x.derived().data(), x.size());
 }
 
 template <typename S>

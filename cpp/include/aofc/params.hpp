@@ -69,12 +69,11 @@ struct Params {
     int len_y_hist() const noexcept { return aofc::len_y_hist(T::dims, nn_spacing); }
 
     AOFC_COLD ParamCheck validate() const noexcept {
-        using linalg::all_finite;
         using linalg::all_positive;
-        using linalg::finite;
+        using linalg::finite_all;
         // By kind: every real finite, every bound > 0 (+Inf allowed); counts and flags are typed.
 #define AOFC_CHECK_real(name) \
-    if (!all_finite(name)) return {Result::kNonFinite, #name, "must be finite"};
+    if (!finite_all(name)) return {Result::kNonFinite, #name, "must be finite"};
 #define AOFC_CHECK_bound(name) \
     if (!all_positive(name)) return {Result::kOutOfRange, #name, "must be positive"};
 #define AOFC_CHECK_count(name)
@@ -90,8 +89,8 @@ struct Params {
         if (!(W_max > S(0))) return {Result::kOutOfRange, "W_max", "must be positive"};
         if (!(V_max > S(0))) return {Result::kOutOfRange, "V_max", "must be positive"};
         if (!(nn_fade_step > S(0) && nn_fade_step <= S(1))) return {Result::kOutOfRange, "nn_fade_step", "must be in (0, 1]"};
-        if (!(linalg::frobenius(W0) <= W_max)) return {Result::kOutOfRange, "W0", "norm exceeds W_max"};
-        if (!(linalg::frobenius(V0) <= V_max)) return {Result::kOutOfRange, "V0", "norm exceeds V_max"};
+        if (!(linalg::frobenius_all(W0) <= W_max)) return {Result::kOutOfRange, "W0", "norm exceeds W_max"};
+        if (!(linalg::frobenius_all(V0) <= V_max)) return {Result::kOutOfRange, "V0", "norm exceeds V_max"};
         if (b0 == S(0)) return {Result::kOutOfRange, "b0", "must be non-zero"};
         if (!(act_alpha > S(0) && act_alpha <= S(1))) return {Result::kOutOfRange, "act_alpha", "must be in (0, 1]"};
         if (!(act_rate_step > S(0))) return {Result::kOutOfRange, "act_rate_step", "must be positive"};
