@@ -72,7 +72,7 @@ inline float polynomial(float r) noexcept {
 // over the N lanes without branches, so that the compiler runs them as vectors (SSE2: two doubles);
 // every lane sees the same operations in the same order as the scalar det_exp.
 template <typename S, int N>
-inline void det_exp(const S (&x)[N], S (&y)[N]) noexcept {  // x may be y
+AOFC_INLINE void det_exp(const S (&x)[N], S (&y)[N]) noexcept {  // x may be y
     using C = detail::ExpConstants<S>;
     using U = typename C::U;
     S t[N];

@@ -104,6 +104,34 @@ inline bool project(Eigen::MatrixBase<Derived>& x, typename Derived::Scalar boun
     return true;
 }
 
+// Whether the norm of x is below the bound by more than any order of summation can move it: a
+// sum of squares in four interleaved partial sums (vectors; no chain of dependent adds), under
+// bound^2 (1 - estimate_margin). Then project() would not scale x, bit for bit. False when it
+// cannot tell (near the bound, or not finite): then the ordered norm decides.
+template <typename S>
+constexpr S estimate_margin() noexcept { return sizeof(S) >= 8 ? S(1e-9) : S(1e-3); }
+
+template <typename Derived>
+inline bool clearly_inside(const Eigen::MatrixBase<Derived>& x, typename Derived::Scalar bound) noexcept {
+    using S = typename Derived::Scalar;
+    constexpr int n = Derived::SizeAtCompileTime, whole = n / 4 * 4;
+    static_assert(n >= 0, "fixed-size storage");
+    const S* d = x.derived().data();
+    S acc[4] = {S(0), S(0), S(0), S(0)};
+    for (int i = 0; i < whole; i += 4)
+        for (int k = 0; k < 4; ++k) acc[k] = acc[k] + d[i + k] * d[i + k];
+    for (int i = whole; i < n; ++i) acc[0] = acc[0] + d[i] * d[i];
+    const S est = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    return est < bound * bound * (S(1) - estimate_margin<S>());
+}
+
+// x flushed in place (|x| < tiny() to +0), element by element.
+template <typename Derived>
+inline void flush_all(Eigen::MatrixBase<Derived>& x) noexcept {
+    typename Derived::Scalar* d = x.derived().data();
+    for (Eigen::Index i = 0; i < x.size(); ++i) d[i] = flush(d[i]);
+}
+
 // The second half of project() on x already flushed, n the norm of x before the flush: scaled
 // and flushed again when n exceeds the bound.
 template <typename Derived>

@@ -37,7 +37,7 @@ struct Forward {
 };
 
 template <class T>
-inline void forward(const Params<T>& p, const typename T::VecW& W, const typename T::MatV& V,
+AOFC_INLINE void forward(const Params<T>& p, const typename T::VecW& W, const typename T::MatV& V,
                     const typename T::VecMu& mu, Forward<T>& f) noexcept {
     using S = typename T::Scalar;
     AOFC_UNROLL
@@ -94,8 +94,13 @@ template <class T>
 inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
                                    const typename T::VecN2& s) noexcept {
 #if defined(__SSE2__) || defined(__ARM_NEON)
-    // With vector registers: update_V's packets, then the norm and flush pass (the same values).
+    // With vector registers: update_V's packets; then, unless the norm is clearly inside V_max
+    // (a sum of squares in any order), the ordered norm and flush pass. The same values.
     update_V(p, V, mu, s);
+    if (linalg::clearly_inside(V, p.V_max)) {
+        linalg::flush_all(V);
+        return false;
+    }
     return linalg::flush_project_into(V, V, p.V_max);
 #else
     using S = typename T::Scalar;
