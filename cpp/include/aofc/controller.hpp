@@ -166,7 +166,7 @@ public:
 
     // One sample: command y_com, output y, extra measurements ȳ -> actuator command u_cmd.
     // Check the inputs, then advance, which commits only when every new value is finite.
-    S step(S y_com, S y, const typename T::VecNYB& ybar_in) noexcept {
+    AOFC_INLINE S step(S y_com, S y, const typename T::VecNYB& ybar_in) noexcept {
         using linalg::finite;
         using linalg::flush;
         Status status = kOk;
@@ -219,16 +219,24 @@ private:
         // NN (eq. 38-39), its share of v ramping on engage/disengage.
         typename T::VecMu mu;
         nn::input(p_, s, y, mu);
-        nn::Forward<T> f;
         const S nn_gain = s.nn_gain;
         const bool nn_active = s.nn_on || nn_gain > S(0);
         S v_ad = S(0);
+        typename T::VecW W;
+        typename T::VecN2 sv;  // V's learning vector
         if (nn_active) {
+#if defined(__SSE2__) || defined(__ARM_NEON)
+            // With vector registers: the forward pass over all neurons at once (det_exp in lanes).
+            nn::Forward<T> f;
             nn::forward(p_, s.W, s.V, mu, f);
             v_ad = nn_gain * f.v_ad;
+            nn::update_W(p_, s.W, f, s.E_hat, W, sv);
+#else
+            v_ad = nn_gain * nn::forward_update_W(p_, s.W, s.V, mu, s.E_hat, W, sv);
+#endif
         } else {  // not used: set so that no compiler sees them uninitialised
-            f.z.setZero();
-            f.sig.setZero();
+            W = s.W;
+            sv.setZero();
         }
         // Pseudo-control (eq. 16) and inversion (eq. 13).
         const S v = v_rm + v_dc - v_ad;
@@ -243,19 +251,9 @@ private:
         reference_model::update(p_, s.x_rm, y_com, v_h, x_rm);
         typename T::VecNC eta;
         compensator::update(p_, s.eta, e_m, eta);
-        typename T::VecZ z;
-        observer::z<T>(e_m, s.eta, z);
         typename T::VecNE E_hat;
-        observer::update(p_, s.E_hat, z, E_hat);
+        observer::update(p_, s.E_hat, e_m, s.eta, E_hat);  // z = [e_m, η] read in place (eq. 32)
         const S u_hat_next = actuator_model::update(p_, u_hat, u_del);
-        typename T::VecW W;
-        typename T::VecN2 sv;  // V's learning vector
-        if (nn_active) {
-            nn::update_W(p_, s.W, f, s.E_hat, W, sv);
-        } else {  // not used: set so that no compiler sees them uninitialised
-            W = s.W;
-            sv.setZero();
-        }
         const S nn_gain_next =
             linalg::clamp(s.nn_on ? nn_gain + p_.nn_fade_step : nn_gain - p_.nn_fade_step, S(0), S(1));
         using linalg::zero_sum;
@@ -310,7 +308,7 @@ private:
     }
 
     // The safe state holds the measurements: only when they are within the state bounds.
-    AOFC_COLD bool safe_state_possible(S y, const typename T::VecNYB& ybar) const noexcept {
+    AOFC_NOINLINE bool safe_state_possible(S y, const typename T::VecNYB& ybar) const noexcept {
         bool ok = std::abs(y) <= bounds_.x_rm && std::abs(y) <= bounds_.y_hist();
         for (int i = 0; i < T::n_ybar; ++i) {
             bool done = false;
@@ -329,7 +327,7 @@ private:
     // (y_RM = y, and the derivative that row 1 + i of C_e picks, its first non-zero, from ȳ_i), so
     // e_m = 0; compensator and observer at zero; the NN's history at y and v = 0. The actuator
     // model, its delay line and the last command are the actuator's and stay.
-    AOFC_COLD void take_safe_state(S y, const typename T::VecNYB& ybar) noexcept {
+    AOFC_NOINLINE void take_safe_state(S y, const typename T::VecNYB& ybar) noexcept {
         using linalg::flush;
         s_.x_rm.setZero();
         s_.x_rm(0) = y;

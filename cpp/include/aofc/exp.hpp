@@ -65,6 +65,36 @@ inline float polynomial(float r) noexcept {
     return (a0 + r2 * a1) + r4 * (a2 + r2 * a3);
 }
 
+// The three stages of one lane, shared by the lane loops and the scalar det_exp. 1: x clamped and
+// t = round(x / ln2) + shifter (k in the low bits).
+template <typename S>
+inline S clamped(S x) noexcept {
+    using C = ExpConstants<S>;
+    return x < C::lo ? C::lo : (x > C::hi ? C::hi : x);  // NaN stays NaN to the end
+}
+
+template <typename S>
+inline S shifted(S xc) noexcept { return xc * ExpConstants<S>::inv_ln2 + ExpConstants<S>::shifter; }
+
+// 2: the bits of 2^k from t's: the shifter's bits are bits(shifter) + k, and
+// bits(shifter) << mantissa is 0 (mod 2^w).
+template <typename U, typename S>
+inline U two_k_bits(U t_bits) noexcept {
+    return static_cast<U>((t_bits + ExpConstants<S>::bias) << ExpConstants<S>::mantissa);
+}
+
+// 3: exp(r) times 2^k.
+template <typename S>
+inline S finish(S t, S xc, S two_k) noexcept {
+    using C = ExpConstants<S>;
+    const S kd = t - C::shifter;  // k, exact
+    const S hi = xc - kd * C::ln2_hi;  // exact (Sterbenz; k ln2_hi exact)
+    const S lo = kd * C::ln2_lo;
+    const S r = hi - lo;
+    const S e = S(1) + (hi - (lo - (r * r) * polynomial(r)));  // exp(r)
+    return e * two_k;
+}
+
 }  // namespace detail
 
 // y[i] = exp(x[i]) for x clamped to [lo, hi] (ExpConstants; NaN gives a NaN); the sigmoid calls it
@@ -73,39 +103,45 @@ inline float polynomial(float r) noexcept {
 // every lane sees the same operations in the same order as the scalar det_exp.
 template <typename S, int N>
 AOFC_INLINE void det_exp(const S (&x)[N], S (&y)[N]) noexcept {  // x may be y
-    using C = detail::ExpConstants<S>;
-    using U = typename C::U;
+    using U = typename detail::ExpConstants<S>::U;
     S t[N];
     U kb[N];
     AOFC_UNROLL
     for (int i = 0; i < N; ++i) {
-        const S xc = x[i] < C::lo ? C::lo : (x[i] > C::hi ? C::hi : x[i]);  // NaN stays NaN to the end
-        t[i] = xc * C::inv_ln2 + C::shifter;  // round(x / ln2) + shifter: k in the low bits
-        y[i] = xc;                            // y holds the clamped x until the last loop
+        const S xc = detail::clamped(x[i]);
+        t[i] = detail::shifted(xc);
+        y[i] = xc;  // y holds the clamped x until the last loop
     }
     std::memcpy(kb, t, sizeof kb);
-    // 2^k: the shifter's bits are bits(shifter) + k, and bits(shifter) << mantissa is 0 (mod 2^w).
     AOFC_UNROLL
-    for (int i = 0; i < N; ++i) kb[i] = static_cast<U>((kb[i] + C::bias) << C::mantissa);
+    for (int i = 0; i < N; ++i) kb[i] = detail::two_k_bits<U, S>(kb[i]);
     AOFC_UNROLL
     for (int i = 0; i < N; ++i) {
-        const S kd = t[i] - C::shifter;  // k, exact
-        const S hi = y[i] - kd * C::ln2_hi;  // exact (Sterbenz; k ln2_hi exact)
-        const S lo = kd * C::ln2_lo;
-        const S r = hi - lo;
-        const S e = S(1) + (hi - (lo - (r * r) * detail::polynomial(r)));  // exp(r)
         S two_k;
         std::memcpy(&two_k, &kb[i], sizeof two_k);
-        y[i] = e * two_k;
+        y[i] = detail::finish(t[i], y[i], two_k);
     }
 }
 
+// One value: the same stages without arrays.
 template <typename S>
-inline S det_exp(S x) noexcept {
-    const S in[1] = {x};
-    S out[1];
-    det_exp(in, out);
-    return out[0];
+AOFC_INLINE S det_exp(S x) noexcept {
+    using U = typename detail::ExpConstants<S>::U;
+    const S xc = detail::clamped(x);
+    const S t = detail::shifted(xc);
+    U kb;
+    std::memcpy(&kb, &t, sizeof kb);
+    kb = detail::two_k_bits<U, S>(kb);
+    S two_k;
+    std::memcpy(&two_k, &kb, sizeof two_k);
+    return detail::finish(t, xc, two_k);
 }
+
+namespace detail {
+// det_exp out of line, for the scalar forward pass: its temporaries stay out of the step's frame
+// (the step's stack on a Cortex-M, docs/deploy.md).
+template <typename S>
+AOFC_NOINLINE S det_exp_call(S x) noexcept { return det_exp(x); }
+}  // namespace detail
 
 }  // namespace aofc

@@ -87,6 +87,34 @@ inline void update_V(const Params<T>& p, typename T::MatV& V, const typename T::
                            p.g_V(i) * (mu(i) * s.transpose().array());
 }
 
+// forward and update_W fused neuron by neuron, for cores without vector registers (a Cortex-M):
+// z_j, σ_j and the exp are scalars, never arrays, which keeps them off the step's stack. The same
+// operations per value and each sum in the same order as forward then update_W. Returns the
+// forward pass's v_ad.
+template <class T>
+AOFC_INLINE typename T::Scalar forward_update_W(const Params<T>& p, const typename T::VecW& W,
+                                                const typename T::MatV& V, const typename T::VecMu& mu,
+                                                const typename T::VecNE& E_hat, typename T::VecW& W_out,
+                                                typename T::VecN2& s) noexcept {
+    using S = typename T::Scalar;
+    const S rerr = linalg::dot(E_hat, p.PB);  // Êᵀ P B̄
+    const auto law = [&p, &W](int j, S grad) { return p.W0(j) + p.lambda_W(j) * (W(j) - p.W0(j)) - p.g_W(j) * grad; };
+    W_out(0) = law(0, rerr);
+    S v_ad = W(0);
+    for (int j = 0; j < T::n2; ++j) {  // rolled, and the sum by twos: the step's stack (docs/deploy.md)
+        S z(0);
+        AOFC_UNROLL_2
+        for (int i = 0; i < T::n_mu; ++i) z = z + V(i, j) * mu(i);
+        const S e = detail::det_exp_call(-linalg::clamp(p.a_sigma(j) * z, -sigmoid_clip<S>(), sigmoid_clip<S>()));
+        const S sig = S(1) / (S(1) + e);
+        v_ad = v_ad + W(j + 1) * sig;
+        const S dsig = p.a_sigma(j) * sig * (S(1) - sig);  // σ'
+        s(j) = rerr * (W(j + 1) * dsig);
+        W_out(j + 1) = law(j + 1, (sig - dsig * z) * rerr);
+    }
+    return v_ad;
+}
+
 // update_V, then linalg::flush_project_into(V, V, V_max) (the step's commit); says whether it
 // projected. Without vector registers (Cortex-M) fused into one pass over V: each value computed
 // as update_V computes it, its square summed in frobenius' order, stored flushed. The same bits.
