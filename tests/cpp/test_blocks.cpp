@@ -119,6 +119,8 @@ int run(const std::string& design, const std::string& data) {
             CHECK(same(z, r["z"]));
             aofc::observer::update(p, E_hat, z, out);
             CHECK(same(out, r["update"]));
+            aofc::observer::update(p, E_hat, e_m, eta, out);  // z read in place
+            CHECK(same(out, r["update"]));
         } else if (block == "nn") {
             static aofc::State<T> s;
             histories(s, r["v_hist"], r["y_hist"], {});
@@ -135,6 +137,13 @@ int run(const std::string& design, const std::string& data) {
             aofc::nn::forward(p, W, V, mu, f);
             CHECK(same(f.z, r["z"]) && same(f.sig, r["sig"]) && same(f.v_ad, r["v_ad"][0]));
             aofc::nn::update(p, W, V, mu, f, E_hat, W_new, V_new);
+            CHECK(same(W_new, r["W_new"]) && same(V_new, r["V_new"]));
+            // The fused pass that a core without vector registers runs (controller.hpp).
+            typename T::VecN2 sv;
+            W_new.setZero();
+            CHECK(same(aofc::nn::forward_update_W(p, W, V, mu, E_hat, W_new, sv), r["v_ad"][0]));
+            V_new = V;
+            aofc::nn::update_V(p, V_new, mu, sv);
             CHECK(same(W_new, r["W_new"]) && same(V_new, r["V_new"]));
         } else if (block == "inversion") {
             typename T::VecNYB ybar;
