@@ -38,6 +38,7 @@ ROOT = HERE.parent
 R50_DIMS = (3, 0, 1, 5, 5)
 SCALING_N1 = (5, 10)
 SCALING_N2 = (5, 10, 20, 50)
+PROJECTION_BOUND = 0.02  # W_max = V_max of the projection case
 BUDGETS_HZ = (400, 1000, 2000)
 
 # Goals of issue 4 (targets, not results).
@@ -90,7 +91,7 @@ def write_inputs(path: Path, y_com, theta, q, flag, u_expected=None) -> None:
 
 def make_cases(data: Path, design) -> dict:
     """Input files of every case; see each description. All at the design's 200 Hz."""
-    from aofc_rt import sim
+    from aofc_rt import r50, sim
 
     dt = design.dt
     rec = sim.run(design, backend="cpp", duration=13.0)
@@ -101,10 +102,11 @@ def make_cases(data: Path, design) -> dict:
     ones = np.ones(n)
     cases = {}
 
-    def add(name, desc, y_com, theta, q, flag, u_expected=None, anchor=None, diagnostic=False):
+    def add(name, desc, y_com, theta, q, flag, u_expected=None, anchor=None, diagnostic=False, design_file=None):
         p = data / f"{name}.txt"
         write_inputs(p, y_com, theta, q, flag, u_expected)
-        cases[name] = {"inputs": str(p), "description": desc, "anchor": anchor, "diagnostic": diagnostic}
+        cases[name] = {"inputs": str(p), "description": desc, "anchor": anchor, "diagnostic": diagnostic,
+                       "design": str(design_file or data / "r50.design")}
 
     add("realistic", "replay of the closed-loop R-50 run (sim.run, paper command, 13 s): (y_com, theta, q) as the "
         "controller saw them; the replay reproduces every closed-loop command bit for bit",
@@ -119,6 +121,13 @@ def make_cases(data: Path, design) -> dict:
     add("large_errors", "large errors: y_com +-1 rad square wave (2 s period) against theta = sin(2 pi 1.1 t + 1) rad, "
         "q its derivative (up to 6.9 rad/s): |e| up to 2 rad, within the input guards",
         np.where((np.arange(n) // 200) % 2 == 0, 1.0, -1.0), np.sin(phase), 2 * np.pi * 1.1 * np.cos(phase), ones)
+    # The same errors against weight bounds so tight that W and V are scaled back every step.
+    proj_design = data / "r50_projection.design"
+    r50.paper_design(W_max=PROJECTION_BOUND, V_max=PROJECTION_BOUND).save_text(proj_design)
+    add("projection", f"projection on every step: the large-errors stream with W_max = V_max = {PROJECTION_BOUND} "
+        "(the design's only change): the weight-norm guards scale W and V back onto their balls at each step",
+        np.where((np.arange(n) // 200) % 2 == 0, 1.0, -1.0), np.sin(phase), 2 * np.pi * 1.1 * np.cos(phase), ones,
+        design_file=proj_design)
     # 40 s: the slowest mode (the reference model's, -8 1/s) takes ~29 s to fall from 0.1 to 1e-100.
     n_zero = 8000
     cat = lambda a, b: np.concatenate((a, b))  # noqa: E731
@@ -154,6 +163,9 @@ def hazard(name: str, c: dict) -> tuple[bool, str]:
         ok = c["median_abs_e"] >= 0.5
         return ok, (f"median \\|e\\| {c['median_abs_e']:.3g} rad, max {c['max_abs_e']:.3g} rad; "
                     f"a weight guard acted in {c['guard_acted_steps']} steps")
+    if name == "projection":
+        ok = c["guard_acted_steps"] >= 0.99 * c["flagged_steps"]
+        return ok, f"a weight-norm guard acted in {c['guard_acted_steps']}/{c['flagged_steps']} steps"
     if name == "tiny_weights":
         ok = (c["first_step_max_abs_weight"] > 1e-3 and c["steps_with_weight_below_1e-90"] > 0
               and c["steps_with_all_weights_zero"] > 0 and c["state_subnormal_values"] == 0
@@ -649,7 +661,7 @@ def main(argv=None) -> int:
     # (2) hazards present?
     print("checking the cases ...", flush=True)
     for name, k in cases.items():
-        k["check"] = bench.json(bench.cmd("check", 5, 5, r50_file, k["inputs"], anchor=k["anchor"]))
+        k["check"] = bench.json(bench.cmd("check", 5, 5, k["design"], k["inputs"], anchor=k["anchor"]))
         ok, k["evidence"] = hazard(name, k["check"])
         if k["check"]["rejected_steps"]:
             raise SystemExit(f"{name}: {k['check']['rejected_steps']} samples rejected: the case would time the "
@@ -665,14 +677,14 @@ def main(argv=None) -> int:
     srun = {key: [] for key in scaling_designs}
     for _ in range(a.reps):
         for name, k in cases.items():
-            runs[name].append(bench.json(bench.cmd("time", 5, 5, r50_file, k["inputs"], a.steps, k["anchor"], pin=True)))
+            runs[name].append(bench.json(bench.cmd("time", 5, 5, k["design"], k["inputs"], a.steps, k["anchor"], pin=True)))
         for (n1, n2), p in scaling_designs.items():
             srun[(n1, n2)].append(bench.json(bench.cmd("time", n1, n2, p, real_inputs, a.scaling_steps, pin=True)))
 
     # (4) instruction counts (deterministic, so in parallel).
     print("counting instructions under callgrind ...", flush=True)
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
-        fut = {name: pool.submit(bench.per_cycle, 5, 5, r50_file, k["inputs"], n_lines(k["inputs"]), k["anchor"])
+        fut = {name: pool.submit(bench.per_cycle, 5, 5, k["design"], k["inputs"], n_lines(k["inputs"]), k["anchor"])
                for name, k in cases.items()}
         sfut = {key: pool.submit(bench.per_cycle, key[0], key[1], p, real_inputs, n_lines(real_inputs))
                 for key, p in scaling_designs.items()}
