@@ -8,8 +8,9 @@
 // AOFC_COLD on what a flight program calls rarely (init, validate, set_state, checkpoint, the safe
 // state): compiled for size, which keeps the whole C API's flash small, and kept out of the step's
 // hot path. AOFC_NOINLINE: a helper those paths call once per field instead of inlining a loop each.
-// AOFC_INLINE: the NN's forward pass and det_exp inside the step's frame, whose slots they then
-// share (on the M7: 88 B less stack and 86 fewer instructions than two calls).
+// AOFC_INLINE: a function inside its caller's frame, whose slots it then shares (the step inside
+// the C API's NAME_step; the lane-wise forward pass and det_exp inside the step): fewer
+// instructions and less stack than calls (docs/deploy.md has the figures).
 #pragma once
 
 #if defined(__clang__)
