@@ -5,6 +5,7 @@ import sys
 import threading
 
 import numpy as np
+import pytest
 
 
 def bits(x) -> np.ndarray:
@@ -72,3 +73,19 @@ def pytest_report_header(config):
         lines.append(f"aofc_rt._core: not importable ({exc})")
     lines.append(f"PYTHONMALLOC={os.environ.get('PYTHONMALLOC', '')}")
     return lines
+
+
+# Designs that several test files share (imported in the fixtures: conftest itself runs before the
+# module under test is chosen).
+@pytest.fixture(scope="module")
+def design():
+    """The paper's R-50 design."""
+    from aofc_rt import r50
+    return r50.paper_design()
+
+
+@pytest.fixture(scope="module")
+def wide():
+    """Dimensions with every state non-empty: r = 4, n_c = 1, two ȳ."""
+    from aofc_rt.design import random_design
+    return random_design(np.random.default_rng(11), 4, 1, 2, 6, 3)

@@ -16,23 +16,11 @@ from conftest import bits
 
 import aofc_rt
 from aofc_rt import Controller, _core, r50
-from aofc_rt.design import random_design
 from aofc_rt.reference import RECOVER_AFTER, TINY, Status
 from aofc_rt.reference import Controller as ReferenceController
 
 BACKENDS = [Controller, ReferenceController]
 STATE_FIELDS = ("x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist", "u_hat", "u_last", "nn_gain")
-
-
-@pytest.fixture(scope="module")
-def design():
-    return r50.paper_design()
-
-
-@pytest.fixture(scope="module")
-def wide():
-    """Dimensions with every state non-empty: r = 4, n_c = 1, two ȳ."""
-    return random_design(np.random.default_rng(11), 4, 1, 2, 6, 3)
 
 
 def _warm(c, n=300, seed=0):

@@ -8,21 +8,9 @@ import numpy as np
 import pytest
 from conftest import bits
 
-from aofc_rt import Controller, r50
-from aofc_rt.design import random_design
+from aofc_rt import Controller
 from aofc_rt.reference import Controller as ReferenceController
 from aofc_rt.reference import Status
-
-
-@pytest.fixture(scope="module")
-def design():
-    return r50.paper_design()
-
-
-@pytest.fixture(scope="module")
-def wide():
-    """Two ȳ per sample, so the ȳ readers index more than one item."""
-    return random_design(np.random.default_rng(11), 4, 1, 2, 6, 3)
 
 
 class _Float(float):

@@ -88,25 +88,15 @@ inline typename Derived::Scalar frobenius(const Eigen::MatrixBase<Derived>& x) n
     return std::sqrt(s);
 }
 
-// Scales x back inside the ball of radius bound when its norm exceeds it; says whether it did.
-// The margin keeps the rounded norm of the result at or below the bound.
+// The projection onto the ball of radius bound scales by bound / norm (1 - project_margin) when
+// the norm exceeds it: the margin keeps the rounded norm of the result at or below the bound.
 template <typename S>
 constexpr S project_margin() noexcept { return sizeof(S) >= 8 ? S(1e-12) : S(1e-5); }
 
-template <typename Derived>
-inline bool project(Eigen::MatrixBase<Derived>& x, typename Derived::Scalar bound) noexcept {
-    using S = typename Derived::Scalar;
-    const S n = frobenius(x);
-    if (!(n > bound)) return false;
-    const S f = bound / n * (S(1) - project_margin<S>());
-    for (Eigen::Index i = 0; i < x.rows(); ++i)
-        for (Eigen::Index j = 0; j < x.cols(); ++j) x(i, j) = x(i, j) * f;
-    return true;
-}
-
 // Whether the norm of x is below the bound by more than any order of summation can move it: a
 // sum of squares in four interleaved partial sums (vectors; no chain of dependent adds), under
-// bound^2 (1 - estimate_margin). Then project() would not scale x, bit for bit. False when it
+// bound^2 (1 - estimate_margin). Then the projection (aofc_rt.reference.project) would not scale
+// x, bit for bit. False when it
 // cannot tell (near the bound, or not finite): then the ordered norm decides.
 template <typename S>
 constexpr S estimate_margin() noexcept { return sizeof(S) >= 8 ? S(1e-9) : S(1e-3); }
@@ -132,7 +122,7 @@ inline void flush_all(Eigen::MatrixBase<Derived>& x) noexcept {
     for (Eigen::Index i = 0; i < x.size(); ++i) d[i] = flush(d[i]);
 }
 
-// The second half of project() on x already flushed, n the norm of x before the flush: scaled
+// The second half of the projection on x already flushed, n the norm of x before the flush: scaled
 // and flushed again when n exceeds the bound.
 template <typename Derived>
 inline bool project_flushed(Eigen::MatrixBase<Derived>& x, typename Derived::Scalar n,
@@ -145,9 +135,9 @@ inline bool project_flushed(Eigen::MatrixBase<Derived>& x, typename Derived::Sca
     return true;
 }
 
-// dst = src flushed, then projected as project() would project src, then flushed again: one pass
+// dst = src flushed, then projected as aofc_rt.reference.project projects src, flushed again: one pass
 // that sums the squares of src (in frobenius' order) while it stores; a second only to scale. The
-// same bits as project(src) followed by flush_into(src, dst): a flushed value |x| < tiny() scales
+// same bits as the projection of src followed by flush_into(src, dst): a flushed value |x| < tiny() scales
 // to |x f| < tiny() (f < 1), flushed to +0 either way. dst may be src.
 template <typename A, typename B>
 inline bool flush_project_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBase<B>& dst,
