@@ -120,12 +120,15 @@ struct Sizes {
 
 // A 2-d shape fills a matrix row-major, a 1-d shape the first entries of a vector (a history's
 // capacity may exceed its length; the rest stays zero), a 0-d or (1,) shape a scalar.
+// A 2-d shape may have fewer rows and columns than its capacity too (a filter of order below FCAP).
 template <typename M>
 void copy_into(const CArray& a, M& out) {
     const double* d = a.data();
     if (a.ndim() == 2) {
-        for (Eigen::Index i = 0; i < out.rows(); ++i)
-            for (Eigen::Index j = 0; j < out.cols(); ++j) out(i, j) = d[i * out.cols() + j];
+        const auto rows = static_cast<Eigen::Index>(a.shape(0)), cols = static_cast<Eigen::Index>(a.shape(1));
+        out.setZero();
+        for (Eigen::Index i = 0; i < rows && i < out.rows(); ++i)
+            for (Eigen::Index j = 0; j < cols && j < out.cols(); ++j) out(i, j) = d[i * cols + j];
         return;
     }
     if constexpr (M::ColsAtCompileTime == 1) {
@@ -147,16 +150,25 @@ void load_real(py::handle params, const char* name, const Sizes& z, const char* 
     copy_into(as_array(param(params, name), name, z.of(shape)), out);
 }
 
+// filter_order sizes the filter's fields that follow it: checked as the core checks it, at once.
+void sized_by(const char* name, int value, int fcap, Sizes& z) {
+    if (std::string(name) != "filter_order") return;
+    if (value < 0) throw py::value_error("filter_order: must be >= 0");
+    if (value > fcap) throw py::value_error("filter_order: exceeds the compiled capacity FCAP");
+    z.z.n_f = value;
+}
+
 template <class T>
 aofc::Params<T> to_params(py::handle params) {
     aofc::Params<T> p;
-    const Sizes z{{T::dims, 0, 0, 0}};
+    Sizes z{{T::dims, 0, 0, 0, 0}};
     double x = 0.0;
 #define AOFC_LOAD_real(name, shape) load_real(params, #name, z, shape, p.name);
 #define AOFC_LOAD_bound(name, shape) load_real(params, #name, z, shape, p.name);
 #define AOFC_LOAD_count(name, shape) \
     load_real(params, #name, z, shape, x); \
-    p.name = static_cast<int>(whole(x, #name));
+    p.name = static_cast<int>(whole(x, #name)); \
+    sized_by(#name, p.name, T::fcap, z);
 #define AOFC_LOAD_flag(name, shape) \
     load_real(params, #name, z, shape, x); \
     if (x != 0.0 && x != 1.0) throw py::value_error(#name ": must be 0 or 1"); \
@@ -313,9 +325,10 @@ template <typename M>
 py::array_t<double> to_array(const M& m, const Shape& shape) {
     py::array_t<double> a = shape.ndim == 2 ? py::array_t<double>({shape.dim[0], shape.dim[1]}) : py::array_t<double>(shape.dim[0]);
     double* d = a.mutable_data();
-    if (shape.ndim == 2) {
-        for (Eigen::Index i = 0; i < m.rows(); ++i)
-            for (Eigen::Index j = 0; j < m.cols(); ++j) d[i * m.cols() + j] = m(i, j);
+    if (shape.ndim == 2) {  // the rows and columns in use (a filter's n_f rows of its capacity)
+        for (py::ssize_t i = 0; i < shape.dim[0]; ++i)
+            for (py::ssize_t j = 0; j < shape.dim[1]; ++j)
+                d[i * shape.dim[1] + j] = m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
     } else if constexpr (M::ColsAtCompileTime == 1) {
         for (py::ssize_t i = 0; i < shape.dim[0]; ++i) d[i] = m(static_cast<Eigen::Index>(i));
     }
@@ -425,6 +438,7 @@ struct Impl final : AnyController {
         const auto cp = std::make_unique<aofc::Checkpoint<T>>();
         cp->nn_spacing = c.params().nn_spacing;
         cp->act_delay = c.params().act_delay;
+        cp->filter_order = c.params().filter_order;
         const Sizes z = sizes();
 #define AOFC_READ(name, type, shape, doc) copy_into(as_array(state_value(st, #name), #name, z.of(shape)), cp->name);
         AOFC_CHECKPOINT(AOFC_READ)
@@ -817,21 +831,25 @@ PYBIND11_MODULE(_core, m) {
         d["RECOVER_AFTER"] = aofc::kRecoverAfter;
         d["HCAP"] = aofc::kDefaultHcap;
         d["DCAP"] = aofc::kDefaultDcap;
+        d["FCAP"] = aofc::kDefaultFcap;
         return d;
     }, "The core's parameter, state, telemetry and status lists and its constants.");
-    m.def("dims", [](int r, int n_c, int n_ybar, int n1, int n2, int nn_spacing, int act_delay) {
+    m.def("dims", [](int r, int n_c, int n_ybar, int n1, int n2, int nn_spacing, int act_delay, int filter_order) {
         const aofc::Dims g = aofc::dims(r, n_c, n_ybar, n1, n2);
         py::dict d;
 #define AOFC_DIM(n) d[#n] = g.n;
         AOFC_DIM(r) AOFC_DIM(n_c) AOFC_DIM(n_ybar) AOFC_DIM(n1) AOFC_DIM(n2) AOFC_DIM(n_m) AOFC_DIM(n_e)
-        AOFC_DIM(n_z) AOFC_DIM(n_v) AOFC_DIM(n_mu) AOFC_DIM(n_w)
+        AOFC_DIM(n_z) AOFC_DIM(n_v) AOFC_DIM(n_mu) AOFC_DIM(n_w) AOFC_DIM(n_zeta)
 #undef AOFC_DIM
         d["len_v_hist"] = aofc::len_v_hist(g, nn_spacing);
         d["len_y_hist"] = aofc::len_y_hist(g, nn_spacing);
         d["act_delay"] = act_delay;
+        d["n_f"] = filter_order;
+        d["n_zeta_f"] = filter_order > 0 ? g.n_zeta : 0;
         return d;
     }, py::arg("r"), py::arg("n_c"), py::arg("n_ybar"), py::arg("n1"), py::arg("n2"), py::arg("nn_spacing") = 1,
-       py::arg("act_delay") = 0, "Every dimension that follows from (r, n_c, n_ybar, n1, n2), and the history lengths.");
+       py::arg("act_delay") = 0, py::arg("filter_order") = 0,
+       "Every dimension that follows from (r, n_c, n_ybar, n1, n2), the history lengths and the filter order.");
 
     py::class_<PyController> cls(m, "Controller", "The C++ controller; Controller(design) with an aofc_rt.design.Design.");
     cls.def(py::init<py::object>(), py::arg("design"))

@@ -77,8 +77,10 @@ std::string write_checkpoint(const std::string& path, const Checkpoint<T>& c) {
     std::ofstream f(path);
     if (!f) return "cannot write " + path;
     f << "aofc-checkpoint 1 " << T::r << ' ' << T::n_c << ' ' << T::n_ybar << ' ' << T::n1 << ' ' << T::n2 << ' '
-      << c.nn_spacing << ' ' << c.act_delay << '\n';
-    const Sizes z{T::dims, c.len_v_hist(), c.len_y_hist(), c.act_delay};
+      << c.nn_spacing << ' ' << c.act_delay;
+    if (c.filter_order > 0) f << ' ' << c.filter_order;  // a 10th word only with a filter
+    f << '\n';
+    const Sizes z = c.sizes();
     int dims[2] = {0, 0};
 #define AOFC_WRITE_ENTRY(name, type, shape, doc) \
     detail::write_entry_any(f, #name, c.name, dims, z.dims_of(shape, dims));
@@ -95,11 +97,13 @@ std::string read_checkpoint(const std::string& path, Checkpoint<T>& c) {
     const std::string bad = detail::read_header<T>(f, path, "aofc-checkpoint", head);
     if (!bad.empty()) return bad;
     if (!(head >> c.nn_spacing >> c.act_delay)) return path + ": no nn_spacing and act_delay in its header";
+    c.filter_order = 0;
+    if (!(head >> c.filter_order)) c.filter_order = 0;  // optional: the filter's order
     std::string line;
     if (c.nn_spacing < 1 || c.len_v_hist() > T::hcap || c.len_y_hist() > T::hcap || c.act_delay < 0 ||
-        c.act_delay > T::dcap)
-        return path + ": history lengths beyond this instantiation's capacity";
-    const Sizes z{T::dims, c.len_v_hist(), c.len_y_hist(), c.act_delay};
+        c.act_delay > T::dcap || c.filter_order < 0 || c.filter_order > T::fcap)
+        return path + ": history lengths or filter order beyond this instantiation's capacity";
+    const Sizes z = c.sizes();
     int dims[2] = {0, 0};
 #define AOFC_READ_ENTRY(name, type, shape, doc)                                                  \
     {                                                                                            \

@@ -22,15 +22,19 @@ inline bool read_double(std::istringstream& in, double& x) {
     return end == tok.c_str() + tok.size();
 }
 
+// The shape in use (Sizes::dims_of; a filter's n_f rows of its capacity FCAP), the rest zero.
 template <typename M>
-bool read_matrix(std::istringstream& in, M& m) {
+bool read_matrix(std::istringstream& in, M& m, const Sizes& z, const char* shape) {
     long rows = 0, cols = 0;
     if (!(in >> rows >> cols)) return false;
-    const long want_rows = M::ColsAtCompileTime == 1 ? m.size() : m.rows();
-    const long want_cols = M::ColsAtCompileTime == 1 ? 1 : m.cols();
-    if (rows * cols != want_rows * want_cols) return false;
-    for (Eigen::Index i = 0; i < m.rows(); ++i)
-        for (Eigen::Index j = 0; j < m.cols(); ++j) {
+    int d[2] = {0, 0};
+    const int nd = z.dims_of(shape, d);
+    if (nd < 1) return false;
+    const long want_rows = d[0], want_cols = nd == 2 ? d[1] : 1;
+    if (rows * cols != want_rows * want_cols || want_rows > m.rows() || want_cols > m.cols()) return false;
+    m.setZero();
+    for (Eigen::Index i = 0; i < want_rows; ++i)
+        for (Eigen::Index j = 0; j < want_cols; ++j) {
             double x = 0;
             if (!read_double(in, x)) return false;
             m(i, j) = static_cast<typename M::Scalar>(x);
@@ -46,9 +50,9 @@ bool read_scalar(std::istringstream& in, S& out) {
     return true;
 }
 template <typename M>
-bool M_or_S(std::istringstream& in, M& m) { return read_matrix(in, m); }
-inline bool M_or_S(std::istringstream& in, double& x) { return read_scalar(in, x); }
-inline bool M_or_S(std::istringstream& in, float& x) { return read_scalar(in, x); }
+bool M_or_S(std::istringstream& in, M& m, const Sizes& z, const char* shape) { return read_matrix(in, m, z, shape); }
+inline bool M_or_S(std::istringstream& in, double& x, const Sizes&, const char*) { return read_scalar(in, x); }
+inline bool M_or_S(std::istringstream& in, float& x, const Sizes&, const char*) { return read_scalar(in, x); }
 // Line 1 of a file, "MAGIC 1 r n_c n_ybar n1 n2 …": empty if it is one with T's dimensions, else
 // what is wrong; the rest of the line stays in head.
 template <class T>
@@ -84,18 +88,18 @@ std::string read_design(const std::string& path, Params<T>& p) {
         if (!(in >> name)) continue;
         bool ok = false, known = false;
         double x = 0;
-#define AOFC_READ_real(n) ok = detail::M_or_S(in, p.n);
-#define AOFC_READ_bound(n) ok = detail::M_or_S(in, p.n);
-#define AOFC_READ_count(n) \
+#define AOFC_READ_real(n, shape) ok = p.filter_order >= 0 && p.filter_order <= T::fcap && detail::M_or_S(in, p.n, p.sizes(), shape);
+#define AOFC_READ_bound(n, shape) ok = detail::M_or_S(in, p.n, p.sizes(), shape);
+#define AOFC_READ_count(n, shape) \
     ok = detail::read_scalar(in, x) && x == static_cast<double>(static_cast<int>(x)); \
     p.n = static_cast<int>(x);
-#define AOFC_READ_flag(n) \
+#define AOFC_READ_flag(n, shape) \
     ok = detail::read_scalar(in, x) && (x == 0.0 || x == 1.0); \
     p.n = x == 1.0;
 #define AOFC_READ(n, kind, type, shape, doc) \
     if (!known && name == #n) {              \
         known = true;                        \
-        AOFC_READ_##kind(n)                  \
+        AOFC_READ_##kind(n, shape)           \
     }
         AOFC_PARAMS(AOFC_READ)
 #undef AOFC_READ

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import types
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -73,7 +74,8 @@ class Design:
                 raise ValueError(f"{name}: must be {condition}, got {getattr(self, name)}")
         if not isinstance(self.params, Mapping):
             raise TypeError(f"params: must be a mapping, got {type(self.params).__name__}")
-        shapes = param_shapes(self)
+        n_f = _filter_order(self.params)
+        shapes = param_shapes(self, filter_order=n_f)
         params = {}
         for name, shape in shapes.items():
             try:
@@ -99,7 +101,7 @@ class Design:
                 raise ValueError(f"{name}: params give {int(x)}, Design.{name} is {getattr(self, name)}")
         object.__setattr__(self, "params", types.MappingProxyType(params))
         object.__setattr__(self, "_sizes", types.MappingProxyType(
-            spec.sizes(*self.dims, nn_spacing=self.nn_spacing, act_delay=self.act_delay)))
+            spec.sizes(*self.dims, nn_spacing=self.nn_spacing, act_delay=self.act_delay, filter_order=n_f)))
         object.__setattr__(self, "info", types.MappingProxyType(dict(self.info)))
 
     def __reduce__(self):
@@ -142,6 +144,17 @@ class Design:
         return self.sizes["len_y_hist"]
 
     @property
+    def adaptation(self) -> str:
+        """The weight law: ``"paper"`` (eq. 66), ``"composite"`` or ``"observer"`` (no NN; docs/paper.md)."""
+        a = int(self.params["adaptation"])
+        return spec.ADAPTATIONS[a] if 0 <= a < len(spec.ADAPTATIONS) else f"invalid ({a})"
+
+    @property
+    def filter_order(self) -> int:
+        """Order n_f of the low-pass F in the Δ_h estimate (0: no estimate)."""
+        return self.sizes["n_f"]
+
+    @property
     def dims(self) -> tuple[int, int, int, int, int]:
         return (self.r, self.n_c, self.n_ybar, self.n1, self.n2)
 
@@ -172,10 +185,25 @@ def _design_from_fields(fields: dict) -> Design:
     return Design(**fields)
 
 
-def param_shapes(g: Design) -> dict:
-    """The shape of every parameter of a design with the dimensions of ``g``, in PARAM_NAMES order."""
-    sz = spec.sizes(*g.dims)
+def param_shapes(g: Design, filter_order: int | None = None) -> dict:
+    """The shape of every parameter of a design with the dimensions of ``g`` (and its filter order,
+    unless ``filter_order`` is given), in PARAM_NAMES order."""
+    n_f = g.filter_order if filter_order is None else filter_order
+    sz = spec.sizes(*g.dims, filter_order=n_f)
     return {p.name: spec.shape(p.shape, sz) for p in spec.PARAMS}
+
+
+def _filter_order(params) -> int:
+    """params["filter_order"] as the whole number >= 0 that sizes the filter's fields."""
+    try:
+        x = float(np.asarray(params["filter_order"], dtype=np.float64))
+    except KeyError:
+        raise ValueError("filter_order: missing from design.params") from None
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ValueError("filter_order: must be a whole number") from exc
+    if not (0 <= x <= 1e9) or x != int(x):
+        raise ValueError("filter_order: must be a whole number >= 0")
+    return int(x)
 
 
 def _fail(field: str, condition: str):
@@ -282,6 +310,9 @@ def make(
     V_max: float = 100.0,
     nn_fade_s: float = 0.5,
     d_r_true: float | None = None,
+    adaptation: str = "paper",
+    filter_bandwidths=None,
+    gamma_c: float = 100.0,
     info: Mapping[str, object] | None = None,
 ) -> Design:
     """Build and validate a discrete design.
@@ -302,7 +333,14 @@ def make(
       ``act_rate`` [unit/s], position limit ``act_pos``;
     - guards: samples with |y_com| > ``y_com_max``, |y| > ``y_max`` or |ȳ_i| > ``ybar_max[i]`` are
       rejected (+Inf: never); ‖W‖_F <= ``W_max``, ‖V‖_F <= ``V_max`` (projection); the NN's share of v
-      ramps over ``nn_fade_s`` seconds when it is engaged or disengaged at run time.
+      ramps over ``nn_fade_s`` seconds when it is engaged or disengaged at run time;
+    - beyond the paper (docs/paper.md, "Beyond the paper"): ``adaptation`` is ``"paper"`` (eq. 66),
+      ``"composite"`` (eq. 66 plus a fit of the NN to the hedged-error estimate Δ̂_h through the
+      filtered regressor φ = F[σ̄], gain ``gamma_c`` = Γ_c) or ``"observer"`` (no NN: v_ad = Δ̂_h, a
+      disturbance observer). Δ̂_h = F[(Σ a_i y^(i))/b0 - (û + inv_y y + inv_ybar·ȳ)/inv_v] with
+      F(s) = Π ω_i/(s + ω_i), ``filter_bandwidths`` the ω_i [rad/s] (its order at least r minus the
+      highest measured derivative); none (the default for ``"paper"``) gives no estimate. Defaults:
+      (40, 40) for ``"composite"``, (100, 100, 30) for ``"observer"``.
     """
     dt = 1.0 / _pos("rate_hz", rate_hz)
     r = _nonneg_int("r", r, 1)
@@ -416,6 +454,19 @@ def make(
         _fail("V0", f"norm {np.linalg.norm(V0):.6g} exceeds V_max")
     nn_fade_step = min(1.0, dt / _pos("nn_fade_s", nn_fade_s))
 
+    # Beyond the paper: the weight law and the Δ_h estimate (estimator.hpp).
+    if adaptation not in spec.ADAPTATIONS:
+        _fail("adaptation", f"must be one of {', '.join(map(repr, spec.ADAPTATIONS))}, got {adaptation!r}")
+    if filter_bandwidths is None:
+        filter_bandwidths = _DEFAULT_BANDWIDTHS[adaptation]
+    gamma_c = float(_arr("gamma_c", gamma_c, ()))
+    if not gamma_c >= 0:
+        _fail("gamma_c", "must be >= 0")
+    est = estimate_filter(r=r, a=a, b0=b0, C_e=C_e, inv_v=b0 / d_r, inv_y=float(np.append(a, 1.0) @ inv_c) / d_r,
+                          inv_ybar=(np.append(a, 1.0) @ inv_cbar) / d_r, bandwidths=filter_bandwidths, dt=dt)
+    if adaptation != "paper" and est["n_f"] == 0:
+        _fail("filter_bandwidths", f"adaptation {adaptation!r} needs the Δ_h estimate: give at least one bandwidth")
+
     Phi_rm, Gamma_rm = zoh(A_rm, np.column_stack([rm_num * np.eye(r)[:, -1], -b0 * np.eye(r)[:, -1]]), dt)
     Phi_c, Gamma_c = zoh(A_c, B_c, dt)
     Phi_o, Gamma_o = zoh(Atil, K, dt)
@@ -438,6 +489,10 @@ def make(
         "adaptive": np.array(1.0 if adaptive else 0.0), "hedge": np.array(1.0 if hedge else 0.0),
         "y_com_max": y_com_max, "y_max": y_max, "ybar_max": ybar_max,
         "W_max": np.array(W_max), "V_max": np.array(V_max), "nn_fade_step": np.array(nn_fade_step),
+        "adaptation": np.array(float(spec.ADAPTATIONS.index(adaptation))),
+        "filter_order": np.array(float(est["n_f"])),
+        "Phi_h": est["Phi_h"], "Gamma_h": est["Gamma_h"], "c_h": est["c_h"], "d_h": est["d_h"],
+        "Phi_F": est["Phi_F"], "Gamma_F": est["Gamma_F"], "c_F": est["c_F"], "gamma_c_dt": np.array(gamma_c * dt),
     }
     assert tuple(params) == PARAM_NAMES, "make() must fill the core's parameters in order"
     for p in spec.PARAMS:  # a bound may be +inf (no bound); everything else must come out finite
@@ -446,11 +501,76 @@ def make(
     meta = {"Abar": Abar, "Cbar": Cbar, "K": K, "P": P, "Bbar": Bbar, "A_rm": A_rm,
             "eig_Abar": ev, "eig_Atil": np.linalg.eigvals(Atil) if n_e else ev,
             "gamma_W": gamma_W, "gamma_V": gamma_V, "k_sigma": k_sigma, "q_lyap": q_lyap, "Q": Q,
-            "act_tau": act_tau, "act_rate": act_rate, "d_r": d_r}
+            "act_tau": act_tau, "act_rate": act_rate, "d_r": d_r,
+            "adaptation": adaptation, "filter_bandwidths": est["bandwidths"], "gamma_c": gamma_c,
+            "estimate_tf": est["tf"]}
     meta.update(info or {})
     return Design(dt=dt, r=r, n_c=n_c, n_ybar=n_ybar, n1=n1, n2=n2, nn_spacing=nn_spacing, act_delay=act_delay,
                   params={k: np.array(v, dtype=np.float64, order="C") for k, v in params.items()},
                   info=meta)
+
+
+_DEFAULT_BANDWIDTHS = {"paper": (), "composite": (40.0, 40.0), "observer": (100.0, 100.0, 30.0)}
+
+
+def estimate_filter(*, r: int, a, b0: float, C_e, inv_v: float, inv_y: float, inv_ybar, bandwidths, dt: float) -> dict:
+    """The Δ_h estimate and F, as discrete state-space parameters (estimator.hpp).
+
+    Δ̂_h = Σ_k F(s) N_k(s) [ζ_k], ζ = [y, ȳ, û]: each y^(i) in Σ a_i y^(i)/b0 (a_r = 1) is taken
+    from the measured signal of the highest derivative order j <= i (ȳ_k = C_e[1+k, j] y^(j): each
+    row of C_e picks one derivative) times s^(i-j), which F's order must cover, so that no signal is
+    differentiated numerically; the inversion model adds -inv_y/inv_v, -inv_ybar/inv_v and -1/inv_v.
+    One realisation of the n_zeta-input system (observable form, from scipy.signal.tf2ss of its
+    transpose) and one of F alone (the regressor's filter), both by ZOH. Returns the parameters,
+    ``n_f``, ``bandwidths`` and ``tf`` (the numerators N_k F and F's denominator, for reports).
+    """
+    bw = np.atleast_1d(np.asarray(bandwidths, dtype=np.float64))
+    if bw.ndim != 1 or not np.all(np.isfinite(bw)) or not np.all(bw > 0):
+        _fail("filter_bandwidths", "must be positive finite numbers [rad/s]")
+    n_f = int(bw.size)
+    C_e = np.atleast_2d(np.asarray(C_e, dtype=np.float64))
+    n_ybar = C_e.shape[0] - 1
+    n_zeta = n_ybar + 2
+    empty = {"n_f": 0, "bandwidths": (), "tf": None, "Phi_h": np.zeros((0, 0)), "Gamma_h": np.zeros((0, n_zeta)),
+             "c_h": np.zeros(0), "d_h": np.zeros(0), "Phi_F": np.zeros((0, 0)), "Gamma_F": np.zeros(0),
+             "c_F": np.zeros(0)}
+    if n_f == 0:
+        return empty
+    # The derivative order each measured signal gives and its coefficient.
+    orders, coefs = [0], [1.0]
+    for k in range(n_ybar):
+        nz = np.flatnonzero(C_e[1 + k])
+        if nz.size != 1:
+            _fail("C_e", f"row {1 + k} must pick one derivative of e for the Δ_h estimate")
+        orders.append(int(nz[0]))
+        coefs.append(float(C_e[1 + k, nz[0]]))
+    den = np.real(np.poly(-bw))                 # (s + ω_1) … (s + ω_n)
+    gain = float(np.prod(bw))                   # F(0) = 1
+    num = np.zeros((n_zeta, n_f + 1))           # N_k(s) F(s) numerators, highest power first
+    a_full = np.append(np.asarray(a, dtype=np.float64), 1.0)
+    for i in range(r + 1):
+        if a_full[i] == 0:
+            continue
+        j = max(o for o in orders if o <= i)
+        k = orders.index(j)
+        if i - j > n_f:
+            _fail("filter_bandwidths", f"order {n_f} is below the {i - j} derivatives of the measured y^({j}) "
+                                       f"that the estimate needs (r = {r})")
+        num[k, n_f - (i - j)] += gain * a_full[i] / (b0 * coefs[k])
+    num[0, n_f] -= gain * inv_y / inv_v
+    for k in range(n_ybar):
+        num[1 + k, n_f] -= gain * float(inv_ybar[k]) / inv_v
+    num[n_ybar + 1, n_f] -= gain / inv_v
+    # The transpose (one input, n_zeta outputs) in controllable form; transposed back: observable.
+    with warnings.catch_warnings():  # a numerator's leading zeros (F of higher order) are expected
+        warnings.simplefilter("ignore", scipy.signal.BadCoefficients)
+        A, B, C, D = scipy.signal.tf2ss(num, den)
+    Phi_h, Gamma_h = zoh(A.T, C.T, dt)
+    A_F, B_F, C_F, _ = scipy.signal.tf2ss([gain], den)
+    Phi_F, Gamma_F = zoh(A_F, B_F, dt)
+    return {"n_f": n_f, "bandwidths": tuple(float(x) for x in bw), "tf": {"num": num, "den": den},
+            "Phi_h": Phi_h, "Gamma_h": Gamma_h, "c_h": B[:, 0].copy(), "d_h": D[:, 0].copy(),
+            "Phi_F": Phi_F, "Gamma_F": Gamma_F[:, 0].copy(), "c_F": C_F[0].copy()}
 
 
 def from_state_space(sys, *, horizon_s: float = 2.0, rtol: float = 1e-9) -> dict:

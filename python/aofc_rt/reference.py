@@ -15,7 +15,7 @@ import numbers
 import numpy as np
 
 from .design import Design
-from .spec import (DCAP, HCAP, PARAMS, PROJECT_MARGIN, RECOVER_AFTER, SIGMOID_CLIP, STATE, STATE_LIMIT, TELEMETRY,
+from .spec import (DCAP, FCAP, HCAP, PARAMS, PROJECT_MARGIN, RECOVER_AFTER, SIGMOID_CLIP, STATE, STATE_LIMIT, TELEMETRY,
                    TINY, Status)
 
 __all__ = ["Controller", "Status", "TINY", "SIGMOID_CLIP", "PROJECT_MARGIN", "RECOVER_AFTER", "state_bounds",
@@ -180,6 +180,64 @@ def nn_update(p, W, V, mu, z, sig, E_hat):
     return W_new, V_new
 
 
+def composite_step(p, X_phi, Delta_h: float, W):
+    """The composite law's term after the paper's step (nn::composite_step): the exact solution over
+    one sample of Ẇ = -Γ_c φ (φᵀW - Δ̂_h), φ = F[σ̄] and Δ̂_h held; returns (W, ε)."""
+    n_w = W.shape[0]
+    phi = [estimator_regressor(p, X_phi, j) for j in range(n_w)]
+    g = 0.0
+    for j in range(n_w):
+        g = g + phi[j] * phi[j]
+    w_phi = 0.0
+    for j in range(n_w):
+        w_phi = w_phi + float(W[j]) * phi[j]
+    eps = w_phi - Delta_h
+    if not g > 0.0:
+        return W, eps
+    c = (1.0 - det_exp(-(float(p["gamma_c_dt"]) * g))) / g
+    c_eps = c * eps
+    return np.array([float(W[j]) - c_eps * phi[j] for j in range(n_w)]), eps
+
+
+# ---- estimator.hpp: the hedged-error estimate Δ̂_h and the regressor φ = F[σ̄] ---------------------
+def estimator_zeta(y: float, ybar, u_hat: float) -> np.ndarray:
+    """ζ = [y, ȳ, û]."""
+    return np.concatenate(([y], ybar, [u_hat]))
+
+
+def estimator_output(p, x_h, zeta) -> float:
+    """Δ̂_h = c_h · x_h + d_h · ζ."""
+    cx = dot(p["c_h"], x_h)
+    dz = 0.0
+    for j in range(p["d_h"].shape[0]):
+        dz = dz + float(p["d_h"][j]) * float(zeta[j])
+    return cx + dz
+
+
+def estimator_update(p, x_h, zeta) -> np.ndarray:
+    """x_h+ = Φ_h x_h + Γ_h ζ: the ZOH of F times the inversion model's residual."""
+    return matvec(p["Phi_h"], x_h) + matvec(p["Gamma_h"], zeta)
+
+
+def estimator_regressor(p, X_phi, j: int) -> float:
+    """φ_j = c_F · X_phi[:, j] = F[σ̄_j]."""
+    return dot(p["c_F"], X_phi[:, j])
+
+
+def estimator_regressor_update(p, X_phi, sig) -> np.ndarray:
+    """X_phi+ = Φ_F X_phi + Γ_F σ̄ᵀ, σ̄ = [1, σ]."""
+    n_f, n_w = X_phi.shape
+    sbar = np.concatenate(([1.0], sig))
+    out = np.zeros((n_f, n_w))
+    for i in range(n_f):
+        for j in range(n_w):
+            ax = 0.0
+            for m in range(n_f):
+                ax = ax + float(p["Phi_F"][i, m]) * float(X_phi[m, j])
+            out[i, j] = ax + float(p["Gamma_F"][i]) * float(sbar[j])
+    return out
+
+
 # ---- inversion.hpp: eq. 13 ----------------------------------------------------------------------
 def inversion_command(p, v: float, y: float, ybar) -> float:
     """u = inv_v v - inv_y y - inv_ybar · ȳ."""
@@ -214,6 +272,8 @@ def validate(design: Design) -> dict:
     p = {}
     for spec_p in PARAMS:  # the binding's conversions, in the core's order
         name = spec_p.name
+        if name == "filter_order" and "filter_order" in p:
+            continue
         try:
             p[name] = np.array(design.params[name], dtype=np.float64)
         except KeyError:
@@ -225,6 +285,10 @@ def validate(design: Design) -> dict:
             raise ValueError(f"{name}: must be a whole number")
         if spec_p.kind == "flag" and x not in (0.0, 1.0):
             raise ValueError(f"{name}: must be 0 or 1")
+        if name == "filter_order" and x < 0:  # it sizes the filter's fields: checked at once
+            raise ValueError("filter_order: must be >= 0")
+        if name == "filter_order" and x > FCAP:
+            raise ValueError("filter_order: exceeds the compiled capacity FCAP")
 
     def fail(field, condition):
         raise ValueError(f"{field}: {condition}")
@@ -266,6 +330,12 @@ def validate(design: Design) -> dict:
         fail("nn_spacing", "must be >= 1")
     if f["nn_spacing"] > HCAP or design.len_y_hist > HCAP or design.len_v_hist > HCAP:
         fail("nn_spacing", "NN history exceeds the compiled capacity HCAP")
+    if float(p["adaptation"]) not in (0.0, 1.0, 2.0):
+        fail("adaptation", "must be 0 (paper), 1 (composite) or 2 (observer)")
+    if float(p["adaptation"]) != 0.0 and float(p["filter_order"]) < 1:
+        fail("filter_order", "must be >= 1: the composite law and the observer need the Δ_h estimate")
+    if not float(p["gamma_c_dt"]) >= 0:
+        fail("gamma_c_dt", "must be >= 0")
     return p
 
 
@@ -292,8 +362,10 @@ def state_bounds(p: dict, n_c: int) -> dict:
     eta = max(1.0, _abs_sum(p["c_c"]), _max_abs_row_sum(p["Phi_c"]), _max_abs_row_sum(p["Gamma_o"][:, n_m:n_m + n_c]))
     E_hat = max(1.0, _abs_sum(p["PB"]), _max_abs_row_sum(p["Phi_o"]))
     hist = max(1.0, _abs_sum(p["mu_scale"]) * max(1.0, float(p["V_max"])))
+    filt = max(1.0, _abs_sum(p["c_h"]), _max_abs_row_sum(p["Phi_h"]), _abs_sum(p["c_F"]), _max_abs_row_sum(p["Phi_F"]))
     return {"x_rm": STATE_LIMIT / x_rm, "eta": STATE_LIMIT / eta, "E_hat": STATE_LIMIT / E_hat,
-            "v_hist": STATE_LIMIT / hist, "y_hist": STATE_LIMIT / hist, "u_hist": STATE_LIMIT, "u_last": STATE_LIMIT}
+            "v_hist": STATE_LIMIT / hist, "y_hist": STATE_LIMIT / hist, "u_hist": STATE_LIMIT, "u_last": STATE_LIMIT,
+            "x_h": STATE_LIMIT / filt, "X_phi": STATE_LIMIT / filt}
 
 
 # ---- controller.hpp: Fig. 1 and Fig. 4 ----------------------------------------------------------
@@ -335,6 +407,8 @@ class Controller:
             "u_last": np.zeros(1),
             "nn_gain": np.array([1.0 if p["adaptive"] != 0.0 else 0.0]),
             "nn_on": np.array([1.0 if p["adaptive"] != 0.0 else 0.0]),
+            "x_h": np.zeros(g.filter_order),
+            "X_phi": np.zeros((g.filter_order, g.n2 + 1)),
         }
         self._t = dict.fromkeys(TELEMETRY, 0.0)
         self._t["status"] = int(Status.OK)
@@ -428,20 +502,32 @@ class Controller:
         e_m = matvec(p["C_e"], x_rm) - meas
         # Compensator (eq. 27).
         v_dc = compensator_output(p, s["eta"], e_m)
+        # The Δ_h estimate (beyond the paper), only with a filter.
+        u_hat = float(s["u_hat"][0])
+        filtered = g.filter_order > 0
+        Delta_h, eps = 0.0, 0.0
+        if filtered:
+            zeta = estimator_zeta(y, ybar, u_hat)
+            Delta_h = estimator_output(p, s["x_h"], zeta)
+            x_h_new = estimator_update(p, s["x_h"], zeta)
+        mode = int(p["adaptation"])
+        composite, observer = mode == 1, mode == 2
         # NN (eq. 38-39), its share of v ramping on engage/disengage.
         mu = nn_input(p, g, s["v_hist"], s["y_hist"], y)
         nn_gain = float(s["nn_gain"][0])
         nn_on = s["nn_on"][0] != 0.0
         active = nn_on or nn_gain > 0.0
+        learn = active and not observer
         v_ad = 0.0
-        if active:
+        if learn:
             z, sig, v_ad_raw = nn_forward(p, s["W"], s["V"], mu)
             v_ad = nn_gain * v_ad_raw
+        elif active:  # the observer: v_ad = Δ̂_h
+            v_ad = nn_gain * Delta_h
         # Pseudo-control (eq. 16) and inversion (eq. 13).
         v = v_rm_ + v_dc - v_ad
         u_cmd = inversion_command(p, v, y, ybar)
         # Actuator model and hedge (eq. 49).
-        u_hat = float(s["u_hat"][0])
         v_h = actuator_model_hedge(p, u_cmd, u_hat)
         u_del = actuator_model_delayed_command(p, s["u_hist"], u_cmd)
         new = {
@@ -456,28 +542,36 @@ class Controller:
             "nn_gain": np.array([min(max(nn_gain + float(p["nn_fade_step"]) if nn_on
                                          else nn_gain - float(p["nn_fade_step"]), 0.0), 1.0)]),
             "nn_on": s["nn_on"],
+            "x_h": x_h_new if filtered else s["x_h"],
+            "X_phi": s["X_phi"],
         }
-        if active:
+        if learn:
             new["W"], new["V"] = nn_update(p, s["W"], s["V"], mu, z, sig, s["E_hat"])
+            if composite:
+                new["W"], eps = composite_step(p, s["X_phi"], Delta_h, new["W"])
+                new["X_phi"] = estimator_regressor_update(p, s["X_phi"], sig)
         else:
             new["W"], new["V"] = s["W"], s["V"]
 
-        outputs = (v_rm_, v_dc, v_ad, v, v_h, u_cmd)
+        outputs = (v_rm_, v_dc, v_ad, v, v_h, u_cmd, Delta_h, eps)
         if not (all(math.isfinite(x) for x in outputs) and all(np.all(np.isfinite(a)) for a in new.values())):
             return None
         # Nor beyond what set_state accepts: every state step reaches is one it can restore.
         b = self.bounds
-        if not (all(np.all(np.abs(new[k]) <= b[k]) for k in ("x_rm", "eta", "E_hat")) and abs(v) <= b["v_hist"]
+        if not (all(np.all(np.abs(new[k]) <= b[k]) for k in ("x_rm", "eta", "E_hat", "x_h", "X_phi"))
+                and abs(v) <= b["v_hist"]
                 and abs(y) <= b["y_hist"] and abs(u_cmd) <= b["u_hist"] and abs(u_cmd) <= b["u_last"]):
             return None
         # Guards on the weights: projection onto ‖W‖ <= W_max, ‖V‖ <= V_max.
         status = Status.OK
-        new["W"], hit = project(new["W"], float(p["W_max"]))
-        status |= Status.W_PROJECTED if hit else 0
-        new["V"], hit = project(new["V"], float(p["V_max"]))
-        status |= Status.V_PROJECTED if hit else 0
+        if learn:
+            new["W"], hit = project(new["W"], float(p["W_max"]))
+            status |= Status.W_PROJECTED if hit else 0
+            new["V"], hit = project(new["V"], float(p["V_max"]))
+            status |= Status.V_PROJECTED if hit else 0
         tel = {"e": float(e_m[0]), "v_rm": v_rm_, "v_dc": v_dc, "v_ad": v_ad, "v": v, "v_h": v_h,
-               "u_cmd": u_cmd, "u_hat": u_hat, "y_rm": float(x_rm[0]), "nn_gain": nn_gain, "status": status}
+               "u_cmd": u_cmd, "u_hat": u_hat, "y_rm": float(x_rm[0]), "nn_gain": nn_gain,
+               "Delta_h_hat": Delta_h, "eps": eps, "status": status}
         return new, tel
 
     def _commit(self, new: dict, tel: dict, extra: int) -> float:
@@ -511,7 +605,8 @@ class Controller:
                 x_rm[j] = _flush1(float(ybar[i]) / float(p["C_e"][1 + i][j]))
         s.update({"x_rm": x_rm, "eta": np.zeros(g.n_c), "E_hat": np.zeros(g.n_e), "W": flush(p["W0"]),
                   "V": flush(p["V0"]), "v_hist": np.zeros(g.len_v_hist), "y_hist": np.full(g.len_y_hist, y),
-                  "nn_on": np.zeros(1), "nn_gain": np.zeros(1)})
+                  "nn_on": np.zeros(1), "nn_gain": np.zeros(1), "x_h": np.zeros(g.filter_order),
+                  "X_phi": np.zeros((g.filter_order, g.n2 + 1))})
 
     def _reject(self, status: int) -> float:
         self._t["status"] = int(status)

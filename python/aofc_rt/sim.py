@@ -26,12 +26,12 @@ Measurement = tuple[float, float | Sequence[float]]
 #: The columns of every :func:`run` output (``ybar`` is (n, n_ybar), ``W`` (n, n2 + 1), ``V``
 #: (n, n_mu, n2), the others (n,)).
 KEYS = ("t", "y", "ybar", "y_com", "y_rm", "y_rm_unhedged", "delta_cmd", "v_ad", "v_h", "W", "V",
-        "e", "v_rm", "v_dc", "v", "u_hat", "status")
+        "e", "v_rm", "v_dc", "v", "u_hat", "Delta_h_hat", "eps", "status")
 #: The columns a plant adds with its optional members: ``delta`` (actuator position) and ``Delta``
 #: (``inversion_error``).
 OPTIONAL_KEYS = ("delta", "Delta")
 
-_TELEMETRY = ("y_rm", "v_ad", "v_h", "e", "v_rm", "v_dc", "v", "u_hat", "status")
+_TELEMETRY = ("y_rm", "v_ad", "v_h", "e", "v_rm", "v_dc", "v", "u_hat", "Delta_h_hat", "eps", "status")
 
 
 @runtime_checkable

@@ -13,7 +13,8 @@ from typing import TYPE_CHECKING, NamedTuple
 from . import _core
 
 __all__ = ["PARAMS", "PARAM_NAMES", "STATE", "STATE_KEYS", "TELEMETRY", "Status", "sizes", "shape",
-           "TINY", "SIGMOID_CLIP", "PROJECT_MARGIN", "STATE_LIMIT", "RECOVER_AFTER", "HCAP", "DCAP"]
+           "TINY", "SIGMOID_CLIP", "PROJECT_MARGIN", "STATE_LIMIT", "RECOVER_AFTER", "HCAP", "DCAP", "FCAP",
+           "ADAPTATIONS"]
 
 _SPEC = _core.spec()
 
@@ -66,12 +67,15 @@ STATE_LIMIT: float = _SPEC["STATE_LIMIT"]        # set_state's bound is STATE_LI
 RECOVER_AFTER: int = _SPEC["RECOVER_AFTER"]      # internal rejections in a row before the safe state
 HCAP: int = _SPEC["HCAP"]                        # compiled history capacity [samples]
 DCAP: int = _SPEC["DCAP"]                        # compiled delay-line capacity [samples]
+FCAP: int = _SPEC["FCAP"]                        # compiled capacity of the Δ_h estimate's filter order
+ADAPTATIONS: tuple[str, ...] = ("paper", "composite", "observer")  # the adaptation field's 0, 1, 2
 
 
-def sizes(r: int, n_c: int, n_ybar: int, n1: int, n2: int, nn_spacing: int = 1, act_delay: int = 0) -> dict[str, int]:
-    """Every dimension that follows from (r, n_c, n_ybar, n1, n2) (aofc::dims), and the history
-    lengths for ``nn_spacing`` and ``act_delay``."""
-    return _core.dims(r, n_c, n_ybar, n1, n2, nn_spacing, act_delay)
+def sizes(r: int, n_c: int, n_ybar: int, n1: int, n2: int, nn_spacing: int = 1, act_delay: int = 0,
+          filter_order: int = 0) -> dict[str, int]:
+    """Every dimension that follows from (r, n_c, n_ybar, n1, n2) (aofc::dims), the history
+    lengths for ``nn_spacing`` and ``act_delay``, and the filter's ``n_f`` (``filter_order``)."""
+    return _core.dims(r, n_c, n_ybar, n1, n2, nn_spacing, act_delay, filter_order)
 
 
 def shape(names: tuple[str, ...], sz: Mapping[str, int]) -> tuple[int, ...]:

@@ -70,12 +70,12 @@ static void run() {
         cfg.n_delay = 3;
         CHECK(plant.init(cfg) == nullptr);
         constexpr int n = 20;
-        static S y_com[n], out[20][n], W[n * T::n_w], V[n * T::n_mu * T::n2];
+        static S y_com[n], out[22][n], W[n * T::n_w], V[n * T::n_mu * T::n2];
         for (int k = 0; k < n; ++k) y_com[k] = S(0.1);
         aofc::sim::Trace<T> tr;
         S** fields[] = {&tr.y, &tr.ybar, &tr.y_rm_unhedged, &tr.delta_cmd, &tr.delta, &tr.Delta, &tr.status,
                         &tr.e, &tr.v_rm, &tr.v_dc, &tr.v_ad, &tr.v, &tr.v_h, &tr.u_cmd, &tr.u_hat, &tr.y_rm,
-                        &tr.nn_gain};
+                        &tr.nn_gain, &tr.Delta_h_hat, &tr.eps};
         int f = 0;
         for (S** q : fields) *q = out[f++];
         tr.W = W;

@@ -104,11 +104,11 @@ static void closed_loop(const char* design, const char* air) {
     static double y_com[n], noise[2 * n];
     for (int k = 0; k < n; ++k) y_com[k] = (k >= 200 && k < 800) ? 0.1745 : (k >= 1400 && k < 2000) ? -0.1745 : 0.0;
     for (int k = 0; k < 2 * n; ++k) noise[k] = (k % 7 - 3) * 1e-4;
-    static double buf[20][n], W[n * R50::n_w], V[n * R50::n_mu * R50::n2];
+    static double buf[22][n], W[n * R50::n_w], V[n * R50::n_mu * R50::n2];
     aofc::sim::Trace<R50> tr;
     double** fields[] = {&tr.y, &tr.ybar, &tr.y_rm_unhedged, &tr.delta_cmd, &tr.delta, &tr.Delta, &tr.status,
                          &tr.e, &tr.v_rm, &tr.v_dc, &tr.v_ad, &tr.v, &tr.v_h, &tr.u_cmd, &tr.u_hat, &tr.y_rm,
-                         &tr.nn_gain};
+                         &tr.nn_gain, &tr.Delta_h_hat, &tr.eps};
     int f = 0;
     for (double** p : fields) *p = buf[f++];
     tr.W = W;

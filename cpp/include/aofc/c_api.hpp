@@ -128,6 +128,7 @@ AOFC_COLD inline int restore(Controller<T>& c, const C& in) noexcept {
 #undef AOFC_C_TAKE
     k.nn_spacing = static_cast<int>(in.nn_spacing);
     k.act_delay = static_cast<int>(in.act_delay);
+    k.filter_order = c.params().filter_order;  // the C struct's filter arrays are FCAP = n_f long
     return static_cast<int>(c.set_state(k).result);
 }
 

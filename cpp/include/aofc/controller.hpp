@@ -9,6 +9,7 @@
 
 #include "actuator_model.hpp"
 #include "compensator.hpp"
+#include "estimator.hpp"
 #include "hints.hpp"
 #include "inversion.hpp"
 #include "linalg.hpp"
@@ -33,6 +34,7 @@ public:
         const ParamCheck c = p.validate();
         if (c.result != Result::kOk) return c;
         p_ = p;
+        p_.clear_unused();  // entries beyond the filter's order: zero, never uninitialised
         bounds_ = state_bounds(p_);
         mu_law_ = nn::v_law_bound(p_, bounds_.v_hist);
         ready_ = true;
@@ -63,6 +65,8 @@ public:
         s_.u_last = S(0);
         s_.nn_on = p_.adaptive;
         s_.nn_gain = p_.adaptive ? S(1) : S(0);
+        s_.x_h.setZero();
+        s_.X_phi.setZero();
         tel_ = Telemetry<S>{};
         rejections_ = 0;
     }
@@ -89,8 +93,11 @@ public:
         c.u_last = s_.u_last;
         c.nn_gain = s_.nn_gain;
         c.nn_on = s_.nn_on ? S(1) : S(0);
+        c.x_h = s_.x_h;
+        c.X_phi = s_.X_phi;
         c.nn_spacing = p_.nn_spacing;
         c.act_delay = p_.act_delay;
+        c.filter_order = p_.filter_order;
         return c;
     }
 
@@ -110,6 +117,8 @@ public:
             return {Result::kMismatch, "nn_spacing", "checkpoint taken under another NN spacing"};
         if (c.act_delay != p_.act_delay)
             return {Result::kMismatch, "act_delay", "checkpoint taken under another actuator delay"};
+        if (c.filter_order != p_.filter_order)
+            return {Result::kMismatch, "filter_order", "checkpoint taken under another filter order"};
         const auto v_hist = c.v_hist.head(p_.len_v_hist());
         const auto y_hist = c.y_hist.head(p_.len_y_hist());
         const auto u_hist = c.u_hist.head(p_.act_delay);
@@ -126,6 +135,9 @@ public:
         if (!finite(c.u_last)) return {Result::kNonFinite, "u_last", "must be finite"};
         if (!finite(c.nn_gain)) return {Result::kNonFinite, "nn_gain", "must be finite"};
         if (!(c.nn_on == S(0) || c.nn_on == S(1))) return {Result::kOutOfRange, "nn_on", "must be 0 or 1"};
+        const Sizes z = p_.sizes();
+        if (!linalg::finite_used(c.x_h, z, "n_f")) return {Result::kNonFinite, "x_h", "must be finite"};
+        if (!linalg::finite_used(c.X_phi, z, "n_f,n_w")) return {Result::kNonFinite, "X_phi", "must be finite"};
         // Then every range, in checkpoint order.
         constexpr const char* beyond = "beyond the bound that step can compute on";
         if (!within_all(c.x_rm, b.x_rm)) return {Result::kOutOfRange, "x_rm", beyond};
@@ -140,6 +152,8 @@ public:
             return {Result::kOutOfRange, "u_hat", "beyond the actuator position limit"};
         if (!(std::abs(c.u_last) <= b.u_last())) return {Result::kOutOfRange, "u_last", beyond};
         if (!(c.nn_gain >= S(0) && c.nn_gain <= S(1))) return {Result::kOutOfRange, "nn_gain", "must be in [0, 1]"};
+        if (!within_used(c.x_h, b.filter)) return {Result::kOutOfRange, "x_h", beyond};
+        if (!within_used(c.X_phi, b.filter)) return {Result::kOutOfRange, "X_phi", beyond};
         using linalg::flush;
         using linalg::flush_into;
         flush_into(c.x_rm, s_.x_rm);
@@ -160,6 +174,11 @@ public:
         s_.u_last = c.u_last;
         s_.nn_gain = flush(c.nn_gain);
         s_.nn_on = c.nn_on == S(1);
+        for (int i = 0; i < T::fcap; ++i) {  // rows beyond n_f: zero
+            const bool used = i < p_.filter_order;
+            s_.x_h(i) = used ? flush(c.x_h(i)) : S(0);
+            for (int j = 0; j < T::n_w; ++j) s_.X_phi(i, j) = used ? flush(c.X_phi(i, j)) : S(0);
+        }
         rejections_ = 0;
         return {Result::kOk, nullptr, nullptr};
     }
@@ -216,25 +235,51 @@ private:
         for (int i = 0; i < T::n_ybar; ++i) e_m(1 + i) = e_m(1 + i) - ybar(i);
         // Compensator (eq. 27).
         const S v_dc = compensator::output(p_, s.eta, e_m);
+        // The Δ_h estimate (estimator.hpp; beyond the paper): only with a filter (FCAP > 0, n_f > 0).
+        const S u_hat = s.u_hat;
+        S Delta_h = S(0), eps = S(0);
+        typename T::VecF x_h;
+        bool filtered = false;
+        if constexpr (T::fcap > 0) {
+            filtered = p_.filter_order > 0;
+            if (filtered) {
+                typename T::VecZeta zeta;
+                estimator::zeta<T>(y, ybar, u_hat, zeta);
+                Delta_h = estimator::output(p_, s.x_h, zeta);
+                estimator::update(p_, s.x_h, zeta, x_h);
+            }
+        }
+        // The weight law: the paper's, composite, or none (the observer: v_ad = Δ̂_h).
+        const bool composite = T::fcap > 0 && p_.adaptation == Params<T>::kComposite;
+        const bool observer = T::fcap > 0 && p_.adaptation == Params<T>::kObserver;
         // NN (eq. 38-39), its share of v ramping on engage/disengage.
         typename T::VecMu mu;
         nn::input(p_, s, y, mu);
         const S nn_gain = s.nn_gain;
         const bool nn_active = s.nn_on || nn_gain > S(0);
+        const bool learn = nn_active && !observer;
         S v_ad = S(0);
         typename T::VecW W;
         typename T::VecN2 sv;  // V's learning vector
-        if (nn_active) {
+        typename T::MatFW X_phi;
 #if defined(__SSE2__) || defined(__ARM_NEON)
-            // With vector registers: the forward pass over all neurons at once (det_exp in lanes).
+        constexpr bool fused = false;  // with vector registers: all neurons at once (det_exp in lanes)
+#else
+        constexpr bool fused = true;  // without: neuron by neuron (nn::forward_update_W)
+#endif
+        if (learn && fused && !composite) {
+            v_ad = nn_gain * nn::forward_update_W(p_, s.W, s.V, mu, s.E_hat, W, sv);
+        } else if (learn) {
             nn::Forward<T> f;
             nn::forward(p_, s.W, s.V, mu, f);
             v_ad = nn_gain * f.v_ad;
             nn::update_W(p_, s.W, f, s.E_hat, W, sv);
-#else
-            v_ad = nn_gain * nn::forward_update_W(p_, s.W, s.V, mu, s.E_hat, W, sv);
-#endif
+            if (composite) {
+                eps = nn::composite_step(p_, s.X_phi, Delta_h, W);
+                estimator::regressor_update(p_, s.X_phi, f.sig, X_phi);
+            }
         } else {  // not used: set so that no compiler sees them uninitialised
+            if (nn_active) v_ad = nn_gain * Delta_h;  // the observer
             W = s.W;
             sv.setZero();
         }
@@ -242,7 +287,6 @@ private:
         const S v = v_rm + v_dc - v_ad;
         const S u_cmd = inversion::command(p_, v, y, ybar);
         // Actuator model and hedge (eq. 49).
-        const S u_hat = s.u_hat;
         const S v_h = actuator_model::hedge(p_, u_cmd, u_hat);
         const S u_del = actuator_model::delayed_command(p_, s, u_cmd);
 
@@ -259,7 +303,9 @@ private:
         using linalg::zero_sum;
         S zero = S(0) * v_rm + S(0) * v_dc + S(0) * v_ad + S(0) * v + S(0) * v_h + S(0) * u_cmd +
                  S(0) * u_hat_next + zero_sum(x_rm) + zero_sum(eta) + zero_sum(E_hat);
-        if (nn_active) zero = zero + zero_sum(W);
+        if (learn) zero = zero + zero_sum(W);
+        if (filtered) zero = zero + S(0) * Delta_h + S(0) * eps + zero_sum(x_h);
+        if (learn && composite) zero = zero + zero_sum(X_phi);
         if (!(zero == S(0))) return false;  // an output or new state not finite (linalg::zero_sum)
         // Nor beyond what set_state accepts: every state step reaches is one it can restore.
         const StateBounds<S>& b = bounds_;
@@ -268,18 +314,22 @@ private:
               std::abs(v) <= b.v_hist && std::abs(y) <= b.y_hist() && std::abs(u_cmd) <= b.u_hist() &&
               std::abs(u_cmd) <= b.u_last()))
             return false;
+        if (filtered && !(all_within(x_h, b.filter) && (!(learn && composite) || all_within(X_phi, b.filter))))
+            return false;
         // V's new values finite (after the bounds: its bound takes |y| within b.y_hist()).
-        if (nn_active && !nn::update_V_finite(p_, s.V, mu, sv, mu_law_)) return false;
+        if (learn && !nn::update_V_finite(p_, s.V, mu, sv, mu_law_)) return false;
 
         // Commit: nothing below can fail. Every stored value flushed; the weights projected back
         // into their balls (an unchanged W, V is inside already: the NN off changes neither).
         using linalg::flush;
         using linalg::flush_into;
         Status guards = kOk;
-        if (nn_active) {
+        if (learn) {
             if (linalg::flush_project_into(W, s.W, p_.W_max)) guards |= kWProjected;
             if (nn::update_V_flush_project(p_, s.V, mu, sv)) guards |= kVProjected;
+            if (composite) flush_into(X_phi, s.X_phi);
         }
+        if (filtered) flush_into(x_h, s.x_h);
         flush_into(x_rm, s.x_rm);
         flush_into(eta, s.eta);
         flush_into(E_hat, s.E_hat);
@@ -303,6 +353,8 @@ private:
         t.u_hat = u_hat;
         t.y_rm = y_rm;
         t.nn_gain = nn_gain;
+        t.Delta_h_hat = Delta_h;
+        t.eps = eps;
         t.status = guards | extra;
         return true;
     }
@@ -349,6 +401,18 @@ private:
         s_.y_ring.setConstant(y);
         s_.nn_on = false;
         s_.nn_gain = S(0);
+        s_.x_h.setZero();
+        s_.X_phi.setZero();
+    }
+
+    // Every entry of the rows in use (the filter's n_f) within bound.
+    template <class M>
+    bool within_used(const M& m, S bound) const noexcept {
+        bool ok = true;
+        for (Eigen::Index i = 0; i < m.rows(); ++i)
+            for (Eigen::Index j = 0; j < m.cols(); ++j)
+                ok = ok && (i >= p_.filter_order || std::abs(m(i, j)) <= bound);
+        return ok;
     }
 
     S reject(Status status) noexcept {

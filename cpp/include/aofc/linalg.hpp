@@ -61,6 +61,44 @@ inline bool all_positive(const Eigen::MatrixBase<Derived>& x) noexcept {
 template <typename S, typename = std::enable_if_t<std::is_arithmetic<S>::value>>
 inline bool all_positive(S x) noexcept { return x > S(0); }
 
+// The part of x in use under a shape string (Sizes::dims_of): rows × cols, a vector's head, or all
+// of a scalar. finite_used: every entry in use finite; zero_outside: the rest set to 0.
+template <typename Sz>
+inline void used_dims(const Sz& z, const char* shape, Eigen::Index rows, Eigen::Index cols, Eigen::Index& r,
+                      Eigen::Index& c) noexcept {
+    int d[2] = {0, 0};
+    const int nd = z.dims_of(shape, d);
+    r = nd >= 1 ? d[0] : rows;
+    c = nd == 2 ? d[1] : cols;
+    r = r < 0 ? 0 : r > rows ? rows : r;
+    c = c < 0 ? 0 : c > cols ? cols : c;
+}
+
+template <typename Derived, typename Sz>
+inline bool finite_used(const Eigen::MatrixBase<Derived>& x, const Sz& z, const char* shape) noexcept {
+    Eigen::Index r = 0, c = 0;
+    used_dims(z, shape, x.rows(), x.cols(), r, c);
+    bool ok = true;
+    for (Eigen::Index i = 0; i < r; ++i)
+        for (Eigen::Index j = 0; j < c; ++j) ok = ok && finite(x(i, j));
+    return ok;
+}
+
+template <typename S, typename Sz, typename = std::enable_if_t<std::is_arithmetic<S>::value>>
+inline bool finite_used(S x, const Sz&, const char*) noexcept { return finite(x); }
+
+template <typename Derived, typename Sz>
+inline void zero_outside(Eigen::MatrixBase<Derived>& x, const Sz& z, const char* shape) noexcept {
+    Eigen::Index r = 0, c = 0;
+    used_dims(z, shape, x.rows(), x.cols(), r, c);
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j)
+            if (i >= r || j >= c) x(i, j) = typename Derived::Scalar(0);
+}
+
+template <typename S, typename Sz, typename = std::enable_if_t<std::is_arithmetic<S>::value>>
+inline void zero_outside(S&, const Sz&, const char*) noexcept {}
+
 template <typename A, typename B>
 inline typename A::Scalar dot(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) noexcept {
     typename A::Scalar s(0);

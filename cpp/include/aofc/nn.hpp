@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "estimator.hpp"
 #include "exp.hpp"
 #include "hints.hpp"
 #include "linalg.hpp"
@@ -153,6 +154,26 @@ inline void update(const Params<T>& p, const typename T::VecW& W, const typename
     update_W(p, W, f, E_hat, W_out, s);
     V_out = V;
     update_V(p, V_out, mu, s);
+}
+
+// The composite law's term (beyond the paper, docs/paper.md), applied to the paper's new W: the exact
+// solution over one sample of Ẇ = -Γ_c φ (φᵀ W - Δ̂_h) with φ = F[σ̄] and Δ̂_h held, a rank-1 step
+// W -= (1 - exp(-Γ_c T ‖φ‖²)) φ ε / ‖φ‖², ε = Wᵀ φ - Δ̂_h. Returns ε (before the step).
+template <class T>
+inline typename T::Scalar composite_step(const Params<T>& p, const typename T::MatFW& X_phi,
+                                         typename T::Scalar Delta_h, typename T::VecW& W) noexcept {
+    using S = typename T::Scalar;
+    typename T::VecW phi;
+    for (int j = 0; j < T::n_w; ++j) phi(j) = estimator::regressor(p, X_phi, j);
+    S g(0), w_phi(0);
+    for (int j = 0; j < T::n_w; ++j) g = g + phi(j) * phi(j);
+    for (int j = 0; j < T::n_w; ++j) w_phi = w_phi + W(j) * phi(j);
+    const S eps = w_phi - Delta_h;
+    if (!(g > S(0))) return eps;  // φ = 0 (the filter at rest): no step
+    const S c = (S(1) - detail::det_exp_call(-(p.gamma_c_dt * g))) / g;
+    const S c_eps = c * eps;
+    for (int j = 0; j < T::n_w; ++j) W(j) = W(j) - c_eps * phi(j);
+    return eps;
 }
 
 // mu_law of update_V_finite, from the parameters and the v_hist state bound (once, at init).

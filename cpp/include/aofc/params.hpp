@@ -49,7 +49,17 @@
     X(ybar_max, bound, VecNYB, "n_ybar", "extra measurements beyond it are rejected")                 \
     X(W_max, real, Scalar, "", "‖W‖_F is kept within it by scaling back (projection onto the ball)")  \
     X(V_max, real, Scalar, "", "‖V‖_F is kept within it")                                             \
-    X(nn_fade_step, real, Scalar, "", "NN engage/disengage ramp per sample (T / fade time), in (0, 1]")
+    X(nn_fade_step, real, Scalar, "", "NN engage/disengage ramp per sample (T / fade time), in (0, 1]")  \
+    X(adaptation, count, int, "", "0 the paper's weight law, 1 composite (+ a fit to Δ̂_h), 2 observer: v_ad = Δ̂_h")   \
+    X(filter_order, count, int, "", "order n_f of the low-pass F in the Δ_h estimate (0: no estimate)")  \
+    X(Phi_h, real, MatFF, "n_f,n_f", "Δ_h estimate (estimator.hpp): F times the inversion model's residual, ZOH")  \
+    X(Gamma_h, real, MatFZ, "n_f,n_zeta", "its input matrix; columns: ζ = [y, ȳ, û]")                \
+    X(c_h, real, VecF, "n_f", "Δ̂_h = c_h · x_h + d_h · ζ")                                          \
+    X(d_h, real, VecZetaF, "n_zeta_f", "its feedthrough (length n_zeta when n_f > 0, else 0)")         \
+    X(Phi_F, real, MatFF, "n_f,n_f", "F alone, for the regressor φ = F[σ̄] of the composite law, ZOH")  \
+    X(Gamma_F, real, VecF, "n_f", "its input vector")                                                 \
+    X(c_F, real, VecF, "n_f", "φ_j = c_F · X_phi[:, j]")                                              \
+    X(gamma_c_dt, real, Scalar, "", "Γ_c T: the composite law's fit gain times the sample time")
 
 #define AOFC_PARAM_TYPE_real(type) typename T::type
 #define AOFC_PARAM_TYPE_bound(type) typename T::type
@@ -68,17 +78,44 @@ struct Params {
     int len_v_hist() const noexcept { return aofc::len_v_hist(T::dims, nn_spacing); }
     int len_y_hist() const noexcept { return aofc::len_y_hist(T::dims, nn_spacing); }
 
+    // Adaptation modes (the adaptation field).
+    static constexpr int kPaper = 0, kComposite = 1, kObserver = 2;
+
+    // The sizes of the shape strings under these parameters (the filter's n_f is filter_order).
+    Sizes sizes() const noexcept { return {T::dims, len_v_hist(), len_y_hist(), act_delay, filter_order}; }
+
+    // Entries beyond the sizes in use (a filter of order below FCAP) set to zero: init keeps them so.
+    AOFC_COLD void clear_unused() noexcept {
+        const Sizes z = sizes();
+#define AOFC_CLEAR_real(name, shape) linalg::zero_outside(name, z, shape);
+#define AOFC_CLEAR_bound(name, shape)
+#define AOFC_CLEAR_count(name, shape)
+#define AOFC_CLEAR_flag(name, shape)
+#define AOFC_PARAM_CLEAR(name, kind, type, shape, doc) AOFC_CLEAR_##kind(name, shape)
+        AOFC_PARAMS(AOFC_PARAM_CLEAR)
+#undef AOFC_PARAM_CLEAR
+#undef AOFC_CLEAR_real
+#undef AOFC_CLEAR_bound
+#undef AOFC_CLEAR_count
+#undef AOFC_CLEAR_flag
+    }
+
+    // Entries beyond the sizes in use are never read (Eigen leaves them uninitialised).
     AOFC_COLD ParamCheck validate() const noexcept {
         using linalg::all_positive;
         using linalg::finite_all;
+        // The filter's order first: it sizes the filter's fields.
+        if (filter_order < 0) return {Result::kOutOfRange, "filter_order", "must be >= 0"};
+        if (filter_order > T::fcap) return {Result::kCapacity, "filter_order", "exceeds the compiled capacity FCAP"};
+        const Sizes z = sizes();
         // By kind: every real finite, every bound > 0 (+Inf allowed); counts and flags are typed.
-#define AOFC_CHECK_real(name) \
-    if (!finite_all(name)) return {Result::kNonFinite, #name, "must be finite"};
-#define AOFC_CHECK_bound(name) \
+#define AOFC_CHECK_real(name, shape) \
+    if (!linalg::finite_used(name, z, shape)) return {Result::kNonFinite, #name, "must be finite"};
+#define AOFC_CHECK_bound(name, shape) \
     if (!all_positive(name)) return {Result::kOutOfRange, #name, "must be positive"};
-#define AOFC_CHECK_count(name)
-#define AOFC_CHECK_flag(name)
-#define AOFC_PARAM_CHECK(name, kind, type, shape, doc) AOFC_CHECK_##kind(name)
+#define AOFC_CHECK_count(name, shape)
+#define AOFC_CHECK_flag(name, shape)
+#define AOFC_PARAM_CHECK(name, kind, type, shape, doc) AOFC_CHECK_##kind(name, shape)
         AOFC_PARAMS(AOFC_PARAM_CHECK)
 #undef AOFC_PARAM_CHECK
 #undef AOFC_CHECK_real
@@ -104,6 +141,11 @@ struct Params {
         if (nn_spacing < 1) return {Result::kOutOfRange, "nn_spacing", "must be >= 1"};
         if (nn_spacing > T::hcap || len_y_hist() > T::hcap || len_v_hist() > T::hcap)
             return {Result::kCapacity, "nn_spacing", "NN history exceeds the compiled capacity HCAP"};
+        if (!(adaptation >= 0 && adaptation <= 2))
+            return {Result::kOutOfRange, "adaptation", "must be 0 (paper), 1 (composite) or 2 (observer)"};
+        if (adaptation != 0 && filter_order < 1)
+            return {Result::kOutOfRange, "filter_order", "must be >= 1: the composite law and the observer need the Δ_h estimate"};
+        if (!(gamma_c_dt >= S(0))) return {Result::kOutOfRange, "gamma_c_dt", "must be >= 0"};
         return {Result::kOk, nullptr, nullptr};
     }
 };

@@ -20,7 +20,9 @@
     X(u_cmd, "actuator command (eq. 13)")                                           \
     X(u_hat, "actuator model position before this step")                            \
     X(y_rm, "reference model output before this step")                              \
-    X(nn_gain, "share of the NN in v: ramps between 0 and 1 on engage/disengage")
+    X(nn_gain, "share of the NN in v: ramps between 0 and 1 on engage/disengage")  \
+    X(Delta_h_hat, "Δ_h estimate F[...] (estimator.hpp; 0 without a filter)")     \
+    X(eps, "composite law's fit error ε = Wᵀφ - Δ̂_h (0 in the other modes)")
 
 // X(name, type, shape, meaning): every entry of a checkpoint, in the order of aofc_rt.spec.STATE.
 // shape: Dims names or numbers; len_v_hist, len_y_hist and act_delay follow from the parameters.
@@ -36,56 +38,15 @@
     X(u_hat, Scalar, "1", "actuator model position")                                 \
     X(u_last, Scalar, "1", "last valid command (returned on a rejected sample)")     \
     X(nn_gain, Scalar, "1", "share of the NN in v, in [0, 1]")                       \
-    X(nn_on, Scalar, "1", "1 if the NN is engaged (nn_gain ramps to 1), else 0")
+    X(nn_on, Scalar, "1", "1 if the NN is engaged (nn_gain ramps to 1), else 0")      \
+    X(x_h, VecF, "n_f", "Δ_h estimate's filter state")                               \
+    X(X_phi, MatFW, "n_f,n_w", "filtered regressor φ = F[σ̄]: F's states, a column per weight")
 
 namespace aofc {
 
-// The sizes behind the shape strings of AOFC_PARAMS and AOFC_CHECKPOINT: a Dims member name, a
-// history length, or the numbers 1 and 2. No heap: names are compared in place.
-struct Sizes {
-    Dims g;
-    int len_v_hist = 0, len_y_hist = 0, act_delay = 0;
-
-    // The value of the token name[0, n), or -1 if it is none of these.
-    int size(const char* name, int n) const noexcept {
-        const auto is = [name, n](const char* w) {
-            int i = 0;
-            for (; i < n && w[i] != '\0'; ++i)
-                if (w[i] != name[i]) return false;
-            return i == n && w[i] == '\0';
-        };
-        const int values[] = {g.r, g.n_c, g.n_ybar, g.n1, g.n2, g.n_m, g.n_e, g.n_z, g.n_v, g.n_mu, g.n_w,
-                              len_v_hist, len_y_hist, act_delay, 1, 2};
-        const char* const names[] = {"r", "n_c", "n_ybar", "n1", "n2", "n_m", "n_e", "n_z", "n_v", "n_mu", "n_w",
-                                     "len_v_hist", "len_y_hist", "act_delay", "1", "2"};
-        for (int k = 0; k < static_cast<int>(sizeof names / sizeof names[0]); ++k)
-            if (is(names[k])) return values[k];
-        return -1;
-    }
-
-    // The dimensions of a shape string into dims[0..1]; returns how many (0 for a scalar), -1 if
-    // a token is unknown or there are more than two.
-    AOFC_COLD int dims_of(const char* spec, int dims[2]) const noexcept {
-        int ndim = 0, start = 0;
-        for (int i = 0; i < 64; ++i) {
-            if (spec[i] == ',' || spec[i] == '\0') {
-                if (i > start) {
-                    if (ndim == 2) return -1;
-                    const int v = size(spec + start, i - start);
-                    if (v < 0) return -1;
-                    dims[ndim++] = v;
-                }
-                if (spec[i] == '\0') return ndim;
-                start = i + 1;
-            }
-        }
-        return -1;
-    }
-};
-
 template <class T>
 Sizes sizes_of(const Params<T>& p) noexcept {
-    return {T::dims, p.len_v_hist(), p.len_y_hist(), p.act_delay};
+    return {T::dims, p.len_v_hist(), p.len_y_hist(), p.act_delay, p.filter_order};
 }
 
 template <typename S>
@@ -112,6 +73,8 @@ struct State {
     S u_last = S(0);                  // last valid command
     S nn_gain = S(0);                 // NN weight in v, in [0, 1]
     bool nn_on = false;               // NN engaged (nn_gain ramps toward 1) or not (toward 0)
+    typename T::VecF x_h;             // Δ_h estimate's filter (estimator.hpp), n_f entries in use
+    typename T::MatFW X_phi;          // φ = F[σ̄]: F's states, a column per output weight
 
     // i mod cap for 0 <= i < 2 cap, in unsigned arithmetic: a power-of-two capacity is one AND.
     static int ring(int i, int cap) noexcept {
@@ -130,10 +93,11 @@ struct Checkpoint {
 #define AOFC_CHECKPOINT_DECLARE(name, type, shape, doc) typename T::type name{};
     AOFC_CHECKPOINT(AOFC_CHECKPOINT_DECLARE)
 #undef AOFC_CHECKPOINT_DECLARE
-    int nn_spacing = 0, act_delay = 0;
+    int nn_spacing = 0, act_delay = 0, filter_order = 0;
 
     int len_v_hist() const noexcept { return aofc::len_v_hist(T::dims, nn_spacing); }
     int len_y_hist() const noexcept { return aofc::len_y_hist(T::dims, nn_spacing); }
+    Sizes sizes() const noexcept { return {T::dims, len_v_hist(), len_y_hist(), act_delay, filter_order}; }
 };
 
 // A checkpoint entry beyond state_limit() / g, g the largest absolute row sum of the parameters that
@@ -147,6 +111,7 @@ constexpr S state_limit() noexcept { return sizeof(S) >= 8 ? S(1e150) : S(1e18);
 template <typename S>
 struct StateBounds {
     S x_rm, eta, E_hat, v_hist;
+    S filter;  // x_h and X_phi (estimator.hpp)
     S y_hist() const noexcept { return v_hist; }
     static constexpr S u_hist() noexcept { return state_limit<S>(); }
     static constexpr S u_last() noexcept { return state_limit<S>(); }
@@ -166,6 +131,8 @@ AOFC_COLD StateBounds<typename T::Scalar> state_bounds(const Params<T>& p) noexc
                     max_abs_row_sum(p.Gamma_o.template rightCols<T::n_c>())));
     b.E_hat = lim(big(big(S(1), abs_sum(p.PB)), max_abs_row_sum(p.Phi_o)));
     b.v_hist = lim(big(S(1), abs_sum(p.mu_scale) * big(S(1), p.V_max)));  // μ, then z = Vᵀ μ
+    b.filter = lim(big(big(big(big(S(1), abs_sum(p.c_h)), max_abs_row_sum(p.Phi_h)), abs_sum(p.c_F)),
+                       max_abs_row_sum(p.Phi_F)));
     return b;
 }
 

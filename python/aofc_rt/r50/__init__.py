@@ -232,7 +232,8 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
                  act_tau: float = TAU, act_delay_s: float = T_D,
                  act_rate: float = RATE_LIMIT, act_pos: float = POS_LIMIT,
                  y_com_max: float = 60 * DEG, y_max: float = math.pi, q_max: float = 10.0,
-                 W_max: float = 20.0, V_max: float = 20.0, nn_fade_s: float = 0.5) -> _design.Design:
+                 W_max: float = 20.0, V_max: float = 20.0, nn_fade_s: float = 0.5,
+                 adaptation: str = "paper", filter_bandwidths=None, gamma_c: float = 100.0) -> _design.Design:
     """The paper's R-50 design (eq. 71-81) as a discrete :class:`~aofc_rt.design.Design`.
 
     p, K_P, K_D place the error dynamics (eq. 72) at ``poles``; the reference model is eq. 80;
@@ -241,7 +242,9 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
     ``nn_spacing``); the controller's actuator model has lag ``act_tau`` and delay ``act_delay_s``
     rounded to whole samples (not a number >= 0: refused as ``act_delay``). Guards: commands beyond ±``y_com_max``,
     pitch beyond ±``y_max`` or pitch rate beyond ±``q_max`` [rad/s] are rejected as absurd;
-    ‖W‖ <= ``W_max``, ‖V‖ <= ``V_max`` (the paper's run needs under 2).
+    ‖W‖ <= ``W_max``, ‖V‖ <= ``V_max`` (the paper's run needs under 2). ``adaptation``,
+    ``filter_bandwidths`` and ``gamma_c`` go beyond the paper (:func:`aofc_rt.design.make`): for the
+    R-50, Δ̂_h = (s²F[q] + p sF[q])/p - F[(M̂δ/(τp)) û + (M̂q(M̂q + p)/p) q].
 
     ``info`` also holds ``"plant"`` (the class :class:`Plant`, which ``sim.run`` calls as
     ``Plant(dt=design.dt, **plant_kwargs)``) and ``"command"`` (``paper_command()``): the plant and
@@ -270,6 +273,7 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
         mu_scale=mu_scale, act_tau=act_tau, act_delay=act_delay, act_rate=act_rate, act_pos=act_pos,
         adaptive=adaptive, hedge=hedge, y_com_max=y_com_max, y_max=y_max, ybar_max=[q_max],
         W_max=W_max, V_max=V_max, nn_fade_s=nn_fade_s,
+        adaptation=adaptation, filter_bandwidths=filter_bandwidths, gamma_c=gamma_c,
         info={"p": p, "K_P": K_P, "K_D": K_D, "omega": omega, "zeta": zeta,
               "Mq_hat": mq_hat, "Md_hat": md_hat, "tau_hat": act_tau, "rate_hz": rate_hz,
               "plant": Plant, "command": paper_command()})
