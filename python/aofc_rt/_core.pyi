@@ -92,8 +92,8 @@ def spec() -> dict[str, Any]:
     """The core's parameter, state, telemetry and status lists and its constants."""
 
 def dims(r: _Int, n_c: _Int, n_ybar: _Int, n1: _Int, n2: _Int, nn_spacing: _Int = 1,
-         act_delay: _Int = 0) -> dict[str, int]:
-    """Every dimension that follows from (r, n_c, n_ybar, n1, n2), and the history lengths."""
+         act_delay: _Int = 0, filter_order: _Int = 0) -> dict[str, int]:
+    """Every dimension that follows from (r, n_c, n_ybar, n1, n2), the history lengths and the filter order."""
 
 def instantiations() -> list[tuple[int, int, int, int, int]]:
     """Dimension sets (r, n_c, n_ybar, n1, n2) compiled into this module."""

@@ -1,7 +1,8 @@
 """Checkpoint text files: what ``Controller.state()`` holds, in the format that a C++ flight
 program reads and writes with ``cpp/tools/checkpoint_file.hpp`` (``aofc::tools::read_checkpoint``).
 
-Line 1: ``aofc-checkpoint 1 r n_c n_ybar n1 n2 nn_spacing act_delay``; then one line per state entry
+Line 1: ``aofc-checkpoint 1 r n_c n_ybar n1 n2 nn_spacing act_delay [filter_order]`` (the last
+word only for a design with the Δ_h estimate's filter, n_f > 0); then one line per state entry
 in the core's order (``spec.STATE``): ``name rows cols values…``, row-major, each value in shortest
 round-trip form, so every bit survives.
 """
@@ -18,7 +19,8 @@ __all__ = ["save_text", "load_text"]
 def save_text(state: dict, design: Design, path) -> None:
     """Write ``state`` (a ``state()`` dict of a controller of ``design``) to ``path``."""
     sz = design.sizes
-    lines = ["aofc-checkpoint 1 " + " ".join(str(x) for x in (*design.dims, design.nn_spacing, design.act_delay))]
+    words = (*design.dims, design.nn_spacing, design.act_delay) + ((design.filter_order,) if design.filter_order else ())
+    lines = ["aofc-checkpoint 1 " + " ".join(str(x) for x in words)]
     for e in spec.STATE:
         a = np.asarray(state[e.name], dtype=np.float64)
         want = spec.shape(e.shape, sz)
@@ -36,10 +38,11 @@ def load_text(path) -> tuple[dict, dict]:
     with open(path, encoding="ascii") as f:
         lines = f.read().splitlines()
     head = lines[0].split()
-    if len(head) != 9 or head[:2] != ["aofc-checkpoint", "1"]:
+    if len(head) not in (9, 10) or head[:2] != ["aofc-checkpoint", "1"]:
         raise ValueError(f"{path}: not an aofc-checkpoint file")
-    keys = ("r", "n_c", "n_ybar", "n1", "n2", "nn_spacing", "act_delay")
+    keys = ("r", "n_c", "n_ybar", "n1", "n2", "nn_spacing", "act_delay", "filter_order")
     header = dict(zip(keys, (int(x) for x in head[2:])))
+    header.setdefault("filter_order", 0)
     sz = spec.sizes(*(header[k] for k in keys))
     state = {}
     if len(lines) - 1 != len(spec.STATE):

@@ -648,8 +648,12 @@ def _distinct(poles: np.ndarray) -> np.ndarray:
 
 
 def random_design(rng: np.random.Generator, r: int, n_c: int, n_ybar: int, n1: int, n2: int,
-                  *, max_tries: int = 200) -> Design:
-    """A random valid design of the given dimensions (tests, fuzzing): stable choices throughout."""
+                  *, max_tries: int = 200, adaptation: str | None = None) -> Design:
+    """A random valid design of the given dimensions (tests, fuzzing): stable choices throughout.
+
+    ``adaptation`` (none: the paper's law, the same draws as before it existed) also draws the
+    Δ_h estimate's filter: an order from the least the measurements allow to ``spec.FCAP``,
+    bandwidths in [5, 100] rad/s, Γ_c in [10, 500]."""
     def stable_poly(n, lo=0.5, hi=6.0):
         return np.real(np.poly(-rng.uniform(lo, hi, n)))[::-1][:-1]   # a_0 … a_{n-1}
 
@@ -683,6 +687,10 @@ def random_design(rng: np.random.Generator, r: int, n_c: int, n_ybar: int, n1: i
             V_max=float(np.linalg.norm(V0) * rng.uniform(1.2, 10.0) + 0.05),
             nn_fade_s=float(rng.uniform(0.001, 1.0)),
         )
+        if adaptation is not None:
+            n_f = int(rng.integers(max(1, r - n_ybar), spec.FCAP + 1))
+            kw.update(adaptation=adaptation, filter_bandwidths=rng.uniform(5.0, 100.0, n_f),
+                      gamma_c=float(rng.uniform(10.0, 500.0)))
         try:
             return make(**kw)
         except ValueError:

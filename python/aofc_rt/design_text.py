@@ -113,6 +113,10 @@ def load(path):
             raise DesignFileError(path, lineno, p.name, bad)
         params[p.name] = a.reshape(shape)
         line_of[p.name] = lineno
+        if p.name == "filter_order":  # it sizes the filter's fields on the lines after it
+            if not a[0] >= 0:
+                raise DesignFileError(path, lineno, p.name, "must be >= 0")
+            sz = spec.sizes(r, n_c, n_ybar, n1, n2, filter_order=int(a[0]))
     if len(lines) > len(spec.PARAMS) + 1:
         extra = lines[len(spec.PARAMS) + 1].split()
         raise DesignFileError(path, len(spec.PARAMS) + 2, extra[0] if extra else "line",

@@ -74,3 +74,58 @@ def test_random_inputs_every_output_and_state(dims):
             rejected += (ta["status"] & Status.REJECTED) != 0
     # Both paths ran: accepted samples and rejected ones.
     assert 0 < rejected < DESIGNS_PER_DIMS * STEPS_PER_DESIGN // 10
+
+
+# ---- beyond the paper: the composite law and the observer (docs/paper.md) ----------------------
+@pytest.mark.parametrize("adaptive", [True, False], ids=["nn", "nonn"])
+@pytest.mark.parametrize("law", ["composite", "observer"])
+def test_closed_loop_every_signal_other_laws(law, adaptive):
+    design = r50.paper_design(adaptation=law, adaptive=adaptive)
+    a = sim.run(design, backend="cpp", duration=13.0)
+    b = sim.run(design, backend="reference", duration=13.0)
+    assert set(a) == set(b)
+    for key in a:
+        assert a[key].shape == b[key].shape, key
+        assert np.array_equal(bits(a[key]), bits(b[key])), f"{key} differs"
+    # What each law claims to run: the estimate always; v_ad = Δ̂_h for the observer (the NN's
+    # weights untouched); the composite fit error only while the NN learns.
+    assert np.max(np.abs(a["Delta_h_hat"])) > 0.1
+    if law == "observer":
+        assert np.array_equal(a["v_ad"], a["Delta_h_hat"]) == adaptive
+        assert np.all(a["W"] == design.params["W0"]) and np.all(a["eps"] == 0.0)
+    else:
+        assert (np.max(np.abs(a["eps"])) > 0.01) == adaptive
+    assert (np.max(np.abs(a["v_ad"])) > 0.1) == adaptive
+    assert np.all(a["status"] == Status.OK)
+
+
+LAW_STEPS = int(os.environ.get("AOFC_RANDOM_LAW_STEPS", "600"))
+
+
+@pytest.mark.parametrize("law", ["composite", "observer"])
+@pytest.mark.parametrize("dims", instantiations(), ids=lambda d: "r{}_nc{}_nyb{}_n1{}_n2{}".format(*d))
+def test_random_inputs_other_laws(dims, law):
+    """Random designs with the Δ_h estimate (every filter order the measurements allow up to FCAP),
+    random inputs with NaN and ±Inf, engage/disengage: every output, telemetry value and state."""
+    rng = np.random.default_rng([*dims, len(law)])
+    design = random_design(rng, *dims, adaptation=law)
+    a, b = Controller(design), ReferenceController(design)
+    y_com, y, ybar = _inputs(rng, LAW_STEPS, design.n_ybar)
+    toggles = rng.random(LAW_STEPS) < 0.01
+    rejected = 0
+    for k in range(LAW_STEPS):
+        if toggles[k]:
+            on = bool(a.state()["nn_on"][0] == 0.0)
+            a.engage(on)
+            b.engage(on)
+        assert bits(a.step(y_com[k], y[k], ybar[k])) == bits(b.step(y_com[k], y[k], ybar[k])), f"u at step {k}"
+        ta, tb = a.telemetry(), b.telemetry()
+        for key in ta:
+            assert bits(ta[key]) == bits(tb[key]), f"telemetry {key} differs at step {k}"
+        sa, sb = a.state(), b.state()
+        for key in sa:
+            assert sa[key].shape == sb[key].shape and np.array_equal(bits(sa[key]), bits(sb[key])), \
+                f"state {key} differs at step {k}"
+        rejected += (ta["status"] & Status.REJECTED) != 0
+    assert 0 < rejected < LAW_STEPS // 10
+    assert a.state()["x_h"].shape == (design.filter_order,) and np.any(a.state()["x_h"] != 0.0)

@@ -42,7 +42,8 @@ STEP, ENGAGE, SAVE, RESTORE_SLOT, RESTORE_DATA, RESET = 1, 2, 3, 4, 5, 6
 # (name, dims or None for the R-50 design). Dims the module compiles and ones it does not,
 # n_c = 0 and n_ybar = 0 (placeholders in the checkpoint struct) among them.
 COMPILED = set(aofc_rt.instantiations())
-CASES = [("r50", None), ("c2_1_1_3_4", (2, 1, 1, 3, 4)), ("c1_0_0_2_3", (1, 0, 0, 2, 3)),
+# r50_composite, r50_observer: the other laws (FCAP = the filter's order, its states in the struct).
+CASES = [("r50", None), ("r50_composite", None), ("r50_observer", None), ("c2_1_1_3_4", (2, 1, 1, 3, 4)), ("c1_0_0_2_3", (1, 0, 0, 2, 3)),
          ("u1_0_0_3_2", (1, 0, 0, 3, 2)), ("u2_2_0_4_3", (2, 2, 0, 4, 3)), ("u5_1_3_7_2", (5, 1, 3, 7, 2))]
 
 
@@ -53,7 +54,7 @@ def test_cases_cover_dims_the_module_lacks():
 
 def _design(name: str, dims) -> Design:
     if dims is None:
-        return r50.paper_design()
+        return r50.paper_design(adaptation=name.partition("_")[2] or "paper")
     seed = int(hashlib.sha256(name.encode()).hexdigest()[:8], 16)
     return random_design(np.random.default_rng(seed), *dims)
 
@@ -101,7 +102,7 @@ def built(request, tmp_path_factory):
         name, dims, scalar = JOBS[key]
         work = root / name
         work.mkdir()
-        design = _design("r50" if dims is None else name, dims)
+        design = _design(name, dims)
         exe = _build(work, name, design, scalar)
         return exe, _build_oracle(work, name) if scalar == "float" else None, design, work
 
@@ -116,7 +117,8 @@ def _ck_dtype(design: Design, real: str) -> np.dtype:
     fields = []
     for e in spec.STATE:
         shape = spec.shape(e.shape, sz)
-        fields.append((e.name, real, () if e.shape == ("1",) else shape if len(shape) == 2 else (max(shape[0], 1),)))
+        n = int(np.prod(shape))
+        fields.append((e.name, real, () if e.shape == ("1",) else shape if len(shape) == 2 and n else (max(n, 1),)))
     return np.dtype(fields + [("nn_spacing", "<i4"), ("act_delay", "<i4")])
 
 
@@ -306,7 +308,8 @@ def _assert_matches(design: Design, head, recs, ops, label: str):
         assert np.array_equal(got, want if kind == "u4" else bits(want)), f"{label}: frame field {name}"
 
 
-@pytest.mark.parametrize("name,dims", [c if c[0] == "r50" else pytest.param(*c, marks=pytest.mark.slow) for c in CASES],
+@pytest.mark.parametrize("name,dims", [c if c[0] in ("r50", "r50_composite") else pytest.param(*c, marks=pytest.mark.slow)
+                                       for c in CASES],
                          ids=[c[0] for c in CASES])
 def test_c_api_replays_bit_for_bit(built, name, dims):
     exe, _, design, work = built((name, "double"))
@@ -406,7 +409,11 @@ def test_literals_carry_exact_bits(tmp_path):
 def test_capacities_are_the_smallest_the_core_accepts():
     d = r50.paper_design()
     assert export.capacities(d) == (max(d.n1, d.nn_spacing, d.len_y_hist, d.len_v_hist), max(1, d.act_delay))
-    assert "aofc::Traits<3, 0, 1, 5, 5, 8, 6, double>" in export.generate(d, "g")["g.hpp"]
+    assert "aofc::Traits<3, 0, 1, 5, 5, 8, 6, double, 0>" in export.generate(d, "g")["g.hpp"]
+    # FCAP is the filter's order: none for the paper's law, F's order for the others.
+    for law, n_f in (("composite", 2), ("observer", 3)):
+        assert f"aofc::Traits<3, 0, 1, 5, 5, 8, 6, double, {n_f}>" in export.generate(
+            r50.paper_design(adaptation=law), "g")["g.hpp"]
 
 
 def test_frame_list_is_the_cores():
