@@ -19,7 +19,8 @@ __all__ = ["save_text", "load_text"]
 def save_text(state: dict, design: Design, path) -> None:
     """Write ``state`` (a ``state()`` dict of a controller of ``design``) to ``path``."""
     sz = design.sizes
-    words = (*design.dims, design.nn_spacing, design.act_delay) + ((design.filter_order,) if design.filter_order else ())
+    words: tuple[int, ...] = (*design.dims, design.nn_spacing, design.act_delay)
+    words += (design.filter_order,) if design.filter_order else ()
     lines = ["aofc-checkpoint 1 " + " ".join(str(x) for x in words)]
     for e in spec.STATE:
         a = np.asarray(state[e.name], dtype=np.float64)

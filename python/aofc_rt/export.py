@@ -168,7 +168,8 @@ def _hpp(design: Design, name: str, scalar: str, source: str) -> str:
         f"{design.nn_spacing} and the NN histories ({sz['len_v_hist']} v, {sz['len_y_hist']} y);",
         f"// DCAP = {dcap}: the actuator model delay line (act_delay = {design.act_delay}); FCAP = "
         f"{design.filter_order}: the Delta_h estimate's filter order (adaptation {design.adaptation!r}).",
-        f"using Traits = aofc::Traits<{r}, {n_c}, {n_ybar}, {n1}, {n2}, {hcap}, {dcap}, {scalar}, {design.filter_order}>;",
+        f"using Traits = aofc::Traits<{r}, {n_c}, {n_ybar}, {n1}, {n2}, {hcap}, {dcap}, {scalar}, "
+        f"{design.filter_order}>;",
         "using Scalar = Traits::Scalar;",
         "",
         f"constexpr double dt = {float(design.dt).hex()};  // sample period [s] ({1.0 / design.dt:.6g} Hz)",

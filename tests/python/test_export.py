@@ -43,7 +43,8 @@ STEP, ENGAGE, SAVE, RESTORE_SLOT, RESTORE_DATA, RESET = 1, 2, 3, 4, 5, 6
 # n_c = 0 and n_ybar = 0 (placeholders in the checkpoint struct) among them.
 COMPILED = set(aofc_rt.instantiations())
 # r50_composite, r50_observer: the other laws (FCAP = the filter's order, its states in the struct).
-CASES = [("r50", None), ("r50_composite", None), ("r50_observer", None), ("c2_1_1_3_4", (2, 1, 1, 3, 4)), ("c1_0_0_2_3", (1, 0, 0, 2, 3)),
+CASES = [("r50", None), ("r50_composite", None), ("r50_observer", None),
+         ("c2_1_1_3_4", (2, 1, 1, 3, 4)), ("c1_0_0_2_3", (1, 0, 0, 2, 3)),
          ("u1_0_0_3_2", (1, 0, 0, 3, 2)), ("u2_2_0_4_3", (2, 2, 0, 4, 3)), ("u5_1_3_7_2", (5, 1, 3, 7, 2))]
 
 
@@ -308,7 +309,10 @@ def _assert_matches(design: Design, head, recs, ops, label: str):
         assert np.array_equal(got, want if kind == "u4" else bits(want)), f"{label}: frame field {name}"
 
 
-@pytest.mark.parametrize("name,dims", [c if c[0] in ("r50", "r50_composite") else pytest.param(*c, marks=pytest.mark.slow)
+FAST_CASES = ("r50", "r50_composite")
+
+
+@pytest.mark.parametrize("name,dims", [c if c[0] in FAST_CASES else pytest.param(*c, marks=pytest.mark.slow)
                                        for c in CASES],
                          ids=[c[0] for c in CASES])
 def test_c_api_replays_bit_for_bit(built, name, dims):
