@@ -13,7 +13,7 @@
 _Static_assert(offsetof(API(checkpoint_t), nn_spacing) % sizeof(cross_real) == 0 &&
                    CK_BYTES == offsetof(API(checkpoint_t), nn_spacing) + 8u,
                "NAME_checkpoint_t: reals then two int32, no padding");
-#define OUT_BYTES (16u + sizeof(cross_real) * 11u + CK_BYTES)
+#define OUT_BYTES (16u + sizeof(cross_real) * 13u + CK_BYTES)
 
 /* RESTORE_MOD's edits (cross/traces.py MOD_*): one value of a saved checkpoint. */
 static void modify(API(checkpoint_t) *k, uint32_t field, cross_real v) {
@@ -83,7 +83,8 @@ int32_t cross_replay(API(t) *c, const uint8_t *trace, size_t len, cross_sink sin
         API(telemetry_t) t;
         API(telemetry)(c, &t);
         const uint32_t status = API(status)(c);
-        const cross_real tel[11] = {u, t.e, t.v_rm, t.v_dc, t.v_ad, t.v, t.v_h, t.u_cmd, t.u_hat, t.y_rm, t.nn_gain};
+        const cross_real tel[13] = {u,       t.e,    t.v_rm,    t.v_dc,  t.v_ad,      t.v,  t.v_h,
+                                    t.u_cmd, t.u_hat, t.y_rm, t.nn_gain, t.Delta_h_hat, t.eps};
         memcpy(record, &in.op, 4);
         memcpy(record + 4, &rc, 4);
         memcpy(record + 8, &status, 4);

@@ -10,7 +10,7 @@ scalar, 8 or 4 bytes):
   trace:  "AOFCTRC1" u32 scalar_bytes u32 n_ybar u32 n_records u32 0,
           then per record: u32 op u32 arg S y_com S y S ybar[n_ybar]
   output: "AOFCOUT1" u32 scalar_bytes u32 n_records u32 record_bytes u32 0,
-          then per record: u32 op i32 rc u32 status u32 telemetry.status S u S telemetry[10]
+          then per record: u32 op i32 rc u32 status u32 telemetry.status S u S telemetry[12]
           then the bytes of NAME_checkpoint_t after NAME_save: S entries in AOFC_CHECKPOINT
           order (histories at the lengths in use, an empty entry a placeholder 0), i32 nn_spacing
           i32 act_delay

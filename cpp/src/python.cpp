@@ -167,8 +167,8 @@ aofc::Params<T> to_params(py::handle params) {
 #define AOFC_LOAD_bound(name, shape) load_real(params, #name, z, shape, p.name);
 #define AOFC_LOAD_count(name, shape) \
     load_real(params, #name, z, shape, x); \
-    p.name = static_cast<int>(whole(x, #name)); \
-    sized_by(#name, p.name, T::fcap, z);
+    p.name = aofc::count_cast<decltype(p.name)>(static_cast<int>(whole(x, #name))); \
+    sized_by(#name, static_cast<int>(whole(x, #name)), T::fcap, z);
 #define AOFC_LOAD_flag(name, shape) \
     load_real(params, #name, z, shape, x); \
     if (x != 0.0 && x != 1.0) throw py::value_error(#name ": must be 0 or 1"); \

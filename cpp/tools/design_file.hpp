@@ -53,6 +53,13 @@ template <typename M>
 bool M_or_S(std::istringstream& in, M& m, const Sizes& z, const char* shape) { return read_matrix(in, m, z, shape); }
 inline bool M_or_S(std::istringstream& in, double& x, const Sizes&, const char*) { return read_scalar(in, x); }
 inline bool M_or_S(std::istringstream& in, float& x, const Sizes&, const char*) { return read_scalar(in, x); }
+// A field this instantiation does not use (the filter's, FCAP = 0): read past, not kept.
+inline bool M_or_S(std::istringstream& in, Unused&, const Sizes&, const char*) {
+    long rows = 0, cols = 0;
+    if (!(in >> rows >> cols) || rows < 0 || cols < 0 || rows * cols > 1) return false;
+    double x = 0;
+    return rows * cols == 0 || read_double(in, x);
+}
 // Line 1 of a file, "MAGIC 1 r n_c n_ybar n1 n2 …": empty if it is one with T's dimensions, else
 // what is wrong; the rest of the line stays in head.
 template <class T>
@@ -92,7 +99,7 @@ std::string read_design(const std::string& path, Params<T>& p) {
 #define AOFC_READ_bound(n, shape) ok = detail::M_or_S(in, p.n, p.sizes(), shape);
 #define AOFC_READ_count(n, shape) \
     ok = detail::read_scalar(in, x) && x == static_cast<double>(static_cast<int>(x)); \
-    p.n = static_cast<int>(x);
+    p.n = count_cast<decltype(p.n)>(static_cast<int>(x));
 #define AOFC_READ_flag(n, shape) \
     ok = detail::read_scalar(in, x) && (x == 0.0 || x == 1.0); \
     p.n = x == 1.0;

@@ -487,10 +487,10 @@ def make(
         "act_pos": np.array(act_pos), "act_delay": np.array(float(act_delay)),
         "nn_spacing": np.array(float(nn_spacing)),
         "adaptive": np.array(1.0 if adaptive else 0.0), "hedge": np.array(1.0 if hedge else 0.0),
-        "y_com_max": y_com_max, "y_max": y_max, "ybar_max": ybar_max,
-        "W_max": np.array(W_max), "V_max": np.array(V_max), "nn_fade_step": np.array(nn_fade_step),
         "adaptation": np.array(float(spec.ADAPTATIONS.index(adaptation))),
         "filter_order": np.array(float(est["n_f"])),
+        "y_com_max": y_com_max, "y_max": y_max, "ybar_max": ybar_max,
+        "W_max": np.array(W_max), "V_max": np.array(V_max), "nn_fade_step": np.array(nn_fade_step),
         "Phi_h": est["Phi_h"], "Gamma_h": est["Gamma_h"], "c_h": est["c_h"], "d_h": est["d_h"],
         "Phi_F": est["Phi_F"], "Gamma_F": est["Gamma_F"], "c_F": est["c_F"], "gamma_c_dt": np.array(gamma_c * dt),
     }

@@ -71,6 +71,10 @@ def capacities(design: Design) -> tuple[int, int]:
     return hcap, dcap
 
 
+# AOFC_PARAMS_FILTER: the fields of aofc::FilterParams (none where FCAP = 0).
+_FILTER_PARAMS = ("Phi_h", "Gamma_h", "c_h", "d_h", "Phi_F", "Gamma_F", "c_F", "gamma_c_dt")
+
+
 def _eigen(n: int, s: int) -> tuple[int, int]:
     """(size, alignment) of a fixed-size Eigen matrix of n scalars of s bytes as aofc::Traits
     declares them (Eigen::DontAlign: the scalar's alignment; an empty one is 1 byte)."""
@@ -98,17 +102,26 @@ def storage_bytes(design: Design, scalar: str = "double") -> int:
     def n(shape) -> int:
         return int(np.prod(spec.shape(shape, sz), dtype=np.int64))
 
+    # FCAP = n_f: the filter's fields and states are the base classes FilterParams and StateFilter
+    # (first in memory), empty for a paper design; so are TelemetryFilter and filter_bound_.
+    n_f = design.filter_order
+    filt = n_f > 0
     kinds = {"count": (4, 4), "flag": (1, 1)}
-    params = _struct([kinds[p.kind] if p.kind in kinds else (s, s) if not p.shape else _eigen(n(p.shape), s)
-                      for p in spec.PARAMS])
-    bounds = _struct([(s, s)] * 5)  # aofc::StateBounds
-    n_f = design.filter_order  # FCAP = n_f: the filter's storage is its size (none for a paper design)
-    state = _struct([_eigen(design.r, s), _eigen(design.n_c, s), _eigen(sz["n_e"], s), _eigen(sz["n_w"], s),
-                     _eigen(sz["n_mu"] * design.n2, s), _eigen(hcap, s), _eigen(hcap, s), _eigen(dcap, s),
-                     (4, 4), (4, 4), (s, s), (s, s), (s, s), (1, 1),
-                     _eigen(n_f, s), _eigen(n_f * sz["n_w"], s)])  # aofc::State
-    tel = _struct([(s, s)] * len(spec.TELEMETRY) + [(4, 4)])
-    ctl, _ = _struct([params, bounds, state, tel, (s, s), (4, 4), (1, 1)])  # + g_V_big_, rejections_, ready_
+    bytes_ = {"adaptation", "filter_order"}  # std::int8_t counts
+    core = [p for p in spec.PARAMS if p.name not in _FILTER_PARAMS]
+    fields = [(_eigen(n(p.shape), s) if p.shape else (s, s)) for p in spec.PARAMS if p.name in _FILTER_PARAMS]
+    params = _struct(([_struct(fields)] if filt else [])
+                     + [(1, 1) if p.name in bytes_ else kinds[p.kind] if p.kind in kinds else (s, s) if not p.shape
+                        else _eigen(n(p.shape), s) for p in core])
+    bounds = _struct([(s, s)] * 4)  # aofc::StateBounds
+    state = _struct(([_struct([_eigen(n_f, s), _eigen(n_f * sz["n_w"], s)])] if filt else [])
+                    + [_eigen(design.r, s), _eigen(design.n_c, s), _eigen(sz["n_e"], s), _eigen(sz["n_w"], s),
+                       _eigen(sz["n_mu"] * design.n2, s), _eigen(hcap, s), _eigen(hcap, s), _eigen(dcap, s),
+                       (4, 4), (4, 4), (s, s), (s, s), (s, s), (1, 1)])  # aofc::State
+    n_tel = len(spec.TELEMETRY) - (0 if filt else 2)  # Delta_h_hat, eps stored only with a filter
+    tel = _struct([(s, s)] * n_tel + [(4, 4)])
+    # + mu_law_, rejections_, ready_, filter_bound_
+    ctl, _ = _struct([params, bounds, state, tel, (s, s), (4, 4), (1, 1)] + ([(s, s)] if filt else []))
     return -(-(_OFFSET + ctl) // _ALIGN) * _ALIGN
 
 
@@ -398,7 +411,7 @@ uint32_t {P}_status(const {P}_t* c) noexcept {{
 void {P}_telemetry(const {P}_t* c, {P}_telemetry_t* out) noexcept {{
     if (out == nullptr) return;
     const Ctl* k = get(c);
-    aofc::Telemetry<T::Scalar> none;
+    Ctl::Tel none;
     none.status = aofc::kNotInitialised;
     api::telemetry(k != nullptr ? k->telemetry() : none, *out);
 }}

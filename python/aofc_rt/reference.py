@@ -333,7 +333,7 @@ def validate(design: Design) -> dict:
     if float(p["adaptation"]) not in (0.0, 1.0, 2.0):
         fail("adaptation", "must be 0 (paper), 1 (composite) or 2 (observer)")
     if float(p["adaptation"]) != 0.0 and float(p["filter_order"]) < 1:
-        fail("filter_order", "must be >= 1: the composite law and the observer need the Δ_h estimate")
+        fail("filter_order", "must be >= 1 for the composite law and the observer")
     if not float(p["gamma_c_dt"]) >= 0:
         fail("gamma_c_dt", "must be >= 0")
     return p

@@ -30,9 +30,14 @@ inline void load(const S (&src)[N], Eigen::MatrixBase<M>& dst) noexcept {
     for (Eigen::Index i = 0; i < dst.rows(); ++i)
         for (Eigen::Index j = 0; j < dst.cols(); ++j) dst(i, j) = src[i * dst.cols() + j];
 }
-// A scalar, count or flag.
+// A scalar, count or flag (a count into a narrower integer saturated, as the binding does).
 template <class V, class = std::enable_if_t<std::is_arithmetic<V>::value>>
 inline void load(V src, V& dst) noexcept { dst = src; }
+template <class I, class = std::enable_if_t<std::is_integral<I>::value && !std::is_same<I, int>::value>>
+inline void load(int src, I& dst) noexcept { dst = count_cast<I>(src); }
+// A field this instantiation does not use (a filter scalar with FCAP = 0).
+template <class V>
+inline void load(V, Unused&) noexcept {}
 
 // ---- the controller in the caller's storage (NAME_t)
 
@@ -133,8 +138,8 @@ AOFC_COLD inline int restore(Controller<T>& c, const C& in) noexcept {
 }
 
 // The last step's telemetry into the C struct (fields as AOFC_TELEMETRY names them, then status).
-template <class S, class C>
-inline void telemetry(const Telemetry<S>& t, C& out) noexcept {
+template <class Tel, class C>
+inline void telemetry(const Tel& t, C& out) noexcept {
 #define AOFC_C_TELEMETRY(name, doc) out.name = t.name;
     AOFC_TELEMETRY(AOFC_C_TELEMETRY)
 #undef AOFC_C_TELEMETRY

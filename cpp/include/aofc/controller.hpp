@@ -28,6 +28,7 @@ class Controller {
 public:
     using Traits = T;
     using S = typename T::Scalar;
+    using Tel = Telemetry<S, (T::fcap > 0)>;  // the filter's signals stored only where there is one
 
     // Validates and takes the parameters, then resets. On failure nothing changes.
     AOFC_COLD ParamCheck init(const Params<T>& p) noexcept {
@@ -36,6 +37,7 @@ public:
         p_ = p;
         p_.clear_unused();  // entries beyond the filter's order: zero, never uninitialised
         bounds_ = state_bounds(p_);
+        if constexpr (T::fcap > 0) filter_bound_ = filter_bound(p_);
         mu_law_ = nn::v_law_bound(p_, bounds_.v_hist);
         ready_ = true;
         reset();
@@ -45,7 +47,7 @@ public:
     bool ready() const noexcept { return ready_; }
     const Params<T>& params() const noexcept { return p_; }
     const State<T>& state() const noexcept { return s_; }
-    const Telemetry<S>& telemetry() const noexcept { return tel_; }
+    const Tel& telemetry() const noexcept { return tel_; }
     const StateBounds<S>& bounds() const noexcept { return bounds_; }
     // Consecutive internal rejections of valid samples (kRecoverAfter of them take the safe state).
     int internal_rejections() const noexcept { return rejections_; }
@@ -65,9 +67,8 @@ public:
         s_.u_last = S(0);
         s_.nn_on = p_.adaptive;
         s_.nn_gain = p_.adaptive ? S(1) : S(0);
-        s_.x_h.setZero();
-        s_.X_phi.setZero();
-        tel_ = Telemetry<S>{};
+        clear_filters();
+        tel_ = Tel{};
         rejections_ = 0;
     }
 
@@ -93,8 +94,12 @@ public:
         c.u_last = s_.u_last;
         c.nn_gain = s_.nn_gain;
         c.nn_on = s_.nn_on ? S(1) : S(0);
-        c.x_h = s_.x_h;
-        c.X_phi = s_.X_phi;
+        c.x_h.setZero();
+        c.X_phi.setZero();
+        if constexpr (T::fcap > 0) {
+            c.x_h = s_.x_h;
+            c.X_phi = s_.X_phi;
+        }
         c.nn_spacing = p_.nn_spacing;
         c.act_delay = p_.act_delay;
         c.filter_order = p_.filter_order;
@@ -135,9 +140,11 @@ public:
         if (!finite(c.u_last)) return {Result::kNonFinite, "u_last", "must be finite"};
         if (!finite(c.nn_gain)) return {Result::kNonFinite, "nn_gain", "must be finite"};
         if (!(c.nn_on == S(0) || c.nn_on == S(1))) return {Result::kOutOfRange, "nn_on", "must be 0 or 1"};
-        const Sizes z = p_.sizes();
-        if (!linalg::finite_used(c.x_h, z, "n_f")) return {Result::kNonFinite, "x_h", "must be finite"};
-        if (!linalg::finite_used(c.X_phi, z, "n_f,n_w")) return {Result::kNonFinite, "X_phi", "must be finite"};
+        if constexpr (T::fcap > 0) {
+            const Sizes z = p_.sizes();
+            if (!linalg::finite_used(c.x_h, z, "n_f")) return {Result::kNonFinite, "x_h", "must be finite"};
+            if (!linalg::finite_used(c.X_phi, z, "n_f,n_w")) return {Result::kNonFinite, "X_phi", "must be finite"};
+        }
         // Then every range, in checkpoint order.
         constexpr const char* beyond = "beyond the bound that step can compute on";
         if (!within_all(c.x_rm, b.x_rm)) return {Result::kOutOfRange, "x_rm", beyond};
@@ -152,8 +159,10 @@ public:
             return {Result::kOutOfRange, "u_hat", "beyond the actuator position limit"};
         if (!(std::abs(c.u_last) <= b.u_last())) return {Result::kOutOfRange, "u_last", beyond};
         if (!(c.nn_gain >= S(0) && c.nn_gain <= S(1))) return {Result::kOutOfRange, "nn_gain", "must be in [0, 1]"};
-        if (!within_used(c.x_h, b.filter)) return {Result::kOutOfRange, "x_h", beyond};
-        if (!within_used(c.X_phi, b.filter)) return {Result::kOutOfRange, "X_phi", beyond};
+        if constexpr (T::fcap > 0) {
+            if (!within_used(c.x_h, filter_bound_)) return {Result::kOutOfRange, "x_h", beyond};
+            if (!within_used(c.X_phi, filter_bound_)) return {Result::kOutOfRange, "X_phi", beyond};
+        }
         using linalg::flush;
         using linalg::flush_into;
         flush_into(c.x_rm, s_.x_rm);
@@ -174,11 +183,12 @@ public:
         s_.u_last = c.u_last;
         s_.nn_gain = flush(c.nn_gain);
         s_.nn_on = c.nn_on == S(1);
-        for (int i = 0; i < T::fcap; ++i) {  // rows beyond n_f: zero
-            const bool used = i < p_.filter_order;
-            s_.x_h(i) = used ? flush(c.x_h(i)) : S(0);
-            for (int j = 0; j < T::n_w; ++j) s_.X_phi(i, j) = used ? flush(c.X_phi(i, j)) : S(0);
-        }
+        if constexpr (T::fcap > 0)
+            for (int i = 0; i < T::fcap; ++i) {  // rows beyond n_f: zero
+                const bool used = i < p_.filter_order;
+                s_.x_h(i) = used ? flush(c.x_h(i)) : S(0);
+                for (int j = 0; j < T::n_w; ++j) s_.X_phi(i, j) = used ? flush(c.X_phi(i, j)) : S(0);
+            }
         rejections_ = 0;
         return {Result::kOk, nullptr, nullptr};
     }
@@ -236,15 +246,15 @@ private:
         // Compensator (eq. 27).
         const S v_dc = compensator::output(p_, s.eta, e_m);
         // The Δ_h estimate (estimator.hpp; beyond the paper): only with a filter (FCAP > 0, n_f > 0).
-        const S u_hat = s.u_hat;
         S Delta_h = S(0), eps = S(0);
         typename T::VecF x_h;
+        typename T::MatFW X_phi;
         bool filtered = false;
         if constexpr (T::fcap > 0) {
             filtered = p_.filter_order > 0;
             if (filtered) {
                 typename T::VecZeta zeta;
-                estimator::zeta<T>(y, ybar, u_hat, zeta);
+                estimator::zeta<T>(y, ybar, s.u_hat, zeta);
                 Delta_h = estimator::output(p_, s.x_h, zeta);
                 estimator::update(p_, s.x_h, zeta, x_h);
             }
@@ -261,7 +271,6 @@ private:
         S v_ad = S(0);
         typename T::VecW W;
         typename T::VecN2 sv;  // V's learning vector
-        typename T::MatFW X_phi;
 #if defined(__SSE2__) || defined(__ARM_NEON)
         constexpr bool fused = false;  // with vector registers: all neurons at once (det_exp in lanes)
 #else
@@ -274,10 +283,11 @@ private:
             nn::forward(p_, s.W, s.V, mu, f);
             v_ad = nn_gain * f.v_ad;
             nn::update_W(p_, s.W, f, s.E_hat, W, sv);
-            if (composite) {
-                eps = nn::composite_step(p_, s.X_phi, Delta_h, W);
-                estimator::regressor_update(p_, s.X_phi, f.sig, X_phi);
-            }
+            if constexpr (T::fcap > 0)
+                if (composite) {
+                    eps = nn::composite_step(p_, s.X_phi, Delta_h, W);
+                    estimator::regressor_update(p_, s.X_phi, f.sig, X_phi);
+                }
         } else {  // not used: set so that no compiler sees them uninitialised
             if (nn_active) v_ad = nn_gain * Delta_h;  // the observer
             W = s.W;
@@ -287,6 +297,7 @@ private:
         const S v = v_rm + v_dc - v_ad;
         const S u_cmd = inversion::command(p_, v, y, ybar);
         // Actuator model and hedge (eq. 49).
+        const S u_hat = s.u_hat;
         const S v_h = actuator_model::hedge(p_, u_cmd, u_hat);
         const S u_del = actuator_model::delayed_command(p_, s, u_cmd);
 
@@ -314,8 +325,9 @@ private:
               std::abs(v) <= b.v_hist && std::abs(y) <= b.y_hist() && std::abs(u_cmd) <= b.u_hist() &&
               std::abs(u_cmd) <= b.u_last()))
             return false;
-        if (filtered && !(all_within(x_h, b.filter) && (!(learn && composite) || all_within(X_phi, b.filter))))
-            return false;
+        if constexpr (T::fcap > 0)
+            if (filtered && !(all_within(x_h, filter_bound_) && (!(learn && composite) || all_within(X_phi, filter_bound_))))
+                return false;
         // V's new values finite (after the bounds: its bound takes |y| within b.y_hist()).
         if (learn && !nn::update_V_finite(p_, s.V, mu, sv, mu_law_)) return false;
 
@@ -327,9 +339,11 @@ private:
         if (learn) {
             if (linalg::flush_project_into(W, s.W, p_.W_max)) guards |= kWProjected;
             if (nn::update_V_flush_project(p_, s.V, mu, sv)) guards |= kVProjected;
-            if (composite) flush_into(X_phi, s.X_phi);
+            if constexpr (T::fcap > 0)
+                if (composite) flush_into(X_phi, s.X_phi);
         }
-        if (filtered) flush_into(x_h, s.x_h);
+        if constexpr (T::fcap > 0)
+            if (filtered) flush_into(x_h, s.x_h);
         flush_into(x_rm, s.x_rm);
         flush_into(eta, s.eta);
         flush_into(E_hat, s.E_hat);
@@ -342,7 +356,7 @@ private:
         s.head_d = State<T>::ring(s.head_d + 1, T::dcap);
         s.u_ring(s.head_d) = flush(u_cmd);
 
-        Telemetry<S>& t = tel_;
+        Tel& t = tel_;
         t.e = e_m(0);
         t.v_rm = v_rm;
         t.v_dc = v_dc;
@@ -353,8 +367,10 @@ private:
         t.u_hat = u_hat;
         t.y_rm = y_rm;
         t.nn_gain = nn_gain;
-        t.Delta_h_hat = Delta_h;
-        t.eps = eps;
+        if constexpr (T::fcap > 0) {
+            t.Delta_h_hat = Delta_h;
+            t.eps = eps;
+        }
         t.status = guards | extra;
         return true;
     }
@@ -401,8 +417,14 @@ private:
         s_.y_ring.setConstant(y);
         s_.nn_on = false;
         s_.nn_gain = S(0);
-        s_.x_h.setZero();
-        s_.X_phi.setZero();
+        clear_filters();
+    }
+
+    void clear_filters() noexcept {
+        if constexpr (T::fcap > 0) {
+            s_.x_h.setZero();
+            s_.X_phi.setZero();
+        }
     }
 
     // Every entry of the rows in use (the filter's n_f) within bound.
@@ -423,10 +445,11 @@ private:
     Params<T> p_{};
     StateBounds<S> bounds_{};
     State<T> s_{};
-    Telemetry<S> tel_{};
+    Tel tel_{};
     S mu_law_ = S(0);  // nn::v_law_bound, for nn::update_V_finite
     int rejections_ = 0;
     bool ready_ = false;
+    [[no_unique_address]] typename T::ScalarF filter_bound_{};  // on x_h, X_phi (filter_bound); empty with FCAP = 0
 };
 
 }  // namespace aofc

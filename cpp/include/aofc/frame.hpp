@@ -64,7 +64,7 @@ struct Values {
 
 template <class T>
 Values values(const Controller<T>& c, std::uint32_t seq) noexcept {
-    const Telemetry<typename T::Scalar>& t = c.telemetry();
+    const auto& t = c.telemetry();
     Values v;
     v.seq = seq;
     v.status = static_cast<std::uint32_t>(t.status);

@@ -1,6 +1,9 @@
 // Every number step() needs, computed by the design (python/aofc_rt/design.py, same names).
 #pragma once
 
+#include <cstdint>
+#include <limits>
+
 #include "hints.hpp"
 #include "linalg.hpp"
 #include "status.hpp"
@@ -8,9 +11,13 @@
 
 // X(name, kind, type, shape, meaning): every field of Params, once, in the order of the design
 // text format and aofc_rt.spec.PARAMS. kind: real (finite), bound (> 0, may be +Inf: no bound),
-// count (a whole number), flag (0 or 1). type: its Traits storage type (count: int, flag: bool).
+// count (a whole number), flag (0 or 1). type: its Traits storage type (count: int or a narrower
+// integer, flag: bool; the adaptation and filter counts are bytes in the padding after the flags).
 // shape: its dimensions as names of Dims members or numbers, "" for a scalar.
-#define AOFC_PARAMS(X)                                                                                 \
+#define AOFC_PARAMS(X) AOFC_PARAMS_CORE(X) AOFC_PARAMS_FILTER(X)
+
+// Every controller's fields (Params' own members).
+#define AOFC_PARAMS_CORE(X)                                                                            \
     X(Phi_rm, real, MatRR, "r,r", "reference model (eq. 50-51), ZOH")                                \
     X(Gamma_rm, real, MatR2, "r,2", "reference model input matrix; columns: y_com, v_h")              \
     X(rm_a, real, VecR, "r", "y_RM^(r) = rm_b y_com - rm_a · x_RM")                                   \
@@ -44,14 +51,18 @@
     X(nn_spacing, count, int, "", "NN input spacing d [samples] (eq. 38)")                            \
     X(adaptive, flag, bool, "", "NN engaged at reset")                                                \
     X(hedge, flag, bool, "", "PCH on")                                                                \
+    X(adaptation, count, std::int8_t, "", "0 the paper's weight law, 1 composite (+ a fit to Δ̂_h), 2 observer: v_ad = Δ̂_h")   \
+    X(filter_order, count, std::int8_t, "", "order n_f of the low-pass F in the Δ_h estimate (0: no estimate)")  \
     X(y_com_max, bound, Scalar, "", "commands beyond it are rejected")                                \
     X(y_max, bound, Scalar, "", "outputs beyond it are rejected")                                     \
     X(ybar_max, bound, VecNYB, "n_ybar", "extra measurements beyond it are rejected")                 \
     X(W_max, real, Scalar, "", "‖W‖_F is kept within it by scaling back (projection onto the ball)")  \
     X(V_max, real, Scalar, "", "‖V‖_F is kept within it")                                             \
-    X(nn_fade_step, real, Scalar, "", "NN engage/disengage ramp per sample (T / fade time), in (0, 1]")  \
-    X(adaptation, count, int, "", "0 the paper's weight law, 1 composite (+ a fit to Δ̂_h), 2 observer: v_ad = Δ̂_h")   \
-    X(filter_order, count, int, "", "order n_f of the low-pass F in the Δ_h estimate (0: no estimate)")  \
+    X(nn_fade_step, real, Scalar, "", "NN engage/disengage ramp per sample (T / fade time), in (0, 1]")
+
+// The Δ_h estimate's and the regressor's filter (beyond the paper; estimator.hpp): members of the
+// base FilterParams where FCAP > 0; with FCAP = 0 that base is empty (no RAM, no code).
+#define AOFC_PARAMS_FILTER(X)                                                                          \
     X(Phi_h, real, MatFF, "n_f,n_f", "Δ_h estimate (estimator.hpp): F times the inversion model's residual, ZOH")  \
     X(Gamma_h, real, MatFZ, "n_f,n_zeta", "its input matrix; columns: ζ = [y, ȳ, û]")                \
     X(c_h, real, VecF, "n_f", "Δ̂_h = c_h · x_h + d_h · ζ")                                          \
@@ -63,17 +74,61 @@
 
 #define AOFC_PARAM_TYPE_real(type) typename T::type
 #define AOFC_PARAM_TYPE_bound(type) typename T::type
-#define AOFC_PARAM_TYPE_count(type) int
+#define AOFC_PARAM_TYPE_count(type) type
 #define AOFC_PARAM_TYPE_flag(type) bool
 
 namespace aofc {
 
+// A whole number into a count field of a narrower type, saturated: a value out of the type's range
+// stays out of the field's valid range, so validate refuses it instead of a wrapped, valid value.
+template <class I>
+constexpr I count_cast(long long v) noexcept {
+    using L = std::numeric_limits<I>;
+    return v < static_cast<long long>(L::min()) ? L::min() : v > static_cast<long long>(L::max()) ? L::max() : static_cast<I>(v);
+}
+
+namespace linalg {
+// An Unused field (a filter scalar with FCAP = 0) passes every check.
+inline bool finite_all(Unused) noexcept { return true; }
+}  // namespace linalg
+
+namespace detail {
+// Whether a shape string names the filter's run-time order (n_f, n_zeta_f): those fields are used
+// only in part when n_f < FCAP. Evaluated at compile time on the X-macro's literals.
+constexpr bool filter_sized(const char* s) noexcept {
+    for (int i = 0; s[i] != '\0'; ++i)
+        if (s[i] == 'n' && s[i + 1] == '_' && s[i + 2] == 'f' && (s[i + 3] == '\0' || s[i + 3] == ','))
+            return true;
+    for (int i = 0; s[i] != '\0'; ++i)
+        if (s[i] == '_' && s[i + 1] == 'f' && s[i + 2] == '\0') return true;
+    return false;
+}
+}  // namespace detail
+
+// The filter's fields where FCAP > 0; else each an Unused static (an empty base: no room in Params,
+// and code that names p.Phi_h still compiles; the step never reaches it).
+template <class T, bool kFilter = (T::fcap > 0)>
+struct FilterParams {
+#define AOFC_PARAM_DECLARE(name, kind, type, shape, doc) AOFC_PARAM_TYPE_##kind(type) name{};
+    AOFC_PARAMS_FILTER(AOFC_PARAM_DECLARE)
+#undef AOFC_PARAM_DECLARE
+};
 template <class T>
-struct Params {
+struct FilterParams<T, false> {
+#define AOFC_PARAM_DECLARE(name, kind, type, shape, doc) static inline Unused name{};
+    AOFC_PARAMS_FILTER(AOFC_PARAM_DECLARE)
+#undef AOFC_PARAM_DECLARE
+};
+
+template <class T>
+struct Params : FilterParams<T> {
     using S = typename T::Scalar;
 #define AOFC_PARAM_DECLARE(name, kind, type, shape, doc) AOFC_PARAM_TYPE_##kind(type) name{};
-    AOFC_PARAMS(AOFC_PARAM_DECLARE)
+    AOFC_PARAMS_CORE(AOFC_PARAM_DECLARE)
 #undef AOFC_PARAM_DECLARE
+#define AOFC_PARAM_USING(name, kind, type, shape, doc) using FilterParams<T>::name;
+    AOFC_PARAMS_FILTER(AOFC_PARAM_USING)
+#undef AOFC_PARAM_USING
 
     int len_v_hist() const noexcept { return aofc::len_v_hist(T::dims, nn_spacing); }
     int len_y_hist() const noexcept { return aofc::len_y_hist(T::dims, nn_spacing); }
@@ -86,8 +141,10 @@ struct Params {
 
     // Entries beyond the sizes in use (a filter of order below FCAP) set to zero: init keeps them so.
     AOFC_COLD void clear_unused() noexcept {
+        if constexpr (T::fcap > 0) {  // else nothing is sized by n_f
         const Sizes z = sizes();
-#define AOFC_CLEAR_real(name, shape) linalg::zero_outside(name, z, shape);
+#define AOFC_CLEAR_real(name, shape) \
+    if constexpr (detail::filter_sized(shape)) linalg::zero_outside(name, z, shape);
 #define AOFC_CLEAR_bound(name, shape)
 #define AOFC_CLEAR_count(name, shape)
 #define AOFC_CLEAR_flag(name, shape)
@@ -98,6 +155,7 @@ struct Params {
 #undef AOFC_CLEAR_bound
 #undef AOFC_CLEAR_count
 #undef AOFC_CLEAR_flag
+        }
     }
 
     // Entries beyond the sizes in use are never read (Eigen leaves them uninitialised).
@@ -107,10 +165,14 @@ struct Params {
         // The filter's order first: it sizes the filter's fields.
         if (filter_order < 0) return {Result::kOutOfRange, "filter_order", "must be >= 0"};
         if (filter_order > T::fcap) return {Result::kCapacity, "filter_order", "exceeds the compiled capacity FCAP"};
-        const Sizes z = sizes();
+        [[maybe_unused]] const Sizes z = sizes();
         // By kind: every real finite, every bound > 0 (+Inf allowed); counts and flags are typed.
-#define AOFC_CHECK_real(name, shape) \
-    if (!linalg::finite_used(name, z, shape)) return {Result::kNonFinite, #name, "must be finite"};
+#define AOFC_CHECK_real(name, shape)                                                             \
+    if constexpr (!detail::filter_sized(shape)) {                                                \
+        if (!finite_all(name)) return {Result::kNonFinite, #name, "must be finite"};             \
+    } else if constexpr (T::fcap > 0) {                                                          \
+        if (!linalg::finite_used(name, z, shape)) return {Result::kNonFinite, #name, "must be finite"}; \
+    }
 #define AOFC_CHECK_bound(name, shape) \
     if (!all_positive(name)) return {Result::kOutOfRange, #name, "must be positive"};
 #define AOFC_CHECK_count(name, shape)
@@ -144,8 +206,9 @@ struct Params {
         if (!(adaptation >= 0 && adaptation <= 2))
             return {Result::kOutOfRange, "adaptation", "must be 0 (paper), 1 (composite) or 2 (observer)"};
         if (adaptation != 0 && filter_order < 1)
-            return {Result::kOutOfRange, "filter_order", "must be >= 1: the composite law and the observer need the Δ_h estimate"};
-        if (!(gamma_c_dt >= S(0))) return {Result::kOutOfRange, "gamma_c_dt", "must be >= 0"};
+            return {Result::kOutOfRange, "filter_order", "must be >= 1 for the composite law and the observer"};
+        if constexpr (T::fcap > 0)
+            if (!(gamma_c_dt >= S(0))) return {Result::kOutOfRange, "gamma_c_dt", "must be >= 0"};
         return {Result::kOk, nullptr, nullptr};
     }
 };

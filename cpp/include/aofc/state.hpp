@@ -10,7 +10,10 @@
 #include "traits.hpp"
 
 // X(name, meaning): the signals of one step, in the order of aofc_rt.spec.TELEMETRY (status last).
-#define AOFC_TELEMETRY(X)                                                           \
+#define AOFC_TELEMETRY(X) AOFC_TELEMETRY_CORE(X) AOFC_TELEMETRY_FILTER(X)
+
+// The signals every controller stores.
+#define AOFC_TELEMETRY_CORE(X)                                                      \
     X(e, "tracking error e = y_RM - y (eq. 17)")                                    \
     X(v_rm, "reference model pseudo-control (eq. 24)")                              \
     X(v_dc, "compensator output (eq. 27)")                                          \
@@ -20,8 +23,11 @@
     X(u_cmd, "actuator command (eq. 13)")                                           \
     X(u_hat, "actuator model position before this step")                            \
     X(y_rm, "reference model output before this step")                              \
-    X(nn_gain, "share of the NN in v: ramps between 0 and 1 on engage/disengage")  \
-    X(Delta_h_hat, "Δ_h estimate F[...] (estimator.hpp; 0 without a filter)")     \
+    X(nn_gain, "share of the NN in v: ramps between 0 and 1 on engage/disengage")
+
+// The filter's signals (the last of AOFC_TELEMETRY): stored only where FCAP > 0 (TelemetryFilter).
+#define AOFC_TELEMETRY_FILTER(X)                                                \
+    X(Delta_h_hat, "Δ_h estimate F[...] (estimator.hpp; 0 without a filter)")   \
     X(eps, "composite law's fit error ε = Wᵀφ - Δ̂_h (0 in the other modes)")
 
 // X(name, type, shape, meaning): every entry of a checkpoint, in the order of aofc_rt.spec.STATE.
@@ -49,17 +55,42 @@ Sizes sizes_of(const Params<T>& p) noexcept {
     return {T::dims, p.len_v_hist(), p.len_y_hist(), p.act_delay, p.filter_order};
 }
 
-template <typename S>
-struct Telemetry {
+// The filter's telemetry: members where FCAP > 0; without a filter constant zeros that take no
+// room (static members of an empty base), read as t.Delta_h_hat all the same.
+template <typename S, bool kFilter>
+struct TelemetryFilter {
 #define AOFC_TELEMETRY_DECLARE(name, doc) S name = S(0);
-    AOFC_TELEMETRY(AOFC_TELEMETRY_DECLARE)
+    AOFC_TELEMETRY_FILTER(AOFC_TELEMETRY_DECLARE)
+#undef AOFC_TELEMETRY_DECLARE
+};
+template <typename S>
+struct TelemetryFilter<S, false> {
+#define AOFC_TELEMETRY_DECLARE(name, doc) static constexpr S name = S(0);
+    AOFC_TELEMETRY_FILTER(AOFC_TELEMETRY_DECLARE)
+#undef AOFC_TELEMETRY_DECLARE
+};
+
+template <typename S, bool kFilter = true>
+struct Telemetry : TelemetryFilter<S, kFilter> {
+#define AOFC_TELEMETRY_DECLARE(name, doc) S name = S(0);
+    AOFC_TELEMETRY_CORE(AOFC_TELEMETRY_DECLARE)
 #undef AOFC_TELEMETRY_DECLARE
     Status status = kOk;
 };
 
+// The filters' states (estimator.hpp): the Δ_h estimate's x_h (n_f entries in use) and φ = F[σ̄]'s
+// X_phi (a column per output weight), where FCAP > 0; else an empty base (no RAM).
+template <class T, bool kFilter = (T::fcap > 0)>
+struct StateFilter {
+    typename T::VecF x_h;
+    typename T::MatFW X_phi;
+};
+template <class T>
+struct StateFilter<T, false> {};
+
 // The internal state. The histories are ring buffers; history(k) reads k samples back.
 template <class T>
-struct State {
+struct State : StateFilter<T> {
     using S = typename T::Scalar;
     typename T::VecR x_rm;
     typename T::VecNC eta;
@@ -73,8 +104,6 @@ struct State {
     S u_last = S(0);                  // last valid command
     S nn_gain = S(0);                 // NN weight in v, in [0, 1]
     bool nn_on = false;               // NN engaged (nn_gain ramps toward 1) or not (toward 0)
-    typename T::VecF x_h;             // Δ_h estimate's filter (estimator.hpp), n_f entries in use
-    typename T::MatFW X_phi;          // φ = F[σ̄]: F's states, a column per output weight
 
     // i mod cap for 0 <= i < 2 cap, in unsigned arithmetic: a power-of-two capacity is one AND.
     static int ring(int i, int cap) noexcept {
@@ -111,7 +140,6 @@ constexpr S state_limit() noexcept { return sizeof(S) >= 8 ? S(1e150) : S(1e18);
 template <typename S>
 struct StateBounds {
     S x_rm, eta, E_hat, v_hist;
-    S filter;  // x_h and X_phi (estimator.hpp)
     S y_hist() const noexcept { return v_hist; }
     static constexpr S u_hist() noexcept { return state_limit<S>(); }
     static constexpr S u_last() noexcept { return state_limit<S>(); }
@@ -131,9 +159,18 @@ AOFC_COLD StateBounds<typename T::Scalar> state_bounds(const Params<T>& p) noexc
                     max_abs_row_sum(p.Gamma_o.template rightCols<T::n_c>())));
     b.E_hat = lim(big(big(S(1), abs_sum(p.PB)), max_abs_row_sum(p.Phi_o)));
     b.v_hist = lim(big(S(1), abs_sum(p.mu_scale) * big(S(1), p.V_max)));  // μ, then z = Vᵀ μ
-    b.filter = lim(big(big(big(big(S(1), abs_sum(p.c_h)), max_abs_row_sum(p.Phi_h)), abs_sum(p.c_F)),
-                       max_abs_row_sum(p.Phi_F)));
     return b;
+}
+
+// The bound on x_h and X_phi (estimator.hpp), as state_bounds': only where FCAP > 0.
+template <class T>
+AOFC_COLD typename T::Scalar filter_bound(const Params<T>& p) noexcept {
+    using S = typename T::Scalar;
+    const auto big = [](S a, S b) { return a < b ? b : a; };
+    using linalg::abs_sum;
+    using linalg::max_abs_row_sum;
+    return state_limit<S>() / big(big(big(big(S(1), abs_sum(p.c_h)), max_abs_row_sum(p.Phi_h)), abs_sum(p.c_F)),
+                                  max_abs_row_sum(p.Phi_F));
 }
 
 }  // namespace aofc

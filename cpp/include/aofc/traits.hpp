@@ -1,6 +1,8 @@
 // Dimensions and fixed-size storage types of one controller instantiation.
 #pragma once
 
+#include <type_traits>
+
 #include <Eigen/Core>
 
 #include "hints.hpp"
@@ -78,6 +80,10 @@ struct Sizes {
     }
 };
 
+// The type of a value that this instantiation never uses (a filter parameter with FCAP = 0): empty,
+// so with [[no_unique_address]] it takes no room.
+struct Unused {};
+
 // R: relative degree r; NC: compensator order n_c; NYB: extra measurements ȳ; N1: NN input window
 // n1 (eq. 38); N2: hidden neurons; HCAP, DCAP: capacities [samples] of the input/output history and
 // of the actuator-model delay line (the spacing d and the delay are run-time values within them);
@@ -143,6 +149,7 @@ struct Traits {
     using MatFW = Mat<FCAP, n_w>;                 // the filtered regressor's states, one column per weight
     using VecZeta = Vec<n_zeta>;
     using VecZetaF = Vec<(FCAP > 0 ? n_zeta : 0)>;  // the estimate's feedthrough: none without a filter
+    using ScalarF = std::conditional_t<(FCAP > 0), Scalar, Unused>;  // a filter scalar
 };
 
 }  // namespace aofc

@@ -63,7 +63,7 @@ void fly_r50(Controller<T>& c, R50Plant<typename T::Scalar>& plant, const Invers
         for (int i = 0; i < T::n_mu; ++i)
             for (int j = 0; j < T::n2; ++j) out.V[(k * T::n_mu + i) * T::n2 + j] = st.V(i, j);
         const S u = c.step(y_com[k], y, ybar);
-        const Telemetry<S>& tel = c.telemetry();
+        const auto& tel = c.telemetry();
         out.y[k] = y;
         out.ybar[k] = ybar(0);
         out.y_rm_unhedged[k] = x_u[0];
