@@ -25,6 +25,7 @@
 #include <cstring>
 #include <fstream>
 #include <new>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -432,9 +433,24 @@ int cmd_check(const Opts&, Bench<T>& b) {
     return 0;
 }
 
-template <int N1, int N2>
-int run(const Opts& o) {
-    using T = aofc::Traits<3, 0, 1, N1, N2>;
+// The design file's filter_order (0 if it has none): a paper design is timed as a flight program
+// builds it, with FCAP = 0 (no filter code); the other laws with the default capacity.
+int filter_order_of(const std::string& path) {
+    std::ifstream f(path);
+    std::string line;
+    while (std::getline(f, line))
+        if (line.rfind("filter_order ", 0) == 0) {
+            std::istringstream in(line.substr(13));
+            long rows = 0, cols = 0;
+            double x = 0;
+            if (in >> rows >> cols >> x) return static_cast<int>(x);
+        }
+    return 0;
+}
+
+template <int N1, int N2, int FCAP>
+int run_with(const Opts& o) {
+    using T = aofc::Traits<3, 0, 1, N1, N2, aofc::kDefaultHcap, aofc::kDefaultDcap, double, FCAP>;
     static Bench<T> b;  // static: large for n2 = 50, and its address is stable
     std::string err = aofc::tools::read_design(o.design, b.p);
     if (err.empty()) read_inputs(o.inputs, b.in, err);
@@ -455,6 +471,14 @@ int run(const Opts& o) {
     if (o.mode == "time") return cmd_time(o, b);
     if (o.mode == "count") return cmd_count(o, b);
     return cmd_check(o, b);
+}
+
+template <int N1, int N2>
+int run(const Opts& o) {
+    if (filter_order_of(o.design) == 0) return run_with<N1, N2, 0>(o);
+    if constexpr (N1 == 5 && N2 == 5) return run_with<5, 5, aofc::kDefaultFcap>(o);
+    std::fprintf(stderr, "bench_step: a design with a filter (composite, observer) only at n1 = n2 = 5\n");
+    return 2;
 }
 
 int dispatch(const Opts& o) {

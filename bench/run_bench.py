@@ -111,6 +111,16 @@ def make_cases(data: Path, design) -> dict:
     add("realistic", "replay of the closed-loop R-50 run (sim.run, paper command, 13 s): (y_com, theta, q) as the "
         "controller saw them; the replay reproduces every closed-loop command bit for bit",
         *real, ones, rec["delta_cmd"])
+    # The other laws (beyond the paper): their own closed-loop runs replayed, to report their step cost.
+    for law in ("composite", "observer"):
+        law_design = data / f"r50_{law}.design"
+        d_law = r50.paper_design(adaptation=law)
+        d_law.save_text(law_design)
+        rec_law = sim.run(d_law, backend="cpp", duration=13.0)
+        add(law, f"the realistic replay with adaptation = \"{law}\" (its own closed loop, bit for bit; filter "
+            f"order {d_law.filter_order}): the cost of that law, not an input case",
+            rec_law["y_com"], rec_law["theta"], rec_law["q"], ones, rec_law["delta_cmd"], diagnostic=True,
+            design_file=law_design)
     add("saturated", "actuator saturated: y_com held at 0.5 rad, the aircraft not answering (theta = q = 0)",
         np.full(n, 0.5), zero, zero, ones)
     # +-0.5 rad every 0.25 s: the model travels between the position limits at the rate limit.
@@ -146,7 +156,7 @@ def make_cases(data: Path, design) -> dict:
 
 # Each case's hazard, from the check pass: (predicate, evidence text).
 def hazard(name: str, c: dict) -> tuple[bool, str]:
-    if name == "realistic":
+    if name in ("realistic", "composite", "observer"):
         ok = c["replay_compared"] > 0 and c["replay_bit_equal"] == c["replay_compared"]
         return ok, (f"replay = closed loop bit for bit in {c['replay_bit_equal']}/{c['replay_compared']} steps; "
                     f"median \\|e\\| {c['median_abs_e']:.3g} rad")

@@ -126,6 +126,64 @@ static void test_bad_params(const aofc::Params<R50>& good) {
     CHECK(c.init(good).result == aofc::Result::kOk);
 }
 
+// The filter's fields beyond filter_order are never read and init zeroes them: NaN there (Eigen
+// leaves them uninitialised) changes nothing; NaN in the part in use is refused; a paper-only
+// instantiation (FCAP = 0) has no filter at all, and refuses an order it has no room for.
+static void test_filter_fields(const aofc::Params<R50>& good) {
+    static aofc::Controller<R50> c, plain;
+    static aofc::Params<R50> p;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    CHECK(good.filter_order == 0 && good.adaptation == 0);
+    p = good;
+    p.Phi_h.setConstant(nan);
+    p.Gamma_h.setConstant(nan);
+    p.c_h.setConstant(nan);
+    p.d_h.setConstant(nan);
+    p.Phi_F.setConstant(nan);
+    p.Gamma_F.setConstant(nan);
+    p.c_F.setConstant(nan);
+    CHECK(c.init(p).result == aofc::Result::kOk);
+    CHECK(plain.init(good).result == aofc::Result::kOk);
+    CHECK(c.params().Phi_h.isZero(0.0) && c.params().Gamma_h.isZero(0.0) && c.params().c_F.isZero(0.0));
+    for (int k = 0; k < 500; ++k) CHECK(drive(c, k) == drive(plain, k));
+    CHECK(same_bits(c.state(), plain.state()));
+    // One filter state in use: its NaN is refused, naming the field; the padding still is not read.
+    p.filter_order = 1;
+    aofc::ParamCheck r = c.init(p);
+    CHECK(r.result == aofc::Result::kNonFinite && std::string(r.field) == "Phi_h");
+    p.Phi_h(0, 0) = 0.5;
+    p.Gamma_h.row(0).setZero();
+    p.c_h(0) = 1.0;
+    p.d_h.setZero();
+    p.Phi_F(0, 0) = 0.5;
+    p.Gamma_F(0) = 0.5;
+    p.c_F(0) = 1.0;
+    CHECK(c.init(p).result == aofc::Result::kOk);
+    p.adaptation = 3;
+    r = c.init(p);
+    CHECK(r.result == aofc::Result::kOutOfRange && std::string(r.field) == "adaptation");
+    p.adaptation = 1;
+    p.filter_order = R50::fcap + 1;
+    r = c.init(p);
+    CHECK(r.result == aofc::Result::kCapacity && std::string(r.field) == "filter_order");
+    // FCAP = 0: the filter's fields are no storage at all, and an order above 0 does not fit.
+    using Paper = aofc::Traits<3, 0, 1, 5, 5, 64, 64, double, 0>;
+    static_assert(sizeof(aofc::Params<Paper>) < sizeof(aofc::Params<R50>), "no filter storage with FCAP = 0");
+    static_assert(sizeof(aofc::State<Paper>) + sizeof(R50::VecF) + sizeof(R50::MatFW) == sizeof(aofc::State<R50>),
+                  "the filter's states only with FCAP > 0");
+    static aofc::Controller<Paper> none;
+    static aofc::Params<Paper> q;
+#define COPY_CORE(name, kind, type, shape, doc) q.name = good.name;
+    AOFC_PARAMS_CORE(COPY_CORE)
+#undef COPY_CORE
+    CHECK(none.init(q).result == aofc::Result::kOk);
+    plain.reset();
+    for (int k = 0; k < 500; ++k) CHECK(drive(none, k) == drive(plain, k));
+    q.filter_order = 1;
+    r = none.init(q);
+    CHECK(r.result == aofc::Result::kCapacity && std::string(r.field) == "filter_order");
+}
+
 static void test_float(const std::string& path, const aofc::Params<R50>& pd) {
     static aofc::Params<R50f> pf;
     CHECK(aofc::tools::read_design(path, pf).empty());
@@ -270,6 +328,7 @@ int main(int argc, char** argv) {
     test_bad_samples(p);
     test_bad_params(p);
     test_float(argv[1], p);
+    test_filter_fields(p);
     test_checkpoints(p);
     test_clearly_inside<double>();
     test_clearly_inside<float>();
