@@ -533,8 +533,10 @@ def design(plant: Plant, adaptive: bool = True, hedge: bool = True, *, model: Mo
     hedge's model. ``mu_ref`` [rad], when given, scales the NN's inputs μ = [1, v…, θ…] to order 1
     for attitude changes of that size (θ by 1/mu_ref, v by 1/(ω³ mu_ref), the reference model's
     pseudo-control for such a step); unscaled, as in the paper, when None. ``overrides`` go to
-    ``make`` last. ``info`` records the model, ``"plant"`` (a
-    factory for a nominal twin) and the identified numbers.
+    ``make`` last, among them the laws beyond the paper: ``adaptation="composite"`` or ``"observer"``
+    with ``filter_bandwidths`` and ``gamma_c`` (docs/paper.md, "Beyond the paper"; the estimate Δ̂_h
+    is formed from this model's inversion, ``aofc_rt.r50.laws.jsbsim_runs`` flies them). ``info``
+    records the model, ``"plant"`` (a factory for a nominal twin) and the identified numbers.
     """
     model = identify(plant, model) if model is None or isinstance(model, str) else model
     omega = OMEGA_PER_ACTUATOR / plant.tau if omega is None else float(omega)

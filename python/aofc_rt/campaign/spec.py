@@ -12,7 +12,7 @@ A spec names the designs flown and a distribution for each dispersed parameter::
 
     [[designs]]              # every sample is flown by every design (paired comparison)
     name = "paper"
-    base = "paper"           # "paper" (r50.paper_design) or "tuned" (r50.cases.tuned_design)
+    base = "paper"           # "paper" (r50.paper_design), "tuned", "composite" or "observer" (r50.cases)
     adaptive = true          # the NN on
     hedge = true
 
@@ -72,7 +72,7 @@ DISTRIBUTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "fixed": (("value",), ()),
     "choice": (("values",), ()),
 }
-BASES = ("paper", "tuned")
+BASES = ("paper", "tuned", "composite", "observer")   # keys of r50.cases.DESIGNS
 _CAMPAIGN_KEYS = {"name": str, "seed": int, "duration": float, "rate_hz": float, "substeps": int,
                   "cases_per_task": int, "limits_max": float}
 _DESIGN_KEYS = {"name": str, "base": str, "adaptive": bool, "hedge": bool}

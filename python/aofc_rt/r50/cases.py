@@ -1,7 +1,9 @@
 """The paper's R-50 scenario as named cases: the designs and one closed-loop run per :class:`Case`.
 
-A :class:`Case` is one run: a design (the paper's or :func:`tuned_design`, with overrides), plant
-overrides and a step amplitude. :func:`simulate` flies it with :func:`aofc_rt.sim.run`.
+A :class:`Case` is one run: a design (the paper's, :func:`tuned_design`, or one of the adaptation
+laws beyond the paper, :func:`composite_design` and :func:`observer_design`, with overrides), plant
+overrides, a step amplitude and optionally sensor noise. :func:`simulate` flies it with
+:func:`aofc_rt.sim.run`.
 """
 from __future__ import annotations
 
@@ -12,7 +14,8 @@ import numpy as np
 from .. import sim
 from . import DEG, paper_command, paper_design
 
-__all__ = ["Case", "DESIGNS", "tuned_design", "build_design", "simulate", "DURATION", "AMPLITUDE_DEG"]
+__all__ = ["Case", "DESIGNS", "LAWS", "tuned_design", "composite_design", "observer_design", "build_design",
+           "simulate", "noise_samples", "DURATION", "AMPLITUDE_DEG"]
 
 DURATION = 13.0          # s: 1 s level, then +A, 0, -A, 0 held 3 s each (r50.paper_command)
 AMPLITUDE_DEG = 10.0     # the paper gives no amplitude; 10° drives the actuator to its limits
@@ -34,7 +37,27 @@ def tuned_design(*, q_lyap: float = 2.0, q_e: float = 1.0e4, **overrides):
     return dataclasses.replace(g, info={**g.info, "q_e": q_e})
 
 
-DESIGNS = {"paper": paper_design, "tuned": tuned_design}
+def composite_design(**overrides):
+    """The paper's design with ``adaptation="composite"`` (docs/paper.md, "Beyond the paper").
+
+    The paper's weight law plus a term fitting the NN to the filtered hedged-error estimate Δ̂_h
+    through the filtered regressor φ = F[σ̄] (F = 40²/(s + 40)², Γ_c = 100 unless overridden).
+    """
+    return paper_design(adaptation="composite", **overrides)
+
+
+def observer_design(**overrides):
+    """The paper's design with ``adaptation="observer"``: no NN, v_ad = Δ̂_h (a disturbance observer).
+
+    F = 100²·30/((s + 100)²(s + 30)) unless ``filter_bandwidths`` overrides it.
+    """
+    return paper_design(adaptation="observer", **overrides)
+
+
+DESIGNS = {"paper": paper_design, "tuned": tuned_design, "composite": composite_design,
+           "observer": observer_design}
+#: The three adaptation laws, each a key of :data:`DESIGNS` (the paper's design otherwise).
+LAWS = ("paper", "composite", "observer")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -47,15 +70,64 @@ class Case:
     plant: dict = dataclasses.field(default_factory=dict)       # to r50.Plant
     amplitude_deg: float = AMPLITUDE_DEG
     duration: float = DURATION
+    # White Gaussian sensor noise, one sample per controller step: (σ_θ [°], σ_q [°/s], seed), or None.
+    sensors: tuple | None = None
 
 
 def build_design(case: Case):
     return DESIGNS[case.design](**case.overrides)
 
 
+def noise_samples(case: Case, n: int) -> np.ndarray:
+    """The (n, 2) sensor noise [rad, rad/s] of ``case``: ``default_rng(seed)``, σ_θ and σ_q per sample."""
+    assert case.sensors is not None
+    th, q, seed = case.sensors
+    return np.random.default_rng(int(seed)).standard_normal((n, 2)) * np.array([th * DEG, q * DEG])
+
+
+class _TrueOutput:
+    """A plant that records its true (θ, q) at every sample (what the noisy sensors measure)."""
+
+    def __init__(self, plant):
+        self.plant, self.dt = plant, plant.dt
+        self.true = [tuple(plant.y)]
+
+    @property
+    def y(self):
+        return self.plant.y
+
+    @property
+    def delta(self):
+        return self.plant.delta
+
+    def step(self, u):
+        r = self.plant.step(u)
+        self.true.append(tuple(self.plant.y))
+        return r
+
+    def inversion_error(self, u, design):
+        return self.plant.inversion_error(u, design)
+
+
 def simulate(case: Case):
-    """(design, sim.run output) for ``case``; ValueError if the design is infeasible."""
+    """(design, sim.run output) for ``case``; ValueError if the design is infeasible.
+
+    With ``case.sensors`` the controller measures θ and q through the campaign's
+    :class:`aofc_rt.campaign.engine.Sensors` (no bias, the noise of :func:`noise_samples`); the output's
+    ``y``, ``theta``, ``q`` are then the plant's true values, what the metrics judge, and
+    ``y_measured`` what the controller saw.
+    """
     design = build_design(case)
-    out = sim.run(design, duration=case.duration,
-                  command=paper_command(case.amplitude_deg * DEG), **case.plant)
+    command = paper_command(case.amplitude_deg * DEG)
+    if case.sensors is None:
+        return design, sim.run(design, duration=case.duration, command=command, **case.plant)
+    from ..campaign.engine import Sensors  # the campaign imports this module
+    n = int(round(case.duration / design.dt))
+    true = _TrueOutput(design.info["plant"](dt=design.dt, **case.plant))
+    out = sim.run(design, duration=case.duration, command=command,
+                  plant=Sensors(true, noise_samples(case, n), np.zeros(2)))
+    y = np.array(true.true[:n])
+    out["y_measured"] = out["y"]
+    out["y"] = out["theta"] = np.ascontiguousarray(y[:, 0])
+    out["q"] = np.ascontiguousarray(y[:, 1])
     return design, out

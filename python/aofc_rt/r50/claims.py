@@ -61,8 +61,9 @@ def claims(no_nn: dict, nn: dict) -> dict:
         out["nn_acceptable_tracking"] = {
             "holds": trk <= C["tracking_rms"] and nn["limits"]["either"] <= C["limits_brief"],
             "measured": {"rms_e_hedged_away_over_step": trk, "on_limits": nn["limits"]["either"]}}
-        wr = max(max(w["W_end"] / w["W_max"], w["V_end"] / w["V_max"]) for w in nn["weights"])
-        out["weights_return"] = {"holds": wr <= C["weight_return"], "measured": {"max_end_over_peak": wr}}
+        if all(w["W_max"] > 0 and w["V_max"] > 0 for w in nn["weights"]):   # none without an NN (observer)
+            wr = max(max(w["W_end"] / w["W_max"], w["V_end"] / w["V_max"]) for w in nn["weights"])
+            out["weights_return"] = {"holds": wr <= C["weight_return"], "measured": {"max_end_over_peak": wr}}
         steps = nn["steps"]
         order = all(s["t50_unhedged_s"] is not None and s["t50_theta_s"] is not None
                     and s["t50_hedged_s"] is not None

@@ -15,7 +15,7 @@ from .. import metrics
 from . import robustness
 from .cases import AMPLITUDE_DEG
 
-__all__ = ["jsonable", "write_json", "write_report", "CLAIM_TEXT", "RUN_HEADER"]
+__all__ = ["jsonable", "write_json", "write_report", "robustness_lines", "CLAIM_TEXT", "RUN_HEADER", "run_row"]
 
 
 def jsonable(x):
@@ -48,7 +48,7 @@ def _pct(x):
     return "–" if x is None else f"{100 * x:.0f} %"
 
 
-def _row(r):
+def run_row(r):
     """One line of the run tables."""
     if r["state"] in ("diverged", "infeasible"):
         return f"| {r['label']} | {r['state']} |" + " |" * 9
@@ -123,11 +123,11 @@ def write_report(res, folder: Path) -> None:
             c = cl.get(name)
             cells.append("–" if c is None else f"{'**holds**' if c['holds'] else 'fails'}: {_measured(c['measured'])}")
         lines.append(f"| {CLAIM_TEXT[name][0]} | {CLAIM_TEXT[name][1]} | " + " | ".join(cells) + " |")
-    lines += ["", "## Figure runs", "", RUN_HEADER] + [_row(r) for r in res["figures"]]
+    lines += ["", "## Figure runs", "", RUN_HEADER] + [run_row(r) for r in res["figures"]]
     lines += ["", "## Steps", ""]
     for r in res["figures"]:
         lines += [_steps_table(r), ""]
-    lines += ["## Ablations", "", RUN_HEADER] + [_row(r) for r in res["ablations"]]
+    lines += ["## Ablations", "", RUN_HEADER] + [run_row(r) for r in res["ablations"]]
     lines += ["", "## Why Fig. 7c does not reproduce", "",
               "v_ad against a static gain on the learning signal Êᵀ P B̄ (R² of v_ad ≈ a·Êᵀ P B̄) and how much "
               "of Δ it cancels, as the NN's choices change (paper design otherwise, ±10°).", "",
@@ -143,9 +143,13 @@ def write_report(res, folder: Path) -> None:
                      f"{_f(a['corr_away'])} / {_f(a['nrms_away'])} | {_f(ah['corr_away'])} / {_f(ah['nrms_away'])} | "
                      f"{r['max_residual_p2p_deg']:.2f} | {r['rms_e_hedged_away_deg']:.2f} | "
                      f"{_pct(r['projected_fraction'])} |")
-    maps = res["robustness"]
-    lines += ["", "## Robustness", "",
-              f"Largest residual p2p θ in % of the step (±{AMPLITUDE_DEG:g}°), NN on; rows M̂q/Mq, columns "
+    lines += ["", "## Robustness", ""] + robustness_lines(res["robustness"])
+    (folder / "metrics.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def robustness_lines(maps, amplitude_deg: float = AMPLITUDE_DEG) -> list[str]:
+    """The robustness maps of :func:`aofc_rt.r50.robustness.run_maps` as Markdown tables (a list of lines)."""
+    lines = [f"Largest residual p2p θ in % of the step (±{amplitude_deg:g}°), NN on; rows M̂q/Mq, columns "
               "M̂δ/Mδ. o: oscillating (> 20 %), ×: diverged, –: violates eq. 22 (|M̂δ| > |Mδ|/2).", ""]
     for d, grid in maps["grid"].items():
         counts = {s: sum(c["state"] == s for c in grid.values()) for s in robustness.STATES}
@@ -161,7 +165,7 @@ def write_report(res, folder: Path) -> None:
                 elif c["state"] == "diverged":
                     cells.append("×")
                 else:
-                    v = 100 * c["max_residual_p2p_deg"] / AMPLITUDE_DEG
+                    v = 100 * c["max_residual_p2p_deg"] / amplitude_deg
                     cells.append(f"{v:.0f}{' o' if c['state'] == 'oscillating' else ''}")
             lines.append(f"| {b:g} | " + " | ".join(cells) + " |")
         lines.append("")
@@ -175,8 +179,8 @@ def write_report(res, folder: Path) -> None:
             if c["state"] == "diverged":
                 cells.append("×")
             else:
-                cells.append(f"{100 * c['max_residual_p2p_deg'] / AMPLITUDE_DEG:.0f} / "
-                             f"{100 * c['rms_e_hedged_away_deg'] / AMPLITUDE_DEG:.0f}"
+                cells.append(f"{100 * c['max_residual_p2p_deg'] / amplitude_deg:.0f} / "
+                             f"{100 * c['rms_e_hedged_away_deg'] / amplitude_deg:.0f}"
                              f"{' o' if c['state'] == 'oscillating' else ''}")
         lines.append(f"| {d} | " + " | ".join(cells) + " |")
-    (folder / "metrics.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return lines
