@@ -74,11 +74,11 @@ def test_composite_meets_the_fig7c_criteria_the_paper_law_fails(runs):
     assert not paper["v_ad_approximates_Delta"]["holds"] and not paper["v_ad_approximates_Delta_h"]["holds"]
 
 
-@pytest.mark.parametrize("law", ["composite", "observer"])
+@pytest.mark.parametrize("law", ["composite", "observer", "observer_f40"])
 def test_every_paper_claim_holds_with_the_law(runs, law):
     """Figs. 5-7's claims, judged by study.claims: all hold for the composite law and the observer (no weights)."""
     cl = _claims(runs, law)
-    expected = set(CLAIM_TEXT) - ({"weights_return"} if law == "observer" else set())
+    expected = set(CLAIM_TEXT) - ({"weights_return"} if law.startswith("observer") else set())
     assert set(cl) == expected
     assert all(c["holds"] for c in cl.values()), {k: c["measured"] for k, c in cl.items() if not c["holds"]}
 
@@ -133,6 +133,36 @@ def test_at_50_hz_the_composite_law_tracks_better_than_the_observer():
     assert comp["max_residual_p2p_deg"] < obs["max_residual_p2p_deg"]
 
 
+# ---- ... and whether that is the NN: the observer with the composite law's filter ----------------
+
+def test_with_the_composite_filter_the_observer_matches_the_composite_law(runs):
+    """observer_f40 (F = 40²/(s + 40)², no NN): nominal, τ = 120 ms and 50 Hz residual p2p below the composite
+    law's, and stable at T_D = 50 ms where the default observer oscillates: the wins above are the filter's."""
+    assert runs["observer_f40"]["max_residual_p2p_deg"] < runs["composite"]["max_residual_p2p_deg"]
+    assert runs["observer_f40"]["rms_e_hedged_away_deg"] < runs["composite"]["rms_e_hedged_away_deg"]
+    for case in ({"plant": {"tau": 0.12}}, {"overrides": {"rate_hz": 50.0}}):
+        comp, obs = _run(Case("c", "composite", **case)), _run(Case("o", "observer_f40", **case))
+        assert obs["max_residual_p2p_deg"] < comp["max_residual_p2p_deg"], case
+    assert _state(_run(Case("o", "observer_f40", plant={"T_D": 0.05}))) == "stable"
+
+
+def test_where_the_nn_beats_the_same_filter_observer():
+    """T_D = 55 ms: the composite law's residual p2p and time on limits below observer_f40's (both stable)."""
+    comp = _run(Case("c", "composite", plant={"T_D": 0.055}))
+    obs = _run(Case("o", "observer_f40", plant={"T_D": 0.055}))
+    assert _state(comp) == _state(obs) == "stable"
+    assert comp["max_residual_p2p_deg"] < obs["max_residual_p2p_deg"]
+    assert comp["limits"]["either"] < obs["limits"]["either"]
+
+
+@pytest.mark.parametrize("noise", [(0.05, 0.2), (0.1, 0.5)])
+def test_the_nn_passes_less_sensor_noise_to_the_actuator_than_the_same_filter_observer(noise):
+    """RMS dδ_cmd/dt away from onsets: composite below observer_f40 (same F, same noise sequence)."""
+    comp = _run(Case("c", "composite", sensors=(*noise, laws.NOISE_SEED)))
+    obs = _run(Case("o", "observer_f40", sensors=(*noise, laws.NOISE_SEED)))
+    assert comp["rms_delta_cmd_rate_deg_s"] < obs["rms_delta_cmd_rate_deg_s"]
+
+
 # ---- sensor noise -----------------------------------------------------------------------------
 
 def test_noisy_case_reuses_the_campaign_sensors_and_judges_the_true_theta():
@@ -164,7 +194,8 @@ def test_laws_are_designs_of_the_study():
     assert set(LAWS) <= set(study.DESIGNS) and set(LAWS) <= set(spec.BASES)
     for law in LAWS:
         assert study.build_design(Case(law, law)).adaptation == law
-    assert [c.design for c in laws.comparison_cases()] == ["paper", *LAWS]
+    assert [c.design for c in laws.comparison_cases()] == ["paper", *laws.COMPARED]
+    assert study.build_design(Case("f", "observer_f40")).info["filter_bandwidths"] == (40.0, 40.0)
     labels = [c.label for c in laws.ablation_cases()]
     assert len(labels) == len(set(labels))
 
@@ -173,10 +204,10 @@ def test_laws_are_designs_of_the_study():
 
 @pytest.mark.slow
 def test_robustness_maps_of_the_laws():
-    """Over the M̂δ × M̂q grid no cell of either new law oscillates or diverges; the paper law's has some that do;
-    along T_D the composite law stays stable further than the observer, both further than the paper law."""
-    maps = robustness.run_maps(LAWS, jobs=1)
-    for law in ("composite", "observer"):
+    """Over the M̂δ × M̂q grid no cell of a new law oscillates or diverges; the paper law's has some that do;
+    along T_D the composite law and observer_f40 stay stable furthest, then the observer, then the paper law."""
+    maps = robustness.run_maps(laws.COMPARED, jobs=1)
+    for law in ("composite", "observer", "observer_f40"):
         states = {c["state"] for c in maps["grid"][law].values()}
         assert states <= {"stable", "infeasible"}, (law, states)
     assert "oscillating" in {c["state"] for c in maps["grid"]["paper"].values()}
@@ -185,7 +216,7 @@ def test_robustness_maps_of_the_laws():
         ok = [float(t) for t, c in maps["td"][d].items() if c["state"] == "stable"]
         return max(ok)
 
-    assert last_stable("composite") > last_stable("observer") > last_stable("paper")
+    assert last_stable("composite") == last_stable("observer_f40") > last_stable("observer") > last_stable("paper")
 
 
 @pytest.mark.slow

@@ -72,7 +72,7 @@ DISTRIBUTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "fixed": (("value",), ()),
     "choice": (("values",), ()),
 }
-BASES = ("paper", "tuned", "composite", "observer")   # keys of r50.cases.DESIGNS
+BASES = ("paper", "tuned", "composite", "observer", "observer_f40")   # keys of r50.cases.DESIGNS
 _CAMPAIGN_KEYS = {"name": str, "seed": int, "duration": float, "rate_hz": float, "substeps": int,
                   "cases_per_task": int, "limits_max": float}
 _DESIGN_KEYS = {"name": str, "base": str, "adaptive": bool, "hedge": bool}

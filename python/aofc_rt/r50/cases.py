@@ -1,7 +1,8 @@
 """The paper's R-50 scenario as named cases: the designs and one closed-loop run per :class:`Case`.
 
 A :class:`Case` is one run: a design (the paper's, :func:`tuned_design`, or one of the adaptation
-laws beyond the paper, :func:`composite_design` and :func:`observer_design`, with overrides), plant
+laws beyond the paper, :func:`composite_design`, :func:`observer_design` and
+:func:`observer_f40_design`, with overrides), plant
 overrides, a step amplitude and optionally sensor noise. :func:`simulate` flies it with
 :func:`aofc_rt.sim.run`.
 """
@@ -14,7 +15,8 @@ import numpy as np
 from .. import sim
 from . import DEG, paper_command, paper_design
 
-__all__ = ["Case", "DESIGNS", "LAWS", "tuned_design", "composite_design", "observer_design", "build_design",
+__all__ = ["Case", "DESIGNS", "LAWS", "tuned_design", "composite_design", "observer_design", "observer_f40_design",
+           "build_design",
            "simulate", "noise_samples", "DURATION", "AMPLITUDE_DEG"]
 
 DURATION = 13.0          # s: 1 s level, then +A, 0, -A, 0 held 3 s each (r50.paper_command)
@@ -54,8 +56,17 @@ def observer_design(**overrides):
     return paper_design(adaptation="observer", **overrides)
 
 
+def observer_f40_design(**overrides):
+    """The observer with the composite law's filter F = 40²/(s + 40)²: the same Δ̂_h, no NN.
+
+    The control of the comparison in docs/paper.md ("Beyond the paper"): what the composite law gains
+    over :func:`observer_design` that is its slower filter, not its NN.
+    """
+    return paper_design(adaptation="observer", **{"filter_bandwidths": (40.0, 40.0), **overrides})
+
+
 DESIGNS = {"paper": paper_design, "tuned": tuned_design, "composite": composite_design,
-           "observer": observer_design}
+           "observer": observer_design, "observer_f40": observer_f40_design}
 #: The three adaptation laws, each a key of :data:`DESIGNS` (the paper's design otherwise).
 LAWS = ("paper", "composite", "observer")
 

@@ -2,7 +2,8 @@
 
 The laws (:data:`aofc_rt.r50.cases.LAWS`, each a design of :data:`aofc_rt.r50.cases.DESIGNS`, the
 paper's numbers otherwise): ``paper`` (eq. 66), ``composite`` (eq. 66 plus a fit of the NN to the
-filtered hedged-error estimate Δ̂_h) and ``observer`` (no NN: v_ad = Δ̂_h). Writes into OUT (default
+filtered hedged-error estimate Δ̂_h) and ``observer`` (no NN: v_ad = Δ̂_h), and a control,
+``observer_f40`` (the observer with the composite law's filter): :data:`COMPARED`. Writes into OUT (default
 ``out/laws/``) ``metrics.json`` and ``metrics.md``: the comparison (:func:`comparison_cases`), the
 ablations (:func:`ablation_cases`: sample rate, amplitude, sensor noise, hedge), the plant's actuator
 away from the controller's model (:func:`mismatch_cases`), the robustness maps
@@ -25,10 +26,17 @@ from .cases import AMPLITUDE_DEG, LAWS, Case
 from .report import RUN_HEADER, _f, _pct, robustness_lines, run_row, write_json
 from .runner import run_cases
 
-__all__ = ["LAWS", "RATES", "AMPLITUDES", "NOISE", "NOISE_SEED", "MISMATCH_TD", "MISMATCH_TAU", "comparison_cases",
-           "ablation_cases", "mismatch_cases", "extras",
+__all__ = ["LAWS", "COMPARED", "JSBSIM_KW", "RATES", "AMPLITUDES", "NOISE", "NOISE_SEED", "MISMATCH_TD",
+           "MISMATCH_TAU", "comparison_cases", "ablation_cases", "mismatch_cases", "extras",
            "run_all", "jsbsim_runs", "write_report", "main", "LAW_HEADER", "law_row"]
 
+#: The designs compared: the three laws and the control ``observer_f40`` (the observer with the composite
+#: law's filter F = 40²/(s + 40)², :func:`aofc_rt.r50.cases.observer_f40_design`).
+COMPARED = (*LAWS, "observer_f40")
+#: :func:`aofc_rt.jsbsim.design` keywords of each compared design.
+JSBSIM_KW: dict[str, dict[str, Any]] = {
+    "paper": {"adaptation": "paper"}, "composite": {"adaptation": "composite"}, "observer": {"adaptation": "observer"},
+    "observer_f40": {"adaptation": "observer", "filter_bandwidths": (40.0, 40.0)}}
 #: Controller sample rates [Hz] of the ablations (the paper: 200 Hz).
 RATES = (50.0, 100.0, 200.0, 500.0, 1000.0)
 #: Step amplitudes [°] of the ablations (the study's 10° and 5°, and a larger one).
@@ -45,10 +53,10 @@ MISMATCH_TAU = (0.02, 0.06, 0.08, 0.1, 0.12)
 
 def comparison_cases() -> list[Case]:
     """The paper's scenario (±10°, 200 Hz) without the NN and with each law."""
-    return [Case("paper, no NN", "paper", {"adaptive": False}), *(Case(law, law) for law in LAWS)]
+    return [Case("paper, no NN", "paper", {"adaptive": False}), *(Case(law, law) for law in COMPARED)]
 
 
-def ablation_cases(laws=LAWS) -> list[Case]:
+def ablation_cases(laws=COMPARED) -> list[Case]:
     """Per law: the sample rates, the amplitudes, the sensor noise levels and the hedge off."""
     cases = []
     for law in laws:
@@ -59,7 +67,7 @@ def ablation_cases(laws=LAWS) -> list[Case]:
     return cases
 
 
-def mismatch_cases(laws=LAWS) -> list[Case]:
+def mismatch_cases(laws=COMPARED) -> list[Case]:
     """Per law: the plant's actuator delay T_D and lag τ away from the controller's model (30 ms, 40 ms)."""
     cases = []
     for law in laws:
@@ -120,17 +128,18 @@ def run_all(*, jobs: int | None = None, coarse: bool = False, maps: bool = True)
     if maps:
         grid = dict(md=robustness.MD_RATIOS[::3], mq=robustness.MQ_RATIOS[::3],
                     td=robustness.TD_VALUES[::2]) if coarse else {}
-        res["robustness"] = robustness.run_maps(LAWS, jobs=jobs, **grid)
+        res["robustness"] = robustness.run_maps(COMPARED, jobs=jobs, **grid)
     res["elapsed_s"] = time.perf_counter() - t0
     return res
 
 
 def jsbsim_runs(aircraft=("c172p", "c182"), cases=("nominal", "effectiveness -50 %", "c.g. 3 in aft", "delay x2"),
-                *, duration: float = 30.0) -> dict:
-    """Each law with the hedge on the JSBSim aircraft's scenario (:func:`aofc_rt.jsbsim.study`).
+                *, laws=COMPARED, duration: float = 30.0) -> dict:
+    """Each of ``laws`` (:data:`JSBSIM_KW`), hedge on, on the JSBSim scenario (:func:`aofc_rt.jsbsim.study`).
 
     The c182 flies at the c172p's condition. Returns {aircraft: {(case, law): numbers of
-    :func:`aofc_rt.jsbsim.evaluate` and :func:`extras` less the Δ_h comparison (JSBSim gives no Δ)}};
+    :func:`aofc_rt.jsbsim.evaluate`, :func:`extras` less the Δ_h comparison (JSBSim gives no Δ) and
+    ``rms_e_unhedged_deg``, RMS(y_rm,unhedged − θ) over the run}};
     the paper's law is the study's "NN + hedge" design.
     """
     from .. import jsbsim
@@ -138,12 +147,13 @@ def jsbsim_runs(aircraft=("c172p", "c182"), cases=("nominal", "effectiveness -50
     for ac in aircraft:
         cond = jsbsim.CONDITIONS.get(ac, jsbsim.CONDITIONS["c172p"])
         res[ac] = {}
-        for law in LAWS:
+        for law in laws:
             _, runs = jsbsim.study(ac, duration=duration, designs=("NN + hedge",), cases=tuple(cases),
-                                   design_kw={"adaptation": law}, **cond)
+                                   design_kw=JSBSIM_KW[law], **cond)
             for (cname, _d), (_dsg, out, num) in runs.items():
                 if not num["diverged"]:
-                    num = {**num, **extras(out)}
+                    num = {**num, **extras(out),
+                           "rms_e_unhedged_deg": metrics.rms_tracking_error(out, "y_rm_unhedged") / DEG}
                 res[ac][(cname, law)] = num
     return res
 
@@ -153,13 +163,15 @@ def _jsbsim_lines(js: dict) -> list[str]:
     for ac, runs in js.items():
         lines += [f"**{ac}** (`aofc_rt.r50.laws.jsbsim_runs`; hedge on; the paper's law is the JSBSim study's "
                   "\"NN + hedge\")", "",
-                  "| case | law | RMS(y_rm − θ) away [°] | RMS(y_com − θ) [°] | max residual p2p / step | on a limit | "
-                  "max overshoot | RMS dδ_cmd/dt [°/s] |", "|---|---|---|---|---|---|---|---|"]
+                  "| case | law | RMS(y_rm − θ) away [°] | RMS(y_rm,unhedged − θ) [°] | RMS(y_com − θ) [°] | "
+                  "max residual p2p / step | on a limit | max overshoot | RMS dδ_cmd/dt [°/s] |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for (cname, law), r in runs.items():
             if r["diverged"]:
-                lines.append(f"| {cname} | {law} | diverged | | | | | |")
+                lines.append(f"| {cname} | {law} | diverged | | | | | | |")
                 continue
-            lines.append(f"| {cname} | {law} | {r['rms_e_hedged_away_deg']:.3f} | {r['rms_e_command_deg']:.3f} | "
+            lines.append(f"| {cname} | {law} | {r['rms_e_hedged_away_deg']:.3f} | {r['rms_e_unhedged_deg']:.3f} | "
+                         f"{r['rms_e_command_deg']:.3f} | "
                          f"{r['max_residual_p2p_frac']:.3f} | {_pct(r['limit_fraction'])} | "
                          f"{_pct(r['max_overshoot'])} | {r['rms_delta_cmd_rate_deg_s']:.1f} |")
         lines.append("")
