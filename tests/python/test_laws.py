@@ -155,6 +155,17 @@ def test_where_the_nn_beats_the_same_filter_observer():
     assert comp["limits"]["either"] < obs["limits"]["either"]
 
 
+def test_with_a_faster_actuator_than_modelled_the_observers_ride_the_rate_limit():
+    """Plant lag τ = 20 ms (model: 40 ms): both observers on a limit over a quarter of the time, the composite law
+    under a tenth (the study's limits_brief is a quarter), with a smaller RMS dδ_cmd/dt."""
+    comp = _run(Case("c", "composite", plant={"tau": 0.02}))
+    assert comp["limits"]["either"] < 0.1
+    for law in ("observer", "observer_f40"):
+        obs = _run(Case("o", law, plant={"tau": 0.02}))
+        assert obs["limits"]["either"] > CLAIMS["limits_brief"], law
+        assert comp["rms_delta_cmd_rate_deg_s"] < obs["rms_delta_cmd_rate_deg_s"], law
+
+
 @pytest.mark.parametrize("noise", [(0.05, 0.2), (0.1, 0.5)])
 def test_the_nn_passes_less_sensor_noise_to_the_actuator_than_the_same_filter_observer(noise):
     """RMS dδ_cmd/dt away from onsets: composite below observer_f40 (same F, same noise sequence)."""

@@ -28,7 +28,7 @@ from .runner import run_cases
 
 __all__ = ["LAWS", "COMPARED", "JSBSIM_KW", "RATES", "AMPLITUDES", "NOISE", "NOISE_SEED", "MISMATCH_TD",
            "MISMATCH_TAU", "comparison_cases", "ablation_cases", "mismatch_cases", "extras",
-           "run_all", "jsbsim_runs", "write_report", "main", "LAW_HEADER", "law_row"]
+           "run_all", "jsbsim_runs", "write_report", "main", "LAW_HEADER", "law_row", "compact_lines"]
 
 #: The designs compared: the three laws and the control ``observer_f40`` (the observer with the composite
 #: law's filter F = 40²/(s + 40)², :func:`aofc_rt.r50.cases.observer_f40_design`).
@@ -158,6 +158,33 @@ def jsbsim_runs(aircraft=("c172p", "c182"), cases=("nominal", "effectiveness -50
     return res
 
 
+def compact_lines(results: list[dict], laws=COMPARED) -> list[str]:
+    """``results`` labelled "law: variant" as one row per variant, a column per law (a list of lines).
+
+    Each cell: largest residual p2p [°] / RMS(y_rm − θ) away from onsets [°] / on a limit / RMS dδ_cmd/dt
+    away from onsets [°/s], "o" when oscillating, or the state when diverged or infeasible.
+    """
+    by: dict[str, dict[str, dict]] = {}
+    for r in results:
+        law, variant = r["label"].split(": ", 1)
+        by.setdefault(variant, {})[law] = r
+    lines = ["| variant | " + " | ".join(laws) + " |", "|---|" + "---|" * len(laws)]
+    for variant, row in by.items():
+        cells = []
+        for law in laws:
+            c = row.get(law)
+            if c is None:
+                cells.append("")
+            elif c["state"] in ("diverged", "infeasible"):
+                cells.append(c["state"])
+            else:
+                cells.append(f"{c['max_residual_p2p_deg']:.2f} / {c['rms_e_hedged_away_deg']:.2f} / "
+                             f"{_pct(c['limits']['either'])} / {c['rms_delta_cmd_rate_deg_s']:.0f}"
+                             f"{' o' if c['state'] == 'oscillating' else ''}")
+        lines.append(f"| {variant} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def _jsbsim_lines(js: dict) -> list[str]:
     lines = []
     for ac, runs in js.items():
@@ -185,9 +212,12 @@ def write_report(res: dict, folder: Path) -> None:
              "`python -m aofc_rt.r50.paper` (±10°, 200 Hz unless stated); noise: white Gaussian per sample, "
              f"seed {NOISE_SEED}, the metrics on the true θ.", "",
              "## Comparison", "", LAW_HEADER] + [law_row(r) for r in res["comparison"]]
-    lines += ["", "## Ablations", "", LAW_HEADER] + [law_row(r) for r in res["ablations"]]
+    lines += ["", "## Ablations", "", "Each cell: largest residual p2p [°] / RMS(y_rm − θ) away from onsets [°] / "
+              "on a limit / RMS dδ_cmd/dt away from onsets [°/s]; o: oscillating.", ""]
+    lines += compact_lines(res["ablations"]) + ["", "In full:", "", LAW_HEADER] + [law_row(r) for r in res["ablations"]]
     lines += ["", "## Actuator mismatch", "", "The plant's actuator delay T_D or lag τ differs from the controller's "
-              "model (T_D = 30 ms, τ = 40 ms), which the hedge and Δ̂_h's û use.", "", LAW_HEADER]
+              "model (T_D = 30 ms, τ = 40 ms), which the hedge and Δ̂_h's û use. Cells as above.", ""]
+    lines += compact_lines(res["mismatch"]) + ["", "In full:", "", LAW_HEADER]
     lines += [law_row(r) for r in res["mismatch"]]
     if "robustness" in res:
         lines += ["", "## Robustness", ""] + robustness_lines(res["robustness"])
