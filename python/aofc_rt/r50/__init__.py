@@ -6,7 +6,8 @@ library imports it (the campaign study ``aofc_rt.campaign`` sits on top of it). 
 numbers), :mod:`.claims` (the paper's claims, thresholds and judgement), :mod:`.runner` (runs on
 all cores, progress bar), :mod:`.report` (JSON and Markdown), :mod:`.study` (all of their names in
 one place), :mod:`.robustness` (maps), :mod:`.paper`
-(``python -m aofc_rt.r50.paper``: figures and report) and :mod:`.demo` (``python -m aofc_rt.r50.demo``).
+(``python -m aofc_rt.r50.paper``: figures and report), :mod:`.laws` (``python -m aofc_rt.r50.laws``: the
+adaptation laws beyond the paper side by side) and :mod:`.demo` (``python -m aofc_rt.r50.demo``).
 
 :func:`paper_design` records the R-50 :class:`Plant` and :func:`paper_command` in the design's
 ``info`` (``"plant"``, ``"command"``), so ``aofc_rt.sim.run(r50.paper_design(), ...)`` flies the

@@ -1,7 +1,8 @@
 """The paper's R-50 scenario as a study: every name of its modules in one place.
 
-- :mod:`.cases`: :class:`Case` (one closed-loop run: a design, the paper's or :func:`tuned_design`,
-  with overrides, plant overrides and a step amplitude), :data:`DESIGNS`, :func:`build_design`,
+- :mod:`.cases`: :class:`Case` (one closed-loop run: a design, the paper's, :func:`tuned_design` or
+  an adaptation law of :data:`LAWS`, with overrides, plant overrides, a step amplitude and optionally
+  sensor noise), :data:`DESIGNS`, :func:`build_design`,
   :func:`simulate`, :data:`DURATION`, :data:`AMPLITUDE_DEG`;
 - :mod:`.evaluation`: :func:`evaluate` turns a run into the numbers of the report;
 - :mod:`.claims`: :data:`CLAIMS`, the thresholds each claim of the paper is tested against, and
@@ -14,11 +15,11 @@ and the claim tests.
 """
 from __future__ import annotations
 
-from .cases import AMPLITUDE_DEG, DESIGNS, DURATION, Case, build_design, simulate, tuned_design
+from .cases import AMPLITUDE_DEG, DESIGNS, DURATION, LAWS, Case, build_design, simulate, tuned_design
 from .claims import CLAIMS, claims
 from .evaluation import evaluate
 from .report import jsonable
 from .runner import Progress, run_cases
 
 __all__ = ["Case", "tuned_design", "build_design", "simulate", "evaluate", "run_cases", "CLAIMS",
-           "DURATION", "AMPLITUDE_DEG", "Progress", "jsonable", "claims", "DESIGNS"]
+           "DURATION", "AMPLITUDE_DEG", "Progress", "jsonable", "claims", "DESIGNS", "LAWS"]
