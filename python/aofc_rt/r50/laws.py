@@ -4,7 +4,8 @@ The laws (:data:`aofc_rt.r50.cases.LAWS`, each a design of :data:`aofc_rt.r50.ca
 paper's numbers otherwise): ``paper`` (eq. 66), ``composite`` (eq. 66 plus a fit of the NN to the
 filtered hedged-error estimate Δ̂_h) and ``observer`` (no NN: v_ad = Δ̂_h), and a control,
 ``observer_f40`` (the observer with the composite law's filter): :data:`COMPARED`. Writes into OUT (default
-``out/laws/``) ``metrics.json`` and ``metrics.md``: the comparison (:func:`comparison_cases`), the
+``out/laws/``) ``metrics.json``, ``metrics.md`` and Figs. 6-7 for the composite law, Fig. 6 for the
+observer (:func:`figures`, with matplotlib): the comparison (:func:`comparison_cases`), the
 ablations (:func:`ablation_cases`: sample rate, amplitude, sensor noise, hedge), the plant's actuator
 away from the controller's model (:func:`mismatch_cases`), the robustness maps
 of :mod:`aofc_rt.r50.robustness` for each law and, with ``--jsbsim``, the laws on the JSBSim aircraft
@@ -28,7 +29,7 @@ from .runner import run_cases
 
 __all__ = ["LAWS", "COMPARED", "JSBSIM_KW", "RATES", "AMPLITUDES", "NOISE", "NOISE_SEED", "MISMATCH_TD",
            "MISMATCH_TAU", "comparison_cases", "ablation_cases", "mismatch_cases", "extras",
-           "run_all", "jsbsim_runs", "write_report", "main", "LAW_HEADER", "law_row", "compact_lines"]
+           "run_all", "jsbsim_runs", "write_report", "figures", "main", "LAW_HEADER", "law_row", "compact_lines"]
 
 #: The designs compared: the three laws and the control ``observer_f40`` (the observer with the composite
 #: law's filter F = 40²/(s + 40)², :func:`aofc_rt.r50.cases.observer_f40_design`).
@@ -226,6 +227,23 @@ def write_report(res: dict, folder: Path) -> None:
     (folder / "metrics.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
+def figures(folder: Path, dpi: int = 100) -> list[str]:
+    """Fig. 6 of ``python -m aofc_rt.r50.paper`` for the composite law and the observer, Fig. 7 for the
+    composite law (the observer has no weights): the PNG names."""
+    from .cases import simulate
+    from .paper import figure_nn, figure_pitch
+    names = []
+    for law, title in (("composite", "composite law (F = 40²/(s + 40)², Γ_c = 100)"),
+                       ("observer", "disturbance observer (F = 100²·30/((s + 100)²(s + 30)))")):
+        _, out = simulate(Case(law, law))
+        figure_pitch(out, folder / f"fig6_{law}.png", f"Fig. 6 — {title}", dpi)
+        names.append(f"fig6_{law}.png")
+        if law == "composite":
+            figure_nn(out, folder / f"fig7_{law}.png", f"Fig. 7 — {title}", dpi)
+            names.append(f"fig7_{law}.png")
+    return names
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", nargs="?", default="out/laws", help="folder to write into (default out/laws)")
@@ -233,6 +251,7 @@ def main(argv=None) -> int:
     ap.add_argument("--coarse", action="store_true", help="coarse robustness maps (quick look)")
     ap.add_argument("--no-maps", action="store_true", help="without the robustness maps")
     ap.add_argument("--jsbsim", action="store_true", help="also the laws on the JSBSim aircraft (c172p, c182)")
+    ap.add_argument("--dpi", type=int, default=100)
     args = ap.parse_args(argv)
     folder = Path(args.out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -243,7 +262,11 @@ def main(argv=None) -> int:
     write_json({**res, "jsbsim": {ac: [{"case": c, "law": law, **r} for (c, law), r in runs.items()]
                                   for ac, runs in js.items()}} if js else res, folder / "metrics.json")
     write_report(res, folder)
-    print(f"wrote {folder}/metrics.json, metrics.md ({res['elapsed_s']:.0f} s)")
+    try:
+        pngs = " ".join(figures(folder, args.dpi))
+    except ImportError as exc:            # matplotlib is the extra aofc_rt[plot]
+        pngs = f"(no figures: {exc})"
+    print(f"wrote {folder}/metrics.json, metrics.md {pngs} ({res['elapsed_s']:.0f} s)")
     return 0
 
 
