@@ -16,6 +16,8 @@ with atheris.instrument_imports(include=["aofc_rt"]):
 
 _rng = np.random.default_rng(2026)
 DESIGNS = [r50.paper_design()] + [random_design(_rng, *dims) for dims in instantiations()]
+DESIGNS += [r50.paper_design(adaptation=law) for law in ("composite", "observer")]  # beyond the paper
+DESIGNS += [random_design(_rng, *dims, adaptation="composite") for dims in instantiations()[:3]]
 SPECIAL = [float("nan"), float("inf"), -float("inf"), 1e308, -1e-310, -0.0, 0.0, 1e6, 10 ** 400, -10 ** 400,
            fractions.Fraction(1, 3), np.float32(0.1), np.int64(3), True, np.longdouble(0.2)]
 NOT_REAL = [None, "0.1", [0.1], b"x", object(), np.bool_(True), np.array(0.1), decimal.Decimal("0.1"), 1j]
