@@ -272,8 +272,6 @@ def validate(design: Design) -> dict:
     p = {}
     for spec_p in PARAMS:  # the binding's conversions, in the core's order
         name = spec_p.name
-        if name == "filter_order" and "filter_order" in p:
-            continue
         try:
             p[name] = np.array(design.params[name], dtype=np.float64)
         except KeyError:
