@@ -95,8 +95,8 @@ std::string read_design(const std::string& path, Params<T>& p) {
         if (!(in >> name)) continue;
         bool ok = false, known = false;
         double x = 0;
-#define AOFC_READ_real(n, shape) ok = p.filter_order >= 0 && p.filter_order <= T::fcap && detail::M_or_S(in, p.n, p.sizes(), shape);
-#define AOFC_READ_bound(n, shape) ok = detail::M_or_S(in, p.n, p.sizes(), shape);
+#define AOFC_READ_real(n, shape) ok = p.filter_order >= 0 && p.filter_order <= T::fcap && detail::M_or_S(in, p.n, p.param_sizes(), shape);
+#define AOFC_READ_bound(n, shape) ok = detail::M_or_S(in, p.n, p.param_sizes(), shape);
 #define AOFC_READ_count(n, shape) \
     ok = detail::read_scalar(in, x) && x == static_cast<double>(static_cast<int>(x)); \
     p.n = count_cast<decltype(p.n)>(static_cast<int>(x));

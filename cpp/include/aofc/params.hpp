@@ -138,11 +138,14 @@ struct Params : FilterParams<T> {
 
     // The sizes of the shape strings under these parameters (the filter's n_f is filter_order).
     Sizes sizes() const noexcept { return {T::dims, len_v_hist(), len_y_hist(), act_delay, filter_order}; }
+    // The same for the parameters' own shapes, which never name a history length: safe to take
+    // before validate has bounded nn_spacing (the history lengths would overflow for a huge one).
+    Sizes param_sizes() const noexcept { return {T::dims, 0, 0, act_delay, filter_order}; }
 
     // Entries beyond the sizes in use (a filter of order below FCAP) set to zero: init keeps them so.
     AOFC_COLD void clear_unused() noexcept {
         if constexpr (T::fcap > 0) {  // else nothing is sized by n_f
-        const Sizes z = sizes();
+        const Sizes z = param_sizes();
 #define AOFC_CLEAR_real(name, shape) \
     if constexpr (detail::filter_sized(shape)) linalg::zero_outside(name, z, shape);
 #define AOFC_CLEAR_bound(name, shape)
@@ -165,7 +168,7 @@ struct Params : FilterParams<T> {
         // The filter's order first: it sizes the filter's fields.
         if (filter_order < 0) return {Result::kOutOfRange, "filter_order", "must be >= 0"};
         if (filter_order > T::fcap) return {Result::kCapacity, "filter_order", "exceeds the compiled capacity FCAP"};
-        [[maybe_unused]] const Sizes z = sizes();
+        [[maybe_unused]] const Sizes z = param_sizes();
         // By kind: every real finite, every bound > 0 (+Inf allowed); counts and flags are typed.
 #define AOFC_CHECK_real(name, shape)                                                             \
     if constexpr (!detail::filter_sized(shape)) {                                                \
