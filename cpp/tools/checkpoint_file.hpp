@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -98,9 +99,16 @@ std::string read_checkpoint(const std::string& path, Checkpoint<T>& c) {
     if (!bad.empty()) return bad;
     if (!(head >> c.nn_spacing >> c.act_delay)) return path + ": no nn_spacing and act_delay in its header";
     c.filter_order = 0;
-    if (!(head >> c.filter_order)) c.filter_order = 0;  // optional: the filter's order
+    std::string word;
+    if (head >> word) {  // optional: the filter's order, a whole number and the last word
+        char* end = nullptr;
+        const long n = std::strtol(word.c_str(), &end, 10);
+        if (end != word.c_str() + word.size() || n < 0 || n > T::fcap || (head >> word))
+            return path + ": bad filter order in its header";
+        c.filter_order = static_cast<int>(n);
+    }
     std::string line;
-    if (c.nn_spacing < 1 || c.len_v_hist() > T::hcap || c.len_y_hist() > T::hcap || c.act_delay < 0 ||
+    if (c.nn_spacing < 1 || c.nn_spacing > T::hcap || c.len_v_hist() > T::hcap || c.len_y_hist() > T::hcap || c.act_delay < 0 ||
         c.act_delay > T::dcap || c.filter_order < 0 || c.filter_order > T::fcap)
         return path + ": history lengths or filter order beyond this instantiation's capacity";
     const Sizes z = c.sizes();

@@ -115,6 +115,8 @@ std::string read_design(const std::string& path, Params<T>& p) {
 #undef AOFC_READ_count
 #undef AOFC_READ_flag
         if (!ok) return path + ": bad or unknown field " + name;
+        if (name == "filter_order" && (p.filter_order < 0 || p.filter_order > T::fcap))
+            return path + ": filter_order exceeds this instantiation's capacity FCAP";
         ++seen;
     }
     if (seen != fields) return path + ": expected " + std::to_string(fields) + " fields, read " + std::to_string(seen);

@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import types
-import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -520,8 +519,8 @@ def estimate_filter(*, r: int, a, b0: float, C_e, inv_v: float, inv_y: float, in
     from the measured signal of the highest derivative order j <= i (ȳ_k = C_e[1+k, j] y^(j): each
     row of C_e picks one derivative) times s^(i-j), which F's order must cover, so that no signal is
     differentiated numerically; the inversion model adds -inv_y/inv_v, -inv_ybar/inv_v and -1/inv_v.
-    One realisation of the n_zeta-input system (observable form, from scipy.signal.tf2ss of its
-    transpose) and one of F alone (the regressor's filter), both by ZOH. Returns the parameters,
+    One realisation of the n_zeta-input system (observable canonical form) and one of F alone (the
+    regressor's filter, scipy.signal.tf2ss), both by ZOH. Returns the parameters,
     ``n_f``, ``bandwidths`` and ``tf`` (the numerators N_k F and F's denominator, for reports).
     """
     bw = np.atleast_1d(np.asarray(bandwidths, dtype=np.float64))
@@ -561,15 +560,19 @@ def estimate_filter(*, r: int, a, b0: float, C_e, inv_v: float, inv_y: float, in
     for k in range(n_ybar):
         num[1 + k, n_f] -= gain * float(inv_ybar[k]) / inv_v
     num[n_ybar + 1, n_f] -= gain / inv_v
-    # The transpose (one input, n_zeta outputs) in controllable form; transposed back: observable.
-    with warnings.catch_warnings():  # a numerator's leading zeros (F of higher order) are expected
-        warnings.simplefilter("ignore", scipy.signal.BadCoefficients)
-        A, B, C, D = scipy.signal.tf2ss(num, den)
-    Phi_h, Gamma_h = zoh(A.T, C.T, dt)
+    # Observable canonical form of the n_zeta-input system over den (the transpose of tf2ss's
+    # controllable form), built from the coefficients directly: tf2ss would drop leading numerator
+    # columns below 1e-14 in magnitude, legitimate ones included.
+    A_h = np.zeros((n_f, n_f))
+    A_h[:, 0] = -den[1:]
+    A_h[:-1, 1:] = np.eye(n_f - 1)
+    D = num[:, 0].copy()                             # feedthrough: the s^n_f coefficients
+    B_h = (num[:, 1:] - np.outer(D, den[1:])).T      # n_f x n_zeta, highest power first
+    Phi_h, Gamma_h = zoh(A_h, B_h, dt)
     A_F, B_F, C_F, _ = scipy.signal.tf2ss([gain], den)
     Phi_F, Gamma_F = zoh(A_F, B_F, dt)
     return {"n_f": n_f, "bandwidths": tuple(float(x) for x in bw), "tf": {"num": num, "den": den},
-            "Phi_h": Phi_h, "Gamma_h": Gamma_h, "c_h": B[:, 0].copy(), "d_h": D[:, 0].copy(),
+            "Phi_h": Phi_h, "Gamma_h": Gamma_h, "c_h": np.eye(n_f)[0], "d_h": D,
             "Phi_F": Phi_F, "Gamma_F": Gamma_F[:, 0].copy(), "c_F": C_F[0].copy()}
 
 

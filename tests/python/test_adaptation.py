@@ -210,3 +210,12 @@ def test_paper_default_has_no_filter():
     assert d.adaptation == "paper" and d.filter_order == 0
     assert float(d.params["adaptation"]) == 0.0 and d.params["Phi_h"].shape == (0, 0)
     assert d.params["d_h"].shape == (0,) and d.params["c_F"].shape == (0,)
+
+
+def test_estimate_keeps_a_small_leading_coefficient():
+    """r = 2, only y measured, b0 = 1e12: the y'' term's feedthrough F's gain / b0 is 1e-16, and it
+    stays in d_h (a realisation through scipy.signal.tf2ss's normalisation would drop it)."""
+    est = estimate_filter(r=2, a=np.array([1.0, 2.0]), b0=1e12, C_e=np.eye(2)[:1], inv_v=1.0, inv_y=0.0,
+                          inv_ybar=np.zeros(0), bandwidths=(0.01, 0.01), dt=0.01)
+    want = est["tf"]["num"][:, 0]
+    assert want[0] == 1e-4 / 1e12 and np.array_equal(bits(est["d_h"]), bits(want))
