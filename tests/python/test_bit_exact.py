@@ -11,17 +11,24 @@ from aofc_rt.reference import Controller as ReferenceController
 from aofc_rt.reference import Status
 
 
-@pytest.mark.parametrize("hedge", [True, False], ids=["hedge", "nohedge"])
-@pytest.mark.parametrize("adaptive", [True, False], ids=["nn", "nonn"])
-@pytest.mark.parametrize("rate_hz", [200.0, 100.0])
-def test_closed_loop_every_signal(rate_hz, adaptive, hedge):
-    design = r50.paper_design(rate_hz=rate_hz, adaptive=adaptive, hedge=hedge)
+def _both_backends(design):
+    """The 13 s closed loop through the C++ core and the reference: every column equal in raw bits;
+    returns the C++ run."""
     a = sim.run(design, backend="cpp", duration=13.0)
     b = sim.run(design, backend="reference", duration=13.0)
     assert set(a) == set(b)
     for key in a:
         assert a[key].shape == b[key].shape, key
         assert np.array_equal(bits(a[key]), bits(b[key])), f"{key} differs"
+    return a
+
+
+@pytest.mark.parametrize("hedge", [True, False], ids=["hedge", "nohedge"])
+@pytest.mark.parametrize("adaptive", [True, False], ids=["nn", "nonn"])
+@pytest.mark.parametrize("rate_hz", [200.0, 100.0])
+def test_closed_loop_every_signal(rate_hz, adaptive, hedge):
+    design = r50.paper_design(rate_hz=rate_hz, adaptive=adaptive, hedge=hedge)
+    a = _both_backends(design)
     # The runs exercise what they claim to: the NN learns, the hedge acts.
     assert (np.max(np.abs(a["v_ad"])) > 0.1) == adaptive
     assert (np.max(np.abs(a["v_h"])) > 0.1) == hedge
@@ -81,12 +88,7 @@ def test_random_inputs_every_output_and_state(dims):
 @pytest.mark.parametrize("law", ["composite", "observer"])
 def test_closed_loop_every_signal_other_laws(law, adaptive):
     design = r50.paper_design(adaptation=law, adaptive=adaptive)
-    a = sim.run(design, backend="cpp", duration=13.0)
-    b = sim.run(design, backend="reference", duration=13.0)
-    assert set(a) == set(b)
-    for key in a:
-        assert a[key].shape == b[key].shape, key
-        assert np.array_equal(bits(a[key]), bits(b[key])), f"{key} differs"
+    a = _both_backends(design)
     # What each law claims to run: the estimate always; v_ad = Δ̂_h for the observer (the NN's
     # weights untouched); the composite fit error only while the NN learns.
     assert np.max(np.abs(a["Delta_h_hat"])) > 0.1

@@ -61,8 +61,8 @@ inline bool all_positive(const Eigen::MatrixBase<Derived>& x) noexcept {
 template <typename S, typename = std::enable_if_t<std::is_arithmetic<S>::value>>
 inline bool all_positive(S x) noexcept { return x > S(0); }
 
-// The part of x in use under a shape string (Sizes::dims_of): rows × cols, a vector's head, or all
-// of a scalar. finite_used: every entry in use finite; zero_outside: the rest set to 0.
+// The part of x in use under a shape string (Sizes::dims_of): rows × cols or a vector's head (the
+// filter's fields, sized by n_f). finite_used: every entry in use finite; zero_outside: the rest 0.
 template <typename Sz>
 inline void used_dims(const Sz& z, const char* shape, Eigen::Index rows, Eigen::Index cols, Eigen::Index& r,
                       Eigen::Index& c) noexcept {
@@ -84,9 +84,6 @@ inline bool finite_used(const Eigen::MatrixBase<Derived>& x, const Sz& z, const 
     return ok;
 }
 
-template <typename S, typename Sz, typename = std::enable_if_t<std::is_arithmetic<S>::value>>
-inline bool finite_used(S x, const Sz&, const char*) noexcept { return finite(x); }
-
 template <typename Derived, typename Sz>
 inline void zero_outside(Eigen::MatrixBase<Derived>& x, const Sz& z, const char* shape) noexcept {
     Eigen::Index r = 0, c = 0;
@@ -95,9 +92,6 @@ inline void zero_outside(Eigen::MatrixBase<Derived>& x, const Sz& z, const char*
         for (Eigen::Index j = 0; j < x.cols(); ++j)
             if (i >= r || j >= c) x(i, j) = typename Derived::Scalar(0);
 }
-
-template <typename S, typename Sz, typename = std::enable_if_t<std::is_arithmetic<S>::value>>
-inline void zero_outside(S&, const Sz&, const char*) noexcept {}
 
 template <typename A, typename B>
 inline typename A::Scalar dot(const Eigen::MatrixBase<A>& a, const Eigen::MatrixBase<B>& b) noexcept {

@@ -145,14 +145,14 @@ struct Params : FilterParams<T> {
     // Entries beyond the sizes in use (a filter of order below FCAP) set to zero: init keeps them so.
     AOFC_COLD void clear_unused() noexcept {
         if constexpr (T::fcap > 0) {  // else nothing is sized by n_f
-        const Sizes z = param_sizes();
+            const Sizes z = param_sizes();
 #define AOFC_CLEAR_real(name, shape) \
-    if constexpr (detail::filter_sized(shape)) linalg::zero_outside(name, z, shape);
+        if constexpr (detail::filter_sized(shape)) linalg::zero_outside(name, z, shape);
 #define AOFC_CLEAR_bound(name, shape)
 #define AOFC_CLEAR_count(name, shape)
 #define AOFC_CLEAR_flag(name, shape)
 #define AOFC_PARAM_CLEAR(name, kind, type, shape, doc) AOFC_CLEAR_##kind(name, shape)
-        AOFC_PARAMS(AOFC_PARAM_CLEAR)
+            AOFC_PARAMS(AOFC_PARAM_CLEAR)
 #undef AOFC_PARAM_CLEAR
 #undef AOFC_CLEAR_real
 #undef AOFC_CLEAR_bound
