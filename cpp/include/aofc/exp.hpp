@@ -15,6 +15,7 @@
 #include <cstring>
 
 #include "hints.hpp"
+#include "lanes.hpp"
 
 namespace aofc {
 
@@ -48,21 +49,32 @@ struct ExpConstants<float> {
     static constexpr float ln2_lo = 0x1.7f7d1cp-20f;
 };
 
-// q(r) = 1/2! + r/3! + ... + r^11/13!, Estrin: pairs, then by r^2, r^4, r^8.
-inline double polynomial(double r) noexcept {
-    const double r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
-    const double a0 = 1.0 / 2 + r * (1.0 / 6), a1 = 1.0 / 24 + r * (1.0 / 120),
-                 a2 = 1.0 / 720 + r * (1.0 / 5040), a3 = 1.0 / 40320 + r * (1.0 / 362880),
-                 a4 = 1.0 / 3628800 + r * (1.0 / 39916800), a5 = 1.0 / 479001600 + r * (1.0 / 6227020800);
+// q(r) = 1/2! + r/3! + ... + r^11/13!, Estrin: pairs, then by r^2, r^4, r^8. V: double or
+// two lanes of double (lanes.hpp), the same operations.
+template <typename V>
+inline V polynomial_d(V r) noexcept {
+    const V r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+    const V a0 = 1.0 / 2 + r * (1.0 / 6), a1 = 1.0 / 24 + r * (1.0 / 120),
+            a2 = 1.0 / 720 + r * (1.0 / 5040), a3 = 1.0 / 40320 + r * (1.0 / 362880),
+            a4 = 1.0 / 3628800 + r * (1.0 / 39916800), a5 = 1.0 / 479001600 + r * (1.0 / 6227020800);
     return ((a0 + r2 * a1) + r4 * (a2 + r2 * a3)) + r8 * (a4 + r2 * a5);
 }
 
 // q(r) = 1/2! + r/3! + ... + r^6/8!.
-inline float polynomial(float r) noexcept {
-    const float r2 = r * r, r4 = r2 * r2;
-    const float a0 = 1.0f / 2 + r * (1.0f / 6), a1 = 1.0f / 24 + r * (1.0f / 120),
-                a2 = 1.0f / 720 + r * (1.0f / 5040), a3 = 1.0f / 40320;
+template <typename V>
+inline V polynomial_f(V r) noexcept {
+    const V r2 = r * r, r4 = r2 * r2;
+    const V a0 = 1.0f / 2 + r * (1.0f / 6), a1 = 1.0f / 24 + r * (1.0f / 120), a2 = 1.0f / 720 + r * (1.0f / 5040);
+    const float a3 = 1.0f / 40320;
     return (a0 + r2 * a1) + r4 * (a2 + r2 * a3);
+}
+
+template <typename S, typename V>
+inline V polynomial(V r) noexcept {
+    if constexpr (sizeof(S) >= 8)
+        return polynomial_d(r);
+    else
+        return polynomial_f(r);
 }
 
 // The three stages of one lane, shared by the lane loops and the scalar det_exp. 1: x clamped and
@@ -83,15 +95,15 @@ inline U two_k_bits(U t_bits) noexcept {
     return static_cast<U>((t_bits + ExpConstants<S>::bias) << ExpConstants<S>::mantissa);
 }
 
-// 3: exp(r) times 2^k.
-template <typename S>
-inline S finish(S t, S xc, S two_k) noexcept {
+// 3: exp(r) times 2^k. V: S or two lanes of S.
+template <typename S, typename V = S>
+inline V finish(V t, V xc, V two_k) noexcept {
     using C = ExpConstants<S>;
-    const S kd = t - C::shifter;  // k, exact
-    const S hi = xc - kd * C::ln2_hi;  // exact (Sterbenz; k ln2_hi exact)
-    const S lo = kd * C::ln2_lo;
-    const S r = hi - lo;
-    const S e = S(1) + (hi - (lo - (r * r) * polynomial(r)));  // exp(r)
+    const V kd = t - C::shifter;  // k, exact
+    const V hi = xc - kd * C::ln2_hi;  // exact (Sterbenz; k ln2_hi exact)
+    const V lo = kd * C::ln2_lo;
+    const V r = hi - lo;
+    const V e = S(1) + (hi - (lo - (r * r) * polynomial<S>(r)));  // exp(r)
     return e * two_k;
 }
 
@@ -119,7 +131,7 @@ AOFC_INLINE void det_exp(const S (&x)[N], S (&y)[N]) noexcept {  // x may be y
     for (int i = 0; i < N; ++i) {
         S two_k;
         std::memcpy(&two_k, &kb[i], sizeof two_k);
-        y[i] = detail::finish(t[i], y[i], two_k);
+        y[i] = detail::finish<S>(t[i], y[i], two_k);
     }
 }
 
@@ -134,8 +146,24 @@ AOFC_INLINE S det_exp(S x) noexcept {
     kb = detail::two_k_bits<U, S>(kb);
     S two_k;
     std::memcpy(&two_k, &kb, sizeof two_k);
-    return detail::finish(t, xc, two_k);
+    return detail::finish<S>(t, xc, two_k);
 }
+
+#if AOFC_LANES
+// Two values in the lanes of one (lanes.hpp): the same stages, lane by lane.
+template <typename S>
+AOFC_INLINE lanes::Pair<S> det_exp_lanes(lanes::Pair<S> x) noexcept {
+    using C = detail::ExpConstants<S>;
+    const lanes::Pair<S> xc = lanes::clamp(x, C::lo, C::hi);  // as detail::clamped
+    const lanes::Pair<S> t = xc * C::inv_ln2 + C::shifter;    // as detail::shifted
+    lanes::Bits<S> kb;
+    std::memcpy(&kb, &t, sizeof kb);
+    kb = (kb + static_cast<typename C::U>(C::bias)) << C::mantissa;  // as detail::two_k_bits
+    lanes::Pair<S> two_k;
+    std::memcpy(&two_k, &kb, sizeof two_k);
+    return detail::finish<S>(t, xc, two_k);
+}
+#endif
 
 namespace detail {
 // det_exp out of line, for the scalar forward pass: its temporaries stay out of the step's frame

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "hints.hpp"
+#include "lanes.hpp"
 
 namespace aofc {
 namespace linalg {
@@ -133,6 +134,10 @@ constexpr S project_margin() noexcept { return sizeof(S) >= 8 ? S(1e-12) : S(1e-
 template <typename S>
 constexpr S estimate_margin() noexcept { return sizeof(S) >= 8 ? S(1e-9) : S(1e-3); }
 
+// est: the sum of squares in any order (NaN when a value is not finite, which says false).
+template <typename S>
+inline bool inside_estimate(S est, S bound) noexcept { return est < bound * bound * (S(1) - estimate_margin<S>()); }
+
 template <typename Derived>
 inline bool clearly_inside(const Eigen::MatrixBase<Derived>& x, typename Derived::Scalar bound) noexcept {
     using S = typename Derived::Scalar;
@@ -143,15 +148,22 @@ inline bool clearly_inside(const Eigen::MatrixBase<Derived>& x, typename Derived
     for (int i = 0; i < whole; i += 4)
         for (int k = 0; k < 4; ++k) acc[k] = acc[k] + d[i + k] * d[i + k];
     for (int i = whole; i < n; ++i) acc[0] = acc[0] + d[i] * d[i];
-    const S est = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    return est < bound * bound * (S(1) - estimate_margin<S>());
+    return inside_estimate((acc[0] + acc[1]) + (acc[2] + acc[3]), bound);
 }
 
 // x flushed in place (|x| < tiny() to +0), element by element.
 template <typename Derived>
 inline void flush_all(Eigen::MatrixBase<Derived>& x) noexcept {
-    typename Derived::Scalar* d = x.derived().data();
-    for (Eigen::Index i = 0; i < x.size(); ++i) d[i] = flush(d[i]);
+    using S = typename Derived::Scalar;
+    constexpr int n = Derived::SizeAtCompileTime;
+    static_assert(n >= 0, "fixed-size storage");
+    S* d = x.derived().data();
+    int i = 0;
+#if AOFC_LANES
+    AOFC_UNROLL
+    for (; i + 1 < n; i += 2) lanes::store(d + i, lanes::flush(lanes::load(d + i), tiny<S>()));
+#endif
+    for (; i < n; ++i) d[i] = flush(d[i]);
 }
 
 // The second half of the projection on x already flushed, n the norm of x before the flush: scaled

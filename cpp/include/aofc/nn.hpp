@@ -7,6 +7,7 @@
 #include "estimator.hpp"
 #include "exp.hpp"
 #include "hints.hpp"
+#include "lanes.hpp"
 #include "linalg.hpp"
 #include "params.hpp"
 #include "state.hpp"
@@ -37,6 +38,54 @@ struct Forward {
     typename T::Scalar v_ad;
 };
 
+#if AOFC_LANES
+// The neurons two to a vector (lanes.hpp), the last alone when n2 is odd (its exp in a lane
+// beside a zero). Each lane: forward's operations in its order.
+template <class T>
+struct Lanes {
+    static constexpr int pairs = T::n2 / 2;
+    static constexpr bool odd = T::n2 % 2 != 0;
+    static constexpr int last = T::n2 - 1;
+};
+
+template <class T>
+AOFC_INLINE void forward(const Params<T>& p, const typename T::VecW& W, const typename T::MatV& V,
+                         const typename T::VecMu& mu, Forward<T>& f) noexcept {
+    using S = typename T::Scalar;
+    using P = lanes::Pair<S>;
+    using L = Lanes<T>;
+    P z[L::pairs + 1];
+    S z_last(0);
+    AOFC_UNROLL
+    for (int k = 0; k < L::pairs; ++k) z[k] = lanes::splat(S(0));
+    const S* v = V.data();  // row-major: row i holds V(i, 0..n2-1)
+    for (int i = 0; i < T::n_mu; ++i) {
+        const S m = mu(i);
+        AOFC_UNROLL
+        for (int k = 0; k < L::pairs; ++k) z[k] = z[k] + lanes::load(v + 2 * k) * m;
+        if constexpr (L::odd) z_last = z_last + v[L::last] * m;
+        v += T::n2;
+    }
+    if constexpr (L::odd) z[L::pairs] = P{z_last, S(0)};
+    AOFC_UNROLL
+    for (int k = 0; k < L::pairs + (L::odd ? 1 : 0); ++k) {
+        const P a = k < L::pairs ? lanes::load(p.a_sigma.data() + 2 * k) : P{p.a_sigma(L::last), S(0)};
+        const P e = det_exp_lanes<S>(-lanes::clamp(a * z[k], -sigmoid_clip<S>(), sigmoid_clip<S>()));
+        const P sig = S(1) / (S(1) + e);
+        if (k < L::pairs) {
+            lanes::store(f.z.data() + 2 * k, z[k]);
+            lanes::store(f.sig.data() + 2 * k, sig);
+        } else {
+            f.z(L::last) = z_last;
+            f.sig(L::last) = sig[0];
+        }
+    }
+    S v_ad = W(0);
+    AOFC_UNROLL
+    for (int j = 0; j < T::n2; ++j) v_ad = v_ad + W(j + 1) * f.sig(j);
+    f.v_ad = v_ad;
+}
+#else
 template <class T>
 AOFC_INLINE void forward(const Params<T>& p, const typename T::VecW& W, const typename T::MatV& V,
                     const typename T::VecMu& mu, Forward<T>& f) noexcept {
@@ -58,6 +107,7 @@ AOFC_INLINE void forward(const Params<T>& p, const typename T::VecW& W, const ty
     for (int j = 0; j < T::n2; ++j) v_ad = v_ad + W(j + 1) * f.sig(j);
     f.v_ad = v_ad;
 }
+#endif
 
 // X+ = X0 + λ (X - X0) - g ⊙ grad: eq. 66 integrated exactly in the leakage k(X - X0) with the
 // learning term held over the sample, stable at any rate (forward Euler is not, docs/notes.md).
@@ -70,8 +120,26 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
     // Each weight's gradient is used where it is made: no array of them on the stack.
     const auto law = [&p, &W](int j, S grad) { return p.W0(j) + p.lambda_W(j) * (W(j) - p.W0(j)) - p.g_W(j) * grad; };
     W_out(0) = law(0, rerr);  // output bias: σ̄_0 = 1, σ̄'_0 = 0
+#if AOFC_LANES
+    using P = lanes::Pair<S>;
+    using L = Lanes<T>;
     AOFC_UNROLL
-    for (int j = 0; j < T::n2; ++j) {
+    for (int k = 0; k < L::pairs; ++k) {
+        const int j = 2 * k;
+        const P sig = lanes::load(f.sig.data() + j), w = lanes::load(W.data() + 1 + j);
+        const P dsig = lanes::load(p.a_sigma.data() + j) * sig * (S(1) - sig);  // σ'
+        lanes::store(s.data() + j, rerr * (w * dsig));
+        const P grad = (sig - dsig * lanes::load(f.z.data() + j)) * rerr;
+        const P w0 = lanes::load(p.W0.data() + 1 + j);
+        lanes::store(W_out.data() + 1 + j,
+                     w0 + lanes::load(p.lambda_W.data() + 1 + j) * (w - w0) - lanes::load(p.g_W.data() + 1 + j) * grad);
+    }
+    constexpr int first = 2 * L::pairs;  // the odd neuron, below
+#else
+    constexpr int first = 0;
+#endif
+    AOFC_UNROLL
+    for (int j = first; j < T::n2; ++j) {
         const S dsig = p.a_sigma(j) * f.sig(j) * (S(1) - f.sig(j));  // σ'
         s(j) = rerr * (W(j + 1) * dsig);                              // Êᵀ P B̄ Wᵀ σ'
         W_out(j + 1) = law(j + 1, (f.sig(j) - dsig * f.z(j)) * rerr);
@@ -79,13 +147,59 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
 }
 
 // V's law in place: the step calls it only once the sample is known to commit (update_V_finite).
-// Row by row as Eigen element-wise packets: the same operations per element, in the same order.
+// Row by row (row-major: a row is V(i, 0..n2-1)), two neurons to a vector where there are lanes.
+// Returns Σ V_new² summed per neuron, then over the neurons: an order only
+// linalg::inside_estimate reads.
 template <class T>
-inline void update_V(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
-                     const typename T::VecN2& s) noexcept {
-    for (int i = 0; i < T::n_mu; ++i)
-        V.row(i).array() = p.V0.row(i).array() + p.lambda_V(i) * (V.row(i).array() - p.V0.row(i).array()) -
-                           p.g_V(i) * (mu(i) * s.transpose().array());
+AOFC_INLINE typename T::Scalar update_V(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
+                                        const typename T::VecN2& s) noexcept {
+    using S = typename T::Scalar;
+    S* v = V.data();
+    const S* v0 = p.V0.data();
+#if AOFC_LANES
+    using P = lanes::Pair<S>;
+    using L = Lanes<T>;
+    P sq[L::pairs + 1], sp[L::pairs + 1];
+    AOFC_UNROLL
+    for (int k = 0; k < L::pairs; ++k) {
+        sq[k] = lanes::splat(S(0));
+        sp[k] = lanes::load(s.data() + 2 * k);
+    }
+    constexpr int first = 2 * L::pairs;
+#else
+    constexpr int first = 0;
+#endif
+    S sq_tail[T::n2 - first > 0 ? T::n2 - first : 1];
+    AOFC_UNROLL
+    for (int j = first; j < T::n2; ++j) sq_tail[j - first] = S(0);
+    for (int i = 0; i < T::n_mu; ++i) {
+        const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
+#if AOFC_LANES
+        AOFC_UNROLL
+        for (int k = 0; k < L::pairs; ++k) {
+            const P x0 = lanes::load(v0 + 2 * k);
+            const P x = x0 + lam * (lanes::load(v + 2 * k) - x0) - g * (m * sp[k]);
+            sq[k] = sq[k] + x * x;
+            lanes::store(v + 2 * k, x);
+        }
+#endif
+        AOFC_UNROLL
+        for (int j = first; j < T::n2; ++j) {
+            const S x = v0[j] + lam * (v[j] - v0[j]) - g * (m * s(j));
+            sq_tail[j - first] = sq_tail[j - first] + x * x;
+            v[j] = x;
+        }
+        v += T::n2;
+        v0 += T::n2;
+    }
+    S est(0);
+#if AOFC_LANES
+    AOFC_UNROLL
+    for (int k = 0; k < L::pairs; ++k) est = est + (sq[k][0] + sq[k][1]);
+#endif
+    AOFC_UNROLL
+    for (int j = first; j < T::n2; ++j) est = est + sq_tail[j - first];
+    return est;
 }
 
 // forward and update_W fused neuron by neuron, for cores without vector registers (a Cortex-M):
@@ -125,8 +239,7 @@ inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, cons
 #if defined(__SSE2__) || defined(__ARM_NEON)
     // With vector registers: update_V's packets; then, unless the norm is clearly inside V_max
     // (a sum of squares in any order), the ordered norm and flush pass. The same values.
-    update_V(p, V, mu, s);
-    if (linalg::clearly_inside(V, p.V_max)) {
+    if (linalg::inside_estimate(update_V(p, V, mu, s), p.V_max)) {
         linalg::flush_all(V);
         return false;
     }
@@ -153,7 +266,7 @@ inline void update(const Params<T>& p, const typename T::VecW& W, const typename
     typename T::VecN2 s;
     update_W(p, W, f, E_hat, W_out, s);
     V_out = V;
-    update_V(p, V_out, mu, s);
+    (void)update_V(p, V_out, mu, s);
 }
 
 // The composite law's term (beyond the paper, docs/paper.md), applied to the paper's new W: the exact

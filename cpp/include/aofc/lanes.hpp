@@ -1,0 +1,62 @@
+// Two lanes of a scalar as one value (GCC's and Clang's vector extension): the NN's loops over
+// neurons run two at a time on SSE2 or NEON, each lane the scalar code's operations in its order
+// (an element-wise IEEE operation rounds as the scalar one does; -ffp-contract=off holds for
+// vectors too), so the bits are those of the scalar code and of aofc_rt.reference. Elsewhere
+// (a Cortex-M, another compiler) AOFC_LANES is 0 and the scalar code runs.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
+#include "hints.hpp"
+
+#if (defined(__SSE2__) || defined(__ARM_NEON)) && defined(__GNUC__)
+#define AOFC_LANES 1
+#else
+#define AOFC_LANES 0
+#endif
+
+#if AOFC_LANES
+namespace aofc {
+namespace lanes {
+
+template <typename S>
+struct PairOf {
+    typedef S type __attribute__((vector_size(2 * sizeof(S))));
+};
+template <typename S>
+using Pair = typename PairOf<S>::type;
+
+// The unsigned integer lanes of the same width (exp's 2^k bits).
+template <typename S>
+using Bits = typename PairOf<std::conditional_t<sizeof(S) == 8, std::uint64_t, std::uint32_t>>::type;
+
+template <typename S>
+AOFC_INLINE Pair<S> load(const S* x) noexcept {
+    Pair<S> v;
+    std::memcpy(&v, x, sizeof v);
+    return v;
+}
+
+template <typename S>
+AOFC_INLINE void store(S* x, Pair<S> v) noexcept { std::memcpy(x, &v, sizeof v); }
+
+template <typename S>
+AOFC_INLINE Pair<S> splat(S x) noexcept { return Pair<S>{x, x}; }
+
+// linalg::flush per lane: |x| < tiny() to +0 (NaN kept), as -tiny < x < tiny.
+template <typename S>
+AOFC_INLINE Pair<S> flush(Pair<S> x, S tiny) noexcept {
+    return (x < tiny) & (-tiny < x) ? splat(S(0)) : x;
+}
+
+// linalg::clamp per lane: x < lo ? lo : (hi < x ? hi : x).
+template <typename S>
+AOFC_INLINE Pair<S> clamp(Pair<S> x, S lo, S hi) noexcept {
+    return x < lo ? splat(lo) : (hi < x ? splat(hi) : x);
+}
+
+}  // namespace lanes
+}  // namespace aofc
+#endif
