@@ -323,7 +323,7 @@ def profile(bench, design, inputs, cycle: int) -> dict:
 def enclosing_function(src: list[str], ln: int) -> str:
     """Name of the function a header line is in: the nearest definition above it."""
     for k in range(min(ln, len(src)) - 1, -1, -1):
-        m = re.match(r"^\s*(?:inline|constexpr)\b.*?\b(\w+)\s*\(", src[k]) or \
+        m = re.match(r"^\s*(?:AOFC_INLINE|inline|constexpr)\b.*?\b(\w+)\s*\(", src[k]) or \
             re.match(r"^\s{4}\w[\w:<>, ]*\s+(\w+)\s*\(.*\)\s*(?:const\s*)?noexcept", src[k])
         if m:
             return m.group(1)

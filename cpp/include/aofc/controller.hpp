@@ -311,9 +311,10 @@ private:
         const S u_hat_next = actuator_model::update(p_, u_hat, u_del);
         const S nn_gain_next =
             linalg::clamp(s.nn_on ? nn_gain + p_.nn_fade_step : nn_gain - p_.nn_fade_step, S(0), S(1));
+        // Finite: what the bounds below do not cover. Those cover x_rm, eta, E_hat, v and u_cmd
+        // (NaN and ±Inf fail |x| <= bound), and v = v_rm + v_dc - v_ad is finite only if its terms are.
         using linalg::zero_sum;
-        S zero = S(0) * v_rm + S(0) * v_dc + S(0) * v_ad + S(0) * v + S(0) * v_h + S(0) * u_cmd +
-                 S(0) * u_hat_next + zero_sum(x_rm) + zero_sum(eta) + zero_sum(E_hat);
+        S zero = S(0) * v_h + S(0) * u_hat_next;
         if (learn) zero = zero + zero_sum(W);
         if (filtered) zero = zero + S(0) * Delta_h + S(0) * eps + zero_sum(x_h);
         if (learn && composite) zero = zero + zero_sum(X_phi);

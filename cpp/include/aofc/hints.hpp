@@ -16,18 +16,21 @@
 #if defined(__clang__)
 #define AOFC_UNROLL _Pragma("unroll")
 #define AOFC_UNROLL_2 _Pragma("unroll 2")
+#define AOFC_ROLLED _Pragma("nounroll")
 #define AOFC_COLD __attribute__((cold))
 #define AOFC_NOINLINE __attribute__((noinline))
 #define AOFC_INLINE __attribute__((always_inline)) inline
 #elif defined(__GNUC__)
 #define AOFC_UNROLL _Pragma("GCC unroll 16")
 #define AOFC_UNROLL_2 _Pragma("GCC unroll 2")
+#define AOFC_ROLLED _Pragma("GCC unroll 1")
 #define AOFC_COLD __attribute__((cold))
 #define AOFC_NOINLINE __attribute__((noinline))
 #define AOFC_INLINE __attribute__((always_inline)) inline
 #else
 #define AOFC_UNROLL
 #define AOFC_UNROLL_2
+#define AOFC_ROLLED
 #define AOFC_COLD
 #define AOFC_NOINLINE
 #define AOFC_INLINE inline

@@ -11,6 +11,10 @@
 
 #include "hints.hpp"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #if (defined(__SSE2__) || defined(__ARM_NEON)) && defined(__GNUC__)
 #define AOFC_LANES 1
 #else
@@ -45,15 +49,23 @@ AOFC_INLINE void store(S* x, Pair<S> v) noexcept { std::memcpy(x, &v, sizeof v);
 template <typename S>
 AOFC_INLINE Pair<S> splat(S x) noexcept { return Pair<S>{x, x}; }
 
-// linalg::flush per lane: |x| < tiny() to +0 (NaN kept), as -tiny < x < tiny.
+// linalg::flush per lane: |x| < tiny() to +0 (NaN kept): |x| by clearing the sign bit, then
+// x's bits kept where |x| >= tiny (or NaN). Three operations per pair.
 template <typename S>
 AOFC_INLINE Pair<S> flush(Pair<S> x, S tiny) noexcept {
-    return (x < tiny) & (-tiny < x) ? splat(S(0)) : x;
+    using B = Bits<S>;
+    const B b = (B)x;
+    const Pair<S> a = (Pair<S>)(b & (~B{} >> 1));
+    return (Pair<S>)(b & ~(B)(a < tiny));
 }
 
-// linalg::clamp per lane: x < lo ? lo : (hi < x ? hi : x).
+// linalg::clamp per lane: x < lo ? lo : (hi < x ? hi : x). On SSE2, maxpd(lo, x) is lo > x ? lo : x
+// and minpd(hi, x) is hi < x ? hi : x (each the second operand on NaN and ties): the same values.
 template <typename S>
 AOFC_INLINE Pair<S> clamp(Pair<S> x, S lo, S hi) noexcept {
+#if defined(__SSE2__)
+    if constexpr (sizeof(S) == 8) return _mm_min_pd(splat(hi), _mm_max_pd(splat(lo), x));
+#endif
     return x < lo ? splat(lo) : (hi < x ? splat(hi) : x);
 }
 

@@ -148,58 +148,92 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
 
 // V's law in place: the step calls it only once the sample is known to commit (update_V_finite).
 // Row by row (row-major: a row is V(i, 0..n2-1)), two neurons to a vector where there are lanes.
-// Returns Σ V_new² summed per neuron, then over the neurons: an order only
-// linalg::inside_estimate reads.
+// Returns Σ V_new² in an order only linalg::inside_estimate reads (any order will do there), and
+// whether a new value may need linalg::flush: x² <= tiny² in floating point, which every
+// |x| < tiny() meets (rounding is monotonic), so flush_all can be skipped when none does.
+template <typename S>
+struct VUpdate {
+    S sq;
+    bool maybe_tiny;
+};
+
 template <class T>
-AOFC_INLINE typename T::Scalar update_V(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
-                                        const typename T::VecN2& s) noexcept {
+AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T::MatV& V,
+                                                 const typename T::VecMu& mu, const typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
+    constexpr S tiny2 = linalg::tiny<S>() * linalg::tiny<S>();
     S* v = V.data();
     const S* v0 = p.V0.data();
+    S est(0);
+    bool maybe_tiny = false;
 #if AOFC_LANES
     using P = lanes::Pair<S>;
     using L = Lanes<T>;
+    using B = lanes::Bits<S>;
     P sq[L::pairs + 1], sp[L::pairs + 1];
+    B small{};  // lanes where some x² <= tiny²
     AOFC_UNROLL
     for (int k = 0; k < L::pairs; ++k) {
         sq[k] = lanes::splat(S(0));
         sp[k] = lanes::load(s.data() + 2 * k);
     }
-    constexpr int first = 2 * L::pairs;
-#else
-    constexpr int first = 0;
-#endif
-    S sq_tail[T::n2 - first > 0 ? T::n2 - first : 1];
-    AOFC_UNROLL
-    for (int j = first; j < T::n2; ++j) sq_tail[j - first] = S(0);
+    AOFC_ROLLED
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
-#if AOFC_LANES
         AOFC_UNROLL
         for (int k = 0; k < L::pairs; ++k) {
             const P x0 = lanes::load(v0 + 2 * k);
             const P x = x0 + lam * (lanes::load(v + 2 * k) - x0) - g * (m * sp[k]);
-            sq[k] = sq[k] + x * x;
+            const P x2 = x * x;
+            sq[k] = sq[k] + x2;
+            small = small | (B)(x2 <= tiny2);
             lanes::store(v + 2 * k, x);
         }
-#endif
-        AOFC_UNROLL
-        for (int j = first; j < T::n2; ++j) {
+        v += T::n2;
+        v0 += T::n2;
+    }
+    AOFC_UNROLL
+    for (int k = 0; k < L::pairs; ++k) est = est + (sq[k][0] + sq[k][1]);
+    if constexpr (L::odd) {  // the odd neuron's column, two rows to a vector (each value on its own)
+        constexpr int n2 = T::n2;
+        S* c = V.data() + L::last;
+        const S* c0 = p.V0.data() + L::last;
+        const P s_last = lanes::splat(s(L::last));
+        P sq_last = lanes::splat(S(0));
+        for (int i = 0; i + 1 < T::n_mu; i += 2) {
+            const P x0{c0[i * n2], c0[(i + 1) * n2]};
+            const P x = x0 + lanes::load(p.lambda_V.data() + i) * (P{c[i * n2], c[(i + 1) * n2]} - x0) -
+                        lanes::load(p.g_V.data() + i) * (lanes::load(mu.data() + i) * s_last);
+            const P x2 = x * x;
+            sq_last = sq_last + x2;
+            small = small | (B)(x2 <= tiny2);
+            c[i * n2] = x[0];
+            c[(i + 1) * n2] = x[1];
+        }
+        est = est + (sq_last[0] + sq_last[1]);
+        if constexpr (T::n_mu % 2 != 0) {
+            constexpr int i = T::n_mu - 1;
+            const S x = c0[i * n2] + p.lambda_V(i) * (c[i * n2] - c0[i * n2]) - p.g_V(i) * (mu(i) * s(L::last));
+            est = est + x * x;
+            maybe_tiny = maybe_tiny || x * x <= tiny2;
+            c[i * n2] = x;
+        }
+    }
+    maybe_tiny = maybe_tiny || (small[0] | small[1]) != 0;
+#else
+    for (int i = 0; i < T::n_mu; ++i) {
+        const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
+        for (int j = 0; j < T::n2; ++j) {
             const S x = v0[j] + lam * (v[j] - v0[j]) - g * (m * s(j));
-            sq_tail[j - first] = sq_tail[j - first] + x * x;
+            est = est + x * x;
+            maybe_tiny = maybe_tiny || x * x <= tiny2;
             v[j] = x;
         }
         v += T::n2;
         v0 += T::n2;
     }
-    S est(0);
-#if AOFC_LANES
-    AOFC_UNROLL
-    for (int k = 0; k < L::pairs; ++k) est = est + (sq[k][0] + sq[k][1]);
 #endif
-    AOFC_UNROLL
-    for (int j = first; j < T::n2; ++j) est = est + sq_tail[j - first];
-    return est;
+    return {est, maybe_tiny};
 }
 
 // forward and update_W fused neuron by neuron, for cores without vector registers (a Cortex-M):
@@ -237,10 +271,12 @@ template <class T>
 inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
                                    const typename T::VecN2& s) noexcept {
 #if defined(__SSE2__) || defined(__ARM_NEON)
-    // With vector registers: update_V's packets; then, unless the norm is clearly inside V_max
-    // (a sum of squares in any order), the ordered norm and flush pass. The same values.
-    if (linalg::inside_estimate(update_V(p, V, mu, s), p.V_max)) {
-        linalg::flush_all(V);
+    // With vector registers: update_V's lanes; then, unless the norm is clearly inside V_max (a sum
+    // of squares in any order), the ordered norm and flush pass; inside, the flush pass only where
+    // a value may be tiny. The same values.
+    const VUpdate<typename T::Scalar> u = update_V(p, V, mu, s);
+    if (linalg::inside_estimate(u.sq, p.V_max)) {
+        if (u.maybe_tiny) linalg::flush_all(V);
         return false;
     }
     return linalg::flush_project_into(V, V, p.V_max);
