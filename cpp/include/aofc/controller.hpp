@@ -322,10 +322,11 @@ private:
         // Nor beyond what set_state accepts: every state step reaches is one it can restore.
         const StateBounds<S>& b = bounds_;
         using linalg::all_within;
-        if (!(all_within(x_rm, b.x_rm) && all_within(eta, b.eta) && all_within(E_hat, b.E_hat) &&
-              std::abs(v) <= b.v_hist && std::abs(y) <= b.y_hist() && std::abs(u_cmd) <= b.u_hist() &&
-              std::abs(u_cmd) <= b.u_last()))
-            return false;
+        // Each test into a bool, then & (not &&): one branch for all of them.
+        const bool in_x_rm = all_within(x_rm, b.x_rm), in_eta = all_within(eta, b.eta),
+                   in_E_hat = all_within(E_hat, b.E_hat), in_v = std::abs(v) <= b.v_hist,
+                   in_y = std::abs(y) <= b.y_hist(), in_u = std::abs(u_cmd) <= b.u_hist() && std::abs(u_cmd) <= b.u_last();
+        if (!(in_x_rm & in_eta & in_E_hat & in_v & in_y & in_u)) return false;
         if constexpr (T::fcap > 0)
             if (filtered && !(all_within(x_h, filter_bound_) && (!(learn && composite) || all_within(X_phi, filter_bound_))))
                 return false;

@@ -69,6 +69,15 @@ AOFC_INLINE Pair<S> clamp(Pair<S> x, S lo, S hi) noexcept {
     return x < lo ? splat(lo) : (hi < x ? splat(hi) : x);
 }
 
+// x < m ? x : m per lane (m where x is NaN): minpd(x, m) on SSE2.
+template <typename S>
+AOFC_INLINE Pair<S> min(Pair<S> x, Pair<S> m) noexcept {
+#if defined(__SSE2__)
+    if constexpr (sizeof(S) == 8) return _mm_min_pd(x, m);
+#endif
+    return x < m ? x : m;
+}
+
 }  // namespace lanes
 }  // namespace aofc
 #endif

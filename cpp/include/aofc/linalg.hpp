@@ -237,7 +237,10 @@ template <typename Derived>
 inline bool all_within(const Eigen::MatrixBase<Derived>& x, typename Derived::Scalar bound) noexcept {
     bool ok = true;
     for (Eigen::Index i = 0; i < x.rows(); ++i)
-        for (Eigen::Index j = 0; j < x.cols(); ++j) ok = ok && std::abs(x(i, j)) <= bound;
+        for (Eigen::Index j = 0; j < x.cols(); ++j) {
+            const bool in = std::abs(x(i, j)) <= bound;
+            ok = ok & in;  // not &&: no branch per entry
+        }
     return ok;
 }
 

@@ -169,9 +169,8 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
 #if AOFC_LANES
     using P = lanes::Pair<S>;
     using L = Lanes<T>;
-    using B = lanes::Bits<S>;
     P sq[L::pairs + 1], sp[L::pairs + 1];
-    B small{};  // lanes where some x² <= tiny²
+    P smallest = lanes::splat(std::numeric_limits<S>::infinity());  // of the x² (NaN ignored)
     AOFC_UNROLL
     for (int k = 0; k < L::pairs; ++k) {
         sq[k] = lanes::splat(S(0));
@@ -186,7 +185,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
             const P x = x0 + lam * (lanes::load(v + 2 * k) - x0) - g * (m * sp[k]);
             const P x2 = x * x;
             sq[k] = sq[k] + x2;
-            small = small | (B)(x2 <= tiny2);
+            smallest = lanes::min<S>(x2, smallest);
             lanes::store(v + 2 * k, x);
         }
         v += T::n2;
@@ -206,7 +205,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
                         lanes::load(p.g_V.data() + i) * (lanes::load(mu.data() + i) * s_last);
             const P x2 = x * x;
             sq_last = sq_last + x2;
-            small = small | (B)(x2 <= tiny2);
+            smallest = lanes::min<S>(x2, smallest);
             c[i * n2] = x[0];
             c[(i + 1) * n2] = x[1];
         }
@@ -219,7 +218,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
             c[i * n2] = x;
         }
     }
-    maybe_tiny = maybe_tiny || (small[0] | small[1]) != 0;
+    maybe_tiny = maybe_tiny || smallest[0] <= tiny2 || smallest[1] <= tiny2;
 #else
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
