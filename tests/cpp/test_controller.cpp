@@ -1,5 +1,6 @@
 // The real-time contract of aofc::Controller on the paper's R-50 design (written by NumPy/SciPy):
 // no heap in step, bad samples rejected with the state untouched, bad parameters refused, float runs.
+#include <cfenv>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -312,6 +313,74 @@ static void test_clearly_inside() {
     CHECK(inside > 1000 && undecided > 1000);  // both outcomes seen
 }
 
+// nn::VUpdate's bound with lanes, Σ|x| in any order (linalg::norm_clearly_inside): whenever it
+// says inside, the ordered norm is within the bound; far inside it says inside; never for a value
+// that is not finite.
+template <typename S>
+static void test_norm_clearly_inside() {
+    std::srand(11);
+    int inside = 0, undecided = 0;
+    constexpr int n = 40;
+    for (int trial = 0; trial < 20000; ++trial) {
+        Eigen::Matrix<S, 8, 5, Eigen::RowMajor> x;
+        for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = S(std::rand() % 2001 - 1000) / S(7);
+        if (trial % 4 == 0) x.setZero(), x(trial % 8, trial % 5) = S(std::rand() % 1000 + 1);  // 1-norm = 2-norm
+        S l1[2] = {S(0), S(0)};  // two partial sums, as the lanes
+        for (int i = 0; i < n; ++i) l1[i % 2] = l1[i % 2] + std::abs(x.data()[i]);
+        const S sum = l1[0] + l1[1];
+        const S norm = aofc::linalg::frobenius(x);
+        const double rel = std::ldexp(1.0, -(trial % 48));
+        const S bound = S(double(trial % 8 < 4 ? norm : sum) * (1.0 + (trial % 2 ? rel : -rel)));
+        if (aofc::linalg::norm_clearly_inside(sum, bound)) {
+            ++inside;
+            CHECK(aofc::linalg::frobenius(x) <= bound);
+        } else {
+            ++undecided;
+        }
+        CHECK(aofc::linalg::norm_clearly_inside(sum, S(2) * sum));
+        CHECK(!aofc::linalg::norm_clearly_inside(std::numeric_limits<S>::quiet_NaN(), S(1e30)));
+        CHECK(!aofc::linalg::norm_clearly_inside(std::numeric_limits<S>::infinity(), S(1e30)));
+    }
+    std::printf("norm_clearly_inside: %d inside, %d undecided\n", inside, undecided);
+    CHECK(inside > 500 && undecided > 500);  // both outcomes seen (float: 834 of 20000)
+}
+
+// Where the NN's weights decay through tiny() to 0 (a taught NN, then zero input), no step does
+// arithmetic on subnormal numbers (FE_UNDERFLOW, raised by a subnormal or underflowed result):
+// the vector code's norm bound and exp keep them out (nn.hpp, exp.hpp). Only where there are lanes
+// (the scalar code squares the weights in order, as the reference does).
+static void test_no_underflow_in_decay(const aofc::Params<R50>& p) {
+#if AOFC_LANES && defined(FE_UNDERFLOW)
+    static aofc::Controller<R50> c;
+    CHECK(c.init(p).result == aofc::Result::kOk);
+    c.engage(true);
+    typename R50::VecNYB yb;
+    yb(0) = 0.0;
+    for (int k = 0; k < 2000; ++k) c.step(0.1 * std::sin(0.01 * k), 0.0, yb);  // teach: e far from 0
+    double first = 0.0;
+    for (int i = 0; i < R50::n_w; ++i) first = std::fmax(first, std::fabs(c.state().W(i)));
+    int underflow_steps = 0, tiny_steps = 0, zero_from = -1;
+    for (int k = 0; k < 20000; ++k) {
+        std::feclearexcept(FE_ALL_EXCEPT);
+        c.step(0.0, 0.0, yb);
+        if (std::fetestexcept(FE_UNDERFLOW)) ++underflow_steps;
+        double mx = 0.0, mn = INFINITY;
+        const auto& s = c.state();
+        for (int i = 0; i < R50::n_w; ++i) mx = std::fmax(mx, std::fabs(s.W(i))), mn = s.W(i) != 0.0 ? std::fmin(mn, std::fabs(s.W(i))) : mn;
+        for (Eigen::Index i = 0; i < s.V.size(); ++i)
+            mx = std::fmax(mx, std::fabs(s.V.data()[i])), mn = s.V.data()[i] != 0.0 ? std::fmin(mn, std::fabs(s.V.data()[i])) : mn;
+        if (mn < 1e-90) ++tiny_steps;
+        if (mx == 0.0 && zero_from < 0) zero_from = k;
+    }
+    std::printf("decay: max |weight| %.3g taught; %d steps with a weight below 1e-90; all 0 from step %d; "
+                "%d steps raised underflow\n", first, tiny_steps, zero_from, underflow_steps);
+    CHECK(first > 1e-3 && tiny_steps > 100 && zero_from > 0);  // the hazard was there
+    CHECK(underflow_steps == 0);
+#else
+    (void)p;
+#endif
+}
+
 int main(int argc, char** argv) {
     if (argc < 2) {
         std::printf("usage: %s design.txt\n", argv[0]);
@@ -332,5 +401,8 @@ int main(int argc, char** argv) {
     test_checkpoints(p);
     test_clearly_inside<double>();
     test_clearly_inside<float>();
+    test_norm_clearly_inside<double>();
+    test_norm_clearly_inside<float>();
+    test_no_underflow_in_decay(p);
     return check::report();
 }

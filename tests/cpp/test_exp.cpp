@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <aofc/exp.hpp>
 
@@ -23,6 +24,50 @@ double ulp_float(double e) {
     return static_cast<double>(std::nextafter(f, INFINITY)) - static_cast<double>(f);
 }
 
+// det_exp_lanes (the NN's two-lane exp, where there are vector registers) against the scalar
+// det_exp bit for bit: the data file's points and, where its polynomial term is taken as 0, every
+// power of two down to the subnormals and points next to k ln2 (r near 0 with k != 0). Returns the
+// number of points compared.
+template <typename S>
+long lanes_against_scalar(const std::vector<S>& xs, long& mismatches) {
+#if AOFC_LANES
+    long n = 0;
+    for (std::size_t i = 0; i + 1 < xs.size(); i += 2) {
+        const aofc::lanes::Pair<S> y = aofc::det_exp_lanes<S>(aofc::lanes::Pair<S>{xs[i], xs[i + 1]});
+        for (std::size_t k = 0; k < 2; ++k) {
+            const S e = aofc::det_exp(xs[i + k]), l = y[k];
+            if (std::memcmp(&e, &l, sizeof e) != 0) {
+                if (mismatches < 5) std::printf("lanes: x = %a: %a, scalar %a\n", double(xs[i + k]), double(l), double(e));
+                ++mismatches;
+            }
+            ++n;
+        }
+    }
+    return n;
+#else
+    (void)xs, (void)mismatches;
+    return 0;
+#endif
+}
+
+template <typename S>
+std::vector<S> hard_points(const std::vector<double>& from_file) {
+    std::vector<S> xs;
+    for (double x : from_file) xs.push_back(static_cast<S>(x));
+    for (int e = 0; e < 1100; ++e)
+        for (S sign : {S(1), S(-1)}) xs.push_back(sign * std::ldexp(S(1), -e));  // to 0 through the subnormals
+    for (int k = -60; k <= 60; ++k) {  // next to k ln2: r = hi - lo near 0
+        const S c = static_cast<S>(k * 0.6931471805599453);
+        S lo = c, hi = c;
+        for (int j = 0; j < 40; ++j) {
+            xs.push_back(lo), xs.push_back(hi);
+            lo = std::nextafter(lo, S(-1e9)), hi = std::nextafter(hi, S(1e9));
+        }
+    }
+    xs.push_back(S(0)), xs.push_back(-S(0));
+    return xs;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -30,12 +75,14 @@ int main(int argc, char** argv) {
     std::ifstream in(argv[1]);
     std::string line;
     long n = 0, mismatches = 0;
+    std::vector<double> file_x;
     double worst = 0.0, worst_x = 0.0, worst_f = 0.0, worst_libm = 0.0;
     while (std::getline(in, line)) {
         std::istringstream s(line);
         std::string t[7];
         for (auto& v : t) s >> v;
         const double x = std::strtod(t[0].c_str(), nullptr), ref = std::strtod(t[3].c_str(), nullptr);
+        file_x.push_back(x);
         const double y = aofc::det_exp(x);
         if (!same(y, ref)) {
             if (mismatches < 5) std::printf("x = %a: C++ %a, reference %a\n", x, y, ref);
@@ -58,6 +105,13 @@ int main(int argc, char** argv) {
     std::printf("%ld points: det_exp<double> max %.3f ulp (at x = %.17g), det_exp<float> max %.3f ulp, "
                 "this libm's exp max %.3f ulp; %ld mismatches with the reference\n",
                 n, worst, worst_x, worst_f, worst_libm, mismatches);
+    long lane_mismatches = 0;
+    const long nd = lanes_against_scalar(hard_points<double>(file_x), lane_mismatches);
+    const long nf = lanes_against_scalar(hard_points<float>(file_x), lane_mismatches);
+    std::printf("det_exp_lanes against det_exp: %ld double and %ld float points, %ld mismatches%s\n", nd, nf,
+                lane_mismatches, AOFC_LANES ? "" : " (no lanes in this build)");
+    CHECK(lane_mismatches == 0);
+    if (AOFC_LANES) CHECK(nd > 20000 && nf > 20000);
     CHECK(n > 20000);
     CHECK(mismatches == 0);
     CHECK(worst < 1.0);    // measured 0.8-0.9: within 1 ulp, as fdlibm's method promises

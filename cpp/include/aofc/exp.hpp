@@ -161,7 +161,17 @@ AOFC_INLINE lanes::Pair<S> det_exp_lanes(lanes::Pair<S> x) noexcept {
     kb = (kb + static_cast<typename C::U>(C::bias)) << C::mantissa;  // as detail::two_k_bits
     lanes::Pair<S> two_k;
     std::memcpy(&two_k, &kb, sizeof two_k);
-    return detail::finish<S>(t, xc, two_k);
+    // detail::finish, with |r| < 2^-60 (float: 2^-30) taken as +0 in the polynomial's term: that
+    // term is then below a quarter of an ulp of what it is added to (lo, or hi = r when k = 0), so
+    // e has the same bits, and r², r⁴, r⁸ stay normal numbers where the NN's weights decay
+    // (subnormal operands are slow on some CPUs). ctest exp compares it with det_exp.
+    const lanes::Pair<S> kd = t - C::shifter;
+    const lanes::Pair<S> hi = xc - kd * C::ln2_hi;
+    const lanes::Pair<S> lo = kd * C::ln2_lo;
+    const lanes::Pair<S> r = hi - lo;
+    const lanes::Pair<S> rq = lanes::flush(r, sizeof(S) >= 8 ? S(0x1p-60) : S(0x1p-30));
+    const lanes::Pair<S> e = S(1) + (hi - (lo - (rq * rq) * detail::polynomial<S>(rq)));
+    return e * two_k;
 }
 #endif
 

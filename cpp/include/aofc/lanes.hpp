@@ -49,14 +49,22 @@ AOFC_INLINE void store(S* x, Pair<S> v) noexcept { std::memcpy(x, &v, sizeof v);
 template <typename S>
 AOFC_INLINE Pair<S> splat(S x) noexcept { return Pair<S>{x, x}; }
 
+// |x| per lane: the sign bit cleared.
+template <typename S>
+AOFC_INLINE Pair<S> abs(Pair<S> x) noexcept {
+#if defined(__SSE2__)
+    if constexpr (sizeof(S) == 8) return _mm_andnot_pd(_mm_set1_pd(-0.0), x);  // a constant, not made
+#endif
+    using B = Bits<S>;
+    return (Pair<S>)((B)x & (~B{} >> 1));
+}
+
 // linalg::flush per lane: |x| < tiny() to +0 (NaN kept): |x| by clearing the sign bit, then
 // x's bits kept where |x| >= tiny (or NaN). Three operations per pair.
 template <typename S>
 AOFC_INLINE Pair<S> flush(Pair<S> x, S tiny) noexcept {
     using B = Bits<S>;
-    const B b = (B)x;
-    const Pair<S> a = (Pair<S>)(b & (~B{} >> 1));
-    return (Pair<S>)(b & ~(B)(a < tiny));
+    return (Pair<S>)((B)x & ~(B)(abs<S>(x) < tiny));
 }
 
 // linalg::clamp per lane: x < lo ? lo : (hi < x ? hi : x). On SSE2, maxpd(lo, x) is lo > x ? lo : x
@@ -67,6 +75,15 @@ AOFC_INLINE Pair<S> clamp(Pair<S> x, S lo, S hi) noexcept {
     if constexpr (sizeof(S) == 8) return _mm_min_pd(splat(hi), _mm_max_pd(splat(lo), x));
 #endif
     return x < lo ? splat(lo) : (hi < x ? splat(hi) : x);
+}
+
+// m < x ? x : m per lane, for x and m not NaN: maxpd(x, m) on SSE2.
+template <typename S>
+AOFC_INLINE Pair<S> max(Pair<S> x, Pair<S> m) noexcept {
+#if defined(__SSE2__)
+    if constexpr (sizeof(S) == 8) return _mm_max_pd(x, m);
+#endif
+    return m < x ? x : m;
 }
 
 // x < m ? x : m per lane (m where x is NaN): minpd(x, m) on SSE2.

@@ -138,6 +138,11 @@ constexpr S estimate_margin() noexcept { return sizeof(S) >= 8 ? S(1e-9) : S(1e-
 template <typename S>
 inline bool inside_estimate(S est, S bound) noexcept { return est < bound * bound * (S(1) - estimate_margin<S>()); }
 
+// n: an upper bound on the 2-norm (such as Σ|x_i| in any order; NaN says false), below the bound by
+// the margin: n < bound (1 - estimate_margin), and then the ordered norm is below the bound too.
+template <typename S>
+inline bool norm_clearly_inside(S n, S bound) noexcept { return n < bound * (S(1) - estimate_margin<S>()); }
+
 template <typename Derived>
 inline bool clearly_inside(const Eigen::MatrixBase<Derived>& x, typename Derived::Scalar bound) noexcept {
     using S = typename Derived::Scalar;

@@ -148,20 +148,25 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
 
 // V's law in place: the step calls it only once the sample is known to commit (update_V_finite).
 // Row by row (row-major: a row is V(i, 0..n2-1)), two neurons to a vector where there are lanes.
-// Returns Σ V_new² in an order only linalg::inside_estimate reads (any order will do there), and
-// whether a new value may need linalg::flush: x² <= tiny² in floating point, which every
-// |x| < tiny() meets (rounding is monotonic), so flush_all can be skipped when none does.
+// Returns what proves ‖V_new‖ clearly inside V_max (VUpdate::clearly_inside: where there are lanes
+// Σ|x|, which is >= the 2-norm and squares no tiny x, subnormal for |x| < 1e-154 and slow on some
+// CPUs, where the weights decay; else Σx² in any order), and whether a new value needs
+// linalg::flush (|x| < tiny()), so that flush_all can be skipped when none does.
 template <typename S>
 struct VUpdate {
-    S sq;
-    bool maybe_tiny;
+    S bound;          // Σ|x| (a norm bound; with lanes) or Σx² in any order (without)
+    bool is_norm;     // which of the two
+    bool maybe_tiny;  // some |x| < tiny()
+
+    bool clearly_inside(S radius) const noexcept {
+        return is_norm ? linalg::norm_clearly_inside(bound, radius) : linalg::inside_estimate(bound, radius);
+    }
 };
 
 template <class T>
 AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T::MatV& V,
                                                  const typename T::VecMu& mu, const typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
-    constexpr S tiny2 = linalg::tiny<S>() * linalg::tiny<S>();
     S* v = V.data();
     const S* v0 = p.V0.data();
     S est(0);
@@ -169,11 +174,11 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
 #if AOFC_LANES
     using P = lanes::Pair<S>;
     using L = Lanes<T>;
-    P sq[L::pairs + 1], sp[L::pairs + 1];
-    P smallest = lanes::splat(std::numeric_limits<S>::infinity());  // of the x² (NaN ignored)
+    P l1[L::pairs + 1], sp[L::pairs + 1];
+    P smallest = lanes::splat(std::numeric_limits<S>::infinity());  // of the |x| (NaN ignored)
     AOFC_UNROLL
     for (int k = 0; k < L::pairs; ++k) {
-        sq[k] = lanes::splat(S(0));
+        l1[k] = lanes::splat(S(0));
         sp[k] = lanes::load(s.data() + 2 * k);
     }
     AOFC_ROLLED
@@ -183,56 +188,57 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
         for (int k = 0; k < L::pairs; ++k) {
             const P x0 = lanes::load(v0 + 2 * k);
             const P x = x0 + lam * (lanes::load(v + 2 * k) - x0) - g * (m * sp[k]);
-            const P x2 = x * x;
-            sq[k] = sq[k] + x2;
-            smallest = lanes::min<S>(x2, smallest);
+            const P a = lanes::abs<S>(x);
+            l1[k] = l1[k] + a;
+            smallest = lanes::min<S>(a, smallest);
             lanes::store(v + 2 * k, x);
         }
         v += T::n2;
         v0 += T::n2;
     }
     AOFC_UNROLL
-    for (int k = 0; k < L::pairs; ++k) est = est + (sq[k][0] + sq[k][1]);
+    for (int k = 0; k < L::pairs; ++k) est = est + (l1[k][0] + l1[k][1]);
     if constexpr (L::odd) {  // the odd neuron's column, two rows to a vector (each value on its own)
         constexpr int n2 = T::n2;
         S* c = V.data() + L::last;
         const S* c0 = p.V0.data() + L::last;
         const P s_last = lanes::splat(s(L::last));
-        P sq_last = lanes::splat(S(0));
+        P l1_last = lanes::splat(S(0));
         for (int i = 0; i + 1 < T::n_mu; i += 2) {
             const P x0{c0[i * n2], c0[(i + 1) * n2]};
             const P x = x0 + lanes::load(p.lambda_V.data() + i) * (P{c[i * n2], c[(i + 1) * n2]} - x0) -
                         lanes::load(p.g_V.data() + i) * (lanes::load(mu.data() + i) * s_last);
-            const P x2 = x * x;
-            sq_last = sq_last + x2;
-            smallest = lanes::min<S>(x2, smallest);
+            const P a = lanes::abs<S>(x);
+            l1_last = l1_last + a;
+            smallest = lanes::min<S>(a, smallest);
             c[i * n2] = x[0];
             c[(i + 1) * n2] = x[1];
         }
-        est = est + (sq_last[0] + sq_last[1]);
+        est = est + (l1_last[0] + l1_last[1]);
         if constexpr (T::n_mu % 2 != 0) {
             constexpr int i = T::n_mu - 1;
             const S x = c0[i * n2] + p.lambda_V(i) * (c[i * n2] - c0[i * n2]) - p.g_V(i) * (mu(i) * s(L::last));
-            est = est + x * x;
-            maybe_tiny = maybe_tiny || x * x <= tiny2;
+            est = est + std::abs(x);
+            maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             c[i * n2] = x;
         }
     }
-    maybe_tiny = maybe_tiny || smallest[0] <= tiny2 || smallest[1] <= tiny2;
+    maybe_tiny = maybe_tiny || smallest[0] < linalg::tiny<S>() || smallest[1] < linalg::tiny<S>();
+    return {est, true, maybe_tiny};  // Σ|x| >= the 2-norm
 #else
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
         for (int j = 0; j < T::n2; ++j) {
             const S x = v0[j] + lam * (v[j] - v0[j]) - g * (m * s(j));
             est = est + x * x;
-            maybe_tiny = maybe_tiny || x * x <= tiny2;
+            maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             v[j] = x;
         }
         v += T::n2;
         v0 += T::n2;
     }
+    return {est, false, maybe_tiny};
 #endif
-    return {est, maybe_tiny};
 }
 
 // forward and update_W fused neuron by neuron, for cores without vector registers (a Cortex-M):
@@ -270,11 +276,11 @@ template <class T>
 inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
                                    const typename T::VecN2& s) noexcept {
 #if defined(__SSE2__) || defined(__ARM_NEON)
-    // With vector registers: update_V's lanes; then, unless the norm is clearly inside V_max (a sum
-    // of squares in any order), the ordered norm and flush pass; inside, the flush pass only where
-    // a value may be tiny. The same values.
+    // With vector registers: update_V's lanes; then, unless the norm is clearly inside V_max, the
+    // ordered norm and flush pass; inside, the flush pass only where a value is tiny. The same
+    // values.
     const VUpdate<typename T::Scalar> u = update_V(p, V, mu, s);
-    if (linalg::inside_estimate(u.sq, p.V_max)) {
+    if (u.clearly_inside(p.V_max)) {
         if (u.maybe_tiny) linalg::flush_all(V);
         return false;
     }
