@@ -50,6 +50,11 @@ GOAL_PYTHON_NS = 1500.0
 # on the Intel Sapphire Rapids machine; GOAL_STEP_MANY_OVER_CPP, step_many per sample / C++ step.
 GOAL_REFERENCE_RATIO = 200.0
 GOAL_WORST_OVER_REALISTIC = 1.5
+# Issue 13's for the C++ step: instructions (baseline x86-64, GCC 12), p50 on the Intel Sapphire
+# Rapids machine (on another machine the flag says how far off it is), and every worst case's p50
+# and p99.9 within GOAL_WORST_OVER_REALISTIC of the realistic ones.
+GOAL_INSTRUCTIONS_13 = 1300.0
+GOAL_P50_NS_INTEL = 110.0
 
 
 # ---- flops from the dimensions ------------------------------------------------------------------
@@ -774,6 +779,8 @@ def main(argv=None) -> int:
     worst_name = max(worst_names, key=lambda n: cases[n]["p50_over_realistic"])
     worst_ratio = cases[worst_name]["p50_over_realistic"]
     c = R["cpp_step_ns"]
+    worst_p999_name = max(worst_names, key=lambda n: cases[n]["step_ns"]["p999"])
+    worst_p999_ratio = cases[worst_p999_name]["step_ns"]["p999"] / c["p999"]
     R["goals"] = [
         {"goal": "C++ step p50", "target": f"≤ {GOAL_P50_NS:.0f} ns", "measured": f"{c['p50']:.0f} ns", "met": c["p50"] <= GOAL_P50_NS},
         {"goal": "C++ step p99.9", "target": f"≤ {GOAL_P999_NS:.0f} ns", "measured": f"{c['p999']:.0f} ns", "met": c["p999"] <= GOAL_P999_NS},
@@ -791,6 +798,13 @@ def main(argv=None) -> int:
          "met": R["reference_over_cpp"] >= GOAL_REFERENCE_RATIO},
         {"goal": "worst-case p50 / realistic p50", "target": f"≤ {GOAL_WORST_OVER_REALISTIC}", "measured": f"{worst_ratio:.2f} ({worst_name.replace('_', ' ')})",
          "met": worst_ratio <= GOAL_WORST_OVER_REALISTIC},
+        {"goal": "worst-case p99.9 / realistic p99.9", "target": f"≤ {GOAL_WORST_OVER_REALISTIC}",
+         "measured": f"{worst_p999_ratio:.2f} ({worst_p999_name.replace('_', ' ')})",
+         "met": worst_p999_ratio <= GOAL_WORST_OVER_REALISTIC},
+        {"goal": "instructions per step (issue 13)", "target": f"≤ {GOAL_INSTRUCTIONS_13:,.0f}",
+         "measured": f"{R['cpp_instructions_per_step']:,.0f}", "met": R["cpp_instructions_per_step"] <= GOAL_INSTRUCTIONS_13},
+        {"goal": "C++ step p50 (goal for the Intel Sapphire Rapids machine)", "target": f"≤ {GOAL_P50_NS_INTEL:.0f} ns",
+         "measured": f"{c['p50']:.0f} ns", "met": c["p50"] <= GOAL_P50_NS_INTEL},
         {"goal": "heap allocations in the timed loop", "target": "0", "measured": str(R["heap_allocations_in_timed_loop"]),
          "met": R["heap_allocations_in_timed_loop"] == 0 and R["allocation_hook_works"]},
     ]
