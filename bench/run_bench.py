@@ -371,6 +371,8 @@ def role_of_outside(grp: str) -> str:
         return "std::abs (flush, bounds)"
     if "bench_step" in grp:
         return "benchmark loop"
+    if "mmintrin.h" in grp:  # emmintrin.h, xmmintrin.h: the SSE2 min/max/andnot of lanes.hpp
+        return "law: lanes"
     return "Eigen copies and storage"
 
 
