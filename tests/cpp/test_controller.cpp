@@ -284,36 +284,7 @@ static void test_checkpoints(const aofc::Params<R50>& good) {
     for (int i = 0; i < R50::n2 + 1; ++i) CHECK(u.state().W(i) == aofc::linalg::flush(p.W0(i)));
 }
 
-// linalg::clearly_inside: whenever it says inside, project() would not scale (the ordered norm is
-// within the bound), over norms from far inside to just beyond the bound, and never for a value
-// that is not finite; far inside it says inside.
-template <typename S>
-static void test_clearly_inside() {
-    using M = typename aofc::Traits<3, 0, 1, 5, 5, 64, 64, S>::MatV;
-    std::srand(7);
-    int inside = 0, undecided = 0;
-    for (int trial = 0; trial < 20000; ++trial) {
-        M x;
-        for (Eigen::Index i = 0; i < x.size(); ++i) x.data()[i] = S(std::rand() % 2001 - 1000) / S(7);
-        const S n = aofc::linalg::frobenius(x);
-        const double rel = std::ldexp(1.0, -(trial % 48));  // 1 down to 2^-47 relative
-        const S bound = S(double(n) * (1.0 + (trial % 2 ? rel : -rel)));
-        if (aofc::linalg::clearly_inside(x, bound)) {
-            ++inside;
-            CHECK(aofc::linalg::frobenius(x) <= bound);
-        } else {
-            ++undecided;
-        }
-        CHECK(aofc::linalg::clearly_inside(x, S(2) * n));
-        x(trial % 8, trial % 5) = trial % 3 == 0 ? std::numeric_limits<S>::quiet_NaN()
-                                                 : (trial % 3 == 1 ? std::numeric_limits<S>::infinity()
-                                                                   : -std::numeric_limits<S>::infinity());
-        CHECK(!aofc::linalg::clearly_inside(x, S(1e30)));
-    }
-    CHECK(inside > 1000 && undecided > 1000);  // both outcomes seen
-}
-
-// nn::VUpdate's bound with lanes, Σ|x| in any order (linalg::norm_clearly_inside): whenever it
+// nn::update_V's norm bound, Σ|x| in any order (linalg::norm_clearly_inside): whenever it
 // says inside, the ordered norm is within the bound; far inside it says inside; never for a value
 // that is not finite.
 template <typename S>
@@ -399,8 +370,6 @@ int main(int argc, char** argv) {
     test_float(argv[1], p);
     test_filter_fields(p);
     test_checkpoints(p);
-    test_clearly_inside<double>();
-    test_clearly_inside<float>();
     test_norm_clearly_inside<double>();
     test_norm_clearly_inside<float>();
     test_no_underflow_in_decay(p);

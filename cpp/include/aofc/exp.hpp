@@ -95,15 +95,22 @@ inline U two_k_bits(U t_bits) noexcept {
     return static_cast<U>((t_bits + ExpConstants<S>::bias) << ExpConstants<S>::mantissa);
 }
 
-// 3: exp(r) times 2^k. V: S or two lanes of S.
-template <typename S, typename V = S>
-inline V finish(V t, V xc, V two_k) noexcept {
+// The polynomial term's r as it is (the scalar det_exp).
+struct SameR {
+    template <typename V>
+    V operator()(V r) const noexcept { return r; }
+};
+
+// 3: exp(r) times 2^k. V: S or two lanes of S; term_r(r): the r of the term r² q(r).
+template <typename S, typename V = S, typename R = SameR>
+inline V finish(V t, V xc, V two_k, R term_r = R{}) noexcept {
     using C = ExpConstants<S>;
     const V kd = t - C::shifter;  // k, exact
     const V hi = xc - kd * C::ln2_hi;  // exact (Sterbenz; k ln2_hi exact)
     const V lo = kd * C::ln2_lo;
     const V r = hi - lo;
-    const V e = S(1) + (hi - (lo - (r * r) * polynomial<S>(r)));  // exp(r)
+    const V rq = term_r(r);
+    const V e = S(1) + (hi - (lo - (rq * rq) * polynomial<S>(rq)));  // exp(r)
     return e * two_k;
 }
 
@@ -161,17 +168,12 @@ AOFC_INLINE lanes::Pair<S> det_exp_lanes(lanes::Pair<S> x) noexcept {
     kb = (kb + static_cast<typename C::U>(C::bias)) << C::mantissa;  // as detail::two_k_bits
     lanes::Pair<S> two_k;
     std::memcpy(&two_k, &kb, sizeof two_k);
-    // detail::finish, with |r| < 2^-60 (float: 2^-30) taken as +0 in the polynomial's term: that
-    // term is then below a quarter of an ulp of what it is added to (lo, or hi = r when k = 0), so
-    // e has the same bits, and r², r⁴, r⁸ stay normal numbers where the NN's weights decay
-    // (subnormal operands are slow on some CPUs). ctest exp compares it with det_exp.
-    const lanes::Pair<S> kd = t - C::shifter;
-    const lanes::Pair<S> hi = xc - kd * C::ln2_hi;
-    const lanes::Pair<S> lo = kd * C::ln2_lo;
-    const lanes::Pair<S> r = hi - lo;
-    const lanes::Pair<S> rq = lanes::flush(r, sizeof(S) >= 8 ? S(0x1p-60) : S(0x1p-30));
-    const lanes::Pair<S> e = S(1) + (hi - (lo - (rq * rq) * detail::polynomial<S>(rq)));
-    return e * two_k;
+    // |r| < 2^-60 (float: 2^-30) taken as +0 in the polynomial's term: that term is then below a
+    // quarter of an ulp of what it is added to (lo, or hi = r when k = 0), so e has the same bits,
+    // and r², r⁴, r⁸ stay normal numbers where the NN's weights decay (subnormal operands are slow
+    // on some CPUs). ctest exp compares it with det_exp.
+    const auto term_r = [](lanes::Pair<S> r) { return lanes::flush(r, sizeof(S) >= 8 ? S(0x1p-60) : S(0x1p-30)); };
+    return detail::finish<S>(t, xc, two_k, term_r);
 }
 #endif
 

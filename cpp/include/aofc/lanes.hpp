@@ -77,15 +77,6 @@ AOFC_INLINE Pair<S> clamp(Pair<S> x, S lo, S hi) noexcept {
     return x < lo ? splat(lo) : (hi < x ? splat(hi) : x);
 }
 
-// m < x ? x : m per lane, for x and m not NaN: maxpd(x, m) on SSE2.
-template <typename S>
-AOFC_INLINE Pair<S> max(Pair<S> x, Pair<S> m) noexcept {
-#if defined(__SSE2__)
-    if constexpr (sizeof(S) == 8) return _mm_max_pd(x, m);
-#endif
-    return m < x ? x : m;
-}
-
 // x < m ? x : m per lane (m where x is NaN): minpd(x, m) on SSE2.
 template <typename S>
 AOFC_INLINE Pair<S> min(Pair<S> x, Pair<S> m) noexcept {

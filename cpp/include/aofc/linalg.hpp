@@ -126,35 +126,16 @@ inline typename Derived::Scalar frobenius(const Eigen::MatrixBase<Derived>& x) n
 template <typename S>
 constexpr S project_margin() noexcept { return sizeof(S) >= 8 ? S(1e-12) : S(1e-5); }
 
-// Whether the norm of x is below the bound by more than any order of summation can move it: a
-// sum of squares in four interleaved partial sums (vectors; no chain of dependent adds), under
-// bound^2 (1 - estimate_margin). Then the projection (aofc_rt.reference.project) would not scale
-// x, bit for bit. False when it
-// cannot tell (near the bound, or not finite): then the ordered norm decides.
+// The margin by which a norm bound must be below the bound to prove the ordered norm below it
+// too: far above the rounding of any order of summation.
 template <typename S>
 constexpr S estimate_margin() noexcept { return sizeof(S) >= 8 ? S(1e-9) : S(1e-3); }
 
-// est: the sum of squares in any order (NaN when a value is not finite, which says false).
-template <typename S>
-inline bool inside_estimate(S est, S bound) noexcept { return est < bound * bound * (S(1) - estimate_margin<S>()); }
-
 // n: an upper bound on the 2-norm (such as Σ|x_i| in any order; NaN says false), below the bound by
-// the margin: n < bound (1 - estimate_margin), and then the ordered norm is below the bound too.
+// the margin: n < bound (1 - estimate_margin), and then the ordered norm is below the bound too, so
+// the projection (aofc_rt.reference.project) would not scale x, bit for bit.
 template <typename S>
 inline bool norm_clearly_inside(S n, S bound) noexcept { return n < bound * (S(1) - estimate_margin<S>()); }
-
-template <typename Derived>
-inline bool clearly_inside(const Eigen::MatrixBase<Derived>& x, typename Derived::Scalar bound) noexcept {
-    using S = typename Derived::Scalar;
-    constexpr int n = Derived::SizeAtCompileTime, whole = n / 4 * 4;
-    static_assert(n >= 0, "fixed-size storage");
-    const S* d = x.derived().data();
-    S acc[4] = {S(0), S(0), S(0), S(0)};
-    for (int i = 0; i < whole; i += 4)
-        for (int k = 0; k < 4; ++k) acc[k] = acc[k] + d[i + k] * d[i + k];
-    for (int i = whole; i < n; ++i) acc[0] = acc[0] + d[i] * d[i];
-    return inside_estimate((acc[0] + acc[1]) + (acc[2] + acc[3]), bound);
-}
 
 // x flushed in place (|x| < tiny() to +0), element by element.
 template <typename Derived>

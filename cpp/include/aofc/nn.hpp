@@ -148,19 +148,13 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
 
 // V's law in place: the step calls it only once the sample is known to commit (update_V_finite).
 // Row by row (row-major: a row is V(i, 0..n2-1)), two neurons to a vector where there are lanes.
-// Returns what proves ‖V_new‖ clearly inside V_max (VUpdate::clearly_inside: where there are lanes
-// Σ|x|, which is >= the 2-norm and squares no tiny x, subnormal for |x| < 1e-154 and slow on some
-// CPUs, where the weights decay; else Σx² in any order), and whether a new value needs
-// linalg::flush (|x| < tiny()), so that flush_all can be skipped when none does.
+// Returns Σ|x| in any order, which bounds ‖V_new‖ from above (linalg::norm_clearly_inside) and
+// squares no tiny x (subnormal for |x| < 1e-154, slow on some CPUs, where the weights decay), and
+// whether a new value needs linalg::flush (|x| < tiny()), so that flush_all can be skipped.
 template <typename S>
 struct VUpdate {
-    S bound;          // Σ|x| (a norm bound; with lanes) or Σx² in any order (without)
-    bool is_norm;     // which of the two
+    S norm_bound;     // Σ|x|, >= ‖V_new‖
     bool maybe_tiny;  // some |x| < tiny()
-
-    bool clearly_inside(S radius) const noexcept {
-        return is_norm ? linalg::norm_clearly_inside(bound, radius) : linalg::inside_estimate(bound, radius);
-    }
 };
 
 template <class T>
@@ -224,20 +218,20 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
         }
     }
     maybe_tiny = maybe_tiny || smallest[0] < linalg::tiny<S>() || smallest[1] < linalg::tiny<S>();
-    return {est, true, maybe_tiny};  // Σ|x| >= the 2-norm
+    return {est, maybe_tiny};
 #else
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
         for (int j = 0; j < T::n2; ++j) {
             const S x = v0[j] + lam * (v[j] - v0[j]) - g * (m * s(j));
-            est = est + x * x;
+            est = est + std::abs(x);
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             v[j] = x;
         }
         v += T::n2;
         v0 += T::n2;
     }
-    return {est, false, maybe_tiny};
+    return {est, maybe_tiny};
 #endif
 }
 
@@ -280,7 +274,7 @@ inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, cons
     // ordered norm and flush pass; inside, the flush pass only where a value is tiny. The same
     // values.
     const VUpdate<typename T::Scalar> u = update_V(p, V, mu, s);
-    if (u.clearly_inside(p.V_max)) {
+    if (linalg::norm_clearly_inside(u.norm_bound, p.V_max)) {
         if (u.maybe_tiny) linalg::flush_all(V);
         return false;
     }
