@@ -316,6 +316,47 @@ static void test_norm_clearly_inside() {
     CHECK(inside > 500 && undecided > 500);  // both outcomes seen (float: 834 of 20000)
 }
 
+// The commit's lane helpers against the element-by-element ones, bit for bit: flush_project_copy
+// and flush_project_into (scaled or not, tiny values, a NaN), the fixed-size flush_into and the
+// generic one, zero_sum_any == 0 exactly when zero_sum == 0. Odd and even sizes (W has n2 + 1).
+template <typename S, int N>
+static void test_commit_lanes() {
+    using V = Eigen::Matrix<S, N, 1, Eigen::ColMajor | Eigen::DontAlign>;
+    const S tiny = aofc::linalg::tiny<S>();
+    const S specials[] = {S(0), -S(0), tiny, -tiny, tiny / S(2), -tiny * S(0.75), S(1e-35),
+                          std::numeric_limits<S>::denorm_min(), std::numeric_limits<S>::quiet_NaN(),
+                          std::numeric_limits<S>::infinity(), -std::numeric_limits<S>::infinity()};
+    std::srand(5 + N);
+    int projected = 0, kept = 0, not_finite = 0;
+    for (int trial = 0; trial < 20000; ++trial) {
+        V x;
+        for (int i = 0; i < N; ++i) x(i) = S(std::rand() % 2001 - 1000) / S(97);
+        const int n_special = trial % 3;  // up to two special values
+        for (int k = 0; k < n_special; ++k) x(std::rand() % N) = specials[std::rand() % 11];
+        const S norm = aofc::linalg::frobenius(x);
+        const double rel = std::ldexp(1.0, -(trial % 40));
+        const S bound = std::isfinite(double(norm)) && norm > S(0) ? S(double(norm) * (1.0 + (trial % 2 ? rel : -rel)))
+                                                                   : S(1 + trial % 7);
+        V a, b;
+        a.setConstant(S(3));
+        b.setConstant(S(5));
+        const bool pa = aofc::linalg::flush_project_copy(x, a, bound);
+        const bool pb = aofc::linalg::flush_project_into(x, b, bound);
+        CHECK(pa == pb);
+        CHECK(std::memcmp(a.data(), b.data(), sizeof(S) * N) == 0);
+        (pa ? projected : kept)++;
+        aofc::linalg::flush_into(x, a);  // the fixed-size lanes overload
+        b = x;
+        aofc::linalg::flush_into(x.head(N), b);  // an expression: the element-by-element one
+        CHECK(std::memcmp(a.data(), b.data(), sizeof(S) * N) == 0);
+        const bool fin = aofc::linalg::zero_sum(x) == S(0);
+        CHECK((aofc::linalg::zero_sum_any(x) == S(0)) == fin);
+        not_finite += fin ? 0 : 1;
+    }
+    std::printf("commit lanes, n = %d: %d projected, %d kept, %d not finite\n", N, projected, kept, not_finite);
+    CHECK(projected > 1000 && kept > 1000 && not_finite > 500);
+}
+
 // Where the NN's weights decay through tiny() to 0 (a taught NN, then zero input), no step does
 // arithmetic on subnormal numbers (FE_UNDERFLOW, raised by a subnormal or underflowed result):
 // the vector code's norm bound and exp keep them out (nn.hpp, exp.hpp). Only where there are lanes
@@ -372,6 +413,10 @@ int main(int argc, char** argv) {
     test_checkpoints(p);
     test_norm_clearly_inside<double>();
     test_norm_clearly_inside<float>();
+    test_commit_lanes<double, 6>();
+    test_commit_lanes<double, 7>();
+    test_commit_lanes<float, 6>();
+    test_commit_lanes<float, 3>();
     test_no_underflow_in_decay(p);
     return check::report();
 }

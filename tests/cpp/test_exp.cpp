@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <aofc/exp.hpp>
+#include <aofc/nn.hpp>
 
 #include "check.hpp"
 
@@ -29,23 +30,31 @@ double ulp_float(double e) {
 // power of two down to the subnormals and points next to k ln2 (r near 0 with k != 0). Returns the
 // number of points compared.
 template <typename S>
-long lanes_against_scalar(const std::vector<S>& xs, long& mismatches) {
+long lanes_against_scalar(const std::vector<S>& xs, long& mismatches, long& n_clipped) {
 #if AOFC_LANES
     long n = 0;
     for (std::size_t i = 0; i + 1 < xs.size(); i += 2) {
-        const aofc::lanes::Pair<S> y = aofc::det_exp_lanes<S>(aofc::lanes::Pair<S>{xs[i], xs[i + 1]});
+        const aofc::lanes::Pair<S> x{xs[i], xs[i + 1]};
+        const aofc::lanes::Pair<S> y = aofc::det_exp_lanes<S>(x);
+        // the variant without the clamp, where the sigmoid's ±40 clip (or NaN) left nothing to clamp
+        const auto clip = [](S v) { return !(std::abs(v) > aofc::nn::sigmoid_clip<S>()); };
+        const bool clipped = clip(xs[i]) && clip(xs[i + 1]);
+        const aofc::lanes::Pair<S> yc = clipped ? aofc::det_exp_lanes_clamped<S>(x) : y;
         for (std::size_t k = 0; k < 2; ++k) {
-            const S e = aofc::det_exp(xs[i + k]), l = y[k];
-            if (std::memcmp(&e, &l, sizeof e) != 0) {
-                if (mismatches < 5) std::printf("lanes: x = %a: %a, scalar %a\n", double(xs[i + k]), double(l), double(e));
+            const S e = aofc::det_exp(xs[i + k]), l = y[k], lc = yc[k];
+            if (std::memcmp(&e, &l, sizeof e) != 0 || std::memcmp(&e, &lc, sizeof e) != 0) {
+                if (mismatches < 5)
+                    std::printf("lanes: x = %a: %a (unclamped %a), scalar %a\n", double(xs[i + k]), double(l),
+                                double(lc), double(e));
                 ++mismatches;
             }
             ++n;
+            n_clipped += clipped ? 1 : 0;
         }
     }
     return n;
 #else
-    (void)xs, (void)mismatches;
+    (void)xs, (void)mismatches, (void)n_clipped;
     return 0;
 #endif
 }
@@ -105,13 +114,14 @@ int main(int argc, char** argv) {
     std::printf("%ld points: det_exp<double> max %.3f ulp (at x = %.17g), det_exp<float> max %.3f ulp, "
                 "this libm's exp max %.3f ulp; %ld mismatches with the reference\n",
                 n, worst, worst_x, worst_f, worst_libm, mismatches);
-    long lane_mismatches = 0;
-    const long nd = lanes_against_scalar(hard_points<double>(file_x), lane_mismatches);
-    const long nf = lanes_against_scalar(hard_points<float>(file_x), lane_mismatches);
-    std::printf("det_exp_lanes against det_exp: %ld double and %ld float points, %ld mismatches%s\n", nd, nf,
-                lane_mismatches, AOFC_LANES ? "" : " (no lanes in this build)");
+    long lane_mismatches = 0, n_clipped = 0;
+    const long nd = lanes_against_scalar(hard_points<double>(file_x), lane_mismatches, n_clipped);
+    const long nf = lanes_against_scalar(hard_points<float>(file_x), lane_mismatches, n_clipped);
+    std::printf("det_exp_lanes against det_exp: %ld double and %ld float points (%ld within the sigmoid's clip, "
+                "also without the clamp), %ld mismatches%s\n",
+                nd, nf, n_clipped, lane_mismatches, AOFC_LANES ? "" : " (no lanes in this build)");
     CHECK(lane_mismatches == 0);
-    if (AOFC_LANES) CHECK(nd > 20000 && nf > 20000);
+    if (AOFC_LANES) CHECK(nd > 20000 && nf > 20000 && n_clipped > 20000);
     CHECK(n > 20000);
     CHECK(mismatches == 0);
     CHECK(worst < 1.0);    // measured 0.8-0.9: within 1 ulp, as fdlibm's method promises

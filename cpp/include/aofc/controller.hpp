@@ -198,17 +198,25 @@ public:
     AOFC_INLINE S step(S y_com, S y, const typename T::VecNYB& ybar_in) noexcept {
         using linalg::finite;
         using linalg::flush;
-        Status status = kOk;
         if (!ready_) return reject(kNotInitialised);
-        if (!finite(y_com)) status |= kBadYCom;
-        if (!finite(y)) status |= kBadY;
-        if (!linalg::all_finite(ybar_in)) status |= kBadYbar;
-        // Beyond a bound (finite values only: ±Inf is already flagged as not finite).
-        if (finite(y_com) && std::abs(y_com) > p_.y_com_max) status |= kRangeYCom;
-        if (finite(y) && std::abs(y) > p_.y_max) status |= kRangeY;
-        for (int i = 0; i < T::n_ybar; ++i)
-            if (finite(ybar_in(i)) && std::abs(ybar_in(i)) > p_.ybar_max(i)) status |= kRangeYbar;
+#if AOFC_LANES
+        // The common case in one test: every |input| within its bound and finite (<= the largest
+        // finite number; a bound may be +Inf). NaN fails every comparison. Otherwise say which.
+        // (On a Cortex-M the flags one by one: this test's registers cost the step 8 B of stack.)
+        constexpr S big = std::numeric_limits<S>::max();
+        const bool in_y_com = std::abs(y_com) <= p_.y_com_max, fin_y_com = std::abs(y_com) <= big,
+                   in_y = std::abs(y) <= p_.y_max, fin_y = std::abs(y) <= big;
+        bool in = in_y_com & fin_y_com & in_y & fin_y;  // & (not &&): one branch
+        AOFC_UNROLL
+        for (int i = 0; i < T::n_ybar; ++i) {
+            const bool in_i = std::abs(ybar_in(i)) <= p_.ybar_max(i), fin_i = std::abs(ybar_in(i)) <= big;
+            in = in & in_i & fin_i;
+        }
+        if (!in) return reject(input_status_cold(y_com, y, ybar_in));
+#else
+        const Status status = input_status(y_com, y, ybar_in);
         if (status != kOk) return reject(status);
+#endif
         y_com = flush(y_com);
         y = flush(y);
         typename T::VecNYB ybar;
@@ -228,6 +236,26 @@ public:
     }
 
 private:
+    // What is wrong with the inputs (kOk: nothing).
+    Status input_status(S y_com, S y, const typename T::VecNYB& ybar_in) const noexcept {
+        using linalg::finite;
+        Status status = kOk;
+        if (!finite(y_com)) status |= kBadYCom;
+        if (!finite(y)) status |= kBadY;
+        if (!linalg::all_finite(ybar_in)) status |= kBadYbar;
+        // Beyond a bound (finite values only: ±Inf is already flagged as not finite).
+        if (finite(y_com) && std::abs(y_com) > p_.y_com_max) status |= kRangeYCom;
+        if (finite(y) && std::abs(y) > p_.y_max) status |= kRangeY;
+        for (int i = 0; i < T::n_ybar; ++i)
+            if (finite(ybar_in(i)) && std::abs(ybar_in(i)) > p_.ybar_max(i)) status |= kRangeYbar;
+        return status;
+    }
+
+    // The same, out of line: for inputs that step's common-case test refused (never kOk then).
+    AOFC_COLD Status input_status_cold(S y_com, S y, const typename T::VecNYB& ybar_in) const noexcept {
+        return input_status(y_com, y, ybar_in);
+    }
+
     // One step: the signals, then every new state; committed, with the telemetry, only when every
     // output and new state is finite and within its bound. Otherwise false and nothing changed.
     // The small new states are locals; V (the largest) is updated in place once the step is known
@@ -315,7 +343,7 @@ private:
         // (NaN and ±Inf fail |x| <= bound), and v = v_rm + v_dc - v_ad is finite only if its terms are.
         using linalg::zero_sum;
         S zero = S(0) * v_h + S(0) * u_hat_next;
-        if (learn) zero = zero + zero_sum(W);
+        if (learn) zero = zero + linalg::zero_sum_any(W);
         if (filtered) zero = zero + S(0) * Delta_h + S(0) * eps + zero_sum(x_h);
         if (learn && composite) zero = zero + zero_sum(X_phi);
         if (!(zero == S(0))) return false;  // an output or new state not finite (linalg::zero_sum)
@@ -339,7 +367,7 @@ private:
         using linalg::flush_into;
         Status guards = kOk;
         if (learn) {
-            if (linalg::flush_project_into(W, s.W, p_.W_max)) guards |= kWProjected;
+            if (linalg::flush_project_copy(W, s.W, p_.W_max)) guards |= kWProjected;
             if (nn::update_V_flush_project(p_, s.V, mu, sv)) guards |= kVProjected;
             if constexpr (T::fcap > 0)
                 if (composite) flush_into(X_phi, s.X_phi);

@@ -158,10 +158,11 @@ AOFC_INLINE S det_exp(S x) noexcept {
 
 #if AOFC_LANES
 // Two values in the lanes of one (lanes.hpp): the same stages, lane by lane.
+// xc: already within [lo, hi] (or NaN), where detail::clamped returns it unchanged (the sigmoid's
+// ±40 clip): the clamp left out.
 template <typename S>
-AOFC_INLINE lanes::Pair<S> det_exp_lanes(lanes::Pair<S> x) noexcept {
+AOFC_INLINE lanes::Pair<S> det_exp_lanes_clamped(lanes::Pair<S> xc) noexcept {
     using C = detail::ExpConstants<S>;
-    const lanes::Pair<S> xc = lanes::clamp(x, C::lo, C::hi);  // as detail::clamped
     const lanes::Pair<S> t = xc * C::inv_ln2 + C::shifter;    // as detail::shifted
     lanes::Bits<S> kb;
     std::memcpy(&kb, &t, sizeof kb);
@@ -174,6 +175,12 @@ AOFC_INLINE lanes::Pair<S> det_exp_lanes(lanes::Pair<S> x) noexcept {
     // on some CPUs). ctest exp compares it with det_exp.
     const auto term_r = [](lanes::Pair<S> r) { return lanes::flush(r, sizeof(S) >= 8 ? S(0x1p-60) : S(0x1p-30)); };
     return detail::finish<S>(t, xc, two_k, term_r);
+}
+
+template <typename S>
+AOFC_INLINE lanes::Pair<S> det_exp_lanes(lanes::Pair<S> x) noexcept {
+    using C = detail::ExpConstants<S>;
+    return det_exp_lanes_clamped<S>(lanes::clamp(x, C::lo, C::hi));  // as detail::clamped
 }
 #endif
 

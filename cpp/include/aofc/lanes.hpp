@@ -62,10 +62,13 @@ AOFC_INLINE Pair<S> abs(Pair<S> x) noexcept {
 // linalg::flush per lane: |x| < tiny() to +0 (NaN kept): |x| by clearing the sign bit, then
 // x's bits kept where |x| >= tiny (or NaN). Three operations per pair.
 template <typename S>
-AOFC_INLINE Pair<S> flush(Pair<S> x, S tiny) noexcept {
+AOFC_INLINE Pair<S> flush_abs(Pair<S> x, Pair<S> a, S tiny) noexcept {  // a = abs(x) at hand
     using B = Bits<S>;
-    return (Pair<S>)((B)x & ~(B)(abs<S>(x) < tiny));
+    return (Pair<S>)((B)x & ~(B)(a < tiny));
 }
+
+template <typename S>
+AOFC_INLINE Pair<S> flush(Pair<S> x, S tiny) noexcept { return flush_abs<S>(x, abs<S>(x), tiny); }
 
 // linalg::clamp per lane: x < lo ? lo : (hi < x ? hi : x). On SSE2, maxpd(lo, x) is lo > x ? lo : x
 // and minpd(hi, x) is hi < x ? hi : x (each the second operand on NaN and ties): the same values.

@@ -28,6 +28,22 @@ inline void flush_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBase<B>& ds
         for (Eigen::Index j = 0; j < src.cols(); ++j) dst(i, j) = flush(src(i, j));
 }
 
+// The same for fixed-size plain matrices, two lanes at a time where there are vector registers.
+template <typename A, typename B>
+inline void flush_into(const Eigen::PlainObjectBase<A>& src, Eigen::PlainObjectBase<B>& dst) noexcept {
+    using S = typename A::Scalar;
+    constexpr int n = A::SizeAtCompileTime;
+    static_assert(n >= 0 && n == B::SizeAtCompileTime, "fixed, equal sizes");
+    const S* x = src.data();
+    S* d = dst.data();
+    int i = 0;
+#if AOFC_LANES
+    AOFC_UNROLL
+    for (; i + 1 < n; i += 2) lanes::store(d + i, lanes::flush(lanes::load(x + i), tiny<S>()));
+#endif
+    for (; i < n; ++i) d[i] = flush(x[i]);
+}
+
 // Σ 0·x: +-0 when every x is finite, NaN otherwise (0·±Inf and 0·NaN are NaN, and NaN sticks).
 // One comparison for many values, no branch per element.
 template <typename Derived>
@@ -36,6 +52,29 @@ inline typename Derived::Scalar zero_sum(const Eigen::MatrixBase<Derived>& x) no
     S z(0);
     for (Eigen::Index i = 0; i < x.rows(); ++i)
         for (Eigen::Index j = 0; j < x.cols(); ++j) z = z + S(0) * x(i, j);
+    return z;
+}
+
+// zero_sum's test over a whole fixed-size matrix, in any order (two lanes at a time where there
+// are vector registers): == 0 exactly when zero_sum(x) == 0, since ±0 sums to ±0 in any order and
+// a NaN in any order stays NaN. Its sign of zero is not zero_sum's.
+template <typename Derived>
+inline typename Derived::Scalar zero_sum_any(const Eigen::PlainObjectBase<Derived>& x) noexcept {
+    using S = typename Derived::Scalar;
+    constexpr int n = Derived::SizeAtCompileTime;
+    static_assert(n >= 0, "fixed-size storage");
+    const S* d = x.data();
+    S z(0);
+    int i = 0;
+#if AOFC_LANES
+    if constexpr (n >= 2) {
+        lanes::Pair<S> zp = lanes::splat(S(0)) * lanes::load(d);
+        AOFC_UNROLL
+        for (i = 2; i + 1 < n; i += 2) zp = zp + S(0) * lanes::load(d + i);
+        z = zp[0] + zp[1];
+    }
+#endif
+    for (; i < n; ++i) z = z + S(0) * d[i];
     return z;
 }
 
@@ -181,6 +220,39 @@ inline bool flush_project_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBas
             dst(i, j) = flush(x);
         }
     return project_flushed(dst, std::sqrt(sq), bound);
+}
+
+// flush_project_into for distinct fixed-size src and dst: first, in one pass, dst = src flushed and
+// Σ|src| (any order, an upper bound on the norm); the ordered norm (and the scaling) only when that
+// bound is not clearly inside (norm_clearly_inside). The same bits as flush_project_into.
+template <typename A, typename B>
+inline bool flush_project_copy(const Eigen::PlainObjectBase<A>& src, Eigen::PlainObjectBase<B>& dst,
+                               typename A::Scalar bound) noexcept {
+    static_assert(A::SizeAtCompileTime >= 0 && A::SizeAtCompileTime == B::SizeAtCompileTime, "fixed, equal sizes");
+#if AOFC_LANES
+    using S = typename A::Scalar;
+    constexpr int n = A::SizeAtCompileTime;
+    const S* x = src.data();
+    S* d = dst.data();
+    S l1(0);
+    int i = 0;
+    if constexpr (n >= 2) {
+        lanes::Pair<S> acc = lanes::splat(S(0));
+        AOFC_UNROLL
+        for (; i + 1 < n; i += 2) {
+            const lanes::Pair<S> v = lanes::load(x + i), a = lanes::abs<S>(v);
+            acc = acc + a;
+            lanes::store(d + i, lanes::flush_abs(v, a, tiny<S>()));
+        }
+        l1 = acc[0] + acc[1];
+    }
+    for (; i < n; ++i) {
+        l1 = l1 + std::abs(x[i]);
+        d[i] = flush(x[i]);
+    }
+    if (norm_clearly_inside(l1, bound)) return false;
+#endif
+    return flush_project_into(src, dst, bound);  // without lanes, the one pass is fewer instructions
 }
 
 // out = A x + B u (a discrete state update), each product summed in order, then added.
