@@ -317,11 +317,12 @@ static void test_norm_clearly_inside() {
 }
 
 // The commit's lane helpers against the element-by-element ones, bit for bit: flush_project_copy
-// and flush_project_into (scaled or not, tiny values, a NaN), the fixed-size flush_into and the
-// generic one, zero_sum_any == 0 exactly when zero_sum == 0. Odd and even sizes (W has n2 + 1).
-template <typename S, int N>
+// and flush_project_in_place against flush_project_into (scaled or not, tiny values, a NaN), the
+// fixed-size flush_into and the generic one, zero_sum_any == 0 exactly when zero_sum == 0. Odd and
+// even sizes (W has n2 + 1), and V's row-major shape.
+template <typename S, int N, int C = 1>
 static void test_commit_lanes() {
-    using V = Eigen::Matrix<S, N, 1, Eigen::ColMajor | Eigen::DontAlign>;
+    using V = Eigen::Matrix<S, N / C, C, (C == 1 ? Eigen::ColMajor : Eigen::RowMajor) | Eigen::DontAlign>;
     const S tiny = aofc::linalg::tiny<S>();
     const S specials[] = {S(0), -S(0), tiny, -tiny, tiny / S(2), -tiny * S(0.75), S(1e-35),
                           std::numeric_limits<S>::denorm_min(), std::numeric_limits<S>::quiet_NaN(),
@@ -330,9 +331,9 @@ static void test_commit_lanes() {
     int projected = 0, kept = 0, not_finite = 0;
     for (int trial = 0; trial < 20000; ++trial) {
         V x;
-        for (int i = 0; i < N; ++i) x(i) = S(std::rand() % 2001 - 1000) / S(97);
+        for (int i = 0; i < N; ++i) x.data()[i] = S(std::rand() % 2001 - 1000) / S(97);
         const int n_special = trial % 3;  // up to two special values
-        for (int k = 0; k < n_special; ++k) x(std::rand() % N) = specials[std::rand() % 11];
+        for (int k = 0; k < n_special; ++k) x.data()[std::rand() % N] = specials[std::rand() % 11];
         const S norm = aofc::linalg::frobenius(x);
         const double rel = std::ldexp(1.0, -(trial % 40));
         const S bound = std::isfinite(double(norm)) && norm > S(0) ? S(double(norm) * (1.0 + (trial % 2 ? rel : -rel)))
@@ -344,10 +345,16 @@ static void test_commit_lanes() {
         const bool pb = aofc::linalg::flush_project_into(x, b, bound);
         CHECK(pa == pb);
         CHECK(std::memcmp(a.data(), b.data(), sizeof(S) * N) == 0);
+        bool some_tiny = false;  // as nn::update_V says it: some |x| < tiny (NaN aside)
+        for (int i = 0; i < N; ++i) some_tiny = some_tiny || std::abs(x.data()[i]) < tiny;
+        V c = x;
+        const bool pc = aofc::linalg::flush_project_in_place(c, bound, some_tiny || trial % 5 == 0);
+        CHECK(pc == pb);
+        CHECK(std::memcmp(c.data(), b.data(), sizeof(S) * N) == 0);
         (pa ? projected : kept)++;
         aofc::linalg::flush_into(x, a);  // the fixed-size lanes overload
         b = x;
-        aofc::linalg::flush_into(x.head(N), b);  // an expression: the element-by-element one
+        aofc::linalg::flush_into(x.block(0, 0, N / C, C), b);  // an expression: the element-by-element one
         CHECK(std::memcmp(a.data(), b.data(), sizeof(S) * N) == 0);
         const bool fin = aofc::linalg::zero_sum(x) == S(0);
         CHECK((aofc::linalg::zero_sum_any(x) == S(0)) == fin);
@@ -417,6 +424,8 @@ int main(int argc, char** argv) {
     test_commit_lanes<double, 7>();
     test_commit_lanes<float, 6>();
     test_commit_lanes<float, 3>();
+    test_commit_lanes<double, 40, 5>();
+    test_commit_lanes<float, 40, 5>();
     test_no_underflow_in_decay(p);
     return check::report();
 }

@@ -222,6 +222,35 @@ inline bool flush_project_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBas
     return project_flushed(dst, std::sqrt(sq), bound);
 }
 
+// flush_project_into(x, x, bound) for a fixed-size x, given whether some |x| < tiny() (NaN aside;
+// false: flush changes nothing). The ordered sum of squares, then one pass in lanes: x f flushed
+// when projecting (flush(flush(x) f) = flush(x f), as f < 1), else x flushed only if some value
+// needs it. The same bits as flush_project_into.
+template <typename Derived>
+inline bool flush_project_in_place(Eigen::PlainObjectBase<Derived>& x, typename Derived::Scalar bound,
+                                   bool maybe_tiny) noexcept {
+    using S = typename Derived::Scalar;
+    constexpr int n = Derived::SizeAtCompileTime;
+    static_assert(n >= 0, "fixed-size storage");
+    S sq(0);
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j) sq = sq + x(i, j) * x(i, j);  // frobenius' order
+    const S norm = std::sqrt(sq);
+    if (!(norm > bound)) {
+        if (maybe_tiny) flush_all(x);
+        return false;
+    }
+    const S f = bound / norm * (S(1) - project_margin<S>());
+    S* d = x.data();
+    int i = 0;
+#if AOFC_LANES
+    AOFC_UNROLL_2
+    for (; i + 1 < n; i += 2) lanes::store(d + i, lanes::flush(lanes::load(d + i) * f, tiny<S>()));
+#endif
+    for (; i < n; ++i) d[i] = flush(d[i] * f);
+    return true;
+}
+
 // flush_project_into for distinct fixed-size src and dst: first, in one pass, dst = src flushed and
 // Σ|src| (any order, an upper bound on the norm); the ordered norm (and the scaling) only when that
 // bound is not clearly inside (norm_clearly_inside). The same bits as flush_project_into.

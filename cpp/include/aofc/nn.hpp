@@ -279,7 +279,7 @@ inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, cons
         if (u.maybe_tiny) linalg::flush_all(V);
         return false;
     }
-    return linalg::flush_project_into(V, V, p.V_max);
+    return linalg::flush_project_in_place(V, p.V_max, u.maybe_tiny);
 #else
     using S = typename T::Scalar;
     S sq(0);
