@@ -225,9 +225,10 @@ inline bool flush_project_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBas
 // flush_project_into(x, x, bound) for a fixed-size x, given whether some |x| < tiny() (NaN aside;
 // false: flush changes nothing). The ordered sum of squares, then one pass in lanes: x f flushed
 // when projecting (flush(flush(x) f) = flush(x f), as f < 1), else x flushed only if some value
-// needs it. The same bits as flush_project_into.
+// needs it. The same bits as flush_project_into. Out of line: only near the bound, and inlined it
+// costs the common step (the Python module's Controller.step 186 -> 209 ns).
 template <typename Derived>
-inline bool flush_project_in_place(Eigen::PlainObjectBase<Derived>& x, typename Derived::Scalar bound,
+AOFC_NOINLINE bool flush_project_in_place(Eigen::PlainObjectBase<Derived>& x, typename Derived::Scalar bound,
                                    bool maybe_tiny) noexcept {
     using S = typename Derived::Scalar;
     constexpr int n = Derived::SizeAtCompileTime;
