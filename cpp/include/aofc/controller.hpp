@@ -196,7 +196,6 @@ public:
     // One sample: command y_com, output y, extra measurements ȳ -> actuator command u_cmd.
     // Check the inputs, then advance, which commits only when every new value is finite.
     AOFC_INLINE S step(S y_com, S y, const typename T::VecNYB& ybar_in) noexcept {
-        using linalg::finite;
         using linalg::flush;
         if (!ready_) return reject(kNotInitialised);
 #if AOFC_LANES

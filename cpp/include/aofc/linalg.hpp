@@ -28,7 +28,8 @@ inline void flush_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBase<B>& ds
         for (Eigen::Index j = 0; j < src.cols(); ++j) dst(i, j) = flush(src(i, j));
 }
 
-// The same for fixed-size plain matrices, two lanes at a time where there are vector registers.
+// The same for fixed-size plain matrices, two lanes at a time where there are vector registers
+// (element by element, so dst may be src).
 template <typename A, typename B>
 inline void flush_into(const Eigen::PlainObjectBase<A>& src, Eigen::PlainObjectBase<B>& dst) noexcept {
     using S = typename A::Scalar;
@@ -229,7 +230,7 @@ inline bool flush_project_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBas
 // costs the common step (the Python module's Controller.step 186 -> 209 ns).
 template <typename Derived>
 AOFC_NOINLINE bool flush_project_in_place(Eigen::PlainObjectBase<Derived>& x, typename Derived::Scalar bound,
-                                   bool maybe_tiny) noexcept {
+                                          bool maybe_tiny) noexcept {
     using S = typename Derived::Scalar;
     constexpr int n = Derived::SizeAtCompileTime;
     static_assert(n >= 0, "fixed-size storage");

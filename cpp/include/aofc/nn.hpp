@@ -71,6 +71,8 @@ AOFC_INLINE void forward(const Params<T>& p, const typename T::VecW& W, const ty
     for (int k = 0; k < L::pairs + (L::odd ? 1 : 0); ++k) {
         const P a = k < L::pairs ? lanes::load(p.a_sigma.data() + 2 * k) : P{p.a_sigma(L::last), S(0)};
         // within ±40, inside exp's clamp: det_exp_lanes' own clamp would change nothing
+        static_assert(sigmoid_clip<S>() < detail::ExpConstants<S>::hi && -sigmoid_clip<S>() > detail::ExpConstants<S>::lo,
+                      "the sigmoid's clip inside exp's range");
         const P e = det_exp_lanes_clamped<S>(-lanes::clamp(a * z[k], -sigmoid_clip<S>(), sigmoid_clip<S>()));
         const P sig = S(1) / (S(1) + e);
         if (k < L::pairs) {
