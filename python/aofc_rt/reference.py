@@ -376,6 +376,8 @@ class Controller:
         if not isinstance(design, Design):
             raise TypeError(f"design must be an aofc_rt.design.Design, got {type(design).__name__}")
         self.p = validate(design)
+        for k in ("W0", "V0"):  # subnormal anchors as 0, as aofc::Controller::init (docs/notes.md)
+            self.p[k] = np.where(np.abs(self.p[k]) < np.finfo(np.float64).tiny, 0.0, self.p[k])
         self.design = design
         self.bounds = state_bounds(self.p, design.n_c)
         self._ready = True

@@ -367,9 +367,16 @@ static void test_commit_lanes() {
 // Where the NN's weights decay through tiny() to 0 (a taught NN, then zero input), no step does
 // arithmetic on subnormal numbers (FE_UNDERFLOW, raised by a subnormal or underflowed result):
 // the vector code's norm bound and exp keep them out (nn.hpp, exp.hpp). Only where there are lanes
-// (the scalar code squares the weights in order, as the reference does).
-static void test_no_underflow_in_decay(const aofc::Params<R50>& p) {
+// (the scalar code squares the weights in order, as the reference does). With anchor != 0, W0 and
+// V0 are ±anchor, subnormal: init takes them as 0 (each weight law reads them on every step).
+static void test_no_underflow_in_decay(const aofc::Params<R50>& p0, double anchor) {
 #if AOFC_LANES && defined(FE_UNDERFLOW)
+    static aofc::Params<R50> p;
+    p = p0;
+    if (anchor != 0.0) {
+        for (Eigen::Index i = 0; i < p.W0.size(); ++i) p.W0.data()[i] = i % 2 ? -anchor : anchor;
+        for (Eigen::Index i = 0; i < p.V0.size(); ++i) p.V0.data()[i] = i % 3 ? anchor : -anchor;
+    }
     static aofc::Controller<R50> c;
     CHECK(c.init(p).result == aofc::Result::kOk);
     c.engage(true);
@@ -391,12 +398,13 @@ static void test_no_underflow_in_decay(const aofc::Params<R50>& p) {
         if (mn < 1e-90) ++tiny_steps;
         if (mx == 0.0 && zero_from < 0) zero_from = k;
     }
-    std::printf("decay: max |weight| %.3g taught; %d steps with a weight below 1e-90; all 0 from step %d; "
-                "%d steps raised underflow\n", first, tiny_steps, zero_from, underflow_steps);
+    std::printf("decay, anchors %g: max |weight| %.3g taught; %d steps with a weight below 1e-90; all 0 from "
+                "step %d; %d steps raised underflow\n", anchor, first, tiny_steps, zero_from, underflow_steps);
     CHECK(first > 1e-3 && tiny_steps > 100 && zero_from > 0);  // the hazard was there
     CHECK(underflow_steps == 0);
 #else
-    (void)p;
+    (void)p0;
+    (void)anchor;
 #endif
 }
 
@@ -426,6 +434,7 @@ int main(int argc, char** argv) {
     test_commit_lanes<float, 3>();
     test_commit_lanes<double, 40, 5>();
     test_commit_lanes<float, 40, 5>();
-    test_no_underflow_in_decay(p);
+    test_no_underflow_in_decay(p, 0.0);
+    test_no_underflow_in_decay(p, 1e-310);  // subnormal anchors: 8000 of 8000 steps underflowed before init zeroed them
     return check::report();
 }

@@ -726,6 +726,47 @@ def test_reset_flushes_tiny_initial_weights(which):
     assert _same(cs[0].state(), cs[1].state())
 
 
+def test_subnormal_anchors_change_no_committed_value():
+    """W0 and V0 subnormal (±k·1e-310, 5e-324, exact zeros): both implementations take them as 0
+    at init, which keeps subnormal operands out of every weight law. The claim that this changes no
+    committed value, checked: the C++ core against a reference whose laws use the anchors as given,
+    bit for bit in every u, telemetry value and state, through learning (weights far from 0) and a
+    decay of every weight through 1e-100 to 0. (Anchors of ±1e-101, normal numbers below TINY, do
+    change this run's bits, from step 1346: only subnormal anchors are zeroed.)"""
+    g = r50.paper_design()
+    new = dict(g.params)
+    rng = np.random.default_rng(7)
+    raw = {}
+    for k in ("W0", "V0"):
+        a = np.asarray(new[k], dtype=np.float64)
+        x = rng.choice([-1.0, 1.0], a.size) * rng.integers(0, 220, a.size) * 1e-310  # below 2.2e-308
+        x[0] = 5e-324
+        raw[k] = x.reshape(a.shape)
+        new[k] = raw[k]
+    g = dataclasses.replace(g, params=new)
+    core, ref = Controller(g), ReferenceController(g)
+    assert np.all(ref.p["W0"] == 0) and np.all(ref.p["V0"] == 0)
+    ref.p["W0"], ref.p["V0"] = raw["W0"].copy(), raw["V0"].copy()  # the laws on the raw anchors
+    assert _same(core.state(), ref.state())
+    taught, zero_from = 0.0, None
+    for k in range(600 + 8000):
+        y_com = 0.1 * np.sign(np.sin(0.02 * k)) if k < 600 else 0.0
+        y = 0.05 * np.sin(0.013 * k) if k < 600 else 0.0
+        u = [c.step(y_com, y, [0.0]) for c in (core, ref)]
+        assert bits(u[0]) == bits(u[1]), k
+        if k % 50 == 0 or k == 599:
+            assert _same(core.state(), ref.state()) and _same(core.telemetry(), ref.telemetry()), k
+        if k == 599:
+            st = core.state()
+            taught = max(np.max(np.abs(st["W"])), np.max(np.abs(st["V"])))
+        if k >= 600 and zero_from is None:
+            st = core.state()
+            if not np.any(st["W"]) and not np.any(st["V"]):
+                zero_from = k
+    assert _same(core.state(), ref.state())
+    assert taught > 1e-3 and zero_from is not None  # both regimes were there
+
+
 def test_history_bound_is_its_closed_form_with_a_small_V_max():
     """v and y enter μ = mu_scale ⊙ [...] and then z = Vᵀμ, so the history bound is
     STATE_LIMIT / max(1, Σ|mu_scale| · max(1, V_max)): with V_max = 0.25 the floor of 1 is what holds."""

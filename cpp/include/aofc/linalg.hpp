@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 #include <type_traits>
 
 #include <Eigen/Core>
@@ -20,6 +21,16 @@ constexpr S tiny() noexcept { return sizeof(S) >= 8 ? S(1e-100) : S(1e-30); }
 // |x| below tiny() is stored as +0: no subnormal number reaches a state (they slow a step tenfold).
 template <typename S>
 inline S flush(S x) noexcept { return std::abs(x) < tiny<S>() ? S(0) : x; }
+
+// Subnormal entries of x set to +0 (|x| below the smallest normal number), element by element: the
+// weight laws' anchors W0 and V0 at init (Controller::init, docs/notes.md).
+template <typename Derived>
+inline void zero_subnormal(Eigen::MatrixBase<Derived>& x) noexcept {
+    using S = typename Derived::Scalar;
+    for (Eigen::Index i = 0; i < x.rows(); ++i)
+        for (Eigen::Index j = 0; j < x.cols(); ++j)
+            if (std::abs(x(i, j)) < std::numeric_limits<S>::min()) x(i, j) = S(0);
+}
 
 // dst = src with tiny values flushed: the copy into the committed state does the flush.
 template <typename A, typename B>
