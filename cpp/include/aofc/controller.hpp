@@ -39,8 +39,8 @@ public:
         // Subnormal anchors as 0: each weight law reads W0, V0 on every step, and a subnormal
         // operand costs a step 6-7x on an Intel (bench: subnormal_probe). The reference does the
         // same; in double no committed value changes (docs/notes.md).
-        linalg::zero_subnormal(p_.W0);
-        linalg::zero_subnormal(p_.V0);
+        linalg::zero_subnormal(p_.W0.data(), int(p_.W0.size()));
+        linalg::zero_subnormal(p_.V0.data(), int(p_.V0.size()));
         bounds_ = state_bounds(p_);
         if constexpr (T::fcap > 0) filter_bound_ = filter_bound(p_);
         mu_law_ = nn::v_law_bound(p_, bounds_.v_hist);

@@ -22,14 +22,13 @@ constexpr S tiny() noexcept { return sizeof(S) >= 8 ? S(1e-100) : S(1e-30); }
 template <typename S>
 inline S flush(S x) noexcept { return std::abs(x) < tiny<S>() ? S(0) : x; }
 
-// Subnormal entries of x set to +0 (|x| below the smallest normal number), element by element: the
-// weight laws' anchors W0 and V0 at init (Controller::init, docs/notes.md).
-template <typename Derived>
-inline void zero_subnormal(Eigen::MatrixBase<Derived>& x) noexcept {
-    using S = typename Derived::Scalar;
-    for (Eigen::Index i = 0; i < x.rows(); ++i)
-        for (Eigen::Index j = 0; j < x.cols(); ++j)
-            if (std::abs(x(i, j)) < std::numeric_limits<S>::min()) x(i, j) = S(0);
+// The subnormal values among x[0..n) set to +0 (|x| below the smallest normal number): the weight
+// laws' anchors W0 and V0 at init (Controller::init, docs/notes.md). Out of line, on a pointer:
+// one copy per scalar type in a Cortex-M's flash.
+template <typename S>
+AOFC_NOINLINE void zero_subnormal(S* x, int n) noexcept {
+    for (int i = 0; i < n; ++i)
+        if (std::abs(x[i]) < std::numeric_limits<S>::min()) x[i] = S(0);
 }
 
 // dst = src with tiny values flushed: the copy into the committed state does the flush.

@@ -178,7 +178,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
         l1[k] = lanes::splat(S(0));
         sp[k] = lanes::load(s.data() + 2 * k);
     }
-    AOFC_ROLLED
+    AOFC_UNROLL_2  // by twos: 8 fewer instructions step than rolled, 22 fewer than unrolled
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
         AOFC_UNROLL
