@@ -364,6 +364,53 @@ static void test_commit_lanes() {
     CHECK(projected > 1000 && kept > 1000 && not_finite > 500);
 }
 
+// nn::update_V_squares (the commit near V_max) against nn::update_V followed by the ordered sum of
+// squares flush_project_in_place makes: the same V, tiny flag and that sum, bit for bit (Σ|x| to
+// rounding);
+// V, V0, μ and s random with tiny, subnormal and zero entries.
+static void test_update_V_squares(const aofc::Params<R50>& p0) {
+#if AOFC_LANES
+    static aofc::Params<R50> p;
+    p = p0;
+    const double specials[] = {0.0, -0.0, 1e-100, -1e-100, 5e-101, 1e-160, -1e-200, 4.9e-324};
+    std::srand(11);
+    const auto r = [] { return double(std::rand() % 2001 - 1000) / 977.0; };
+    int tiny_seen = 0;
+    for (int trial = 0; trial < 20000; ++trial) {
+        R50::MatV V;
+        R50::VecMu mu;
+        R50::VecN2 sv;
+        for (Eigen::Index i = 0; i < V.size(); ++i) V.data()[i] = r(), p.V0.data()[i] = trial % 2 ? r() : 0.0;
+        for (int i = 0; i < R50::n_mu; ++i) mu(i) = r(), p.lambda_V(i) = 0.9 + 0.1 * std::fabs(r()), p.g_V(i) = r();
+        for (int j = 0; j < R50::n2; ++j) sv(j) = r() * (trial % 3 ? 1.0 : 1e-90);
+        for (int k = 0; k < trial % 4; ++k) V.data()[std::rand() % V.size()] = specials[std::rand() % 8];
+        if (trial % 7 == 0) sv(std::rand() % R50::n2) = 0.0;
+        if (trial % 5 == 0) {  // a column's new values tiny: s_j = 0 and V = V0 = ±1e-101 there
+            const int j = std::rand() % R50::n2, i = std::rand() % R50::n_mu;
+            sv(j) = 0.0;
+            V(i, j) = p.V0(i, j) = trial % 2 ? 1e-101 : -3e-101;
+        }
+        R50::MatV a = V, b = V;
+        const auto ua = aofc::nn::update_V_squares(p, a, mu, sv);
+        const auto ub = aofc::nn::update_V(p, b, mu, sv);
+        double sq = 0.0;
+        for (int i = 0; i < R50::n_mu; ++i)
+            for (int j = 0; j < R50::n2; ++j) sq = sq + b(i, j) * b(i, j);
+        CHECK(std::memcmp(a.data(), b.data(), sizeof(double) * R50::MatV::SizeAtCompileTime) == 0);
+        // Σ|x| in another order (any order will do: a bound for norm_clearly_inside, whose margin
+        // makes the outcome the same either way): within rounding of update_V's, and above ‖V‖.
+        CHECK(std::fabs(ua.norm_bound - ub.norm_bound) <= 1e-13 * ub.norm_bound && ua.norm_bound >= std::sqrt(sq));
+        CHECK(ua.maybe_tiny == ub.maybe_tiny);
+        CHECK(std::memcmp(&ua.sq, &sq, sizeof(double)) == 0);
+        tiny_seen += ua.maybe_tiny ? 1 : 0;
+    }
+    std::printf("update_V_squares: 20000 cases, %d with a tiny value\n", tiny_seen);
+    CHECK(tiny_seen > 1000);
+#else
+    (void)p0;
+#endif
+}
+
 // Where the NN's weights decay through tiny() to 0 (a taught NN, then zero input), no step does
 // arithmetic on subnormal numbers (FE_UNDERFLOW, raised by a subnormal or underflowed result):
 // the vector code's norm bound and exp keep them out (nn.hpp, exp.hpp). Only where there are lanes
@@ -434,6 +481,7 @@ int main(int argc, char** argv) {
     test_commit_lanes<float, 3>();
     test_commit_lanes<double, 40, 5>();
     test_commit_lanes<float, 40, 5>();
+    test_update_V_squares(p);
     test_no_underflow_in_decay(p, 0.0);
     test_no_underflow_in_decay(p, 1e-310);  // subnormal anchors: 8000 of 8000 steps underflowed before init zeroed them
     return check::report();

@@ -75,6 +75,7 @@ public:
         clear_filters();
         tel_ = Tel{};
         rejections_ = 0;
+        v_near_ = false;
     }
 
     // Engage or disengage the NN at run time: its share of v ramps by nn_fade_step per sample, so
@@ -195,6 +196,7 @@ public:
                 for (int j = 0; j < T::n_w; ++j) s_.X_phi(i, j) = used ? flush(c.X_phi(i, j)) : S(0);
             }
         rejections_ = 0;
+        v_near_ = false;
         return {Result::kOk, nullptr, nullptr};
     }
 
@@ -372,7 +374,7 @@ private:
         Status guards = kOk;
         if (learn) {
             if (linalg::flush_project_copy(W, s.W, p_.W_max)) guards |= kWProjected;
-            if (nn::update_V_flush_project(p_, s.V, mu, sv)) guards |= kVProjected;
+            if (nn::update_V_flush_project(p_, s.V, mu, sv, v_near_)) guards |= kVProjected;
             if constexpr (T::fcap > 0)
                 if (composite) flush_into(X_phi, s.X_phi);
         }
@@ -483,6 +485,7 @@ private:
     S mu_law_ = S(0);  // nn::v_law_bound, for nn::update_V_finite
     int rejections_ = 0;
     bool ready_ = false;
+    bool v_near_ = false;  // the last commit's ‖V‖ not clearly inside V_max: which code, never which bits
     [[no_unique_address]] typename T::ScalarF filter_bound_{};  // on x_h, X_phi (filter_bound); empty with FCAP = 0
 };
 

@@ -239,15 +239,28 @@ inline bool flush_project_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBas
 // needs it. The same bits as flush_project_into. Out of line: only near the bound, and inlined it
 // costs the common step (the Python module's Controller.step 186 -> 209 ns).
 template <typename Derived>
+AOFC_NOINLINE bool flush_scale_in_place(Eigen::PlainObjectBase<Derived>& x, typename Derived::Scalar norm,
+                                        typename Derived::Scalar bound, bool maybe_tiny) noexcept;
+
+template <typename Derived>
 AOFC_NOINLINE bool flush_project_in_place(Eigen::PlainObjectBase<Derived>& x, typename Derived::Scalar bound,
                                           bool maybe_tiny) noexcept {
     using S = typename Derived::Scalar;
-    constexpr int n = Derived::SizeAtCompileTime;
-    static_assert(n >= 0, "fixed-size storage");
+    static_assert(Derived::SizeAtCompileTime >= 0, "fixed-size storage");
     S sq(0);
     for (Eigen::Index i = 0; i < x.rows(); ++i)
         for (Eigen::Index j = 0; j < x.cols(); ++j) sq = sq + x(i, j) * x(i, j);  // frobenius' order
-    const S norm = std::sqrt(sq);
+    return flush_scale_in_place(x, std::sqrt(sq), bound, maybe_tiny);
+}
+
+// Its second half, given norm = the square root of that ordered sum (nn::update_V_squares makes it
+// with the values).
+template <typename Derived>
+AOFC_NOINLINE bool flush_scale_in_place(Eigen::PlainObjectBase<Derived>& x, typename Derived::Scalar norm,
+                                        typename Derived::Scalar bound, bool maybe_tiny) noexcept {
+    using S = typename Derived::Scalar;
+    constexpr int n = Derived::SizeAtCompileTime;
+    static_assert(n >= 0, "fixed-size storage");
     if (!(norm > bound)) {
         if (maybe_tiny) flush_all(x);
         return false;

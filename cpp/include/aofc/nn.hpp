@@ -158,6 +158,7 @@ template <typename S>
 struct VUpdate {
     S norm_bound;     // Σ|x|, >= ‖V_new‖
     bool maybe_tiny;  // some |x| < tiny()
+    S sq;             // Σ x² in frobenius' order: update_V_squares only
 };
 
 template <class T>
@@ -221,7 +222,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
         }
     }
     maybe_tiny = maybe_tiny || smallest[0] < linalg::tiny<S>() || smallest[1] < linalg::tiny<S>();
-    return {est, maybe_tiny};
+    return {est, maybe_tiny, S(0)};
 #else
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
@@ -234,9 +235,64 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
         v += T::n2;
         v0 += T::n2;
     }
-    return {est, maybe_tiny};
+    return {est, maybe_tiny, S(0)};
 #endif
 }
+
+#if AOFC_LANES
+// update_V, and also the sum of the new values' squares in frobenius' order (row by row, each row
+// in column order): the sum linalg::flush_project_in_place makes after the update, made while the
+// values are: its chain of n_mu n2 dependent adds then overlaps the update instead of following it
+// (the projection-every-step case 1.46x the realistic p50 on an Intel). The odd neuron's value is
+// made beside its row's pairs, as the scalar code makes it, so each row's squares are in order.
+template <class T>
+inline VUpdate<typename T::Scalar> update_V_squares(const Params<T>& p, typename T::MatV& V,
+                                                    const typename T::VecMu& mu, const typename T::VecN2& s) noexcept {
+    using S = typename T::Scalar;
+    using P = lanes::Pair<S>;
+    using L = Lanes<T>;
+    S* v = V.data();
+    const S* v0 = p.V0.data();
+    P l1[L::pairs + 1], sp[L::pairs + 1];
+    P smallest = lanes::splat(std::numeric_limits<S>::infinity());
+    AOFC_UNROLL
+    for (int k = 0; k < L::pairs; ++k) {
+        l1[k] = lanes::splat(S(0));
+        sp[k] = lanes::load(s.data() + 2 * k);
+    }
+    S est(0), l1_last(0), sq(0);
+    bool maybe_tiny = false;
+    for (int i = 0; i < T::n_mu; ++i) {
+        const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
+        AOFC_UNROLL
+        for (int k = 0; k < L::pairs; ++k) {
+            const P x0 = lanes::load(v0 + 2 * k);
+            const P x = x0 + lam * (lanes::load(v + 2 * k) - x0) - g * (m * sp[k]);
+            const P a = lanes::abs<S>(x);
+            l1[k] = l1[k] + a;
+            smallest = lanes::min<S>(a, smallest);
+            lanes::store(v + 2 * k, x);
+            const P q = x * x;
+            sq = sq + q[0];
+            sq = sq + q[1];
+        }
+        if constexpr (L::odd) {
+            const S x = v0[L::last] + lam * (v[L::last] - v0[L::last]) - g * (m * s(L::last));
+            l1_last = l1_last + std::abs(x);
+            maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
+            v[L::last] = x;
+            sq = sq + x * x;
+        }
+        v += T::n2;
+        v0 += T::n2;
+    }
+    AOFC_UNROLL
+    for (int k = 0; k < L::pairs; ++k) est = est + (l1[k][0] + l1[k][1]);
+    est = est + l1_last;
+    maybe_tiny = maybe_tiny || smallest[0] < linalg::tiny<S>() || smallest[1] < linalg::tiny<S>();
+    return {est, maybe_tiny, sq};
+}
+#endif
 
 // forward and update_W fused neuron by neuron, for cores without vector registers (a Cortex-M):
 // z_j, σ_j and the exp are scalars, never arrays, which keeps them off the step's stack. The same
@@ -266,23 +322,45 @@ AOFC_INLINE typename T::Scalar forward_update_W(const Params<T>& p, const typena
     return v_ad;
 }
 
+#if AOFC_LANES
+// The commit near V_max (update_V_flush_project, when the last step's norm was not clearly inside):
+// update_V_squares, then the projection on its ordered sum. Out of line: the common step stays as
+// it was (an inlined rare path cost the Python module's Controller.step 23 ns before, c1d0990).
+template <class T>
+AOFC_NOINLINE bool update_V_flush_project_near(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
+                                               const typename T::VecN2& s, bool& near) noexcept {
+    const VUpdate<typename T::Scalar> u = update_V_squares(p, V, mu, s);
+    near = !linalg::norm_clearly_inside(u.norm_bound, p.V_max);
+    if (!near) {
+        if (u.maybe_tiny) linalg::flush_all(V);
+        return false;
+    }
+    return linalg::flush_scale_in_place(V, std::sqrt(u.sq), p.V_max, u.maybe_tiny);
+}
+#endif
+
 // update_V, then linalg::flush_project_into(V, V, V_max) (the step's commit); says whether it
-// projected. Without vector registers (Cortex-M) fused into one pass over V: each value computed
-// as update_V computes it, its square summed in frobenius' order, stored flushed. The same bits.
+// projected. near: whether the last step's norm was not clearly inside V_max, set for the next;
+// only which code runs depends on it, never a bit. Without vector registers (Cortex-M) fused into
+// one pass over V: each value computed as update_V computes it, its square summed in frobenius'
+// order, stored flushed. The same bits.
 template <class T>
 inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
-                                   const typename T::VecN2& s) noexcept {
-#if defined(__SSE2__) || defined(__ARM_NEON)
+                                   const typename T::VecN2& s, bool& near) noexcept {
+#if AOFC_LANES
     // With vector registers: update_V's lanes; then, unless the norm is clearly inside V_max, the
     // ordered norm and flush pass; inside, the flush pass only where a value is tiny. The same
-    // values.
+    // values. Near the bound, the ordered sum made with the values (update_V_squares).
+    if (near) return update_V_flush_project_near(p, V, mu, s, near);
     const VUpdate<typename T::Scalar> u = update_V(p, V, mu, s);
     if (linalg::norm_clearly_inside(u.norm_bound, p.V_max)) {
         if (u.maybe_tiny) linalg::flush_all(V);
         return false;
     }
+    near = true;
     return linalg::flush_project_in_place(V, p.V_max, u.maybe_tiny);
 #else
+    (void)near;
     using S = typename T::Scalar;
     S sq(0);
     for (int i = 0; i < T::n_mu; ++i)
