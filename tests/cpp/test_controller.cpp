@@ -455,6 +455,46 @@ static void test_no_underflow_in_decay(const aofc::Params<R50>& p0, double ancho
 #endif
 }
 
+// A restored state with every entry near one scale s (1e-100 ... 1e-70: x_rm, Ê, W, V and the
+// histories, mixed signs), 200 inputs of that size, then zero input: products of three such values
+// reach 1e-300, close to the subnormal range, yet with the R-50 design no step raises underflow
+// (each value the step stores below 1e-100 is +0, so the products do not go on shrinking).
+static void test_no_underflow_from_tiny_state(const aofc::Params<R50>& p) {
+#if AOFC_LANES && defined(FE_UNDERFLOW)
+    static aofc::Controller<R50> c;
+    CHECK(c.init(p).result == aofc::Result::kOk);
+    typename R50::VecNYB yb;
+    yb(0) = 0.0;
+    int restored = 0, underflow_steps = 0;
+    for (const double sc : {1e-100, 3e-100, 1e-99, 1e-98, 1e-95, 1e-90, 1e-80, 1e-70}) {
+        auto cp = c.checkpoint();
+        const auto fill = [sc](auto& m) {
+            for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = sc * (double(i % 3) - 0.3);
+        };
+        fill(cp.x_rm);
+        fill(cp.E_hat);
+        fill(cp.W);
+        fill(cp.V);
+        for (int j = 0; j < cp.len_v_hist(); ++j) cp.v_hist(j) = j % 2 ? sc : -sc;
+        for (int j = 0; j < cp.len_y_hist(); ++j) cp.y_hist(j) = 0.5 * sc;
+        if (c.set_state(cp).result != aofc::Result::kOk) continue;
+        ++restored;
+        for (int k = 0; k < 2000; ++k) {  // inputs of the state's size, then zero: the state decays
+            std::feclearexcept(FE_ALL_EXCEPT);
+            const double a = k < 200 ? sc : 0.0;
+            c.step(a * double(k % 7 - 3), a * double(k % 5 - 2), yb);
+            if (std::fetestexcept(FE_UNDERFLOW)) ++underflow_steps;
+        }
+    }
+    std::printf("tiny state: %d of 8 scales restored, %d of %d steps raised underflow\n", restored, underflow_steps,
+                2000 * restored);
+    CHECK(restored == 8);
+    CHECK(underflow_steps == 0);
+#else
+    (void)p;
+#endif
+}
+
 int main(int argc, char** argv) {
     if (argc < 2) {
         std::printf("usage: %s design.txt\n", argv[0]);
@@ -482,6 +522,7 @@ int main(int argc, char** argv) {
     test_commit_lanes<double, 40, 5>();
     test_commit_lanes<float, 40, 5>();
     test_update_V_squares(p);
+    test_no_underflow_from_tiny_state(p);
     test_no_underflow_in_decay(p, 0.0);
     test_no_underflow_in_decay(p, 1e-310);  // subnormal anchors: 8000 of 8000 steps underflowed before init zeroed them
     return check::report();
