@@ -151,10 +151,11 @@ def make_cases(data: Path, design) -> dict:
         "core's flush stores it as 0 (without that guard it would pass through the subnormal range)",
         cat(real[0], np.zeros(n_zero)), cat(real[1], np.zeros(n_zero)), cat(real[2], np.zeros(n_zero)),
         cat(np.zeros(n), np.ones(n_zero)))
-    add("subnormal_probe", "diagnostic, not an input case: W0 = V0 = +-1e-310 (subnormal) and zero input, so every "
-        "weight update computes on subnormal numbers although the stored state is flushed: what the hazard "
-        "costs on this CPU", np.zeros(n_zero), np.zeros(n_zero), np.zeros(n_zero), np.ones(n_zero),
-        anchor=1e-310, diagnostic=True)
+    add("subnormal_anchors", "the tiny-weights stream with W0 = V0 = +-1e-310 (subnormal) in the design: the weights "
+        "decay towards subnormal centres; each weight law reads W0 and V0 on every step (before 2026-12-22 the "
+        "core used them as given: every step then read subnormal operands, 6.4x the realistic p50 on an Intel)",
+        cat(real[0], np.zeros(n_zero)), cat(real[1], np.zeros(n_zero)), cat(real[2], np.zeros(n_zero)),
+        cat(np.zeros(n), np.ones(n_zero)), anchor=1e-310)
     assert n_zero != n, "tiny_weights is told from its lead-in by length"
     return cases
 
@@ -190,10 +191,11 @@ def hazard(name: str, c: dict) -> tuple[bool, str]:
                     f"all weights 0 from step {c['first_step_all_weights_zero']}; subnormals in the state: "
                     f"{c['state_subnormal_values']}; steps raising underflow {c['steps_raising_underflow']}, reading a "
                     f"denormal {c['steps_reading_denormal']}")
-    if name == "subnormal_probe":
-        ok = c["steps_raising_underflow"] > 0.9 * c["flagged_steps"]
-        return ok, (f"underflow raised in {c['steps_raising_underflow']}/{c['flagged_steps']} steps, denormal operands "
-                    f"read in {c['steps_reading_denormal']}; subnormals left in the state after a step: "
+    if name == "subnormal_anchors":
+        ok = c["first_step_max_abs_weight"] > 1e-3 and c["steps_with_all_weights_zero"] > 0
+        return ok, (f"W0 = V0 = ±1e-310; the weights from max \\|w\\| {c['first_step_max_abs_weight']:.3g} to all 0 from "
+                    f"step {c['first_step_all_weights_zero']}; steps raising underflow {c['steps_raising_underflow']}/"
+                    f"{c['flagged_steps']}, reading a denormal {c['steps_reading_denormal']}; subnormals in the state: "
                     f"{c['state_subnormal_values']}")
     raise KeyError(name)
 
@@ -538,16 +540,19 @@ def markdown(R: dict) -> str:
              f"seen. Per-step times include one steady_clock read (a back-to-back pair costs "
              f"{fmt(c['clock_pair_ns_p50'])} ns, and two consecutive reads differ by at least {fmt(c['clock_resolution_ns'])} ns); "
              f"\"batch\" is the mean per step over {R['method']['batch']} steps between two reads; \"> 10 µs\" counts "
-             f"steps per million that took longer (interrupts and preemption).")
+             f"steps per million that took longer (interrupts and preemption). The two ratio columns are not "
+             f"taken from this table: each is the median over {R['method']['pair_reps']} quadruples of runs "
+             f"(realistic, case, case, realistic; {R['method']['pair_steps']:,} steps each) back to back, the "
+             f"case's two figures over the realistic two, because this machine's speed drifts over seconds.")
     L.append("")
-    L.append("| case | p50 ns | p99 ns | p99.9 ns | max ns | > 10 µs | batch ns | instructions/step | p50 / realistic | hazard present |")
-    L.append("|---|--:|--:|--:|--:|--:|--:|--:|--:|---|")
+    L.append("| case | p50 ns | p99 ns | p99.9 ns | max ns | > 10 µs | batch ns | instructions/step | p50 / realistic | p99.9 / realistic | hazard present |")
+    L.append("|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|---|")
     for name, k in R["cases"].items():
         s = k["step_ns"]
         label = name.replace("_", " ") + (" (diagnostic)" if k["diagnostic"] else "")
         L.append(f"| {label} | {fmt(s['p50'])} | {fmt(s['p99'])} | {fmt(s['p999'])} | {fmt(s['max'])} | "
                  f"{fmt(s['over_10us_per_million'])} | {fmt(s['batch_mean_ns_p50'], 1)} | {fmt(k['instructions_per_step'])} | "
-                 f"{k['p50_over_realistic']:.2f} | {k['evidence']} |")
+                 f"{k['p50_over_realistic']:.2f} | {k['p999_over_realistic']:.2f} | {k['evidence']} |")
     L.append("")
     L.append(f"Heap allocations inside the timed loops, all cases and repetitions: "
              f"**{R['heap_allocations_in_timed_loop']}** (the counting hook's positive control "
@@ -643,11 +648,13 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", type=int, default=1_000_000, help="timed steps per case and repetition")
     ap.add_argument("--scaling-steps", type=int, default=200_000)
     ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--pair-reps", type=int, default=5, help="ABBA quadruples per case for the worst-case ratios")
+    ap.add_argument("--pair-steps", type=int, default=200_000, help="timed steps per run of a quadruple")
     ap.add_argument("--cpu", type=int, default=None, help="CPU to pin to (default: the last one allowed)")
     ap.add_argument("--quick", action="store_true", help="a smoke run: few steps, results not written")
     a = ap.parse_args(argv)
     if a.quick:
-        a.steps, a.scaling_steps, a.reps = 20_000, 5_000, 1
+        a.steps, a.scaling_steps, a.reps, a.pair_reps, a.pair_steps = 20_000, 5_000, 1, 1, 20_000
 
     from aofc_rt import r50
 
@@ -691,12 +698,34 @@ def main(argv=None) -> int:
     print(f"timing {len(cases)} cases x {a.reps} reps x {a.steps} steps, scaling {len(scaling_designs)} x "
           f"{a.reps} x {a.scaling_steps}, pinned to CPU {cpu} ...", flush=True)
     runs = {name: [] for name in cases}
+    pair_alloc: list[int] = []
     srun = {key: [] for key in scaling_designs}
     for _ in range(a.reps):
         for name, k in cases.items():
             runs[name].append(bench.json(bench.cmd("time", 5, 5, k["design"], k["inputs"], a.steps, k["anchor"], pin=True)))
         for (n1, n2), p in scaling_designs.items():
             srun[(n1, n2)].append(bench.json(bench.cmd("time", n1, n2, p, real_inputs, a.scaling_steps, pin=True)))
+
+    # (3b) each case against the realistic replay in ABBA quadruples (realistic, case, case,
+    # realistic) run back to back: a VM's speed drifts over seconds (seen here: the same replay at
+    # 190 ns, then 290 ns, within a minute), so a ratio is taken from neighbouring runs, never from
+    # the medians above; the median over quadruples.
+    print(f"pairing each case with the realistic replay: {a.pair_reps} x ABBA x {a.pair_steps} steps ...", flush=True)
+    rk = cases["realistic"]
+    quads = {name: [] for name in cases if name != "realistic"}
+    for _ in range(a.pair_reps):
+        for name in quads:
+            k = cases[name]
+            q = [bench.json(bench.cmd("time", 5, 5, d["design"], d["inputs"], a.pair_steps, d["anchor"], pin=True))
+                 for d in (rk, k, k, rk)]
+            quads[name].append({m: (q[1]["step_ns"][m] + q[2]["step_ns"][m]) / (q[0]["step_ns"][m] + q[3]["step_ns"][m])
+                                for m in ("p50", "p999")})
+            pair_alloc.extend(r["allocations_in_timed_loops"] for r in q)
+    for name, k in cases.items():
+        qs = quads.get(name, [{"p50": 1.0, "p999": 1.0}])
+        k["paired"] = {"p50_over_realistic": statistics.median(x["p50"] for x in qs),
+                       "p999_over_realistic": statistics.median(x["p999"] for x in qs),
+                       "quadruples": len(quads.get(name, [])), "steps_per_run": a.pair_steps}
 
     # (4) instruction counts (deterministic, so in parallel).
     print("counting instructions under callgrind ...", flush=True)
@@ -743,7 +772,7 @@ def main(argv=None) -> int:
                        "avx_enabled": bool(first["build"]["avx"]), "python_module": "aofc_rt._core: same CMakeLists, "
                        "scikit-build-core Release (pyproject.toml), same core flags"})
     R["method"] = {"timer": "std::chrono::steady_clock around each step (clock pair cost reported)",
-                   "steps": a.steps, "reps": a.reps, "batch": first["batch"]["size"], "scaling_steps": a.scaling_steps,
+                   "steps": a.steps, "reps": a.reps, "pair_reps": a.pair_reps, "pair_steps": a.pair_steps, "batch": first["batch"]["size"], "scaling_steps": a.scaling_steps,
                    "pinning": f"taskset -c {cpu}" if bench.taskset else "none",
                    "instructions": "valgrind --tool=callgrind, whole-program totals at 1 and 3 passes through the "
                                    "inputs, differenced; per step = difference / steps",
@@ -752,7 +781,8 @@ def main(argv=None) -> int:
         k["step_ns"] = combine(runs[name])
     real_p50 = cases["realistic"]["step_ns"]["p50"]
     for k in cases.values():
-        k["p50_over_realistic"] = k["step_ns"]["p50"] / real_p50
+        k["p50_over_realistic"] = k["paired"]["p50_over_realistic"]
+        k["p999_over_realistic"] = k["paired"]["p999_over_realistic"]
     R["cpp_step_ns"] = cases["realistic"]["step_ns"]
     R["cpp_instructions_per_step"] = cases["realistic"]["instructions_per_step"]
     R["cpp_instructions_profile"] = prof
@@ -762,11 +792,11 @@ def main(argv=None) -> int:
     R["python"] = py
     R["flops_per_step"] = flops_per_step(*R50_DIMS)
     R["heap_allocations_in_timed_loop"] = sum(k["step_ns"]["heap_allocations_in_timed_loop"] for k in cases.values()) + \
-        sum(r["allocations_in_timed_loops"] for rs in srun.values() for r in rs)
+        sum(r["allocations_in_timed_loops"] for rs in srun.values() for r in rs) + sum(pair_alloc)
     R["allocation_hook_works"] = all(r["allocation_hook_works"] for rs in runs.values() for r in rs)
     R["rejected_steps_in_timed_loops"] = sum(k["step_ns"]["rejected_steps"] for k in cases.values())
     R["cases"] = {name: {kk: k[kk] for kk in ("description", "diagnostic", "anchor", "step_ns", "instructions_per_step",
-                                              "p50_over_realistic", "evidence", "check")}
+                                              "p50_over_realistic", "p999_over_realistic", "paired", "evidence", "check")}
                   for name, k in cases.items()}
     R["scaling"] = []
     for (n1, n2), rs in srun.items():
@@ -781,8 +811,8 @@ def main(argv=None) -> int:
     worst_name = max(worst_names, key=lambda n: cases[n]["p50_over_realistic"])
     worst_ratio = cases[worst_name]["p50_over_realistic"]
     c = R["cpp_step_ns"]
-    worst_p999_name = max(worst_names, key=lambda n: cases[n]["step_ns"]["p999"])
-    worst_p999_ratio = cases[worst_p999_name]["step_ns"]["p999"] / c["p999"]
+    worst_p999_name = max(worst_names, key=lambda n: cases[n]["p999_over_realistic"])
+    worst_p999_ratio = cases[worst_p999_name]["p999_over_realistic"]
     R["goals"] = [
         {"goal": "C++ step p50", "target": f"≤ {GOAL_P50_NS:.0f} ns", "measured": f"{c['p50']:.0f} ns", "met": c["p50"] <= GOAL_P50_NS},
         {"goal": "C++ step p99.9", "target": f"≤ {GOAL_P999_NS:.0f} ns", "measured": f"{c['p999']:.0f} ns", "met": c["p999"] <= GOAL_P999_NS},
