@@ -112,6 +112,14 @@ AOFC_INLINE void forward(const Params<T>& p, const typename T::VecW& W, const ty
 }
 #endif
 
+// One value of eq. 66 as integrated below, X0 + λ (X - X0) - g grad, for a scalar or a pair of
+// lanes (λ and g scalars or pairs): the weight laws make their values here, so each value has the
+// same operations in the same order on every path (one site writes it out, update_V).
+template <typename X, typename L, typename G, typename D>
+AOFC_INLINE X sigma_law(X x0, X x, L lam, G g, D grad) noexcept {
+    return x0 + lam * (x - x0) - g * grad;
+}
+
 // X+ = X0 + λ (X - X0) - g ⊙ grad: eq. 66 integrated exactly in the leakage k(X - X0) with the
 // learning term held over the sample, stable at any rate (forward Euler is not, docs/notes.md).
 // W's law into W_out, and s = Êᵀ P B̄ (W ⊙ σ′), the vector V's law needs (update_V).
@@ -121,7 +129,7 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
     using S = typename T::Scalar;
     const S rerr = linalg::dot(E_hat, p.PB);  // Êᵀ P B̄
     // Each weight's gradient is used where it is made: no array of them on the stack.
-    const auto law = [&p, &W](int j, S grad) { return p.W0(j) + p.lambda_W(j) * (W(j) - p.W0(j)) - p.g_W(j) * grad; };
+    const auto law = [&p, &W](int j, S grad) { return sigma_law(p.W0(j), W(j), p.lambda_W(j), p.g_W(j), grad); };
     W_out(0) = law(0, rerr);  // output bias: σ̄_0 = 1, σ̄'_0 = 0
 #if AOFC_LANES
     using P = lanes::Pair<S>;
@@ -134,8 +142,8 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
         lanes::store(s.data() + j, rerr * (w * dsig));
         const P grad = (sig - dsig * lanes::load(f.z.data() + j)) * rerr;
         const P w0 = lanes::load(p.W0.data() + 1 + j);
-        lanes::store(W_out.data() + 1 + j,
-                     w0 + lanes::load(p.lambda_W.data() + 1 + j) * (w - w0) - lanes::load(p.g_W.data() + 1 + j) * grad);
+        lanes::store(W_out.data() + 1 + j, sigma_law(w0, w, lanes::load(p.lambda_W.data() + 1 + j),
+                                                     lanes::load(p.g_W.data() + 1 + j), grad));
     }
     constexpr int first = 2 * L::pairs;  // the odd neuron, below
 #else
@@ -161,6 +169,22 @@ struct VUpdate {
     S sq;             // Σ x² in frobenius' order: update_V_squares only
 };
 
+#if AOFC_LANES
+// Two of V's new values (update_V, update_V_squares): made by the law, stored, |x| added to l1 and
+// the smaller |x| kept in smallest. Returns them.
+template <typename S>
+AOFC_INLINE lanes::Pair<S> v_pair(S* v, const S* v0, S lam, S g, lanes::Pair<S> grad, lanes::Pair<S>& l1,
+                                  lanes::Pair<S>& smallest) noexcept {
+    const lanes::Pair<S> x0 = lanes::load(v0);
+    const lanes::Pair<S> x = sigma_law(x0, lanes::load(v), lam, g, grad);
+    const lanes::Pair<S> a = lanes::abs<S>(x);
+    l1 = l1 + a;
+    smallest = lanes::min<S>(a, smallest);
+    lanes::store(v, x);
+    return x;
+}
+#endif
+
 template <class T>
 AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T::MatV& V,
                                                  const typename T::VecMu& mu, const typename T::VecN2& s) noexcept {
@@ -183,14 +207,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
         AOFC_UNROLL
-        for (int k = 0; k < L::pairs; ++k) {
-            const P x0 = lanes::load(v0 + 2 * k);
-            const P x = x0 + lam * (lanes::load(v + 2 * k) - x0) - g * (m * sp[k]);
-            const P a = lanes::abs<S>(x);
-            l1[k] = l1[k] + a;
-            smallest = lanes::min<S>(a, smallest);
-            lanes::store(v + 2 * k, x);
-        }
+        for (int k = 0; k < L::pairs; ++k) (void)v_pair(v + 2 * k, v0 + 2 * k, lam, g, m * sp[k], l1[k], smallest);
         v += T::n2;
         v0 += T::n2;
     }
@@ -204,6 +221,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
         P l1_last = lanes::splat(S(0));
         for (int i = 0; i + 1 < T::n_mu; i += 2) {
             const P x0{c0[i * n2], c0[(i + 1) * n2]};
+            // sigma_law written out: as a call here GCC 12 schedules one more instruction per step
             const P x = x0 + lanes::load(p.lambda_V.data() + i) * (P{c[i * n2], c[(i + 1) * n2]} - x0) -
                         lanes::load(p.g_V.data() + i) * (lanes::load(mu.data() + i) * s_last);
             const P a = lanes::abs<S>(x);
@@ -215,7 +233,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
         est = est + (l1_last[0] + l1_last[1]);
         if constexpr (T::n_mu % 2 != 0) {
             constexpr int i = T::n_mu - 1;
-            const S x = c0[i * n2] + p.lambda_V(i) * (c[i * n2] - c0[i * n2]) - p.g_V(i) * (mu(i) * s(L::last));
+            const S x = sigma_law(c0[i * n2], c[i * n2], p.lambda_V(i), p.g_V(i), mu(i) * s(L::last));
             est = est + std::abs(x);
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             c[i * n2] = x;
@@ -227,7 +245,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
         for (int j = 0; j < T::n2; ++j) {
-            const S x = v0[j] + lam * (v[j] - v0[j]) - g * (m * s(j));
+            const S x = sigma_law(v0[j], v[j], lam, g, m * s(j));
             est = est + std::abs(x);
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             v[j] = x;
@@ -266,18 +284,13 @@ inline VUpdate<typename T::Scalar> update_V_squares(const Params<T>& p, typename
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
         AOFC_UNROLL
         for (int k = 0; k < L::pairs; ++k) {
-            const P x0 = lanes::load(v0 + 2 * k);
-            const P x = x0 + lam * (lanes::load(v + 2 * k) - x0) - g * (m * sp[k]);
-            const P a = lanes::abs<S>(x);
-            l1[k] = l1[k] + a;
-            smallest = lanes::min<S>(a, smallest);
-            lanes::store(v + 2 * k, x);
+            const P x = v_pair(v + 2 * k, v0 + 2 * k, lam, g, m * sp[k], l1[k], smallest);
             const P q = x * x;
             sq = sq + q[0];
             sq = sq + q[1];
         }
         if constexpr (L::odd) {
-            const S x = v0[L::last] + lam * (v[L::last] - v0[L::last]) - g * (m * s(L::last));
+            const S x = sigma_law(v0[L::last], v[L::last], lam, g, m * s(L::last));
             l1_last = l1_last + std::abs(x);
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             v[L::last] = x;
@@ -305,7 +318,7 @@ AOFC_INLINE typename T::Scalar forward_update_W(const Params<T>& p, const typena
                                                 typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
     const S rerr = linalg::dot(E_hat, p.PB);  // Êᵀ P B̄
-    const auto law = [&p, &W](int j, S grad) { return p.W0(j) + p.lambda_W(j) * (W(j) - p.W0(j)) - p.g_W(j) * grad; };
+    const auto law = [&p, &W](int j, S grad) { return sigma_law(p.W0(j), W(j), p.lambda_W(j), p.g_W(j), grad); };
     W_out(0) = law(0, rerr);
     S v_ad = W(0);
     for (int j = 0; j < T::n2; ++j) {  // rolled, and the sum by twos: the step's stack (docs/deploy.md)
@@ -366,7 +379,7 @@ inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, cons
     for (int i = 0; i < T::n_mu; ++i)
         AOFC_UNROLL
         for (int j = 0; j < T::n2; ++j) {
-            const S x = p.V0(i, j) + p.lambda_V(i) * (V(i, j) - p.V0(i, j)) - p.g_V(i) * (mu(i) * s(j));
+            const S x = sigma_law(p.V0(i, j), V(i, j), p.lambda_V(i), p.g_V(i), mu(i) * s(j));
             sq = sq + x * x;
             V(i, j) = linalg::flush(x);
         }
@@ -434,7 +447,7 @@ inline bool update_V_finite(const Params<T>& p, const typename T::MatV& V, const
     S z(0);
     for (int i = 0; i < T::n_mu; ++i)
         for (int j = 0; j < T::n2; ++j)
-            z = z + S(0) * (p.V0(i, j) + p.lambda_V(i) * (V(i, j) - p.V0(i, j)) - p.g_V(i) * (mu(i) * s(j)));
+            z = z + S(0) * sigma_law(p.V0(i, j), V(i, j), p.lambda_V(i), p.g_V(i), mu(i) * s(j));
     return z == S(0);
 }
 
