@@ -37,7 +37,7 @@ public:
         p_ = p;
         p_.clear_unused();  // entries beyond the filter's order: zero, never uninitialised
         // Subnormal anchors as 0: each weight law reads W0, V0 on every step, and a subnormal
-        // operand costs a step 6-7x on an Intel (bench: subnormal_probe). The reference does the
+        // operand cost a step 6.4x on an Intel (bench: subnormal_anchors). The reference does the
         // same; in double no committed value changes (docs/notes.md).
         linalg::zero_subnormal(p_.W0.data(), int(p_.W0.size()));
         linalg::zero_subnormal(p_.V0.data(), int(p_.V0.size()));

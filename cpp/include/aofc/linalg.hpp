@@ -233,15 +233,15 @@ inline bool flush_project_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBas
     return project_flushed(dst, std::sqrt(sq), bound);
 }
 
+template <typename Derived>
+AOFC_NOINLINE bool flush_scale_in_place(Eigen::PlainObjectBase<Derived>& x, typename Derived::Scalar norm,
+                                        typename Derived::Scalar bound, bool maybe_tiny) noexcept;  // below
+
 // flush_project_into(x, x, bound) for a fixed-size x, given whether some |x| < tiny() (NaN aside;
 // false: flush changes nothing). The ordered sum of squares, then one pass in lanes: x f flushed
 // when projecting (flush(flush(x) f) = flush(x f), as f < 1), else x flushed only if some value
 // needs it. The same bits as flush_project_into. Out of line: only near the bound, and inlined it
 // costs the common step (the Python module's Controller.step 186 -> 209 ns).
-template <typename Derived>
-AOFC_NOINLINE bool flush_scale_in_place(Eigen::PlainObjectBase<Derived>& x, typename Derived::Scalar norm,
-                                        typename Derived::Scalar bound, bool maybe_tiny) noexcept;
-
 template <typename Derived>
 AOFC_NOINLINE bool flush_project_in_place(Eigen::PlainObjectBase<Derived>& x, typename Derived::Scalar bound,
                                           bool maybe_tiny) noexcept {
