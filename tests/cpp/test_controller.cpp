@@ -391,8 +391,10 @@ static void test_update_V_squares(const aofc::Params<R50>& p0) {
             V(i, j) = p.V0(i, j) = trial % 2 ? 1e-101 : -3e-101;
         }
         R50::MatV a = V, b = V;
-        const auto ua = aofc::nn::update_V_squares(p, a, mu, sv);
-        const auto ub = aofc::nn::update_V(p, b, mu, sv);
+        aofc::nn::VRows<R50> rows;
+        aofc::nn::pack_v_rows(p, rows);
+        const auto ua = aofc::nn::update_V_squares(p, rows, a, mu, sv);
+        const auto ub = aofc::nn::update_V(p, rows, b, mu, sv);
         double sq = 0.0;
         for (int i = 0; i < R50::n_mu; ++i)
             for (int j = 0; j < R50::n2; ++j) sq = sq + b(i, j) * b(i, j);
@@ -406,6 +408,64 @@ static void test_update_V_squares(const aofc::Params<R50>& p0) {
     }
     std::printf("update_V_squares: 20000 cases, %d with a tiny value\n", tiny_seen);
     CHECK(tiny_seen > 1000);
+#else
+    (void)p0;
+#endif
+}
+
+// The weight laws with every anchor +0 (nn::sigma_law_zero, what Controller::init picks then)
+// against the general form: the same raw bits for W, V, s and update_V's flags, over operands with
+// ±0, ±Inf, NaN, tiny, subnormal and huge entries and λ, g in {0, -0, 1} among others (two NaNs
+// may differ in payload: neither commits). Counts the values where the form's + 0 decides the sign.
+static void test_zero_anchor_laws(const aofc::Params<R50>& p0) {
+#if AOFC_LANES
+    static aofc::Params<R50> p;
+    p = p0;
+    p.W0.setZero();
+    p.V0.setZero();
+    const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+    const double specials[] = {0.0, -0.0, 0.0, -0.0, 1e-100, -1e-101, 4.9e-324, -2e-310, 1e300, -1e308, inf, -inf, nan, 1.0};
+    constexpr int n_special = int(sizeof specials / sizeof specials[0]);
+    std::srand(23);
+    const auto r = [&] { return std::rand() % 4 == 0 ? specials[std::rand() % n_special] : double(std::rand() % 2001 - 1000) / 977.0; };
+    const auto same = [](const double* a, const double* b, int n) {
+        for (int i = 0; i < n; ++i)
+            if (!(std::isnan(a[i]) && std::isnan(b[i])) && std::memcmp(a + i, b + i, sizeof(double)) != 0) return false;
+        return true;
+    };
+    int sign_decided = 0;
+    for (int trial = 0; trial < 20000; ++trial) {
+        R50::MatV V;
+        R50::VecMu mu;
+        R50::VecN2 sv;
+        R50::VecW W;
+        R50::VecNE E_hat;
+        aofc::nn::Forward<R50> f;
+        for (Eigen::Index i = 0; i < V.size(); ++i) V.data()[i] = r();
+        for (int i = 0; i < R50::n_mu; ++i) mu(i) = r(), p.lambda_V(i) = r(), p.g_V(i) = r();
+        for (int j = 0; j < R50::n2; ++j) sv(j) = r(), f.z(j) = r(), f.sig(j) = r();
+        for (int j = 0; j < R50::n_w; ++j) W(j) = r(), p.lambda_W(j) = r(), p.g_W(j) = r();
+        for (int j = 0; j < R50::n_e; ++j) E_hat(j) = trial % 3 ? r() : 0.0;
+        aofc::nn::VRows<R50> rows;
+        aofc::nn::pack_v_rows(p, rows);
+        R50::MatV a = V, b = V;
+        const auto ua = aofc::nn::update_V<R50, true>(p, rows, a, mu, sv);
+        const auto ub = aofc::nn::update_V<R50, false>(p, rows, b, mu, sv);
+        CHECK(same(a.data(), b.data(), int(V.size())));
+        CHECK(same(&ua.norm_bound, &ub.norm_bound, 1) && ua.maybe_tiny == ub.maybe_tiny);
+        R50::VecW Wa, Wb;
+        R50::VecN2 sa, sb;
+        aofc::nn::update_W<R50, true>(p, W, f, E_hat, Wa, sa);
+        aofc::nn::update_W<R50, false>(p, W, f, E_hat, Wb, sb);
+        CHECK(same(Wa.data(), Wb.data(), R50::n_w) && same(sa.data(), sb.data(), R50::n2));
+        for (int i = 0; i < R50::n_mu; ++i)
+            for (int j = 0; j < R50::n2; ++j) {
+                const double d = p.lambda_V(i) * V(i, j) - p.g_V(i) * (mu(i) * sv(j));
+                sign_decided += d == 0.0 && std::signbit(d) ? 1 : 0;
+            }
+    }
+    std::printf("zero-anchor laws: 20000 cases, %d values whose sign the + 0 decides\n", sign_decided);
+    CHECK(sign_decided > 100);
 #else
     (void)p0;
 #endif
@@ -522,6 +582,7 @@ int main(int argc, char** argv) {
     test_commit_lanes<double, 40, 5>();
     test_commit_lanes<float, 40, 5>();
     test_update_V_squares(p);
+    test_zero_anchor_laws(p);
     test_no_underflow_from_tiny_state(p);
     test_no_underflow_in_decay(p, 0.0);
     test_no_underflow_in_decay(p, 1e-310);  // subnormal anchors: 8000 of 8000 steps underflowed before init zeroed them

@@ -41,6 +41,11 @@ public:
         // same; in double no committed value changes (docs/notes.md).
         linalg::zero_subnormal(p_.W0.data(), int(p_.W0.size()));
         linalg::zero_subnormal(p_.V0.data(), int(p_.V0.size()));
+#if AOFC_LANES
+        zero_anchors_ = linalg::all_positive_zero(p_.W0.data(), int(p_.W0.size())) &&
+                        linalg::all_positive_zero(p_.V0.data(), int(p_.V0.size()));
+        nn::pack_v_rows(p_, v_rows_);
+#endif
         bounds_ = state_bounds(p_);
         if constexpr (T::fcap > 0) filter_bound_ = filter_bound(p_);
         mu_law_ = nn::v_law_bound(p_, bounds_.v_hist);
@@ -316,7 +321,12 @@ private:
             nn::Forward<T> f;
             nn::forward(p_, s.W, s.V, mu, f);
             v_ad = nn_gain * f.v_ad;
-            nn::update_W(p_, s.W, f, s.E_hat, W, sv);
+#if AOFC_LANES
+            if (zero_anchors_)
+                nn::update_W<T, true>(p_, s.W, f, s.E_hat, W, sv);
+            else
+#endif
+                nn::update_W(p_, s.W, f, s.E_hat, W, sv);
             if constexpr (T::fcap > 0)
                 if (composite) {
                     eps = nn::composite_step(p_, s.X_phi, Delta_h, W);
@@ -374,7 +384,13 @@ private:
         Status guards = kOk;
         if (learn) {
             if (linalg::flush_project_copy(W, s.W, p_.W_max)) guards |= kWProjected;
-            if (nn::update_V_flush_project(p_, s.V, mu, sv, v_near_)) guards |= kVProjected;
+#if AOFC_LANES
+            const bool projected = zero_anchors_ ? nn::update_V_flush_project<T, true>(p_, v_rows_, s.V, mu, sv, v_near_)
+                                                 : nn::update_V_flush_project(p_, v_rows_, s.V, mu, sv, v_near_);
+#else
+            const bool projected = nn::update_V_flush_project(p_, s.V, mu, sv, v_near_);
+#endif
+            if (projected) guards |= kVProjected;
             if constexpr (T::fcap > 0)
                 if (composite) flush_into(X_phi, s.X_phi);
         }
@@ -486,7 +502,15 @@ private:
     int rejections_ = 0;
     bool ready_ = false;
     bool v_near_ = false;  // the last commit's ‖V‖ not clearly inside V_max: which code, never which bits
+#if AOFC_LANES
+    // Every anchor W0, V0 is +0: the weight laws' shorter form (nn::sigma_law_zero), the same bits.
+    // With vector registers only: a Cortex-M's flash would hold both forms.
+    bool zero_anchors_ = false;
+#endif
     [[no_unique_address]] typename T::ScalarF filter_bound_{};  // on x_h, X_phi (filter_bound); empty with FCAP = 0
+#if AOFC_LANES
+    nn::VRows<T> v_rows_{};  // λ_V, g_V as lanes, for update_V (init); last: NAME_t's layout (export.py)
+#endif
 };
 
 }  // namespace aofc

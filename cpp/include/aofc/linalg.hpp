@@ -31,6 +31,14 @@ AOFC_NOINLINE void zero_subnormal(S* x, int n) noexcept {
         if (std::abs(x[i]) < std::numeric_limits<S>::min()) x[i] = S(0);
 }
 
+// Whether every x[0..n) is +0 (not -0, not NaN): Controller::init's test for nn::sigma_law_zero.
+template <typename S>
+AOFC_NOINLINE bool all_positive_zero(const S* x, int n) noexcept {
+    for (int i = 0; i < n; ++i)
+        if (!(x[i] == S(0)) || std::signbit(x[i])) return false;
+    return true;
+}
+
 // dst = src with tiny values flushed: the copy into the committed state does the flush.
 template <typename A, typename B>
 inline void flush_into(const Eigen::MatrixBase<A>& src, Eigen::MatrixBase<B>& dst) noexcept {

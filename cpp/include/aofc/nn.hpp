@@ -120,17 +120,38 @@ AOFC_INLINE X sigma_law(X x0, X x, L lam, G g, D grad) noexcept {
     return x0 + lam * (x - x0) - g * grad;
 }
 
+// sigma_law with X0 = +0 (every anchor +0, as in most designs): (λ X - g grad) + 0 has the bits of
+// 0 + λ (X - 0) - g grad for all operands in round-to-nearest (docs/notes.md): X - (+0) is X;
+// 0 + a is a except +0 for a = -0; and (a - b) + 0 differs from a - b only where a - b is -0
+// (a = -0, b = +0), where (+0) - b is +0. Two operations and a load fewer per value.
+template <typename X, typename L, typename G, typename D>
+AOFC_INLINE X sigma_law_zero(X x, L lam, G g, D grad) noexcept {
+    return (lam * x - g * grad) + X{};
+}
+
+// The law for anchors x0, or for anchors known to be +0 (Z: the x0 given is not read).
+template <bool Z, typename X, typename L, typename G, typename D>
+AOFC_INLINE X law(X x0, X x, L lam, G g, D grad) noexcept {
+    if constexpr (Z) {
+        (void)x0;
+        return sigma_law_zero(x, lam, g, grad);
+    } else {
+        return sigma_law(x0, x, lam, g, grad);
+    }
+}
+
 // X+ = X0 + λ (X - X0) - g ⊙ grad: eq. 66 integrated exactly in the leakage k(X - X0) with the
 // learning term held over the sample, stable at any rate (forward Euler is not, docs/notes.md).
 // W's law into W_out, and s = Êᵀ P B̄ (W ⊙ σ′), the vector V's law needs (update_V).
-template <class T>
+// Z: every anchor is +0 (Controller::init), sigma_law_zero's shorter form; the same bits.
+template <class T, bool Z = false>
 inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forward<T>& f,
                      const typename T::VecNE& E_hat, typename T::VecW& W_out, typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
     const S rerr = linalg::dot(E_hat, p.PB);  // Êᵀ P B̄
     // Each weight's gradient is used where it is made: no array of them on the stack.
-    const auto law = [&p, &W](int j, S grad) { return sigma_law(p.W0(j), W(j), p.lambda_W(j), p.g_W(j), grad); };
-    W_out(0) = law(0, rerr);  // output bias: σ̄_0 = 1, σ̄'_0 = 0
+    const auto w_law = [&p, &W](int j, S grad) { return nn::law<Z>(p.W0(j), W(j), p.lambda_W(j), p.g_W(j), grad); };
+    W_out(0) = w_law(0, rerr);  // output bias: σ̄_0 = 1, σ̄'_0 = 0
 #if AOFC_LANES
     using P = lanes::Pair<S>;
     using L = Lanes<T>;
@@ -142,8 +163,8 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
         lanes::store(s.data() + j, rerr * (w * dsig));
         const P grad = (sig - dsig * lanes::load(f.z.data() + j)) * rerr;
         const P w0 = lanes::load(p.W0.data() + 1 + j);
-        lanes::store(W_out.data() + 1 + j, sigma_law(w0, w, lanes::load(p.lambda_W.data() + 1 + j),
-                                                     lanes::load(p.g_W.data() + 1 + j), grad));
+        lanes::store(W_out.data() + 1 + j, nn::law<Z>(w0, w, lanes::load(p.lambda_W.data() + 1 + j),
+                                                      lanes::load(p.g_W.data() + 1 + j), grad));
     }
     constexpr int first = 2 * L::pairs;  // the odd neuron, below
 #else
@@ -153,7 +174,7 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
     for (int j = first; j < T::n2; ++j) {
         const S dsig = p.a_sigma(j) * f.sig(j) * (S(1) - f.sig(j));  // σ'
         s(j) = rerr * (W(j + 1) * dsig);                              // Êᵀ P B̄ Wᵀ σ'
-        W_out(j + 1) = law(j + 1, (f.sig(j) - dsig * f.z(j)) * rerr);
+        W_out(j + 1) = w_law(j + 1, (f.sig(j) - dsig * f.z(j)) * rerr);
     }
 }
 
@@ -170,13 +191,28 @@ struct VUpdate {
 };
 
 #if AOFC_LANES
+// λ_V and g_V of each row of V as two lanes (Controller::init, pack_v_rows): update_V multiplies by
+// them from memory instead of making the lanes on every row (two instructions each, 32 step).
+template <class T>
+struct VRows {
+    lanes::Pair<typename T::Scalar> lam[T::n_mu], g[T::n_mu];
+};
+
+template <class T>
+AOFC_COLD void pack_v_rows(const Params<T>& p, VRows<T>& r) noexcept {
+    for (int i = 0; i < T::n_mu; ++i) {
+        r.lam[i] = lanes::splat(p.lambda_V(i));
+        r.g[i] = lanes::splat(p.g_V(i));
+    }
+}
+
 // Two of V's new values (update_V, update_V_squares): made by the law, stored, |x| added to l1 and
 // the smaller |x| kept in smallest. Returns them.
-template <typename S>
-AOFC_INLINE lanes::Pair<S> v_pair(S* v, const S* v0, S lam, S g, lanes::Pair<S> grad, lanes::Pair<S>& l1,
-                                  lanes::Pair<S>& smallest) noexcept {
-    const lanes::Pair<S> x0 = lanes::load(v0);
-    const lanes::Pair<S> x = sigma_law(x0, lanes::load(v), lam, g, grad);
+template <bool Z, typename S>
+AOFC_INLINE lanes::Pair<S> v_pair(S* v, const S* v0, lanes::Pair<S> lam, lanes::Pair<S> g, lanes::Pair<S> grad,
+                                  lanes::Pair<S>& l1, lanes::Pair<S>& smallest) noexcept {
+    const lanes::Pair<S> x0 = Z ? lanes::splat(S(0)) : lanes::load(v0);
+    const lanes::Pair<S> x = nn::law<Z>(x0, lanes::load(v), lam, g, grad);
     const lanes::Pair<S> a = lanes::abs<S>(x);
     l1 = l1 + a;
     smallest = lanes::min<S>(a, smallest);
@@ -185,15 +221,15 @@ AOFC_INLINE lanes::Pair<S> v_pair(S* v, const S* v0, S lam, S g, lanes::Pair<S> 
 }
 #endif
 
-template <class T>
-AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T::MatV& V,
+#if AOFC_LANES
+template <class T, bool Z = false>  // Z as for update_W; rows: pack_v_rows(p)
+AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, const VRows<T>& rows, typename T::MatV& V,
                                                  const typename T::VecMu& mu, const typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
     S* v = V.data();
     const S* v0 = p.V0.data();
     S est(0);
     bool maybe_tiny = false;
-#if AOFC_LANES
     using P = lanes::Pair<S>;
     using L = Lanes<T>;
     P l1[L::pairs + 1], sp[L::pairs + 1];
@@ -205,9 +241,10 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
     }
     AOFC_UNROLL_2  // by twos: 8 fewer instructions step than rolled, 22 fewer than unrolled
     for (int i = 0; i < T::n_mu; ++i) {
-        const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
+        const S m = mu(i);
         AOFC_UNROLL
-        for (int k = 0; k < L::pairs; ++k) (void)v_pair(v + 2 * k, v0 + 2 * k, lam, g, m * sp[k], l1[k], smallest);
+        for (int k = 0; k < L::pairs; ++k)
+            (void)v_pair<Z>(v + 2 * k, v0 + 2 * k, rows.lam[i], rows.g[i], m * sp[k], l1[k], smallest);
         v += T::n2;
         v0 += T::n2;
     }
@@ -220,10 +257,16 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
         const P s_last = lanes::splat(s(L::last));
         P l1_last = lanes::splat(S(0));
         for (int i = 0; i + 1 < T::n_mu; i += 2) {
-            const P x0{c0[i * n2], c0[(i + 1) * n2]};
-            // sigma_law written out: as a call here GCC 12 schedules one more instruction per step
-            const P x = x0 + lanes::load(p.lambda_V.data() + i) * (P{c[i * n2], c[(i + 1) * n2]} - x0) -
-                        lanes::load(p.g_V.data() + i) * (lanes::load(mu.data() + i) * s_last);
+            const P xi{c[i * n2], c[(i + 1) * n2]}, lam = lanes::load(p.lambda_V.data() + i),
+                    grad = lanes::load(mu.data() + i) * s_last;
+            P x;
+            if constexpr (Z) {
+                x = sigma_law_zero(xi, lam, lanes::load(p.g_V.data() + i), grad);
+            } else {
+                const P x0{c0[i * n2], c0[(i + 1) * n2]};
+                // sigma_law written out: as a call here GCC 12 schedules one more instruction per step
+                x = x0 + lam * (xi - x0) - lanes::load(p.g_V.data() + i) * grad;
+            }
             const P a = lanes::abs<S>(x);
             l1_last = l1_last + a;
             smallest = lanes::min<S>(a, smallest);
@@ -233,7 +276,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
         est = est + (l1_last[0] + l1_last[1]);
         if constexpr (T::n_mu % 2 != 0) {
             constexpr int i = T::n_mu - 1;
-            const S x = sigma_law(c0[i * n2], c[i * n2], p.lambda_V(i), p.g_V(i), mu(i) * s(L::last));
+            const S x = nn::law<Z>(c0[i * n2], c[i * n2], p.lambda_V(i), p.g_V(i), mu(i) * s(L::last));
             est = est + std::abs(x);
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             c[i * n2] = x;
@@ -241,11 +284,29 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
     }
     maybe_tiny = maybe_tiny || smallest[0] < linalg::tiny<S>() || smallest[1] < linalg::tiny<S>();
     return {est, maybe_tiny, S(0)};
+}
+
+// The same with the rows packed here (the block on its own: tests, nn::update).
+template <class T, bool Z = false>
+inline VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
+                                            const typename T::VecN2& s) noexcept {
+    VRows<T> rows;
+    pack_v_rows(p, rows);
+    return update_V<T, Z>(p, rows, V, mu, s);
+}
 #else
+template <class T, bool Z = false>  // Z as for update_W
+AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T::MatV& V,
+                                                 const typename T::VecMu& mu, const typename T::VecN2& s) noexcept {
+    using S = typename T::Scalar;
+    S* v = V.data();
+    const S* v0 = p.V0.data();
+    S est(0);
+    bool maybe_tiny = false;
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
         for (int j = 0; j < T::n2; ++j) {
-            const S x = sigma_law(v0[j], v[j], lam, g, m * s(j));
+            const S x = nn::law<Z>(v0[j], v[j], lam, g, m * s(j));
             est = est + std::abs(x);
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             v[j] = x;
@@ -254,8 +315,8 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
         v0 += T::n2;
     }
     return {est, maybe_tiny, S(0)};
-#endif
 }
+#endif
 
 #if AOFC_LANES
 // update_V, and also the sum of the new values' squares in frobenius' order (row by row, each row
@@ -264,7 +325,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
 // (the projection-every-step case 1.46x the realistic p50 on an Intel). The odd neuron's value is
 // made beside its row's pairs, as the scalar code makes it, so each row's squares are in order.
 template <class T>
-inline VUpdate<typename T::Scalar> update_V_squares(const Params<T>& p, typename T::MatV& V,
+inline VUpdate<typename T::Scalar> update_V_squares(const Params<T>& p, const VRows<T>& rows, typename T::MatV& V,
                                                     const typename T::VecMu& mu, const typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
     using P = lanes::Pair<S>;
@@ -284,7 +345,7 @@ inline VUpdate<typename T::Scalar> update_V_squares(const Params<T>& p, typename
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
         AOFC_UNROLL
         for (int k = 0; k < L::pairs; ++k) {
-            const P x = v_pair(v + 2 * k, v0 + 2 * k, lam, g, m * sp[k], l1[k], smallest);
+            const P x = v_pair<false>(v + 2 * k, v0 + 2 * k, rows.lam[i], rows.g[i], m * sp[k], l1[k], smallest);
             const P q = x * x;
             sq = sq + q[0];
             sq = sq + q[1];
@@ -340,9 +401,10 @@ AOFC_INLINE typename T::Scalar forward_update_W(const Params<T>& p, const typena
 // update_V_squares, then the projection on its ordered sum. Out of line: the common step stays as
 // it was (an inlined rare path cost the Python module's Controller.step 23 ns before, c1d0990).
 template <class T>
-AOFC_NOINLINE bool update_V_flush_project_near(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
-                                               const typename T::VecN2& s, bool& near) noexcept {
-    const VUpdate<typename T::Scalar> u = update_V_squares(p, V, mu, s);
+AOFC_NOINLINE bool update_V_flush_project_near(const Params<T>& p, const VRows<T>& rows, typename T::MatV& V,
+                                               const typename T::VecMu& mu, const typename T::VecN2& s,
+                                               bool& near) noexcept {
+    const VUpdate<typename T::Scalar> u = update_V_squares(p, rows, V, mu, s);
     near = !linalg::norm_clearly_inside(u.norm_bound, p.V_max);
     if (!near) {
         if (u.maybe_tiny) linalg::flush_all(V);
@@ -357,22 +419,26 @@ AOFC_NOINLINE bool update_V_flush_project_near(const Params<T>& p, typename T::M
 // only which code runs depends on it, never a bit. Without vector registers (Cortex-M) fused into
 // one pass over V: each value computed as update_V computes it, its square summed in frobenius'
 // order, stored flushed. The same bits.
-template <class T>
-inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
-                                   const typename T::VecN2& s, bool& near) noexcept {
 #if AOFC_LANES
+template <class T, bool Z = false>  // Z as for update_W; rows: pack_v_rows(p)
+inline bool update_V_flush_project(const Params<T>& p, const VRows<T>& rows, typename T::MatV& V,
+                                   const typename T::VecMu& mu, const typename T::VecN2& s, bool& near) noexcept {
     // With vector registers: update_V's lanes; then, unless the norm is clearly inside V_max, the
     // ordered norm and flush pass; inside, the flush pass only where a value is tiny. The same
     // values. Near the bound, the ordered sum made with the values (update_V_squares).
-    if (near) return update_V_flush_project_near(p, V, mu, s, near);
-    const VUpdate<typename T::Scalar> u = update_V(p, V, mu, s);
+    if (near) return update_V_flush_project_near(p, rows, V, mu, s, near);
+    const VUpdate<typename T::Scalar> u = update_V<T, Z>(p, rows, V, mu, s);
     if (linalg::norm_clearly_inside(u.norm_bound, p.V_max)) {
         if (u.maybe_tiny) linalg::flush_all(V);
         return false;
     }
     near = true;
     return linalg::flush_project_in_place(V, p.V_max, u.maybe_tiny);
+}
 #else
+template <class T>
+inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, const typename T::VecMu& mu,
+                                   const typename T::VecN2& s, bool& near) noexcept {
     (void)near;
     using S = typename T::Scalar;
     S sq(0);
@@ -384,8 +450,8 @@ inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, cons
             V(i, j) = linalg::flush(x);
         }
     return linalg::project_flushed(V, std::sqrt(sq), p.V_max);
-#endif
 }
+#endif
 
 // Eq. 66 for both layers out of place (aofc_rt.reference.nn_update): the block as a whole.
 template <class T>
