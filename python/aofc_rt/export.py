@@ -120,9 +120,11 @@ def storage_bytes(design: Design, scalar: str = "double") -> int:
                        (4, 4), (4, 4), (s, s), (s, s), (s, s), (1, 1)])  # aofc::State
     n_tel = len(spec.TELEMETRY) - (0 if filt else 2)  # Delta_h_hat, eps stored only with a filter
     tel = _struct([(s, s)] * n_tel + [(4, 4)])
-    # + mu_law_, rejections_, ready_ (and v_near_, zero_anchors_ in its padding), filter_bound_, and
-    # with vector registers (x86-64, aarch64) v_rows_: λ_V and g_V as pairs, 16-byte aligned
-    ctl, _ = _struct([params, bounds, state, tel, (s, s), (4, 4), (1, 1)] + ([(s, s)] if filt else [])
+    # + mu_law_, rejections_, taps_ (n_v + n1 - 1 ints), ready_ (and v_near_, zero_anchors_ in its
+    # padding), filter_bound_, and with vector registers (x86-64, aarch64) v_rows_: λ_V and g_V as
+    # pairs, 16-byte aligned
+    taps = (4 * (sz["n_v"] + design.n1 - 1), 4)
+    ctl, _ = _struct([params, bounds, state, tel, (s, s), (4, 4), taps, (1, 1)] + ([(s, s)] if filt else [])
                      + [(2 * sz["n_mu"] * 2 * s, 2 * s)])
     return -(-(_OFFSET + ctl) // _ALIGN) * _ALIGN
 

@@ -49,6 +49,7 @@ public:
         bounds_ = state_bounds(p_);
         if constexpr (T::fcap > 0) filter_bound_ = filter_bound(p_);
         mu_law_ = nn::v_law_bound(p_, bounds_.v_hist);
+        nn::taps(p_, taps_);
         ready_ = true;
         reset();
         return c;
@@ -303,7 +304,7 @@ private:
         const bool observer = T::fcap > 0 && p_.adaptation == Params<T>::kObserver;
         // NN (eq. 38-39), its share of v ramping on engage/disengage.
         typename T::VecMu mu;
-        nn::input(p_, s, y, mu);
+        nn::input(p_, taps_, s, y, mu);
         const S nn_gain = s.nn_gain;
         const bool nn_active = s.nn_on || nn_gain > S(0);
         const bool learn = nn_active && !observer;
@@ -500,6 +501,7 @@ private:
     Tel tel_{};
     S mu_law_ = S(0);  // nn::v_law_bound, for nn::update_V_finite
     int rejections_ = 0;
+    nn::MuTaps<T> taps_{};  // μ's ring offsets for nn_spacing (init)
     bool ready_ = false;
     bool v_near_ = false;  // the last commit's ‖V‖ not clearly inside V_max: which code, never which bits
 #if AOFC_LANES

@@ -22,13 +22,39 @@ constexpr S sigmoid_clip() noexcept { return S(40); }
 
 // Eq. 38: μ = scale ⊙ [1, v(k-1), v(k-1-d), …, y(k), y(k-d), …], d = nn_spacing (v holds v_ad, so
 // μ takes the previous samples' v).
+// Where μ's history entries sit in the rings, for the spacing d (Controller::init, taps): v(k-1-jd)
+// at ring(head_h + v[j]), y(k-jd) at ring(head_h + y[j - 1]); the step adds, never multiplies.
+template <class T>
+struct MuTaps {
+    int v[T::n_v], y[T::n1 - 1];
+};
+
+template <class T>
+AOFC_COLD void taps(const Params<T>& p, MuTaps<T>& t) noexcept {
+    for (int j = 0; j < T::n_v; ++j) t.v[j] = T::hcap - j * p.nn_spacing;               // v_hist(j d)
+    for (int j = 1; j < T::n1; ++j) t.y[j - 1] = T::hcap - (j * p.nn_spacing - 1);  // y_hist(j d - 1)
+}
+
+template <class T>
+inline void input(const Params<T>& p, const MuTaps<T>& t, const State<T>& s, typename T::Scalar y,
+                  typename T::VecMu& mu) noexcept {
+    using S = typename T::Scalar;
+    using St = State<T>;
+    mu(0) = p.mu_scale(0) * S(1);
+    AOFC_UNROLL
+    for (int j = 0; j < T::n_v; ++j) mu(1 + j) = p.mu_scale(1 + j) * s.v_ring(St::ring(s.head_h + t.v[j], T::hcap));
+    mu(1 + T::n_v) = p.mu_scale(1 + T::n_v) * y;
+    AOFC_UNROLL
+    for (int j = 1; j < T::n1; ++j)
+        mu(1 + T::n_v + j) = p.mu_scale(1 + T::n_v + j) * s.y_ring(St::ring(s.head_h + t.y[j - 1], T::hcap));
+}
+
+// The same, the taps made here (the block on its own).
 template <class T>
 inline void input(const Params<T>& p, const State<T>& s, typename T::Scalar y, typename T::VecMu& mu) noexcept {
-    using S = typename T::Scalar;
-    mu(0) = p.mu_scale(0) * S(1);
-    for (int j = 0; j < T::n_v; ++j) mu(1 + j) = p.mu_scale(1 + j) * s.v_hist(j * p.nn_spacing);
-    mu(1 + T::n_v) = p.mu_scale(1 + T::n_v) * y;
-    for (int j = 1; j < T::n1; ++j) mu(1 + T::n_v + j) = p.mu_scale(1 + T::n_v + j) * s.y_hist(j * p.nn_spacing - 1);
+    MuTaps<T> t;
+    taps(p, t);
+    input(p, t, s, y, mu);
 }
 
 template <class T>
