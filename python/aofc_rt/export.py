@@ -91,10 +91,12 @@ def _struct(members: Sequence[tuple[int, int]]) -> tuple[int, int]:
     return -(-off // align) * align, align
 
 
-def storage_bytes(design: Design, scalar: str = "double") -> int:
+def storage_bytes(design: Design, scalar: str = "double", lanes: bool = True) -> int:
     """Bytes of ``NAME_t``: the magic word's 16-byte slot and ``aofc::Controller<Traits>`` as laid
     out with Eigen's 16-byte alignment (exact on x86-64 and aarch64; an upper bound wherever
-    alignments are smaller). NAME.cpp static_asserts that the controller fits."""
+    alignments are smaller). ``lanes``: for a target with vector registers (the core's AOFC_LANES,
+    GCC or Clang with SSE2 or NEON), which holds λ_V and g_V as pairs too; NAME.h picks by the same
+    test. NAME.cpp static_asserts that the controller fits."""
     s = _SCALARS[scalar]
     sz = dict(design.sizes)
     hcap, dcap = capacities(design)
@@ -120,12 +122,12 @@ def storage_bytes(design: Design, scalar: str = "double") -> int:
                        (4, 4), (4, 4), (s, s), (s, s), (s, s), (1, 1)])  # aofc::State
     n_tel = len(spec.TELEMETRY) - (0 if filt else 2)  # Delta_h_hat, eps stored only with a filter
     tel = _struct([(s, s)] * n_tel + [(4, 4)])
-    # + mu_law_, rejections_, taps_ (n_v + n1 - 1 ints), ready_ (and v_near_, zero_anchors_ in its
-    # padding), filter_bound_, and with vector registers (x86-64, aarch64) v_rows_: λ_V and g_V as
-    # pairs, 16-byte aligned
-    taps = (4 * (sz["n_v"] + design.n1 - 1), 4)
-    ctl, _ = _struct([params, bounds, state, tel, (s, s), (4, 4), taps, (1, 1)] + ([(s, s)] if filt else [])
-                     + [(2 * sz["n_mu"] * 2 * s, 2 * s)])
+    # + mu_law_, rejections_, ready_ (and v_near_ in its padding), filter_bound_; with vector
+    # registers (x86-64, aarch64) also taps_ (n_v + n1 - 1 ints) after rejections_, zero_anchors_
+    # (in padding) and last v_rows_: λ_V and g_V as pairs, aligned to a pair
+    taps = [(4 * (sz["n_v"] + design.n1 - 1), 4)] if lanes else []
+    ctl, _ = _struct([params, bounds, state, tel, (s, s), (4, 4)] + taps + [(1, 1)] + ([(s, s)] if filt else [])
+                     + ([(2 * sz["n_mu"] * 2 * s, 2 * s)] if lanes else []))
     return -(-(_OFFSET + ctl) // _ALIGN) * _ALIGN
 
 
@@ -280,7 +282,11 @@ def _h(design: Design, name: str, scalar: str, source: str) -> str:
         f"typedef {scalar} {P}_real;",
         "",
         f"/* Opaque storage of one controller (aofc::Controller<{name}::Traits>), aligned to {P}_STORAGE_ALIGN. */",
+        "#if (defined(__SSE2__) || defined(__ARM_NEON)) && defined(__GNUC__) /* the core's AOFC_LANES */",
         f"#define {P}_STORAGE_BYTES {storage_bytes(design, scalar)}",
+        "#else",
+        f"#define {P}_STORAGE_BYTES {storage_bytes(design, scalar, lanes=False)}",
+        "#endif",
         f"#define {P}_STORAGE_ALIGN {_ALIGN}",
         "#if defined(__cplusplus)",
         f"#define {P}_ALIGNED_ alignas({_ALIGN})",

@@ -49,7 +49,9 @@ public:
         bounds_ = state_bounds(p_);
         if constexpr (T::fcap > 0) filter_bound_ = filter_bound(p_);
         mu_law_ = nn::v_law_bound(p_, bounds_.v_hist);
+#if AOFC_LANES
         nn::taps(p_, taps_);
+#endif
         ready_ = true;
         reset();
         return c;
@@ -304,7 +306,11 @@ private:
         const bool observer = T::fcap > 0 && p_.adaptation == Params<T>::kObserver;
         // NN (eq. 38-39), its share of v ramping on engage/disengage.
         typename T::VecMu mu;
+#if AOFC_LANES
         nn::input(p_, taps_, s, y, mu);
+#else
+        nn::input(p_, s, y, mu);
+#endif
         const S nn_gain = s.nn_gain;
         const bool nn_active = s.nn_on || nn_gain > S(0);
         const bool learn = nn_active && !observer;
@@ -501,7 +507,10 @@ private:
     Tel tel_{};
     S mu_law_ = S(0);  // nn::v_law_bound, for nn::update_V_finite
     int rejections_ = 0;
-    nn::MuTaps<T> taps_{};  // μ's ring offsets for nn_spacing (init)
+#if AOFC_LANES
+    // μ's ring offsets for nn_spacing (init). Not on a Cortex-M (nn::input).
+    nn::MuTaps<T> taps_{};
+#endif
     bool ready_ = false;
     bool v_near_ = false;  // the last commit's ‖V‖ not clearly inside V_max: which code, never which bits
 #if AOFC_LANES

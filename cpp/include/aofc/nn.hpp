@@ -49,12 +49,15 @@ inline void input(const Params<T>& p, const MuTaps<T>& t, const State<T>& s, typ
         mu(1 + T::n_v + j) = p.mu_scale(1 + T::n_v + j) * s.y_ring(St::ring(s.head_h + t.y[j - 1], T::hcap));
 }
 
-// The same, the taps made here (the block on its own).
+// The same from nn_spacing (the block on its own, and the step without vector registers: there the
+// multiply is a cycle and the taps' RAM would take the float controller past 1 KiB).
 template <class T>
 inline void input(const Params<T>& p, const State<T>& s, typename T::Scalar y, typename T::VecMu& mu) noexcept {
-    MuTaps<T> t;
-    taps(p, t);
-    input(p, t, s, y, mu);
+    using S = typename T::Scalar;
+    mu(0) = p.mu_scale(0) * S(1);
+    for (int j = 0; j < T::n_v; ++j) mu(1 + j) = p.mu_scale(1 + j) * s.v_hist(j * p.nn_spacing);
+    mu(1 + T::n_v) = p.mu_scale(1 + T::n_v) * y;
+    for (int j = 1; j < T::n1; ++j) mu(1 + T::n_v + j) = p.mu_scale(1 + T::n_v + j) * s.y_hist(j * p.nn_spacing - 1);
 }
 
 template <class T>
