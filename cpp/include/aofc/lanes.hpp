@@ -53,7 +53,10 @@ AOFC_INLINE Pair<S> splat(S x) noexcept { return Pair<S>{x, x}; }
 template <typename S>
 AOFC_INLINE Pair<S> abs(Pair<S> x) noexcept {
 #if defined(__SSE2__)
-    if constexpr (sizeof(S) == 8) return _mm_andnot_pd(_mm_set1_pd(-0.0), x);  // a constant, not made
+    // x & 0x7ff…f: andpd with the constant from memory and x as the destination, so no register
+    // copy of a mask (andnpd's mask is its destination): one instruction where x is not needed after
+    if constexpr (sizeof(S) == 8)
+        return _mm_and_pd(x, _mm_castsi128_pd(_mm_set1_epi64x(0x7fffffffffffffffLL)));
 #endif
     using B = Bits<S>;
     return (Pair<S>)((B)x & (~B{} >> 1));

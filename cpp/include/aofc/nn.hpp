@@ -242,10 +242,10 @@ AOFC_INLINE lanes::Pair<S> v_pair(S* v, const S* v0, lanes::Pair<S> lam, lanes::
                                   lanes::Pair<S>& l1, lanes::Pair<S>& smallest) noexcept {
     const lanes::Pair<S> x0 = Z ? lanes::splat(S(0)) : lanes::load(v0);
     const lanes::Pair<S> x = nn::law<Z>(x0, lanes::load(v), lam, g, grad);
+    lanes::store(v, x);  // before |x|: GCC 12 then takes |x| in x's register (16 copies fewer)
     const lanes::Pair<S> a = lanes::abs<S>(x);
     l1 = l1 + a;
     smallest = lanes::min<S>(a, smallest);
-    lanes::store(v, x);
     return x;
 }
 #endif
