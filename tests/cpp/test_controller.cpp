@@ -471,6 +471,65 @@ static void test_zero_anchor_laws(const aofc::Params<R50>& p0) {
 #endif
 }
 
+// linear_rows (the linear blocks' rows packed two to a vector) against the blocks' own functions:
+// the same raw bits for rm_a·x_RM, a·x_RM, C_e x_RM, Φ_rm x_RM, Êᵀ P B̄ and the observer's update,
+// over operands with ±0, tiny, huge and ±Inf entries (each row's sum in column order).
+static void test_linear_rows(const aofc::Params<R50>& p0) {
+#if AOFC_LANES
+    static aofc::Params<R50> p;
+    p = p0;
+    const double inf = std::numeric_limits<double>::infinity();
+    const double specials[] = {0.0, -0.0, 1e-100, -1e-300, 1e300, -1e308, inf, 1.0};
+    std::srand(29);
+    const auto r = [&] { return std::rand() % 5 == 0 ? specials[std::rand() % 8] : double(std::rand() % 2001 - 1000) / 977.0; };
+    const auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0 || (std::isnan(a) && std::isnan(b)); };
+    static aofc::linear_rows::Rows<R50> L;
+    int zero_sums = 0;
+    for (int trial = 0; trial < 20000; ++trial) {
+        for (int j = 0; j < R50::r; ++j) {
+            p.rm_a(j) = r(), p.a(j) = r();
+            for (int i = 0; i < R50::n_m; ++i) p.C_e(i, j) = r();
+            for (int i = 0; i < R50::r; ++i) p.Phi_rm(i, j) = r();
+        }
+        for (int j = 0; j < R50::n_e; ++j) {
+            p.PB(j) = r();
+            for (int i = 0; i < R50::n_e; ++i) p.Phi_o(i, j) = r();
+        }
+        for (int j = 0; j < R50::n_z; ++j)
+            for (int i = 0; i < R50::n_e; ++i) p.Gamma_o(i, j) = r();
+        aofc::linear_rows::pack(p, L);
+        R50::VecR x;
+        R50::VecNE E;
+        R50::VecNM e_m;
+        R50::VecNC eta;
+        for (int j = 0; j < R50::r; ++j) x(j) = trial % 3 ? r() : -0.0;
+        for (int j = 0; j < R50::n_e; ++j) E(j) = r();
+        for (int j = 0; j < R50::n_m; ++j) e_m(j) = r();
+        aofc::linear_rows::XrmSums<R50> xs;
+        aofc::linear_rows::x_rm_sums(L, x, xs);
+        CHECK(same(xs.rm_a(), aofc::linalg::dot(p.rm_a, x)) && same(xs.a(), aofc::linalg::dot(p.a, x)));
+        R50::VecNM ce;
+        R50::VecR ph;
+        aofc::linalg::matvec(p.C_e, x, ce);
+        aofc::linalg::matvec(p.Phi_rm, x, ph);
+        for (int i = 0; i < R50::n_m; ++i) CHECK(same(xs.C_e(i), ce(i)));
+        for (int i = 0; i < R50::r; ++i) CHECK(same(xs.Phi_rm(i), ph(i)));
+        aofc::linear_rows::EhatSums<R50> es;
+        aofc::linear_rows::E_hat_sums(L, E, es);
+        CHECK(same(es.PB(), aofc::linalg::dot(E, p.PB)));
+        R50::VecNE a, b;
+        aofc::linear_rows::observer_update(L, es, e_m, eta, a);
+        aofc::observer::update(p, E, e_m, eta, b);
+        for (int i = 0; i < R50::n_e; ++i) CHECK(same(a(i), b(i)));
+        for (int i = 0; i < R50::r; ++i) zero_sums += ph(i) == 0.0 ? 1 : 0;  // where the sum's 0 start decides the sign
+    }
+    std::printf("linear rows: 20000 cases, %d zero sums of Φ_rm x_RM\n", zero_sums);
+    CHECK(zero_sums > 100);
+#else
+    (void)p0;
+#endif
+}
+
 // Where the NN's weights decay through tiny() to 0 (a taught NN, then zero input), no step does
 // arithmetic on subnormal numbers (FE_UNDERFLOW, raised by a subnormal or underflowed result):
 // the vector code's norm bound and exp keep them out (nn.hpp, exp.hpp). Only where there are lanes
@@ -583,6 +642,7 @@ int main(int argc, char** argv) {
     test_commit_lanes<float, 40, 5>();
     test_update_V_squares(p);
     test_zero_anchor_laws(p);
+    test_linear_rows(p);
     test_no_underflow_from_tiny_state(p);
     test_no_underflow_in_decay(p, 0.0);
     test_no_underflow_in_decay(p, 1e-310);  // subnormal anchors: 8000 of 8000 steps underflowed before init zeroed them

@@ -13,6 +13,7 @@
 #include "hints.hpp"
 #include "inversion.hpp"
 #include "linalg.hpp"
+#include "linear_rows.hpp"
 #include "nn.hpp"
 #include "observer.hpp"
 #include "params.hpp"
@@ -45,6 +46,7 @@ public:
         zero_anchors_ = linalg::all_positive_zero(p_.W0.data(), int(p_.W0.size())) &&
                         linalg::all_positive_zero(p_.V0.data(), int(p_.V0.size()));
         nn::pack_v_rows(p_, v_rows_);
+        linear_rows::pack(p_, rows_);
 #endif
         bounds_ = state_bounds(p_);
         if constexpr (T::fcap > 0) filter_bound_ = filter_bound(p_);
@@ -277,12 +279,26 @@ private:
     bool advance(S y_com, S y, const typename T::VecNYB& ybar, Status extra) noexcept {
         State<T>& s = s_;
         const S y_rm = s.x_rm(0);
+#if AOFC_LANES
+        // The linear blocks' sums over x_RM and over Ê, each in one pass (linear_rows.hpp).
+        linear_rows::XrmSums<T> xr;
+        linear_rows::x_rm_sums(rows_, s.x_rm, xr);
+        linear_rows::EhatSums<T> eo;
+        linear_rows::E_hat_sums(rows_, s.E_hat, eo);
+        // Reference model and v_RM (eq. 24, 51), as reference_model::derivative and v_rm.
+        const S y_rm_r = p_.rm_b * y_com - xr.rm_a();
+        const S v_rm = (y_rm_r + xr.a()) / p_.b0;
+        // Measured error signals e_m = C_e x_RM - [y, ȳ] (remark 3).
+        typename T::VecNM e_m;
+        for (int i = 0; i < T::n_m; ++i) e_m(i) = xr.C_e(i);
+#else
         // Reference model and v_RM (eq. 24, 51).
         const S y_rm_r = reference_model::derivative(p_, s.x_rm, y_com);
         const S v_rm = reference_model::v_rm(p_, s.x_rm, y_rm_r);
         // Measured error signals e_m = C_e x_RM - [y, ȳ] (remark 3).
         typename T::VecNM e_m;
         linalg::matvec(p_.C_e, s.x_rm, e_m);
+#endif
         e_m(0) = e_m(0) - y;
         for (int i = 0; i < T::n_ybar; ++i) e_m(1 + i) = e_m(1 + i) - ybar(i);
         // Compensator (eq. 27).
@@ -330,10 +346,12 @@ private:
             v_ad = nn_gain * f.v_ad;
 #if AOFC_LANES
             if (zero_anchors_)
-                nn::update_W<T, true>(p_, s.W, f, s.E_hat, W, sv);
+                nn::update_W<T, true>(p_, s.W, f, eo.PB(), W, sv);
             else
-#endif
+                nn::update_W(p_, s.W, f, eo.PB(), W, sv);
+#else
                 nn::update_W(p_, s.W, f, s.E_hat, W, sv);
+#endif
             if constexpr (T::fcap > 0)
                 if (composite) {
                     eps = nn::composite_step(p_, s.X_phi, Delta_h, W);
@@ -354,11 +372,20 @@ private:
 
         // New states.
         typename T::VecR x_rm;
+#if AOFC_LANES
+        for (int i = 0; i < T::r; ++i)  // reference_model::update with Φ_rm x_RM from above
+            x_rm(i) = xr.Phi_rm(i) + p_.Gamma_rm(i, 0) * y_com + p_.Gamma_rm(i, 1) * v_h;
+#else
         reference_model::update(p_, s.x_rm, y_com, v_h, x_rm);
+#endif
         typename T::VecNC eta;
         compensator::update(p_, s.eta, e_m, eta);
         typename T::VecNE E_hat;
+#if AOFC_LANES
+        linear_rows::observer_update(rows_, eo, e_m, s.eta, E_hat);  // observer::update
+#else
         observer::update(p_, s.E_hat, e_m, s.eta, E_hat);  // z = [e_m, η] read in place (eq. 32)
+#endif
         const S u_hat_next = actuator_model::update(p_, u_hat, u_del);
         const S nn_gain_next =
             linalg::clamp(s.nn_on ? nn_gain + p_.nn_fade_step : nn_gain - p_.nn_fade_step, S(0), S(1));
@@ -521,6 +548,7 @@ private:
     [[no_unique_address]] typename T::ScalarF filter_bound_{};  // on x_h, X_phi (filter_bound); empty with FCAP = 0
 #if AOFC_LANES
     nn::VRows<T> v_rows_{};  // λ_V, g_V as lanes, for update_V (init); last: NAME_t's layout (export.py)
+    linear_rows::Rows<T> rows_{};  // the linear blocks' rows by the vector they multiply (init)
 #endif
 };
 

@@ -159,6 +159,37 @@ inline typename A::Scalar dot(const Eigen::MatrixBase<A>& a, const Eigen::Matrix
     return s;
 }
 
+#if AOFC_LANES
+// Rows of small matrices two to a vector, column by column (made at init): rows 2k and 2k + 1 of
+// column j in c[k][j] (a last odd row beside a 0). matvec_rows then sums each row over the columns
+// in order, as dot and matvec do, two rows per instruction.
+template <typename S, int Rows, int Cols>
+struct PackedRows {
+    static constexpr int rows = Rows, cols = Cols, pairs = (Rows + 1) / 2;
+    lanes::Pair<S> c[pairs][Cols];
+
+    void set(int i, int j, S a) noexcept { c[i / 2][j][i % 2] = a; }
+};
+
+// y[0, 2 pairs) = the packed rows times x[0, Cols): ((0 + a_0 x_0) + a_1 x_1) + … per row.
+template <typename S, int Rows, int Cols>
+AOFC_INLINE void matvec_rows(const PackedRows<S, Rows, Cols>& A, const S* x, S* y) noexcept {
+    using P = lanes::Pair<S>;
+    constexpr int n = PackedRows<S, Rows, Cols>::pairs;
+    P acc[n];
+    AOFC_UNROLL
+    for (int k = 0; k < n; ++k) acc[k] = lanes::splat(S(0));
+    AOFC_UNROLL
+    for (int j = 0; j < Cols; ++j) {
+        const P xj = lanes::splat(x[j]);
+        AOFC_UNROLL
+        for (int k = 0; k < n; ++k) acc[k] = acc[k] + A.c[k][j] * xj;
+    }
+    AOFC_UNROLL
+    for (int k = 0; k < n; ++k) lanes::store(y + 2 * k, acc[k]);
+}
+#endif
+
 // y = A x, each row summed over the columns in order.
 template <typename M, typename X, typename Y>
 inline void matvec(const Eigen::MatrixBase<M>& A, const Eigen::MatrixBase<X>& x, Eigen::MatrixBase<Y>& y) noexcept {

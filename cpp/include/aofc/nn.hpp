@@ -173,11 +173,11 @@ AOFC_INLINE X law(X x0, X x, L lam, G g, D grad) noexcept {
 // learning term held over the sample, stable at any rate (forward Euler is not, docs/notes.md).
 // W's law into W_out, and s = Êᵀ P B̄ (W ⊙ σ′), the vector V's law needs (update_V).
 // Z: every anchor is +0 (Controller::init), sigma_law_zero's shorter form; the same bits.
+// rerr: Êᵀ P B̄, made by the caller (Controller: with Φ_o Ê).
 template <class T, bool Z = false>
-inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forward<T>& f,
-                     const typename T::VecNE& E_hat, typename T::VecW& W_out, typename T::VecN2& s) noexcept {
+inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forward<T>& f, typename T::Scalar rerr,
+                     typename T::VecW& W_out, typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
-    const S rerr = linalg::dot(E_hat, p.PB);  // Êᵀ P B̄
     // Each weight's gradient is used where it is made: no array of them on the stack.
     const auto w_law = [&p, &W](int j, S grad) { return nn::law<Z>(p.W0(j), W(j), p.lambda_W(j), p.g_W(j), grad); };
     W_out(0) = w_law(0, rerr);  // output bias: σ̄_0 = 1, σ̄'_0 = 0
@@ -205,6 +205,12 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
         s(j) = rerr * (W(j + 1) * dsig);                              // Êᵀ P B̄ Wᵀ σ'
         W_out(j + 1) = w_law(j + 1, (f.sig(j) - dsig * f.z(j)) * rerr);
     }
+}
+
+template <class T, bool Z = false>
+inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forward<T>& f,
+                     const typename T::VecNE& E_hat, typename T::VecW& W_out, typename T::VecN2& s) noexcept {
+    update_W<T, Z>(p, W, f, linalg::dot(E_hat, p.PB), W_out, s);  // Êᵀ P B̄
 }
 
 // V's law in place: the step calls it only once the sample is known to commit (update_V_finite).
