@@ -128,7 +128,7 @@ def storage_bytes(design: Design, scalar: str = "double", lanes: bool = True) ->
     # over x_RM, Ê and z, two to a pair, by column), aligned to a pair
     taps = [(4 * (sz["n_v"] + design.n1 - 1), 4)] if lanes else []
     r, n_m, n_e, n_z = design.r, sz["n_m"], sz["n_e"], sz["n_z"]
-    pairs = ((2 + n_m + r + 1) // 2) * r + ((n_e + 2) // 2) * n_e + ((n_e + 1) // 2) * n_z
+    pairs = ((2 + n_m + 1) // 2) * r + ((r + 1) // 2) * r + ((n_e + 2) // 2) * n_e + ((n_e + 1) // 2) * n_z
     packed = [(2 * sz["n_mu"] * 2 * s, 2 * s), (pairs * 2 * s, 2 * s)] if lanes else []
     ctl, _ = _struct([params, bounds, state, tel, (s, s), (4, 4)] + taps + [(1, 1)] + ([(s, s)] if filt else [])
                      + packed)

@@ -472,7 +472,8 @@ static void test_zero_anchor_laws(const aofc::Params<R50>& p0) {
 }
 
 // linear_rows (the linear blocks' rows packed two to a vector) against the blocks' own functions:
-// the same raw bits for rm_a·x_RM, a·x_RM, C_e x_RM, Φ_rm x_RM, Êᵀ P B̄ and the observer's update,
+// the same raw bits for rm_a·x_RM, a·x_RM, C_e x_RM, the reference model's and the observer's
+// updates and Êᵀ P B̄,
 // over operands with ±0, tiny, huge and ±Inf entries (each row's sum in column order).
 static void test_linear_rows(const aofc::Params<R50>& p0) {
 #if AOFC_LANES
@@ -497,6 +498,8 @@ static void test_linear_rows(const aofc::Params<R50>& p0) {
         }
         for (int j = 0; j < R50::n_z; ++j)
             for (int i = 0; i < R50::n_e; ++i) p.Gamma_o(i, j) = r();
+        for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < R50::r; ++i) p.Gamma_rm(i, j) = r();
         aofc::linear_rows::pack(p, L);
         R50::VecR x;
         R50::VecNE E;
@@ -513,7 +516,11 @@ static void test_linear_rows(const aofc::Params<R50>& p0) {
         aofc::linalg::matvec(p.C_e, x, ce);
         aofc::linalg::matvec(p.Phi_rm, x, ph);
         for (int i = 0; i < R50::n_m; ++i) CHECK(same(xs.C_e(i), ce(i)));
-        for (int i = 0; i < R50::r; ++i) CHECK(same(xs.Phi_rm(i), ph(i)));
+        R50::VecR xa, xb;
+        const double y_com = r(), v_h = r();
+        aofc::linear_rows::reference_update(p, L, x, y_com, v_h, xa);
+        aofc::reference_model::update(p, x, y_com, v_h, xb);
+        for (int i = 0; i < R50::r; ++i) CHECK(same(xa(i), xb(i)));
         aofc::linear_rows::EhatSums<R50> es;
         aofc::linear_rows::E_hat_sums(L, E, es);
         CHECK(same(es.PB(), aofc::linalg::dot(E, p.PB)));

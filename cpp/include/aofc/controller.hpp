@@ -373,8 +373,7 @@ private:
         // New states.
         typename T::VecR x_rm;
 #if AOFC_LANES
-        for (int i = 0; i < T::r; ++i)  // reference_model::update with Φ_rm x_RM from above
-            x_rm(i) = xr.Phi_rm(i) + p_.Gamma_rm(i, 0) * y_com + p_.Gamma_rm(i, 1) * v_h;
+        linear_rows::reference_update(p_, rows_, s.x_rm, y_com, v_h, x_rm);  // reference_model::update
 #else
         reference_model::update(p_, s.x_rm, y_com, v_h, x_rm);
 #endif

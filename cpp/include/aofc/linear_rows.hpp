@@ -1,8 +1,9 @@
 // The linear blocks' rows grouped by the vector they multiply, two rows to a vector (made at init;
-// vector-register builds): one pass over x_RM gives the reference model's and the error signals'
-// sums (eq. 24, 51, remark 3), one over Ê the observer's Φ_o Ê and the weight laws' Êᵀ P B̄ (eq. 33,
-// 66), one over z = [e_m, η] the observer's Γ_o z. Each row summed over its columns in order, as
-// linalg::dot and matvec sum it: the same bits as the blocks' own functions.
+// vector-register builds): one pass over x_RM gives v_RM's and the error signals' sums (eq. 24, 51,
+// remark 3), one later the reference model's update (eq. 50); one over Ê the observer's Φ_o Ê and
+// the weight laws' Êᵀ P B̄ (eq. 33, 66), one over z = [e_m, η] the observer's Γ_o z. Each row summed
+// over its columns in order, as linalg::dot and matvec sum it: the same bits as the blocks' own
+// functions.
 #pragma once
 
 #include "lanes.hpp"
@@ -16,10 +17,12 @@ namespace linear_rows {
 template <class T>
 struct Rows {
     using S = typename T::Scalar;
-    using Xrm = linalg::PackedRows<S, 2 + T::n_m + T::r, T::r>;  // rm_a, a, C_e, Φ_rm
+    using Xrm = linalg::PackedRows<S, 2 + T::n_m, T::r>;  // rm_a, a, C_e
+    using Phi = linalg::PackedRows<S, T::r, T::r>;       // Φ_rm
     using Ehat = linalg::PackedRows<S, T::n_e + 1, T::n_e>;       // Φ_o, P B̄
     using Z = linalg::PackedRows<S, T::n_e, T::n_z>;              // Γ_o
     Xrm x_rm;
+    Phi Phi_rm;
     Ehat E_hat;
     Z z;
 };
@@ -32,8 +35,9 @@ AOFC_COLD void pack(const Params<T>& p, Rows<T>& L) noexcept {
         L.x_rm.set(0, j, p.rm_a(j));
         L.x_rm.set(1, j, p.a(j));
         for (int i = 0; i < T::n_m; ++i) L.x_rm.set(2 + i, j, p.C_e(i, j));
-        for (int i = 0; i < T::r; ++i) L.x_rm.set(2 + T::n_m + i, j, p.Phi_rm(i, j));
+        for (int i = 0; i < T::r; ++i) L.Phi_rm.set(i, j, p.Phi_rm(i, j));
         if (R::Xrm::rows % 2 != 0) L.x_rm.set(R::Xrm::rows, j, S(0));
+        if (R::Phi::rows % 2 != 0) L.Phi_rm.set(R::Phi::rows, j, S(0));
     }
     for (int j = 0; j < T::n_e; ++j) {
         for (int i = 0; i < T::n_e; ++i) L.E_hat.set(i, j, p.Phi_o(i, j));
@@ -53,12 +57,22 @@ struct XrmSums {
     typename T::Scalar rm_a() const noexcept { return v[0]; }
     typename T::Scalar a() const noexcept { return v[1]; }
     typename T::Scalar C_e(int i) const noexcept { return v[2 + i]; }
-    typename T::Scalar Phi_rm(int i) const noexcept { return v[2 + T::n_m + i]; }
 };
 
 template <class T>
 AOFC_INLINE void x_rm_sums(const Rows<T>& L, const typename T::VecR& x_rm, XrmSums<T>& out) noexcept {
     linalg::matvec_rows(L.x_rm, x_rm.data(), out.v);
+}
+
+// reference_model::update from Φ_rm packed: x_RM+ = Φ_rm x_RM + Γ_rm [y_com, v_h]. A pass of its
+// own, late in the step: with the early pass, its sums stayed live through the NN (13 instructions
+// of spills and reloads step).
+template <class T>
+AOFC_INLINE void reference_update(const Params<T>& p, const Rows<T>& L, const typename T::VecR& x_rm,
+                                  typename T::Scalar y_com, typename T::Scalar v_h, typename T::VecR& out) noexcept {
+    typename T::Scalar y[2 * Rows<T>::Phi::pairs];
+    linalg::matvec_rows(L.Phi_rm, x_rm.data(), y);
+    for (int i = 0; i < T::r; ++i) out(i) = y[i] + p.Gamma_rm(i, 0) * y_com + p.Gamma_rm(i, 1) * v_h;
 }
 
 // The sums over Ê: Φ_o Ê and Êᵀ P B̄.
