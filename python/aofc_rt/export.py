@@ -124,12 +124,12 @@ def storage_bytes(design: Design, scalar: str = "double", lanes: bool = True) ->
     tel = _struct([(s, s)] * n_tel + [(4, 4)])
     # + mu_law_, rejections_, ready_ (and v_near_ in its padding), filter_bound_; with vector
     # registers (x86-64, aarch64) also taps_ (n_v + n1 - 1 ints) after rejections_, zero_anchors_
-    # (in padding), and last v_rows_ (λ_V and g_V as pairs) and rows_ (linear_rows.hpp: the rows
-    # over x_RM, Ê and z, two to a pair, by column), aligned to a pair
+    # (in padding), and last v_rows_ (λ_V and g_V as pairs), rows_ (linear_rows.hpp: the rows
+    # over x_RM, Ê and z, two to a pair, by column), aligned to a pair, and in_max_ (2 + n_ybar)
     taps = [(4 * (sz["n_v"] + design.n1 - 1), 4)] if lanes else []
     r, n_m, n_e, n_z = design.r, sz["n_m"], sz["n_e"], sz["n_z"]
     pairs = ((2 + n_m + 1) // 2) * r + ((r + 1) // 2) * r + ((n_e + 2) // 2) * n_e + ((n_e + 1) // 2) * n_z
-    packed = [(2 * sz["n_mu"] * 2 * s, 2 * s), (pairs * 2 * s, 2 * s)] if lanes else []
+    packed = [(2 * sz["n_mu"] * 2 * s, 2 * s), (pairs * 2 * s, 2 * s), ((2 + design.n_ybar) * s, s)] if lanes else []
     ctl, _ = _struct([params, bounds, state, tel, (s, s), (4, 4)] + taps + [(1, 1)] + ([(s, s)] if filt else [])
                      + packed)
     return -(-(_OFFSET + ctl) // _ALIGN) * _ALIGN

@@ -47,6 +47,10 @@ public:
                         linalg::all_positive_zero(p_.V0.data(), int(p_.V0.size()));
         nn::pack_v_rows(p_, v_rows_);
         linear_rows::pack(p_, rows_);
+        const auto finite_max = [](S b) { return b < std::numeric_limits<S>::max() ? b : std::numeric_limits<S>::max(); };
+        in_max_[0] = finite_max(p_.y_com_max);
+        in_max_[1] = finite_max(p_.y_max);
+        for (int i = 0; i < T::n_ybar; ++i) in_max_[2 + i] = finite_max(p_.ybar_max(i));
 #endif
         bounds_ = state_bounds(p_);
         if constexpr (T::fcap > 0) filter_bound_ = filter_bound(p_);
@@ -216,18 +220,13 @@ public:
         using linalg::flush;
         if (!ready_) return reject(kNotInitialised);
 #if AOFC_LANES
-        // The common case in one test: every |input| within its bound and finite (<= the largest
-        // finite number; a bound may be +Inf). NaN fails every comparison. Otherwise say which.
-        // (On a Cortex-M the flags one by one: this test's registers cost the step 8 B of stack.)
-        constexpr S big = std::numeric_limits<S>::max();
-        const bool in_y_com = std::abs(y_com) <= p_.y_com_max, fin_y_com = std::abs(y_com) <= big,
-                   in_y = std::abs(y) <= p_.y_max, fin_y = std::abs(y) <= big;
-        bool in = in_y_com & fin_y_com & in_y & fin_y;  // & (not &&): one branch
+        // The common case in one test: every |input| within its bound and finite, i.e. within
+        // in_max_ (the bound, or the largest finite number where the bound is +Inf). NaN fails
+        // every comparison. Otherwise say which. (On a Cortex-M the flags one by one: this test's
+        // registers cost the step 8 B of stack.)
+        bool in = (std::abs(y_com) <= in_max_[0]) & (std::abs(y) <= in_max_[1]);  // & (not &&): one branch
         AOFC_UNROLL
-        for (int i = 0; i < T::n_ybar; ++i) {
-            const bool in_i = std::abs(ybar_in(i)) <= p_.ybar_max(i), fin_i = std::abs(ybar_in(i)) <= big;
-            in = in & in_i & fin_i;
-        }
+        for (int i = 0; i < T::n_ybar; ++i) in = in & (std::abs(ybar_in(i)) <= in_max_[2 + i]);
         if (!in) return reject(input_status_cold(y_com, y, ybar_in));
 #else
         const Status status = input_status(y_com, y, ybar_in);
@@ -548,6 +547,7 @@ private:
 #if AOFC_LANES
     nn::VRows<T> v_rows_{};  // λ_V, g_V as lanes, for update_V (init); last: NAME_t's layout (export.py)
     linear_rows::Rows<T> rows_{};  // the linear blocks' rows by the vector they multiply (init)
+    S in_max_[2 + T::n_ybar]{};  // step's input test: min(bound, largest finite) of y_com, y, ȳ (init)
 #endif
 };
 
