@@ -122,7 +122,7 @@ def storage_bytes(design: Design, scalar: str = "double", lanes: bool = True) ->
                        (4, 4), (4, 4), (s, s), (s, s), (s, s), (1, 1)])  # aofc::State
     n_tel = len(spec.TELEMETRY) - (0 if filt else 2)  # Delta_h_hat, eps stored only with a filter
     tel = _struct([(s, s)] * n_tel + [(4, 4)])
-    # + mu_law_, rejections_, ready_ (and v_near_ in its padding), filter_bound_; with vector
+    # + v_s_bound_, rejections_, ready_ (and v_near_ in its padding), filter_bound_; with vector
     # registers (x86-64, aarch64) also taps_ (n_v + n1 - 1 ints) after rejections_, zero_anchors_
     # (in padding), and last v_rows_ (λ_V and g_V as pairs), rows_ (linear_rows.hpp: the rows
     # over x_RM, Ê and z, two to a pair, by column), aligned to a pair, and in_max_ (2 + n_ybar)

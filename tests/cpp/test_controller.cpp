@@ -537,6 +537,43 @@ static void test_linear_rows(const aofc::Params<R50>& p0) {
 #endif
 }
 
+// nn::update_V_finite against the values update_V writes: true exactly when every one is finite,
+// for s across the scales where the bound on Σ|s| (v_finite_s_bound) decides and where it leaves
+// the decision to the exact test (with ±Inf and NaN entries too).
+static void test_update_V_finite(const aofc::Params<R50>& p0) {
+    static aofc::Params<R50> p;
+    p = p0;
+    p.V_max = 1e3;
+    const double bound = aofc::nn::v_finite_s_bound(p, aofc::nn::v_law_bound(p, 1e6));
+    std::srand(31);
+    const auto r = [] { return double(std::rand() % 2001 - 1000) / 1000.0; };
+    int fast = 0, exact_finite = 0, not_finite = 0;
+    for (int trial = 0; trial < 20000; ++trial) {
+        R50::MatV V;
+        R50::VecMu mu;
+        R50::VecN2 sv;
+        for (Eigen::Index i = 0; i < V.size(); ++i) V.data()[i] = 10.0 * r();
+        for (int i = 0; i < R50::n_mu; ++i) mu(i) = 1e6 * r();
+        const double scale = std::pow(10.0, 280 + trial % 40);  // around the bound and the overflow
+        for (int j = 0; j < R50::n2; ++j) sv(j) = scale * r();
+        if (trial % 17 == 0) sv(std::rand() % R50::n2) = std::numeric_limits<double>::infinity();
+        if (trial % 19 == 0) sv(std::rand() % R50::n2) = std::numeric_limits<double>::quiet_NaN();
+        R50::MatV W = V;
+        (void)aofc::nn::update_V(p, W, mu, sv);
+        bool all = true;
+        for (Eigen::Index i = 0; i < W.size(); ++i) all = all && std::isfinite(W.data()[i]);
+        CHECK(aofc::nn::update_V_finite(p, V, mu, sv, bound) == all);
+        double s_sum = 0.0;
+        for (int j = 0; j < R50::n2; ++j) s_sum += std::abs(sv(j));
+        fast += s_sum < bound ? 1 : 0;
+        exact_finite += !(s_sum < bound) && all ? 1 : 0;
+        not_finite += all ? 0 : 1;
+    }
+    std::printf("update_V_finite: 20000 cases, %d by the bound, %d finite by the exact test, %d not finite\n", fast,
+                exact_finite, not_finite);
+    CHECK(fast > 1000 && exact_finite > 1000 && not_finite > 1000);
+}
+
 // Where the NN's weights decay through tiny() to 0 (a taught NN, then zero input), no step does
 // arithmetic on subnormal numbers (FE_UNDERFLOW, raised by a subnormal or underflowed result):
 // the vector code's norm bound and exp keep them out (nn.hpp, exp.hpp). Only where there are lanes
@@ -650,6 +687,7 @@ int main(int argc, char** argv) {
     test_update_V_squares(p);
     test_zero_anchor_laws(p);
     test_linear_rows(p);
+    test_update_V_finite(p);
     test_no_underflow_from_tiny_state(p);
     test_no_underflow_in_decay(p, 0.0);
     test_no_underflow_in_decay(p, 1e-310);  // subnormal anchors: 8000 of 8000 steps underflowed before init zeroed them

@@ -54,7 +54,7 @@ public:
 #endif
         bounds_ = state_bounds(p_);
         if constexpr (T::fcap > 0) filter_bound_ = filter_bound(p_);
-        mu_law_ = nn::v_law_bound(p_, bounds_.v_hist);
+        v_s_bound_ = nn::v_finite_s_bound(p_, nn::v_law_bound(p_, bounds_.v_hist));
 #if AOFC_LANES
         nn::taps(p_, taps_);
 #endif
@@ -224,9 +224,13 @@ public:
         // in_max_ (the bound, or the largest finite number where the bound is +Inf). NaN fails
         // every comparison. Otherwise say which. (On a Cortex-M the flags one by one: this test's
         // registers cost the step 8 B of stack.)
-        bool in = (std::abs(y_com) <= in_max_[0]) & (std::abs(y) <= in_max_[1]);  // & (not &&): one branch
+        const bool in_y_com = std::abs(y_com) <= in_max_[0], in_y = std::abs(y) <= in_max_[1];
+        bool in = in_y_com & in_y;  // & (not &&): one branch
         AOFC_UNROLL
-        for (int i = 0; i < T::n_ybar; ++i) in = in & (std::abs(ybar_in(i)) <= in_max_[2 + i]);
+        for (int i = 0; i < T::n_ybar; ++i) {
+            const bool in_i = std::abs(ybar_in(i)) <= in_max_[2 + i];
+            in = in & in_i;
+        }
         if (!in) return reject(input_status_cold(y_com, y, ybar_in));
 #else
         const Status status = input_status(y_com, y, ybar_in);
@@ -407,7 +411,7 @@ private:
             if (filtered && !(all_within(x_h, filter_bound_) && (!(learn && composite) || all_within(X_phi, filter_bound_))))
                 return false;
         // V's new values finite (after the bounds: its bound takes |y| within b.y_hist()).
-        if (learn && !nn::update_V_finite(p_, s.V, mu, sv, mu_law_)) return false;
+        if (learn && !nn::update_V_finite(p_, s.V, mu, sv, v_s_bound_)) return false;
 
         // Commit: nothing below can fail. Every stored value flushed; the weights projected back
         // into their balls (an unchanged W, V is inside already: the NN off changes neither).
@@ -530,7 +534,7 @@ private:
     StateBounds<S> bounds_{};
     State<T> s_{};
     Tel tel_{};
-    S mu_law_ = S(0);  // nn::v_law_bound, for nn::update_V_finite
+    S v_s_bound_ = S(0);  // nn::v_finite_s_bound, for nn::update_V_finite
     int rejections_ = 0;
 #if AOFC_LANES
     // μ's ring offsets for nn_spacing (init). Not on a Cortex-M (nn::input).

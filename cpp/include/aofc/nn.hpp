@@ -531,20 +531,40 @@ inline typename T::Scalar v_law_bound(const Params<T>& p, typename T::Scalar v_h
     return g * (m * (v_hist_bound > S(1) ? v_hist_bound : S(1)));
 }
 
+// update_V_finite's test as a bound on Σ|s| alone: 3 V_max + mu_law Σ|s| < max/16 taken as
+// Σ|s| < (max/16 - 3 V_max) / mu_law (once, at init; rounding is far inside the factor 16; NaN,
+// from 0/0, and a negative bound pass nothing, and then the exact test decides).
+template <class T>
+inline typename T::Scalar v_finite_s_bound(const Params<T>& p, typename T::Scalar mu_law) noexcept {
+    using S = typename T::Scalar;
+    return (std::numeric_limits<S>::max() / S(16) - S(3) * p.V_max) / mu_law;
+}
+
 // Whether every value update_V would write is finite, without writing any. First a bound:
 // |V|, |V0| <= V_max (the weights never leave that ball) and |μ_i| <= |mu_scale_i| max(1, the
 // v_hist bound) (every history entry and y is within it: check that first), so each value is at
 // most 3 V_max + mu_law Σ|s| in size, mu_law = max(1, |g_V|) Σ|mu_scale| max(1, v_hist bound)
-// (v_law_bound); far below the overflow threshold it is finite (NaN and Inf fail the test too).
-// Only otherwise the exact values, summed as 0·x.
+// (v_law_bound); far below the overflow threshold it is finite (NaN and Inf fail the test too):
+// Σ|s| < s_bound (v_finite_s_bound), Σ|s| in any order (two lanes at a time where there are
+// vector registers: a bound, whose margin covers any order's rounding). Only otherwise the exact
+// values, summed as 0·x.
 template <class T>
 inline bool update_V_finite(const Params<T>& p, const typename T::MatV& V, const typename T::VecMu& mu,
-                            const typename T::VecN2& s, typename T::Scalar mu_law) noexcept {
+                            const typename T::VecN2& s, typename T::Scalar s_bound) noexcept {
     using S = typename T::Scalar;
     S s_sum(0);
+    int j0 = 0;
+#if AOFC_LANES
+    if constexpr (T::n2 >= 2) {
+        lanes::Pair<S> a = lanes::abs<S>(lanes::load(s.data()));
+        AOFC_UNROLL
+        for (j0 = 2; j0 + 1 < T::n2; j0 += 2) a = a + lanes::abs<S>(lanes::load(s.data() + j0));
+        s_sum = a[0] + a[1];
+    }
+#endif
     AOFC_UNROLL
-    for (int j = 0; j < T::n2; ++j) s_sum = s_sum + std::abs(s(j));
-    if (S(3) * p.V_max + mu_law * s_sum < std::numeric_limits<S>::max() / S(16)) return true;
+    for (int j = j0; j < T::n2; ++j) s_sum = s_sum + std::abs(s(j));
+    if (s_sum < s_bound) return true;
     S z(0);
     for (int i = 0; i < T::n_mu; ++i)
         for (int j = 0; j < T::n2; ++j)
