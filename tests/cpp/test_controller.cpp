@@ -413,8 +413,9 @@ static void test_update_V_squares(const aofc::Params<R50>& p0) {
 #endif
 }
 
-// The weight laws with every anchor +0 (nn::sigma_law_zero, what Controller::init picks then)
-// against the general form: the same raw bits for W, V, s and update_V's flags, over operands with
+// The weight laws with every anchor +0 (nn::sigma_law_zero for W, sigma_law_zero_flushed for V,
+// what Controller::init picks then) against the general form: the same raw bits for W, s, and V as
+// committed (update_V_flush_project: flushed, maybe projected), over operands with
 // ±0, ±Inf, NaN, tiny, subnormal and huge entries and λ, g in {0, -0, 1} among others (two NaNs
 // may differ in payload: neither commits). Counts the values where the form's + 0 decides the sign.
 static void test_zero_anchor_laws(const aofc::Params<R50>& p0) {
@@ -433,7 +434,7 @@ static void test_zero_anchor_laws(const aofc::Params<R50>& p0) {
             if (!(std::isnan(a[i]) && std::isnan(b[i])) && std::memcmp(a + i, b + i, sizeof(double)) != 0) return false;
         return true;
     };
-    int sign_decided = 0;
+    int sign_decided = 0, projected = 0;
     for (int trial = 0; trial < 20000; ++trial) {
         R50::MatV V;
         R50::VecMu mu;
@@ -448,11 +449,13 @@ static void test_zero_anchor_laws(const aofc::Params<R50>& p0) {
         for (int j = 0; j < R50::n_e; ++j) E_hat(j) = trial % 3 ? r() : 0.0;
         aofc::nn::VRows<R50> rows;
         aofc::nn::pack_v_rows(p, rows);
+        // V through the commit (its -0 values, without the + 0, are flushed to +0 there)
         R50::MatV a = V, b = V;
-        const auto ua = aofc::nn::update_V<R50, true>(p, rows, a, mu, sv);
-        const auto ub = aofc::nn::update_V<R50, false>(p, rows, b, mu, sv);
-        CHECK(same(a.data(), b.data(), int(V.size())));
-        CHECK(same(&ua.norm_bound, &ub.norm_bound, 1) && ua.maybe_tiny == ub.maybe_tiny);
+        bool near_a = false, near_b = false;
+        const bool pa = aofc::nn::update_V_flush_project<R50, true>(p, rows, a, mu, sv, near_a);
+        const bool pb = aofc::nn::update_V_flush_project<R50, false>(p, rows, b, mu, sv, near_b);
+        CHECK(same(a.data(), b.data(), int(V.size())) && pa == pb && near_a == near_b);
+        projected += pa ? 1 : 0;
         R50::VecW Wa, Wb;
         R50::VecN2 sa, sb;
         aofc::nn::update_W<R50, true>(p, W, f, E_hat, Wa, sa);
@@ -464,8 +467,9 @@ static void test_zero_anchor_laws(const aofc::Params<R50>& p0) {
                 sign_decided += d == 0.0 && std::signbit(d) ? 1 : 0;
             }
     }
-    std::printf("zero-anchor laws: 20000 cases, %d values whose sign the + 0 decides\n", sign_decided);
-    CHECK(sign_decided > 100);
+    std::printf("zero-anchor laws: 20000 cases, %d V values whose sign the + 0 or the flush decides, %d projected\n",
+                sign_decided, projected);
+    CHECK(sign_decided > 100 && projected > 100);
 #else
     (void)p0;
 #endif

@@ -158,12 +158,31 @@ AOFC_INLINE X sigma_law_zero(X x, L lam, G g, D grad) noexcept {
     return (lam * x - g * grad) + X{};
 }
 
+// V's form of sigma_law_zero: λ X - g grad without the + 0. It differs only where that is -0
+// (the + 0 would make it +0), and V's values are stored through linalg::flush, which takes -0 to
+// +0 (|-0| < tiny(); update_V reports it in maybe_tiny): so what V commits has the same bits.
+template <typename X, typename L, typename G, typename D>
+AOFC_INLINE X sigma_law_zero_flushed(X x, L lam, G g, D grad) noexcept {
+    return lam * x - g * grad;
+}
+
 // The law for anchors x0, or for anchors known to be +0 (Z: the x0 given is not read).
 template <bool Z, typename X, typename L, typename G, typename D>
 AOFC_INLINE X law(X x0, X x, L lam, G g, D grad) noexcept {
     if constexpr (Z) {
         (void)x0;
         return sigma_law_zero(x, lam, g, grad);
+    } else {
+        return sigma_law(x0, x, lam, g, grad);
+    }
+}
+
+// V's law: with Z, sigma_law_zero_flushed (its values then flushed, as V's always are).
+template <bool Z, typename X, typename L, typename G, typename D>
+AOFC_INLINE X v_law(X x0, X x, L lam, G g, D grad) noexcept {
+    if constexpr (Z) {
+        (void)x0;
+        return sigma_law_zero_flushed(x, lam, g, grad);
     } else {
         return sigma_law(x0, x, lam, g, grad);
     }
@@ -247,7 +266,7 @@ template <bool Z, typename S>
 AOFC_INLINE lanes::Pair<S> v_pair(S* v, const S* v0, lanes::Pair<S> lam, lanes::Pair<S> g, lanes::Pair<S> grad,
                                   lanes::Pair<S>& l1, lanes::Pair<S>& smallest) noexcept {
     const lanes::Pair<S> x0 = Z ? lanes::splat(S(0)) : lanes::load(v0);
-    const lanes::Pair<S> x = nn::law<Z>(x0, lanes::load(v), lam, g, grad);
+    const lanes::Pair<S> x = nn::v_law<Z>(x0, lanes::load(v), lam, g, grad);
     lanes::store(v, x);  // before |x|: GCC 12 then takes |x| in x's register (16 copies fewer)
     const lanes::Pair<S> a = lanes::abs<S>(x);
     l1 = l1 + a;
@@ -257,7 +276,9 @@ AOFC_INLINE lanes::Pair<S> v_pair(S* v, const S* v0, lanes::Pair<S> lam, lanes::
 #endif
 
 #if AOFC_LANES
-template <class T, bool Z = false>  // Z as for update_W; rows: pack_v_rows(p)
+// Z: every anchor +0, V's values made by sigma_law_zero_flushed: -0 where the general law has +0,
+// so only for update_V_flush_project, whose flush makes them +0. rows: pack_v_rows(p).
+template <class T, bool Z = false>
 AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, const VRows<T>& rows, typename T::MatV& V,
                                                  const typename T::VecMu& mu, const typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
@@ -296,7 +317,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, const VRows
                     grad = lanes::load(mu.data() + i) * s_last;
             P x;
             if constexpr (Z) {
-                x = sigma_law_zero(xi, lam, lanes::load(p.g_V.data() + i), grad);
+                x = sigma_law_zero_flushed(xi, lam, lanes::load(p.g_V.data() + i), grad);
             } else {
                 const P x0{c0[i * n2], c0[(i + 1) * n2]};
                 // sigma_law written out: as a call here GCC 12 schedules one more instruction per step
@@ -311,7 +332,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, const VRows
         est = est + (l1_last[0] + l1_last[1]);
         if constexpr (T::n_mu % 2 != 0) {
             constexpr int i = T::n_mu - 1;
-            const S x = nn::law<Z>(c0[i * n2], c[i * n2], p.lambda_V(i), p.g_V(i), mu(i) * s(L::last));
+            const S x = nn::v_law<Z>(c0[i * n2], c[i * n2], p.lambda_V(i), p.g_V(i), mu(i) * s(L::last));
             est = est + std::abs(x);
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             c[i * n2] = x;
@@ -341,7 +362,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
         for (int j = 0; j < T::n2; ++j) {
-            const S x = nn::law<Z>(v0[j], v[j], lam, g, m * s(j));
+            const S x = nn::v_law<Z>(v0[j], v[j], lam, g, m * s(j));
             est = est + std::abs(x);
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             v[j] = x;
