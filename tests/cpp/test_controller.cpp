@@ -434,7 +434,7 @@ static void test_zero_anchor_laws(const aofc::Params<R50>& p0) {
             if (!(std::isnan(a[i]) && std::isnan(b[i])) && std::memcmp(a + i, b + i, sizeof(double)) != 0) return false;
         return true;
     };
-    int sign_decided = 0, projected = 0;
+    int sign_decided = 0, projected = 0, w_committed = 0;
     for (int trial = 0; trial < 20000; ++trial) {
         R50::MatV V;
         R50::VecMu mu;
@@ -461,15 +461,26 @@ static void test_zero_anchor_laws(const aofc::Params<R50>& p0) {
         aofc::nn::update_W<R50, true>(p, W, f, E_hat, Wa, sa);
         aofc::nn::update_W<R50, false>(p, W, f, E_hat, Wb, sb);
         CHECK(same(Wa.data(), Wb.data(), R50::n_w) && same(sa.data(), sb.data(), R50::n2));
+        // W without the + 0 (no composite law): the same finite test and, through the commit, bits
+        R50::VecW Wc, da, dc;
+        R50::VecN2 sc;
+        aofc::nn::update_W<R50, true, true>(p, W, f, E_hat, Wc, sc);
+        CHECK(same(sc.data(), sb.data(), R50::n2));
+        CHECK((aofc::linalg::zero_sum_any(Wc) == 0.0) == (aofc::linalg::zero_sum_any(Wb) == 0.0));
+        if (aofc::linalg::zero_sum_any(Wb) == 0.0) {  // only finite W commits
+            const bool qa = aofc::linalg::flush_project_copy(Wb, da, p.W_max), qc = aofc::linalg::flush_project_copy(Wc, dc, p.W_max);
+            CHECK(qa == qc && same(da.data(), dc.data(), R50::n_w));
+            w_committed++;
+        }
         for (int i = 0; i < R50::n_mu; ++i)
             for (int j = 0; j < R50::n2; ++j) {
                 const double d = p.lambda_V(i) * V(i, j) - p.g_V(i) * (mu(i) * sv(j));
                 sign_decided += d == 0.0 && std::signbit(d) ? 1 : 0;
             }
     }
-    std::printf("zero-anchor laws: 20000 cases, %d V values whose sign the + 0 or the flush decides, %d projected\n",
-                sign_decided, projected);
-    CHECK(sign_decided > 100 && projected > 100);
+    std::printf("zero-anchor laws: 20000 cases, %d V values whose sign the + 0 or the flush decides, %d projected, "
+                "%d W committed\n", sign_decided, projected, w_committed);
+    CHECK(sign_decided > 100 && projected > 100 && w_committed > 1000);
 #else
     (void)p0;
 #endif

@@ -348,7 +348,9 @@ private:
             nn::forward(p_, s.W, s.V, mu, f);
             v_ad = nn_gain * f.v_ad;
 #if AOFC_LANES
-            if (zero_anchors_)
+            if (zero_anchors_ && !composite)  // W then only tested and flushed: F
+                nn::update_W<T, true, true>(p_, s.W, f, eo.PB(), W, sv);
+            else if (zero_anchors_)
                 nn::update_W<T, true>(p_, s.W, f, eo.PB(), W, sv);
             else
                 nn::update_W(p_, s.W, f, eo.PB(), W, sv);

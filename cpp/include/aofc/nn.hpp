@@ -166,10 +166,14 @@ AOFC_INLINE X sigma_law_zero_flushed(X x, L lam, G g, D grad) noexcept {
     return lam * x - g * grad;
 }
 
-// The law for anchors x0, or for anchors known to be +0 (Z: the x0 given is not read).
-template <bool Z, typename X, typename L, typename G, typename D>
+// The law for anchors x0, or for anchors known to be +0 (Z: the x0 given is not read; F: the values
+// are stored through linalg::flush before anything else reads them, sigma_law_zero_flushed).
+template <bool Z, bool F = false, typename X, typename L, typename G, typename D>
 AOFC_INLINE X law(X x0, X x, L lam, G g, D grad) noexcept {
-    if constexpr (Z) {
+    if constexpr (Z && F) {
+        (void)x0;
+        return sigma_law_zero_flushed(x, lam, g, grad);
+    } else if constexpr (Z) {
         (void)x0;
         return sigma_law_zero(x, lam, g, grad);
     } else {
@@ -191,14 +195,15 @@ AOFC_INLINE X v_law(X x0, X x, L lam, G g, D grad) noexcept {
 // X+ = X0 + λ (X - X0) - g ⊙ grad: eq. 66 integrated exactly in the leakage k(X - X0) with the
 // learning term held over the sample, stable at any rate (forward Euler is not, docs/notes.md).
 // W's law into W_out, and s = Êᵀ P B̄ (W ⊙ σ′), the vector V's law needs (update_V).
-// Z: every anchor is +0 (Controller::init), sigma_law_zero's shorter form; the same bits.
-// rerr: Êᵀ P B̄, made by the caller (Controller: with Φ_o Ê).
-template <class T, bool Z = false>
+// Z: every anchor is +0 (Controller::init), sigma_law_zero's shorter form; the same bits. F: W_out
+// is only tested for finite values and stored through flush (no composite law reads it first), so
+// sigma_law_zero_flushed. rerr: Êᵀ P B̄, made by the caller (Controller: with Φ_o Ê).
+template <class T, bool Z = false, bool F = false>
 inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forward<T>& f, typename T::Scalar rerr,
                      typename T::VecW& W_out, typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
     // Each weight's gradient is used where it is made: no array of them on the stack.
-    const auto w_law = [&p, &W](int j, S grad) { return nn::law<Z>(p.W0(j), W(j), p.lambda_W(j), p.g_W(j), grad); };
+    const auto w_law = [&p, &W](int j, S grad) { return nn::law<Z, F>(p.W0(j), W(j), p.lambda_W(j), p.g_W(j), grad); };
     W_out(0) = w_law(0, rerr);  // output bias: σ̄_0 = 1, σ̄'_0 = 0
 #if AOFC_LANES
     using P = lanes::Pair<S>;
@@ -211,8 +216,8 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
         lanes::store(s.data() + j, rerr * (w * dsig));
         const P grad = (sig - dsig * lanes::load(f.z.data() + j)) * rerr;
         const P w0 = lanes::load(p.W0.data() + 1 + j);
-        lanes::store(W_out.data() + 1 + j, nn::law<Z>(w0, w, lanes::load(p.lambda_W.data() + 1 + j),
-                                                      lanes::load(p.g_W.data() + 1 + j), grad));
+        lanes::store(W_out.data() + 1 + j, nn::law<Z, F>(w0, w, lanes::load(p.lambda_W.data() + 1 + j),
+                                                         lanes::load(p.g_W.data() + 1 + j), grad));
     }
     constexpr int first = 2 * L::pairs;  // the odd neuron, below
 #else
@@ -226,10 +231,10 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
     }
 }
 
-template <class T, bool Z = false>
+template <class T, bool Z = false, bool F = false>
 inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forward<T>& f,
                      const typename T::VecNE& E_hat, typename T::VecW& W_out, typename T::VecN2& s) noexcept {
-    update_W<T, Z>(p, W, f, linalg::dot(E_hat, p.PB), W_out, s);  // Êᵀ P B̄
+    update_W<T, Z, F>(p, W, f, linalg::dot(E_hat, p.PB), W_out, s);  // Êᵀ P B̄
 }
 
 // V's law in place: the step calls it only once the sample is known to commit (update_V_finite).
