@@ -47,7 +47,8 @@ public:
                         linalg::all_positive_zero(p_.V0.data(), int(p_.V0.size()));
         nn::pack_v_rows(p_, v_rows_);
         linear_rows::pack(p_, rows_);
-        const auto finite_max = [](S b) { return b < std::numeric_limits<S>::max() ? b : std::numeric_limits<S>::max(); };
+        constexpr S big = std::numeric_limits<S>::max();
+        const auto finite_max = [](S b) { return b < big ? b : big; };
         in_max_[0] = finite_max(p_.y_com_max);
         in_max_[1] = finite_max(p_.y_max);
         for (int i = 0; i < T::n_ybar; ++i) in_max_[2 + i] = finite_max(p_.ybar_max(i));
@@ -355,7 +356,7 @@ private:
             else
                 nn::update_W(p_, s.W, f, eo.PB(), W, sv);
 #else
-                nn::update_W(p_, s.W, f, s.E_hat, W, sv);
+            nn::update_W(p_, s.W, f, s.E_hat, W, sv);
 #endif
             if constexpr (T::fcap > 0)
                 if (composite) {

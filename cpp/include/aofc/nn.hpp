@@ -20,8 +20,6 @@ namespace nn {
 template <typename S>
 constexpr S sigmoid_clip() noexcept { return S(40); }
 
-// Eq. 38: μ = scale ⊙ [1, v(k-1), v(k-1-d), …, y(k), y(k-d), …], d = nn_spacing (v holds v_ad, so
-// μ takes the previous samples' v).
 // Where μ's history entries sit in the rings, for the spacing d (Controller::init, taps): v(k-1-jd)
 // at ring(head_h + v[j]), y(k-jd) at ring(head_h + y[j - 1]); the step adds, never multiplies.
 template <class T>
@@ -35,6 +33,8 @@ AOFC_COLD void taps(const Params<T>& p, MuTaps<T>& t) noexcept {
     for (int j = 1; j < T::n1; ++j) t.y[j - 1] = T::hcap - (j * p.nn_spacing - 1);  // y_hist(j d - 1)
 }
 
+// Eq. 38: μ = scale ⊙ [1, v(k-1), v(k-1-d), …, y(k), y(k-d), …], d = nn_spacing (v holds v_ad, so
+// μ takes the previous samples' v).
 template <class T>
 inline void input(const Params<T>& p, const MuTaps<T>& t, const State<T>& s, typename T::Scalar y,
                   typename T::VecMu& mu) noexcept {
@@ -181,17 +181,6 @@ AOFC_INLINE X law(X x0, X x, L lam, G g, D grad) noexcept {
     }
 }
 
-// V's law: with Z, sigma_law_zero_flushed (its values then flushed, as V's always are).
-template <bool Z, typename X, typename L, typename G, typename D>
-AOFC_INLINE X v_law(X x0, X x, L lam, G g, D grad) noexcept {
-    if constexpr (Z) {
-        (void)x0;
-        return sigma_law_zero_flushed(x, lam, g, grad);
-    } else {
-        return sigma_law(x0, x, lam, g, grad);
-    }
-}
-
 // X+ = X0 + λ (X - X0) - g ⊙ grad: eq. 66 integrated exactly in the leakage k(X - X0) with the
 // learning term held over the sample, stable at any rate (forward Euler is not, docs/notes.md).
 // W's law into W_out, and s = Êᵀ P B̄ (W ⊙ σ′), the vector V's law needs (update_V).
@@ -271,7 +260,7 @@ template <bool Z, typename S>
 AOFC_INLINE lanes::Pair<S> v_pair(S* v, const S* v0, lanes::Pair<S> lam, lanes::Pair<S> g, lanes::Pair<S> grad,
                                   lanes::Pair<S>& l1, lanes::Pair<S>& smallest) noexcept {
     const lanes::Pair<S> x0 = Z ? lanes::splat(S(0)) : lanes::load(v0);
-    const lanes::Pair<S> x = nn::v_law<Z>(x0, lanes::load(v), lam, g, grad);
+    const lanes::Pair<S> x = nn::law<Z, true>(x0, lanes::load(v), lam, g, grad);
     lanes::store(v, x);  // before |x|: GCC 12 then takes |x| in x's register (16 copies fewer)
     const lanes::Pair<S> a = lanes::abs<S>(x);
     l1 = l1 + a;
@@ -337,7 +326,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, const VRows
         est = est + (l1_last[0] + l1_last[1]);
         if constexpr (T::n_mu % 2 != 0) {
             constexpr int i = T::n_mu - 1;
-            const S x = nn::v_law<Z>(c0[i * n2], c[i * n2], p.lambda_V(i), p.g_V(i), mu(i) * s(L::last));
+            const S x = nn::law<Z, true>(c0[i * n2], c[i * n2], p.lambda_V(i), p.g_V(i), mu(i) * s(L::last));
             est = est + std::abs(x);
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             c[i * n2] = x;
@@ -367,7 +356,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
         for (int j = 0; j < T::n2; ++j) {
-            const S x = nn::v_law<Z>(v0[j], v[j], lam, g, m * s(j));
+            const S x = nn::law<Z, true>(v0[j], v[j], lam, g, m * s(j));
             est = est + std::abs(x);
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             v[j] = x;
