@@ -345,7 +345,7 @@ inline VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T::MatV
     return update_V<T, Z>(p, rows, V, mu, s);
 }
 #else
-template <class T, bool Z = false>  // Z as for update_W
+template <class T>
 AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T::MatV& V,
                                                  const typename T::VecMu& mu, const typename T::VecN2& s) noexcept {
     using S = typename T::Scalar;
@@ -356,7 +356,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
     for (int i = 0; i < T::n_mu; ++i) {
         const S lam = p.lambda_V(i), g = p.g_V(i), m = mu(i);
         for (int j = 0; j < T::n2; ++j) {
-            const S x = nn::law<Z, true>(v0[j], v[j], lam, g, m * s(j));
+            const S x = sigma_law(v0[j], v[j], lam, g, m * s(j));
             est = est + std::abs(x);
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             v[j] = x;
