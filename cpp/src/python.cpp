@@ -367,14 +367,46 @@ std::vector<double> samples(py::handle h, const char* name, py::ssize_t n, py::s
     return std::vector<double>(a.data(), a.data() + a.size());
 }
 
+void raise_check(const aofc::ParamCheck& chk) {
+    if (chk.result != aofc::Result::kOk) throw py::value_error(std::string(chk.field) + ": " + chk.condition);
+}
+
+// The same dimensions without the Δ_h filter (FCAP = 0): the controller of a paper-law design, as
+// a flight program builds it (bench_step times it so), with the same bits and 23 % fewer
+// instructions step than with room for the filter.
+template <class T>
+using PaperTraits = aofc::Traits<T::r, T::n_c, T::n_ybar, T::n1, T::n2, T::hcap, T::dcap, typename T::Scalar, 0>;
+
+// p's fields outside the filter's (AOFC_PARAMS_CORE), for the instantiation without the filter.
+template <class T>
+aofc::Params<PaperTraits<T>> without_filter(const aofc::Params<T>& p) {
+    aofc::Params<PaperTraits<T>> out;
+#define AOFC_COPY(name, kind, type, shape, doc) out.name = p.name;
+    AOFC_PARAMS_CORE(AOFC_COPY)
+#undef AOFC_COPY
+    return out;
+}
+
+// Whether a Design's params give filter_order 0 (the paper law). false where that cannot be read
+// or design is not a Design (cls): the full conversion then says what is wrong.
+bool paper_law(py::handle design, py::handle cls) {
+    if (!py::isinstance(design, cls)) return false;
+    const py::object params = design.attr("params");
+    PyObject* o = PyObject_GetItem(params.ptr(), py::str("filter_order").ptr());
+    if (o == nullptr) {
+        if (!PyErr_ExceptionMatches(PyExc_KeyError) && !PyErr_ExceptionMatches(PyExc_TypeError)) throw py::error_already_set();
+        PyErr_Clear();
+        return false;
+    }
+    const CArray a = CArray::ensure(py::reinterpret_steal<py::object>(o));  // empty, error cleared, when it is not numbers
+    return a && a.size() == 1 && *a.data() == 0.0;
+}
+
 template <class T>
 struct Impl final : AnyController {
     aofc::Controller<T> c;
 
-    explicit Impl(py::handle params) {
-        const aofc::ParamCheck chk = c.init(to_params<T>(params));
-        if (chk.result != aofc::Result::kOk) throw py::value_error(std::string(chk.field) + ": " + chk.condition);
-    }
+    explicit Impl(const aofc::Params<T>& p) { raise_check(c.init(p)); }
 
     double step(double y_com, double y, py::handle ybar) override {
         typename T::VecNYB yb;
@@ -482,8 +514,13 @@ std::unique_ptr<AnyController> make(const Dims& dims, py::handle params) {
         no_instantiation(dims);
     } else {
         using T = std::tuple_element_t<I, Instantiations>;
-        if (dims == dims_of<T>()) return std::make_unique<Impl<T>>(params);
-        return make<I + 1>(dims, params);
+        if (dims != dims_of<T>()) return make<I + 1>(dims, params);
+        // Checked with the filter's fields (as every design is), then built without them where the
+        // design has no filter (filter_order 0: the paper law).
+        const aofc::Params<T> p = to_params<T>(params);
+        raise_check(p.validate());
+        if (p.filter_order == 0) return std::make_unique<Impl<PaperTraits<T>>>(without_filter(p));
+        return std::make_unique<Impl<T>>(p);
     }
 }
 
@@ -679,7 +716,9 @@ int whole_in(double x, const char* name, int lo, int hi) {
     return static_cast<int>(x);
 }
 
-template <class T>
+// Paper: every design has filter_order 0 (paper_law), and the controllers are built without the
+// filter (PaperTraits), as Controller builds them.
+template <class T, bool Paper>
 py::dict fly_r50_batch(const py::list& designs, py::handle plant, py::handle y_com, py::handle inversion,
                        py::handle noise, py::handle bias) {
     if constexpr (T::n_ybar != 1) {
@@ -704,7 +743,8 @@ py::dict fly_r50_batch(const py::list& designs, py::handle plant, py::handle y_c
         const std::vector<double> nz = noisy ? float_array(noise, "noise", {N, n, 2}) : std::vector<double>();
         const std::vector<double> bs = noisy ? float_array(bias, "bias", {N, 2}) : std::vector<double>();
 
-        using C = aofc::Controller<T>;
+        using TC = std::conditional_t<Paper, PaperTraits<T>, T>;
+        using C = aofc::Controller<TC>;
         using P = aofc::sim::R50Plant<double>;
         std::vector<std::unique_ptr<C>> ctrl;
         std::vector<std::unique_ptr<P>> plants;
@@ -716,7 +756,14 @@ py::dict fly_r50_batch(const py::list& designs, py::handle plant, py::handle y_c
             if (!py::isinstance(d, cls)) throw py::type_error("designs must be aofc_rt.design.Design objects, got " + type_name(d));
             if (design_dims(d) != dims_of<T>()) throw py::value_error("designs: all must have the dimensions of designs[0]");
             ctrl.push_back(std::make_unique<C>());
-            const aofc::ParamCheck chk = ctrl.back()->init(to_params<T>(d.attr("params")));
+            const aofc::Params<T> p = to_params<T>(d.attr("params"));
+            aofc::ParamCheck chk = p.validate();  // with the filter's fields, as Controller checks
+            if (chk.result == aofc::Result::kOk) {
+                if constexpr (Paper)
+                    chk = ctrl.back()->init(without_filter(p));
+                else
+                    chk = ctrl.back()->init(p);
+            }
             if (chk.result != aofc::Result::kOk)
                 throw py::value_error("designs[" + std::to_string(i) + "]: " + chk.field + ": " + chk.condition);
             aofc::sim::R50Config<double> c;
@@ -746,7 +793,7 @@ py::dict fly_r50_batch(const py::list& designs, py::handle plant, py::handle y_c
         }
         // Outputs, (N, n[, ...]) float64, made with the GIL held.
         py::dict out;
-        std::vector<aofc::sim::Trace<T>> tr(static_cast<std::size_t>(N));
+        std::vector<aofc::sim::Trace<TC>> tr(static_cast<std::size_t>(N));
         auto column = [&](const char* name, std::vector<py::ssize_t> rest) {
             std::vector<py::ssize_t> shape{N, n};
             shape.insert(shape.end(), rest.begin(), rest.end());
@@ -754,14 +801,14 @@ py::dict fly_r50_batch(const py::list& designs, py::handle plant, py::handle y_c
             out[name] = a;
             return a;
         };
-        auto bind = [&](const char* name, std::vector<py::ssize_t> rest, double* aofc::sim::Trace<T>::*field) {
+        auto bind = [&](const char* name, std::vector<py::ssize_t> rest, double* aofc::sim::Trace<TC>::*field) {
             py::array_t<double> a = column(name, rest);
             py::ssize_t row = n;
             for (py::ssize_t s : rest) row *= s;
             double* base = a.mutable_data();
             for (py::ssize_t i = 0; i < N; ++i) tr[static_cast<std::size_t>(i)].*field = base + i * row;
         };
-        using Tr = aofc::sim::Trace<T>;
+        using Tr = aofc::sim::Trace<TC>;
         bind("y", {}, &Tr::y);
         bind("ybar", {T::n_ybar}, &Tr::ybar);
         bind("y_rm_unhedged", {}, &Tr::y_rm_unhedged);
@@ -783,7 +830,7 @@ py::dict fly_r50_batch(const py::list& designs, py::handle plant, py::handle y_c
                     s.bias[0] = bs[i * 2];
                     s.bias[1] = bs[i * 2 + 1];
                 }
-                aofc::sim::fly_r50<T>(*ctrl[i], *plants[i], im[i], yc.data() + i * static_cast<std::size_t>(n),
+                aofc::sim::fly_r50<TC>(*ctrl[i], *plants[i], im[i], yc.data() + i * static_cast<std::size_t>(n),
                                       static_cast<int>(n), s, tr[i]);
             }
         }
@@ -917,10 +964,15 @@ PYBIND11_MODULE(_core, m) {
     m.def("fly_r50", [](const py::list& designs, py::handle plant, py::handle y_com, py::handle inversion,
                         py::handle noise, py::handle bias) -> py::object {
         if (designs.empty()) throw py::value_error("designs: must hold at least one design");
-        if (!py::isinstance(designs[0], py::module_::import("aofc_rt.design").attr("Design")))
+        const py::object design_cls = py::module_::import("aofc_rt.design").attr("Design");
+        if (!py::isinstance(designs[0], design_cls))
             throw py::type_error("designs must be aofc_rt.design.Design objects, got " + type_name(designs[0]));
         return dispatch(design_dims(designs[0]), [&](auto tag) -> py::object {
-            return fly_r50_batch<typename decltype(tag)::type>(designs, plant, y_com, inversion, noise, bias);
+            using T = typename decltype(tag)::type;
+            bool paper = true;
+            for (py::handle d : designs) paper = paper && paper_law(d, design_cls);
+            return paper ? fly_r50_batch<T, true>(designs, plant, y_com, inversion, noise, bias)
+                         : fly_r50_batch<T, false>(designs, plant, y_com, inversion, noise, bias);
         });
     }, py::arg("designs"), py::arg("plant"), py::arg("y_com"), py::arg("inversion"), py::arg("noise") = py::none(),
        py::arg("bias") = py::none(),

@@ -104,14 +104,17 @@ def _with(d: Design, **changes) -> Design:
                   act_delay=d.act_delay, params=params, info=d.info)
 
 
-@pytest.mark.parametrize("case", ["adaptation", "no_filter", "gamma", "nan", "capacity"])
+@pytest.mark.parametrize("case", ["adaptation", "no_filter", "gamma", "gamma_paper", "nan", "capacity"])
 def test_controller_refuses_as_the_reference(case):
+    """gamma_paper: a paper-law design (filter_order 0), which the binding runs on the instantiation
+    without the filter, is still checked with the filter's fields."""
     d = r50.paper_design(adaptation="composite")
     n = spec.FCAP + 1
     bad = {
         "adaptation": lambda: _with(d, adaptation=3.0),
         "no_filter": lambda: _with(r50.paper_design(), adaptation=1.0),
         "gamma": lambda: _with(d, gamma_c_dt=-0.5),
+        "gamma_paper": lambda: _with(r50.paper_design(), gamma_c_dt=-0.5),
         "nan": lambda: _with(d, Phi_h=np.where(np.eye(2) == 1, np.nan, d.params["Phi_h"])),
         "capacity": lambda: _with(d, filter_order=float(n), Phi_h=np.eye(n) * 0.5, Gamma_h=np.zeros((n, 3)),
                                   c_h=np.zeros(n), Phi_F=np.eye(n) * 0.5, Gamma_F=np.zeros(n), c_F=np.zeros(n)),
@@ -122,7 +125,7 @@ def test_controller_refuses_as_the_reference(case):
         reference.Controller(bad)
     assert str(core.value) == str(ref.value)
     assert str(core.value).split(":")[0] == {"adaptation": "adaptation", "no_filter": "filter_order",
-                                            "gamma": "gamma_c_dt", "nan": "Phi_h",
+                                            "gamma": "gamma_c_dt", "gamma_paper": "gamma_c_dt", "nan": "Phi_h",
                                             "capacity": "filter_order"}[case]
 
 
