@@ -64,6 +64,9 @@ if(SKBUILD)
   find_package(pybind11 CONFIG REQUIRED)
   python_add_library(_core MODULE cpp/src/python.cpp WITH_SOABI)
   target_link_libraries(_core PRIVATE pybind11::headers aofc aofc_warnings)
+  # As pybind11_add_module: the module exports only PyInit__core, so its calls into the core are direct
+  # (not through the PLT) and its symbols cannot clash with another module's.
+  set_target_properties(_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
   install(TARGETS _core DESTINATION aofc_rt)
   # The core's headers in the package: aofc_rt.fmu compiles an FMU against them at export time.
   install(DIRECTORY cpp/include/aofc DESTINATION aofc_rt/include)
@@ -94,6 +97,9 @@ if(AOFC_PYTHON_MODULE AND NOT SKBUILD)
   find_package(pybind11 CONFIG REQUIRED)
   python_add_library(_core MODULE cpp/src/python.cpp WITH_SOABI)
   target_link_libraries(_core PRIVATE pybind11::headers aofc aofc_warnings)
+  # As pybind11_add_module: the module exports only PyInit__core, so its calls into the core are direct
+  # (not through the PLT) and its symbols cannot clash with another module's.
+  set_target_properties(_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
   add_subdirectory(tests/python/poison)
 endif()
 
