@@ -112,6 +112,74 @@ def bench_step_ns(exe: str, inputs: str, steps: int) -> float:
     return float(json.loads(p.stdout)["batch"]["p50_ns"])
 
 
+def _child(mode: str, passes: int, inputs: str) -> None:
+    """Under callgrind (instructions): ``passes`` passes of the replay through ``Controller.step``
+    (mode "step", ybar a list made beforehand) or ``Controller.step_many`` (mode "step_many")."""
+    from aofc_rt import Controller, r50
+
+    args = load_inputs(inputs)
+    ctrl = Controller(r50.paper_design())
+    if mode == "step":
+        step = ctrl.step
+        for _ in range(passes):
+            ctrl.reset()
+            for a, b, c in args:
+                step(a, b, c)
+    else:
+        y_com = np.array([a for a, _, _ in args], dtype=np.float64)
+        y = np.array([b for _, b, _ in args], dtype=np.float64)
+        ybar = np.array([c for _, _, c in args], dtype=np.float64)
+        for _ in range(passes):
+            ctrl.reset()
+            ctrl.step_many(y_com, y, ybar)
+
+
+def _ir_by_object(out: str) -> tuple[int, int]:
+    """(Ir in aofc_rt's _core module, Ir in all) from a callgrind output file, self costs per
+    function as callgrind_annotate gives them."""
+    p = subprocess.run(["callgrind_annotate", "--threshold=100", "--inclusive=no", out],
+                       capture_output=True, text=True, check=True)
+    core = total = 0
+    for line in p.stdout.splitlines():
+        parts = line.split(None, 2)
+        if len(parts) < 3 or not parts[0].replace(",", "").isdigit() or "PROGRAM TOTALS" in line:
+            continue
+        ir = int(parts[0].replace(",", ""))
+        total += ir
+        if "/aofc_rt/_core." in parts[2]:
+            core += ir
+    return core, total
+
+
+def instructions(inputs: str) -> dict:
+    """Instructions per call (callgrind, deterministic): each mode at 1 and 3 passes through the
+    replay, differenced, so start-up cancels. ``in_core_module``: inside aofc_rt._core (the core's
+    step and the binding); ``all``: with the interpreter's loop and call. The binding's own work on
+    a call is step's in_core_module less step_many's per sample (the same core step, looped in C++)."""
+    n = len(load_inputs(inputs))
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")   # no BLAS threads spinning
+    res = {}
+    with tempfile.TemporaryDirectory() as d:
+        jobs = {}
+        for mode in ("step", "step_many"):
+            for passes in (1, 3):
+                out = os.path.join(d, f"{mode}{passes}.out")
+                cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable,
+                       os.path.abspath(__file__), "--inputs", inputs, "--callgrind-child", mode, str(passes)]
+                jobs[(mode, passes)] = (out, subprocess.Popen(cmd, stdout=subprocess.DEVNULL,
+                                                              stderr=subprocess.PIPE, text=True, env=env))
+        for (mode, passes), (_, proc) in jobs.items():
+            _, err = proc.communicate()
+            if proc.returncode != 0:
+                raise SystemExit(f"callgrind run {mode} x{passes} failed:\n{err[-2000:]}")
+        for mode in ("step", "step_many"):
+            c1, t1 = _ir_by_object(jobs[(mode, 1)][0])
+            c3, t3 = _ir_by_object(jobs[(mode, 3)][0])
+            res[mode] = {"in_core_module": (c3 - c1) / (2 * n), "all": (t3 - t1) / (2 * n)}
+    res["binding_per_call"] = res["step"]["in_core_module"] - res["step_many"]["in_core_module"]
+    return res
+
+
 def summary(xs: list[float]) -> dict:
     xs = sorted(xs)
     q = lambda p: xs[min(len(xs) - 1, int(p * (len(xs) - 1)))]  # noqa: E731
@@ -131,7 +199,12 @@ def main(argv=None) -> int:
     cpp.add_argument("--cpp-step-ns", type=float, help="the C++ step per sample (bench_step's realistic batch figure)")
     cpp.add_argument("--bench-step", help="bench_step to run here for that figure")
     ap.add_argument("--bench-step-steps", type=int, default=200_000)
+    ap.add_argument("--no-instructions", action="store_true", help="skip the callgrind counts")
+    ap.add_argument("--callgrind-child", nargs=2, metavar=("MODE", "PASSES"), help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
+    if a.callgrind_child:
+        _child(a.callgrind_child[0], int(a.callgrind_child[1]), a.inputs)
+        return 0
 
     from aofc_rt import Controller, r50
     from aofc_rt.reference import Controller as ReferenceController
@@ -178,6 +251,8 @@ def main(argv=None) -> int:
         "python": sys.version.split()[0], "implementation": platform.python_implementation(),
         "numpy": np.__version__,
     }
+    if not a.no_instructions:
+        out["instructions_per_call"] = instructions(a.inputs)
     step_ns = out["python_step_ns"]["median"]
     out["goal_step_ns"] = {"target": GOAL_STEP_NS, "measured": step_ns, "over": step_ns > GOAL_STEP_NS,
                            "note": "the 170 ns goal is for the Intel Sapphire Rapids machine"}
@@ -220,6 +295,11 @@ def print_summary(out: dict, f) -> None:
                 f"{r['target']}x: {'OVER' if r['over'] else 'met'}\n")
     else:
         f.write("step_many vs C++ step: no C++ figure (--cpp-step-ns or --bench-step)\n")
+    if "instructions_per_call" in out:
+        i = out["instructions_per_call"]
+        f.write(f"instructions per call: Controller.step {i['step']['in_core_module']:,.0f} in _core "
+                f"({i['step']['all']:,.0f} with the interpreter), step_many {i['step_many']['in_core_module']:,.0f} "
+                f"per sample; the binding's work on a call {i['binding_per_call']:,.0f}\n")
 
 
 if __name__ == "__main__":

@@ -605,6 +605,15 @@ def markdown(R: dict) -> str:
                  f"**{p['goal_step_many_over_cpp']['measured']:.2f}×**. The {GOAL_PYTHON_STEP_NS:.0f} ns goal of "
                  "`Controller.step` is for the Intel Sapphire Rapids machine.")
         L.append("")
+    if "instructions_per_call" in p:
+        i = p["instructions_per_call"]
+        L.append(f"Instructions (callgrind, deterministic; 1 and 3 passes of the replay, differenced): a "
+                 f"`Controller.step` call runs {fmt(i['step']['in_core_module'])} in `aofc_rt._core` "
+                 f"({fmt(i['step']['all'])} with the interpreter's loop and call), `step_many` "
+                 f"{fmt(i['step_many']['in_core_module'])} there per sample; so the binding's own work on a call "
+                 f"(type checks, reading the arguments, the float returned) is **{fmt(i['binding_per_call'])}** "
+                 f"instructions. The module's core step is the paper-law (FCAP = 0) instantiation, as `bench_step`'s.")
+        L.append("")
     L.append(f"Reference / C++ step (p50): **{R['reference_over_cpp']:,.0f}×**. "
              f"Flops per R-50 step: {R['flops_per_step']['total']} (+ {R['flops_per_step']['exp']} exp), i.e. "
              f"{R['cpp_instructions_per_step'] / R['flops_per_step']['total']:.1f} instructions per flop.")
@@ -753,7 +762,7 @@ def main(argv=None) -> int:
     real_batch = statistics.median(r["batch"]["p50_ns"] for r in runs["realistic"])
     py_cmd = [sys.executable, str(HERE / "bench_python.py"), "--inputs", real_inputs, "--cpp-step-ns", repr(real_batch)]
     if a.quick:
-        py_cmd += ["--calls", "20000", "--ref-calls", "300"]
+        py_cmd += ["--calls", "20000", "--ref-calls", "300", "--no-instructions"]
     if bench.taskset:
         py_cmd = [bench.taskset, "-c", str(cpu)] + py_cmd
     p = subprocess.run(py_cmd, capture_output=True, text=True, cwd=tempfile.gettempdir())
