@@ -642,11 +642,13 @@ PyObject* step_method(PyObject* self, PyObject* const* args, Py_ssize_t nargs, P
     // The method descriptor has checked that self is a Controller; only the exact type here (a
     // subclass's instance needs pybind11's search, which may raise).
     if (Py_TYPE(self) != g_controller_type->type) return general_step(self, args, nargs, kwnames);
+    // An instance of the exact type has pybind11's simple layout (one C++ type: the value pointer and
+    // the holder's flag inline); anything else, or an instance whose __init__ has not run, goes the
+    // general way.
     auto* inst = reinterpret_cast<py::detail::instance*>(self);
-    const py::detail::value_and_holder vh = inst->get_value_and_holder(g_controller_type, false);
-    if (vh.inst == nullptr || !vh.holder_constructed()) return general_step(self, args, nargs, kwnames);
+    if (!inst->simple_layout || !inst->simple_holder_constructed) return general_step(self, args, nargs, kwnames);
     double u = 0.0;
-    if (!vh.template value_ptr<PyController>()->step_fast(a[0], a[1], a[2], u))
+    if (!static_cast<PyController*>(inst->simple_value_holder[0])->step_fast(a[0], a[1], a[2], u))
         return general_step(self, args, nargs, kwnames);
     return PyFloat_FromDouble(u);
 }

@@ -139,6 +139,9 @@ def test_unbound_step_and_subclasses(design):
     assert bits(s.step(0.1, 0.0, [0.0])) == bits(Controller(design).step(0.1, 0.0, [0.0]))
     with pytest.raises(RuntimeError, match="__init__ has not run"):
         Sub.__new__(Sub).step(0.1, 0.0, [0.0])
+    # The exact type without __init__: the fast path's holder check hands it to the general path.
+    with pytest.raises(RuntimeError, match="__init__ has not run"):
+        Controller.__new__(Controller).step(0.1, 0.0, [0.0])
 
 
 @pytest.mark.parametrize("which", ["r50", "wide"])
