@@ -134,28 +134,27 @@ def _child(mode: str, passes: int, inputs: str) -> None:
             ctrl.step_many(y_com, y, ybar)
 
 
-def _ir_by_object(out: str) -> tuple[int, int]:
-    """(Ir in aofc_rt's _core module, Ir in all) from a callgrind output file, self costs per
-    function as callgrind_annotate gives them."""
+def _ir_in_core(out: str) -> int:
+    """Ir inside aofc_rt's _core module from a callgrind output file (self costs per function, as
+    callgrind_annotate gives them). Only these are compared: the interpreter's own count varies from
+    run to run with the imports (hashes of addresses), and does not cancel in the difference."""
     p = subprocess.run(["callgrind_annotate", "--threshold=100", "--inclusive=no", out],
                        capture_output=True, text=True, check=True)
-    core = total = 0
+    core = 0
     for line in p.stdout.splitlines():
         parts = line.split(None, 2)
         if len(parts) < 3 or not parts[0].replace(",", "").isdigit() or "PROGRAM TOTALS" in line:
             continue
-        ir = int(parts[0].replace(",", ""))
-        total += ir
         if "/aofc_rt/_core." in parts[2]:
-            core += ir
-    return core, total
+            core += int(parts[0].replace(",", ""))
+    return core
 
 
 def instructions(inputs: str) -> dict:
     """Instructions per call (callgrind, deterministic): each mode at 1 and 3 passes through the
-    replay, differenced, so start-up cancels. ``in_core_module``: inside aofc_rt._core (the core's
-    step and the binding); ``all``: with the interpreter's loop and call. The binding's own work on
-    a call is step's in_core_module less step_many's per sample (the same core step, looped in C++)."""
+    replay, differenced, so start-up cancels; counted inside aofc_rt._core (the core's step and the
+    binding). The binding's own work on a call is step's count less step_many's per sample (the
+    same core step, looped in C++)."""
     n = len(load_inputs(inputs))
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")   # no BLAS threads spinning
     res = {}
@@ -173,10 +172,8 @@ def instructions(inputs: str) -> dict:
             if proc.returncode != 0:
                 raise SystemExit(f"callgrind run {mode} x{passes} failed:\n{err[-2000:]}")
         for mode in ("step", "step_many"):
-            c1, t1 = _ir_by_object(jobs[(mode, 1)][0])
-            c3, t3 = _ir_by_object(jobs[(mode, 3)][0])
-            res[mode] = {"in_core_module": (c3 - c1) / (2 * n), "all": (t3 - t1) / (2 * n)}
-    res["binding_per_call"] = res["step"]["in_core_module"] - res["step_many"]["in_core_module"]
+            res[mode] = (_ir_in_core(jobs[(mode, 3)][0]) - _ir_in_core(jobs[(mode, 1)][0])) / (2 * n)
+    res["binding_per_call"] = res["step"] - res["step_many"]
     return res
 
 
@@ -297,8 +294,7 @@ def print_summary(out: dict, f) -> None:
         f.write("step_many vs C++ step: no C++ figure (--cpp-step-ns or --bench-step)\n")
     if "instructions_per_call" in out:
         i = out["instructions_per_call"]
-        f.write(f"instructions per call: Controller.step {i['step']['in_core_module']:,.0f} in _core "
-                f"({i['step']['all']:,.0f} with the interpreter), step_many {i['step_many']['in_core_module']:,.0f} "
+        f.write(f"instructions in _core: Controller.step {i['step']:,.0f} per call, step_many {i['step_many']:,.0f} "
                 f"per sample; the binding's work on a call {i['binding_per_call']:,.0f}\n")
 
 

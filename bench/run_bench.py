@@ -607,10 +607,9 @@ def markdown(R: dict) -> str:
         L.append("")
     if "instructions_per_call" in p:
         i = p["instructions_per_call"]
-        L.append(f"Instructions (callgrind, deterministic; 1 and 3 passes of the replay, differenced): a "
-                 f"`Controller.step` call runs {fmt(i['step']['in_core_module'])} in `aofc_rt._core` "
-                 f"({fmt(i['step']['all'])} with the interpreter's loop and call), `step_many` "
-                 f"{fmt(i['step_many']['in_core_module'])} there per sample; so the binding's own work on a call "
+        L.append(f"Instructions in `aofc_rt._core` (callgrind; 1 and 3 passes of the replay, differenced): a "
+                 f"`Controller.step` call runs {fmt(i['step'])} there, `step_many` "
+                 f"{fmt(i['step_many'])} per sample; so the binding's own work on a call "
                  f"(type checks, reading the arguments, the float returned) is **{fmt(i['binding_per_call'])}** "
                  f"instructions. The module's core step is the paper-law (FCAP = 0) instantiation, as `bench_step`'s.")
         L.append("")
