@@ -116,6 +116,22 @@ def test_compiled_loop_is_sim_run_bit_for_bit(spec):
         assert _nan_equal(engine.row(spec, b, out), engine.row(spec, b, ref))
 
 
+def test_compiled_loop_with_a_filter_is_sim_run_bit_for_bit(spec):
+    """A composite-law design (filter_order > 0) flies on the controllers with the filter: alone,
+    and in a batch with a paper-law case (which then flies on them too), each case gives sim.run's
+    bits, as the paper-only batches, on the controllers without it, do."""
+    built = [engine.build(spec, spec.case(i)) for i in range(2)]
+    comp = r50.paper_design(adaptation="composite")
+    assert comp.dt == built[1].design.dt and float(comp.params["filter_order"]) > 0
+    built[1].design = comp
+    refs = [engine.simulate(b) for b in built]
+    for batch in ([built[1]], built):
+        for b, out in zip(batch, engine.fly(batch)):
+            ref = refs[built.index(b)]
+            for key in ref:
+                assert np.array_equal(bits(out[key]), bits(ref[key])), key
+
+
 def _nan_equal(a, b):
     return a.keys() == b.keys() and all(x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y))
                                         for x, y in zip(a.values(), b.values()))
