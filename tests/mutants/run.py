@@ -248,6 +248,7 @@ class Slot:
         env["PYTHONPATH"] = str(self.pkg)
         env["PYTHONDONTWRITEBYTECODE"] = "1"  # a stale .pyc (same size, same second) would hide a mutant
         env["AOFC_EXPECT_CORE"] = f"{self.build}/"  # test_poison checks that _core is this build's
+        env["AOFC_MUTANT"] = "1"  # test_mutation_catalogue: the sources here are mutated, nothing to check
         for k in ("AOFC_POISON", "AOFC_POISON_PATH", "AOFC_EXPECT_ASAN", "PYTHONMALLOC", "LD_PRELOAD"):
             env.pop(k, None)
         return env
