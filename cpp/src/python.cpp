@@ -372,8 +372,8 @@ void raise_check(const aofc::ParamCheck& chk) {
 }
 
 // The same dimensions without the Δ_h filter (FCAP = 0): the controller of a paper-law design, as
-// a flight program builds it (bench_step times it so), with the same bits and 23 % fewer
-// instructions step than with room for the filter.
+// a flight program builds it (bench_step times it so), with the same bits and a fifth fewer
+// instructions (R-50, step_many per sample: 1,292 against 1,632 with room for the filter).
 template <class T>
 using PaperTraits = aofc::Traits<T::r, T::n_c, T::n_ybar, T::n1, T::n2, T::hcap, T::dcap, typename T::Scalar, 0>;
 
