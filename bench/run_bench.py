@@ -138,16 +138,17 @@ def make_cases(data: Path, design) -> dict:
     # is enough for the adaptive loop (unrounded, this stream read 1,327 instructions a step on the
     # Intel and 1,329 on the EPYC, where every other case agreed).
     grid = lambda x: np.ldexp(np.rint(np.ldexp(x, 24)), -24)  # noqa: E731
+    y_com_le = np.where((np.arange(n) // 200) % 2 == 0, 1.0, -1.0)
     theta_le, q_le = grid(np.sin(phase)), grid(2 * np.pi * 1.1 * np.cos(phase))
-    add("large_errors", "large errors: y_com +-1 rad square wave (2 s period) against theta = sin(2 pi 1.1 t + 1) rad, "
-        "q its derivative (up to 6.9 rad/s): |e| up to 2 rad, within the input guards",
-        np.where((np.arange(n) // 200) % 2 == 0, 1.0, -1.0), theta_le, q_le, ones)
+    add("large_errors", "large errors: y_com +-1 rad square wave (2 s period) against theta = sin(2 pi 1.1 t + 1) rad "
+        "(on a 2^-24 grid), q its derivative (up to 6.9 rad/s): |e| up to 2 rad, within the input guards",
+        y_com_le, theta_le, q_le, ones)
     # The same errors against weight bounds so tight that W and V are scaled back every step.
     proj_design = data / "r50_projection.design"
     r50.paper_design(W_max=PROJECTION_BOUND, V_max=PROJECTION_BOUND).save_text(proj_design)
     add("projection", f"projection on every step: the large-errors stream with W_max = V_max = {PROJECTION_BOUND} "
         "(the design's only change): the weight-norm guards scale W and V back onto their balls at each step",
-        np.where((np.arange(n) // 200) % 2 == 0, 1.0, -1.0), theta_le, q_le, ones,
+        y_com_le, theta_le, q_le, ones,
         design_file=proj_design)
     # 40 s: the slowest mode (the reference model's, -8 1/s) takes ~29 s to fall from 0.1 to 1e-100.
     n_zero = 8000
