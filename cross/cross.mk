@@ -1,11 +1,11 @@
-# Cross targets (issue 10, items 3-5; docs/deploy.md): the generated C API of the R-50 paper design
+# Cross targets (docs/deploy.md): the generated C API of the R-50 paper design
 # built for x86-64 (the golden), aarch64 and armhf Linux (qemu-user) and Cortex-M7/M4F bare metal
 # (qemu-system-arm), every output record compared bit for bit, then the footprint table.
 # Run from the repository root: make cross (the Makefile sets up the packages and .venv first).
 SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -c
 VPY ?= $(CURDIR)/.venv/bin/python
-B := build/cross
+B ?= build/cross
 NAME := r50
 EIGEN := /usr/include/eigen3
 # The project's flags: -std=c++17, -O2, no contraction, no fast-math, the warning set.
@@ -80,6 +80,8 @@ MACHINE_m7 := mps2-an500
 MACHINE_m4 := mps2-an386
 FW_FLAGS := $(FLAGS) -ffunction-sections -fdata-sections -DNDEBUG -fstack-usage \
   -fcallgraph-info=su
+# The generated code again without -DNDEBUG: it must build to the same image (footprint.py compares).
+FW_FLAGS_ASSERT := $(filter-out -DNDEBUG,$(FW_FLAGS))
 FW_CXX := -std=c++17 -fno-exceptions -fno-rtti
 # Any heap in the image fails the link: these symbols are wrapped and no __wrap_ one exists.
 NO_HEAP := $(foreach f,malloc calloc realloc free _malloc_r _calloc_r _realloc_r _free_r,-Wl,--wrap=$(f))
@@ -112,6 +114,14 @@ $(B)/fw_$(1)_$(2)/fp0.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o fp0.o)
 	arm-none-eabi-g++ $(ARCH_$(1)) $(FW_LINK) -Wl,-Map=$$(@D)/fp0.map $$^ -o $$@
 $(B)/fw_$(1)_$(2)/fp%.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o fp%.o $(NAME).o)
 	arm-none-eabi-g++ $(ARCH_$(1)) $(FW_LINK) -Wl,-Map=$$(@D)/fp$$*.map $$^ -o $$@
+# fp1/fp2 with NAME.o built without -DNDEBUG (every other object as above), linked under the same
+# no-heap rule: an assertion that pulled in printf or malloc would fail this link.
+$(B)/fw_$(1)_$(2)/assert/$(NAME).o: $(B)/gen/$(2)/$(NAME).cpp $(CORE)
+	mkdir -p $$(@D)
+	cd $$(@D) && arm-none-eabi-g++ $(FW_CXX) $(ARCH_$(1)) $(FW_FLAGS_ASSERT) -I$(CURDIR)/$(B)/gen/$(2) \
+	  -I$(CURDIR)/cpp/include -isystem $(EIGEN) -c $(CURDIR)/$(B)/gen/$(2)/$(NAME).cpp -o $(NAME).o
+$(B)/fw_$(1)_$(2)/assert/fp%.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o fp%.o assert/$(NAME).o)
+	arm-none-eabi-g++ $(ARCH_$(1)) $(FW_LINK) -Wl,-Map=$$(@D)/fp$$*.map $$^ -o $$@
 # The image replays both traces and exits qemu with its status (0: every record equal).
 $(B)/fw_$(1)_$(2)/fw.log: $(B)/fw_$(1)_$(2)/fw.elf $(B)/fw_$(1)_$(2)/fp0.elf $(B)/fw_$(1)_$(2)/fp1.elf $(B)/fw_$(1)_$(2)/fp2.elf
 	cd $$(@D) && $(QEMU_TIMEOUT) qemu-system-arm -M $(MACHINE_$(1)) -nographic -semihosting -icount shift=0 \
@@ -139,5 +149,8 @@ firmware: $(foreach f,$(FIRMWARE),$(B)/fw_$(f)/fw.log) $(B)/heap_guard.ok
 	  $(VPY) cross/traces.py compare $(B)/x86_$${f#*_}/$$t.out $(B)/fw_$$f/$$t.out || rc=1; done; done; \
 	echo "  heap guard: an image calling malloc fails to link"; exit $$rc
 
-footprint: firmware
+ASSERT_IMAGES := $(foreach f,$(FIRMWARE),$(B)/fw_$(f)/assert/fp1.elf $(B)/fw_$(f)/assert/fp2.elf)
+
+# The tables, and the check that the generated code's footprint does not depend on NDEBUG.
+footprint: firmware $(ASSERT_IMAGES)
 	$(VPY) cross/footprint.py $(B)

@@ -7,6 +7,9 @@ Reads, for each firmware image set BUILD_DIR/fw_<cpu>_<scalar>: the section size
 function of the C API and one checkpoint buffer); fw.log (what the firmware measured under qemu:
 sizeof, the painted stack, SysTick ticks under -icount shift=0 and their calibration); the
 call graph with stack sizes that -fcallgraph-info=su wrote (NAME.ci, the static worst case).
+Also fw_<cpu>_<scalar>/assert/fp1.elf and fp2.elf: the same images with the generated NAME.o built
+without -DNDEBUG; their sections must equal fp1's and fp2's (exit status 1 if not: the generated
+code's footprint would depend on the user's NDEBUG).
 Prints the markdown tables, writes BUILD_DIR/footprint.md and .json, and with --update replaces
 the text between "<!-- cross-footprint:begin -->" and "<!-- cross-footprint:end -->" in each FILE.
 """
@@ -68,6 +71,7 @@ def measure(build: Path, name: str = "r50") -> list[dict]:
     for cpu, scalar in FIRMWARE:
         d = build / f"fw_{cpu}_{scalar}"
         f0, f1, f2 = (flash_ram(sections(d / f"fp{i}.elf")) for i in range(3))
+        a1, a2 = (flash_ram(sections(d / "assert" / f"fp{i}.elf")) for i in (1, 2))
         v = log_values(d / "fw.log")
         per_tick = v["calibration instructions"] / v["calibration ticks"]
         insn = (v["ticks of the steps"] - v["ticks of the empty calls"]) * per_tick / v["timed steps"]
@@ -76,7 +80,9 @@ def measure(build: Path, name: str = "r50") -> list[dict]:
         hz = CPU[cpu][2]
         rows.append({
             "cpu": cpu, "scalar": scalar, "flash_step": f1[0] - f0[0], "flash_api": f2[0] - f0[0],
-            "ram_step": f1[1] - f0[1], "ram_api": f2[1] - f0[1], "sizeof_t": v["sizeof(NAME_t)"],
+            "ram_step": f1[1] - f0[1], "ram_api": f2[1] - f0[1],
+            "assert_flash_step": a1[0] - f0[0], "assert_flash_api": a2[0] - f0[0],
+            "assert_ram_step": a1[1] - f0[1], "assert_ram_api": a2[1] - f0[1], "sizeof_t": v["sizeof(NAME_t)"],
             "sizeof_controller": v["sizeof(aofc::Controller)"], "sizeof_checkpoint": v["sizeof(NAME_checkpoint_t)"],
             "stack_static": st, "stack_static_unknown": unknown, "stack_painted": v["stack bytes step"],
             "stack_init": v["stack bytes init"], "stack_save": v["stack bytes save"],
@@ -119,11 +125,22 @@ def tables(rows: list[dict]) -> str:
         if r["cpu"] == "m7":
             out.append(f"| ≤ 2,500 instructions per step on the M7, {r['scalar']} | {r['insn']:,.0f} "
                        f"| {'yes' if r['insn'] <= GOALS['insn_m7'] else 'no'} |")
+    out += ["", "| target | scalar | generated code with -DNDEBUG: flash init + step / whole C API, RAM "
+            "| without -DNDEBUG | equal |", "|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {CPU[r['cpu']][0]} | {r['scalar']} | {r['flash_step']:,} / {r['flash_api']:,} B, "
+                   f"{r['ram_api']:,} B | {r['assert_flash_step']:,} / {r['assert_flash_api']:,} B, "
+                   f"{r['assert_ram_api']:,} B | {'yes' if not ndebug_differs(r) else 'NO'} |")
     unknown = sorted({u for r in rows for u in r["stack_static_unknown"]})
     if unknown:
         out += ["", f"Static stack: the call graph's deepest path from NAME_step; library callees not counted: "
                 f"{', '.join(unknown)}."]
     return "\n".join(out) + "\n"
+
+
+def ndebug_differs(r: dict) -> list[str]:
+    """The figures in which the images with and without -DNDEBUG differ."""
+    return [k for k in ("flash_step", "flash_api", "ram_step", "ram_api") if r[k] != r[f"assert_{k}"]]
 
 
 def main(argv: list[str]) -> int:
@@ -146,6 +163,10 @@ def main(argv: list[str]) -> int:
             head, rest = text.split(BEGIN, 1)
             p.write_text(head + BEGIN + "\n" + md + END + rest.split(END, 1)[1])
             print(f"footprint: tables written into {f}")
+    bad = [f"{r['cpu']} {r['scalar']}: {', '.join(ndebug_differs(r))}" for r in rows if ndebug_differs(r)]
+    if bad:
+        print(f"footprint: the generated code's footprint depends on NDEBUG ({'; '.join(bad)})", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -23,8 +23,8 @@ import hashlib
 import math
 import os
 import re
+import secrets
 import sys
-import tempfile
 from collections.abc import Sequence
 
 import numpy as np
@@ -34,7 +34,8 @@ from .design import Design
 
 __all__ = ["write", "generate", "fmu", "design_id", "storage_bytes", "capacities", "C_KEYWORDS", "main"]
 
-# Names a generated NAME may not take: C and C++ keywords, and namespaces the generated code uses.
+# C and C++ keywords (C23, C++20, the alternative tokens and common extensions), and the names the
+# generated code itself uses at global scope: a NAME among them does not compile.
 C_KEYWORDS = frozenset("""
 alignas alignof and and_eq asm auto bitand bitor bool break case catch char char8_t char16_t char32_t class
 compl concept const consteval constexpr constinit const_cast continue co_await co_return co_yield decltype
@@ -43,8 +44,202 @@ int long mutable namespace new noexcept not not_eq nullptr operator or or_eq pri
 register reinterpret_cast requires restrict return short signed sizeof static static_assert static_cast
 struct switch template this thread_local throw true try typedef typeid typename union unsigned using
 virtual void volatile wchar_t while xor xor_eq _Alignas _Alignof _Atomic _Bool _Complex _Generic
-_Imaginary _Noreturn _Static_assert _Thread_local aofc std Eigen NULL main
+_Imaginary _Noreturn _Static_assert _Thread_local _BitInt _Decimal32 _Decimal64 _Decimal128 typeof
+typeof_unqual fortran aofc std Eigen NULL main
 """.split())
+
+# NAME.cpp's own names at file scope (its anonymous namespace), beside aofc, std and Eigen above.
+_GENERATED = frozenset("T Ctl api get".split())
+
+# The C library's functions, macros and objects (C17 and C23, and what glibc and newlib declare
+# beside them by default: POSIX, BSD and GNU), which share the global scope with namespace NAME.
+_MATH = ("acos asin atan atan2 cos sin tan acosh asinh atanh cosh sinh tanh exp exp2 expm1 frexp ilogb ldexp log "
+         "log10 log1p log2 logb modf scalbn scalbln cbrt fabs hypot pow sqrt erf erfc lgamma tgamma ceil floor "
+         "nearbyint rint lrint llrint round lround llround trunc fmod remainder remquo copysign nan nextafter "
+         "nexttoward fdim fmax fmin fma gamma j0 j1 jn y0 y1 yn drem finite significand scalb exp10 pow10 sincos "
+         "cacos casin catan ccos csin ctan cacosh casinh catanh ccosh csinh ctanh cexp clog cabs cpow csqrt carg "
+         "cimag conj cproj creal").split()
+_C_LIBRARY = frozenset([f + s for f in _MATH for s in ("", "f", "l")] + """
+assert NDEBUG complex imaginary I CMPLX CMPLXF CMPLXL isalnum isalpha isblank iscntrl isdigit isgraph islower
+isprint ispunct isspace isupper isxdigit tolower toupper isascii toascii errno EDOM EILSEQ ERANGE feclearexcept
+fegetexceptflag feraiseexcept fesetexceptflag fetestexcept fegetround fesetround fegetenv feholdexcept fesetenv
+feupdateenv CHAR_BIT SCHAR_MIN SCHAR_MAX UCHAR_MAX CHAR_MIN CHAR_MAX MB_LEN_MAX SHRT_MIN SHRT_MAX USHRT_MAX
+INT_MIN INT_MAX UINT_MAX LONG_MIN LONG_MAX ULONG_MAX LLONG_MIN LLONG_MAX ULLONG_MAX PATH_MAX NAME_MAX
+setlocale localeconv fpclassify isfinite isinf isnan isnormal signbit isgreater isgreaterequal isless
+islessequal islessgreater isunordered HUGE_VAL HUGE_VALF HUGE_VALL INFINITY NAN MATH_ERRNO MATH_ERREXCEPT
+math_errhandling MAXFLOAT HUGE M_E M_LOG2E M_LOG10E M_LN2 M_LN10 M_PI M_PI_2 M_PI_4 M_1_PI M_2_PI M_2_SQRTPI
+M_SQRT2 M_SQRT1_2 setjmp longjmp sigsetjmp siglongjmp jmp_buf sigjmp_buf signal raise kill sigaction
+sigemptyset sigfillset sigaddset sigdelset sigismember sigprocmask sigsuspend sigwait alarm pause SIG_DFL
+SIG_ERR SIG_IGN va_list va_start va_arg va_end va_copy offsetof unreachable bool true false static_assert
+alignas alignof noreturn thread_local memory_order kill_dependency atomic_init atomic_flag atomic_thread_fence
+atomic_signal_fence atomic_is_lock_free atomic_store atomic_load atomic_exchange atomic_fetch_add
+atomic_fetch_sub atomic_fetch_or atomic_fetch_xor atomic_fetch_and stdin stdout stderr EOF BUFSIZ FILENAME_MAX
+FOPEN_MAX L_tmpnam SEEK_CUR SEEK_END SEEK_SET TMP_MAX FILE remove rename tmpfile tmpnam fclose fflush fopen
+freopen setbuf setvbuf fprintf fscanf printf scanf snprintf sprintf sscanf vfprintf vfscanf vprintf vscanf
+vsnprintf vsprintf vsscanf fgetc fgets fputc fputs getc getchar gets putc putchar puts ungetc fread fwrite
+fgetpos fseek fsetpos ftell rewind clearerr feof ferror perror fileno fdopen popen pclose getline getdelim
+dprintf asprintf vasprintf fmemopen open_memstream ctermid tempnam flockfile funlockfile getw putw
+EXIT_FAILURE EXIT_SUCCESS MB_CUR_MAX RAND_MAX atof atoi atol atoll strtod strtof strtold strtol strtoll
+strtoul strtoull rand srand random srandom initstate setstate drand48 erand48 lrand48 nrand48 mrand48
+jrand48 srand48 seed48 lcong48 aligned_alloc calloc free malloc realloc reallocarray alloca posix_memalign
+valloc abort atexit at_quick_exit exit _Exit quick_exit getenv setenv unsetenv putenv clearenv system
+mkstemp mkdtemp mktemp realpath bsearch qsort abs labs llabs div ldiv lldiv mblen mbtowc wctomb mbstowcs
+wcstombs memcpy memmove memset memcmp memchr memccpy memrchr mempcpy strcpy strncpy strcat strncat strcmp
+strncmp strcoll strxfrm strchr strcspn strpbrk strrchr strspn strstr strtok strtok_r strerror strerror_r
+strlen strnlen strdup strndup strsep strsignal stpcpy stpncpy strcasecmp strncasecmp bzero bcmp bcopy index
+rindex ffs ffsl ffsll explicit_bzero memset_explicit strlcpy strlcat clock difftime mktime time timespec_get
+asctime ctime gmtime localtime strftime strptime CLOCKS_PER_SEC TIME_UTC tzset tzname timezone daylight
+nanosleep mbrtoc16 c16rtomb mbrtoc32 c32rtomb mbrtoc8 c8rtomb WCHAR_MIN WCHAR_MAX WEOF fwprintf fwscanf
+swprintf swscanf vfwprintf vfwscanf vswprintf vswscanf vwprintf vwscanf wprintf wscanf fgetwc fgetws fputwc
+fputws fwide getwc getwchar putwc putwchar ungetwc wcstod wcstof wcstold wcstol wcstoll wcstoul wcstoull
+wcscpy wcsncpy wmemcpy wmemmove wcscat wcsncat wcscmp wcscoll wcsncmp wcsxfrm wmemcmp wcschr wcscspn
+wcspbrk wcsrchr wcsspn wcsstr wcstok wmemchr wcslen wmemset wcsftime btowc wctob mbsinit mbrlen mbrtowc
+wcrtomb mbsrtowcs wcsrtombs iswalnum iswalpha iswblank iswcntrl iswdigit iswgraph iswlower iswprint
+iswpunct iswspace iswupper iswxdigit iswctype wctype towlower towupper towctrans wctrans thrd_create
+thrd_equal thrd_current thrd_sleep thrd_yield thrd_exit thrd_detach thrd_join mtx_init mtx_lock
+mtx_timedlock mtx_trylock mtx_unlock mtx_destroy cnd_init cnd_signal cnd_broadcast cnd_wait cnd_timedwait
+cnd_destroy tss_create tss_get tss_set tss_delete call_once once_flag ONCE_FLAG_INIT TSS_DTOR_ITERATIONS
+DECIMAL_DIG PTRDIFF_MIN PTRDIFF_MAX SIZE_MAX WINT_MIN WINT_MAX BIG_ENDIAN LITTLE_ENDIAN PDP_ENDIAN BYTE_ORDER
+be16toh be32toh be64toh htobe16 htobe32 htobe64 htole16 htole32 htole64 le16toh le32toh le64toh isalnum_l
+isalpha_l isascii_l isblank_l iscntrl_l isdigit_l isgraph_l islower_l isprint_l ispunct_l isspace_l isupper_l
+isxdigit_l toascii_l tolower_l toupper_l sigmask L_ctermid P_tmpdir NGREG NSIG NFDBITS MINSIGSTKSZ SIGSTKSZ
+WCONTINUED WEXITED WEXITSTATUS WIFCONTINUED WIFEXITED WIFSIGNALED WIFSTOPPED WNOHANG WNOWAIT WSTOPPED
+WSTOPSIG WTERMSIG WUNTRACED WCOREDUMP MAX_CANON MAX_INPUT PIPE_BUF
+a64l arc4random arc4random_buf arc4random_uniform asctime_r clearerr_unlocked clock_getcpuclockid clock_getres
+clock_gettime clock_nanosleep clock_settime ctime_r drand48_r duplocale dysize ecvt ecvt_r erand48_r fcvt fcvt_r
+feof_unlocked ferror_unlocked fflush_unlocked fgetc_unlocked fileno_unlocked fputc_unlocked fread_unlocked
+freelocale fseeko ftello ftrylockfile fwrite_unlocked gcvt getc_unlocked getchar_unlocked getloadavg getsubopt
+gmtime_r gsignal imaxabs initstate_r isinff isinfl isnanf isnanl iswalnum_l iswalpha_l iswblank_l iswcntrl_l
+iswctype_l iswdigit_l iswgraph_l iswlower_l iswprint_l iswpunct_l iswspace_l iswupper_l iswxdigit_l jrand48_r killpg
+l64a lcong48_r lgamma_r lgammaf_r lgammal_r localtime_r lrand48_r mbsnrtowcs mkstemps mrand48_r newlocale nrand48_r
+on_exit open_wmemstream pselect psiginfo psignal putc_unlocked putchar_unlocked qecvt qecvt_r qfcvt qfcvt_r qgcvt
+rand_r random_r renameat rpmatch seed48_r setbuffer setlinebuf setstate_r sigaltstack sigblock siggetmask
+siginterrupt sigpending sigqueue sigreturn sigsetmask sigstack sigtimedwait sigwaitinfo srand48_r srandom_r ssignal
+strcasecmp_l strcoll_l strerror_l strftime_l strncasecmp_l strtoimax strtoq strtoumax strtouq strxfrm_l timegm
+timelocal timer_create timer_delete timer_getoverrun timer_gettime timer_settime tmpnam_r towctrans_l towlower_l
+towupper_l uselocale vdprintf wcpcpy wcpncpy wcscasecmp wcscasecmp_l wcscoll_l wcsdup wcsncasecmp wcsncasecmp_l
+wcsnlen wcsnrtombs wcstoimax wcstoumax wcsxfrm_l wctrans_l wctype_l
+access close dup dup2 execl execle execlp execv execve execvp _exit fork getpid getppid getuid geteuid getgid
+getegid getcwd chdir rmdir unlink link symlink readlink lseek read write pipe sleep usleep isatty ttyname
+sysconf pathconf fsync truncate ftruncate optarg optind opterr optopt getopt environ open creat fcntl stat
+fstat lstat chmod fchmod mkdir umask mknod mkfifo opendir readdir closedir poll select ioctl mmap munmap
+dlopen dlsym dlclose dlerror syslog openlog closelog htons htonl ntohs ntohl socket bind listen accept
+connect send recv shutdown F_OK R_OK W_OK X_OK STDIN_FILENO STDOUT_FILENO STDERR_FILENO
+lconv timespec timeval itimerspec tm sigevent sigval sigcontext drand48_data random_data fd_set u_char u_int
+u_long u_short ulong ushort
+ACCESSPERMS ALLPERMS DEFFILEMODE DIR DTTOIF FAPPEND FASYNC FFSYNC FNDELAY FNONBLOCK IFTODT MAXNAMLEN WCOREFLAG acct
+alphasort brk chown chroot closefrom confstr crypt daemon dirfd endusershell faccessat fchdir fchmodat fchown
+fchownat fdatasync fdopendir fexecve flock fpathconf fstatat futimens getdirentries getdomainname getdtablesize
+getentropy getgroups gethostid gethostname getlogin getlogin_r getpagesize getpass getpgid getpgrp getsid
+getusershell getwd idtype lchmod lchown linkat lockf mkdirat mkfifoat mknodat nfds nice openat pollfd posix_fadvise
+posix_fallocate pread profil pwrite readdir_r readlinkat revoke rewinddir rusage sbrk scandir seekdir setdomainname
+setegid seteuid setgid sethostid sethostname setlogin setpgid setpgrp setregid setreuid setsid setuid setusershell
+symlinkat sync syscall tcgetpgrp tcsetpgrp telldir ttyname_r ttyslot ualarm ucontext_t unlinkat utimensat vfork
+vhangup wait wait3 wait4 waitid waitpid
+""".split())
+
+# X where X_t (NAME_t) is a type of the C or C++ library, POSIX or glibc.
+_TYPES_T = frozenset("""
+size ssize rsize ptrdiff max_align wchar wint wctrans wctype mbstate char8 char16 char32 nullptr time clock
+clockid timer fpos div ldiv lldiv imaxdiv fenv fexcept float double sig_atomic errno error constraint_handler
+thrd mtx cnd tss tss_dtor thrd_start off off64 loff pid uid gid mode dev ino ino64 nlink blksize blkcnt
+fsblkcnt fsfilcnt id key useconds suseconds socklen sa_family in_addr in_port pthread pthread_attr
+pthread_mutex pthread_mutexattr pthread_cond pthread_condattr pthread_key pthread_once pthread_rwlock
+pthread_spinlock pthread_barrier locale iconv regex regoff glob wordexp posix_spawnattr
+posix_spawn_file_actions sigset siginfo stack sem mqd caddr daddr fd_mask quad u_quad register cpu_set
+ucontext mcontext greg gregset fpregset sighandler comparison_fn cookie_io_functions u_int8 u_int16 u_int32
+u_int64 atomic_flag memory_order sig fsid sigevent sigval
+""".split())
+
+# Macros GCC and Clang predefine outside the reserved namespace (gnu modes: gcc -dM -E), and their
+# historical kin on other hosts.
+_PLATFORM = frozenset("""
+linux unix i386 i486 i586 i686 sun sparc mips vax m68k mc68000 hppa powerpc PPC WIN32 WIN64 WINNT
+""".split())
+
+# Headers a NAME.h beside them would shadow: the generated folder is on the consumer's include
+# path (aofc_generate), searched before the system's, and some file systems ignore case.
+_HEADERS = frozenset("""
+assert complex ctype errno fenv float inttypes iso646 limits locale math setjmp signal stdalign stdarg
+stdatomic stdbit stdbool stdckdint stddef stdint stdio stdlib stdnoreturn string tgmath threads time uchar
+wchar wctype aio cpio dirent dlfcn fcntl fmtmsg fnmatch ftw glob grp iconv langinfo libgen monetary mqueue
+ndbm netdb nl_types poll pthread pwd regex sched search semaphore spawn strings syslog tar termios trace
+ulimit unistd utime utmp utmpx wordexp alloca malloc memory features endian byteswap getopt error err
+sysexits execinfo elf link
+""".split())
+
+# Prefixes the C standard reserves for macros of its headers: NAME_... under them (NAME_OK, NAME_R, ...)
+# may be replaced by a macro the header has or will have; and the prefixes of the core's and Eigen's macros.
+_MACRO_PREFIXES = frozenset("SIG LC FE FP TIME ATOMIC FLT DBL LDBL AOFC EIGEN".split())
+_FUNCTION_PREFIXES = frozenset("atomic memory memory_order cnd mtx thrd tss".split())
+# Forms the C standard reserves for its own macros and types (errno's E..., <signal.h>'s SIG...,
+# <inttypes.h>'s PRI.../SCN..., <stdint.h>'s INT.../UINT... macros and int..._t/uint..._t types).
+_RESERVED_FORMS = (
+    (r"E[0-9A-Z]\w*", "has the form of an <errno.h> macro (E and a digit or a capital)"),
+    (r"SIG_?[A-Z]\w*", "has the form of a <signal.h> macro (SIG or SIG_ and a capital)"),
+    (r"(LC|FE|FP|TIME|ATOMIC|FLT|DBL|LDBL)_[A-Z]\w*", "has the form of a C library macro (LC_, FE_, FP_, TIME_, "
+     "ATOMIC_, FLT_, DBL_ or LDBL_ and a capital)"),
+    (r"(atomic|memory_order|cnd|mtx|thrd|tss)_[a-z]\w*", "has the form of a C library function (atomic_, "
+     "memory_order_, cnd_, mtx_, thrd_ or tss_ and a lowercase letter)"),
+    (r"[A-Z0-9_]*_(MAX|MIN)", "has the form of a <limits.h> macro (capitals ending in _MAX or _MIN)"),
+    (r"(SA|SI|SS|BUS|CLD|FPE|ILL|POLL|SEGV|TRAP|CLOCK|TIMER|FD|XATTR|PTHREAD)_[A-Z0-9]\w*"
+     r"|(sa|si|sigev|sival|uc|tm|tv|pthread)_\w*",
+     "has the form of a POSIX name of <signal.h>, <time.h>, <pthread.h> or <sys/select.h> (SA_, SI_, ..., CLOCK_, "
+     "FD_, PTHREAD_; sa_, si_, tm_, pthread_, ...)"),
+    (r"(O|S|AT|DT|F|LOCK|POLL|POSIX|SCHED|UTIME|W|WAIT|P|L)_[A-Z0-9]\w*|(st|d|sched)_\w*|POLL[A-Z]+|S_I\w*",
+     "has the form of a POSIX name of <fcntl.h>, <sys/stat.h>, <dirent.h>, <poll.h>, <sched.h> or <sys/wait.h> "
+     "(O_, S_, AT_, DT_, F_, POLL, SCHED_, W_ ...; st_, d_, sched_)"),
+    (r"(PRI|SCN)[a-zX]\w*", "has the form of an <inttypes.h> macro (PRI or SCN and a lowercase letter or X)"),
+    (r"U?INT\w*", "makes NAME_N_C, a <stdint.h> macro form (INT or UINT ..._C)"),
+    (r"u?int\w*", "makes NAME_t, a <stdint.h> type form (int or uint ..._t)"),
+)
+
+
+# What NAME.h, NAME.hpp and NAME.cpp append to NAME (besides NAME_STATUS_ and each aofc::Status
+# name); tests/python/test_c_api_names.py keeps it equal to what the generated text holds.
+_SUFFIXES = tuple("""
+R N_C N_YBAR N1 N2 N_M N_E N_Z N_V N_MU N_W LEN_V_HIST LEN_Y_HIST NN_SPACING ACT_DELAY HCAP DCAP N_F DT DESIGN_ID
+STORAGE_BYTES STORAGE_ALIGN ALIGNED_ OK E_NONFINITE E_OUT_OF_RANGE E_CAPACITY E_NOT_INITIALISED E_MISMATCH
+E_NULL_POINTER E_MISALIGNED FRAME_BYTES FRAME_VERSION NOEXCEPT_ LOAD_ real t telemetry_t checkpoint_t init step
+status telemetry engage reset save restore frame
+""".split())
+
+
+def _generated(name: str) -> list[str]:
+    """Every identifier the generated files make from NAME, NAME itself aside."""
+    return [f"{name}_{s}" for s in _SUFFIXES] + [f"{name}_STATUS_{s}" for s in spec.Status.__members__]
+
+
+def _refusal(name: str) -> str | None:
+    """Why NAME cannot be a generated name, or None."""
+    if name in _GENERATED or name in ("aofc", "std", "Eigen", "main", "NULL"):
+        return "is a name the generated code uses (aofc, std, Eigen, main, NULL, and NAME.cpp's T, Ctl, api, get)"
+    if name in C_KEYWORDS:
+        return "is a C or C++ keyword"
+    if name.startswith("_") or "__" in name:
+        return "is reserved for the implementation (a leading _, or __ anywhere)"
+    if re.match(r"(AOFC|EIGEN)(_|$)", name):
+        return "takes the prefix of the core's or Eigen's macros (AOFC_, EIGEN_)"
+    if name in _C_LIBRARY:
+        return "is a name of the C library (a function, macro or object of its headers)"
+    if name in _TYPES_T:
+        return f"makes NAME_t = {name}_t, a type of the C library or POSIX"
+    if name in _PLATFORM:
+        return "is a macro compilers predefine (gcc -dM -E: linux, unix, ...)"
+    if name.lower() in _HEADERS:
+        return f"would make {name}.h shadow the system header <{name.lower()}.h> on the include path"
+    if name in _MACRO_PREFIXES:
+        return f"makes {name}_OK, {name}_R, ...: the C library's {name}_ macro prefix"
+    if name in _FUNCTION_PREFIXES:
+        return f"makes {name}_init, {name}_t, ...: the C library's {name}_ prefix"
+    for form, why in _RESERVED_FORMS:
+        if re.fullmatch(form, name):
+            return why
+    clash = [g for g in _generated(name) if g in _C_LIBRARY]
+    if clash:
+        return f"makes {clash[0]}, a name of the C library"
+    return None
+
 
 _SCALARS = {"double": 8, "float": 4}
 # aofc::Controller's storage: the magic word's slot and the alignment (c_api.hpp kOffset).
@@ -53,12 +248,11 @@ _ALIGN = 16
 
 
 def _check_name(name) -> str:
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name, re.ASCII):
         raise ValueError(f"name: {name!r} is not a C identifier (letters, digits, _; not starting with a digit)")
-    if name in C_KEYWORDS:
-        raise ValueError(f"name: {name!r} is a C/C++ keyword or a name the generated code uses")
-    if name.startswith("__") or re.match(r"_[A-Z]", name) or "__" in name:
-        raise ValueError(f"name: {name!r} is reserved for the implementation (leading _X or __, or __ inside)")
+    why = _refusal(name)
+    if why is not None:
+        raise ValueError(f"name: {name!r} {why}")
     return name
 
 
@@ -218,9 +412,9 @@ def _hpp(design: Design, name: str, scalar: str, source: str) -> str:
         "// The parameters for aofc::Controller<Traits>::init (every field through AOFC_PARAMS).",
         "AOFC_COLD inline aofc::Params<Traits> params() noexcept {",
         "    aofc::Params<Traits> p;",
-        f"#define {name.upper()}_LOAD(field, kind, type, shape, doc) aofc::c_api::load(data::field, p.field);",
-        f"    AOFC_PARAMS({name.upper()}_LOAD)",
-        f"#undef {name.upper()}_LOAD",
+        f"#define {name}_LOAD_(field, kind, type, shape, doc) aofc::c_api::load(data::field, p.field);",
+        f"    AOFC_PARAMS({name}_LOAD_)",
+        f"#undef {name}_LOAD_",
         "    return p;",
         "}",
         "",
@@ -261,8 +455,15 @@ def _h(design: Design, name: str, scalar: str, source: str) -> str:
         f"     if ({P}_init(&ctl) != {P}_OK) ...        (0 when the parameters are valid)",
         f"     u = {P}_step(&ctl, y_com, y, ybar);      (ybar: {P}_N_YBAR values, NULL if none)",
         "",
-        "   Every function accepts NULL pointers and a NAME_t that init never saw: it then changes nothing",
-        f"   and returns {P}_E_NULL_POINTER or {P}_E_NOT_INITIALISED (a command of 0, status NOT_INITIALISED). */",
+        f"   {P}_t must be aligned to {P}_STORAGE_ALIGN ({_ALIGN}) bytes: a {P}_t object always is; storage",
+        f"   cast from a byte buffer may not be, and {P}_init then refuses it with {P}_E_MISALIGNED.",
+        "",
+        "   Every function accepts NULL pointers, misaligned storage, and storage whose first 4 bytes are not",
+        f"   the magic word {P}_init writes there (zeroed static storage, memory never passed to {P}_init): it",
+        f"   then changes nothing and returns {P}_E_NULL_POINTER, {P}_E_MISALIGNED or {P}_E_NOT_INITIALISED",
+        "   (a command of 0, status NOT_INITIALISED, no frame). Not detected: storage that still holds an",
+        f"   earlier {P}_init's bytes (a reused stack slot, a byte copy) is taken for that controller; call",
+        f"   {P}_init on every new {P}_t before any other function. */",
         f"#ifndef {guard}",
         f"#define {guard}",
         "",
@@ -303,7 +504,7 @@ def _h(design: Design, name: str, scalar: str, source: str) -> str:
         "#endif",
         f"typedef struct {{ {P}_ALIGNED_ unsigned char opaque[{P}_STORAGE_BYTES]; }} {P}_t;",
         "",
-        "/* Return codes: aofc::Result's values, and one for a null pointer. */",
+        "/* Return codes: aofc::Result's values, and two of the C API's own. */",
         f"#define {P}_OK 0",
         f"#define {P}_E_NONFINITE 1       /* a value is NaN or +-Inf */",
         f"#define {P}_E_OUT_OF_RANGE 2    /* a value is outside its valid range */",
@@ -311,6 +512,7 @@ def _h(design: Design, name: str, scalar: str, source: str) -> str:
         f"#define {P}_E_NOT_INITIALISED 4 /* init never ran on this storage, or refused the parameters */",
         f"#define {P}_E_MISMATCH 5        /* a checkpoint taken under another nn_spacing or act_delay */",
         f"#define {P}_E_NULL_POINTER (-1)",
+        f"#define {P}_E_MISALIGNED (-2)      /* storage not aligned to {P}_STORAGE_ALIGN bytes */",
         "",
         "/* Status bits of a step (aofc::Status); any of REJECTED: the last valid command was returned. */",
     ]
@@ -342,7 +544,8 @@ def _h(design: Design, name: str, scalar: str, source: str) -> str:
         f"#define {P}_FRAME_BYTES {telemetry.FRAME_BYTES}",
         f"#define {P}_FRAME_VERSION {telemetry.VERSION}",
         "",
-        "/* 0 when the parameters are valid, else the code (the storage then refuses every call). */",
+        "/* 0 when the parameters are valid, else the code (the storage then refuses every call);",
+        f"   {P}_E_MISALIGNED (nothing written) for storage not aligned to {P}_STORAGE_ALIGN bytes. */",
         f"int {P}_init({P}_t *c) {P}_NOEXCEPT_;",
         f"/* One sample -> the actuator command; ybar: {P}_N_YBAR values (NULL if none; NULL with",
         f"   {P}_N_YBAR > 0 reads as NaN and the sample is rejected). */",
@@ -370,7 +573,14 @@ def _cpp(design: Design, name: str, scalar: str, source: str) -> str:
     P = name
     return f"""// {name}: the C API of {name}.h over aofc::Controller<{name}::Traits>, generated by aofc_rt.export
 // {_version()} from design {source}. Do not edit. No heap (placement new into the caller's storage),
-// nothing thrown (every function noexcept), NULL pointers refused.
+// nothing thrown (every function noexcept), NULL pointers and misaligned storage refused.
+
+// Eigen's assertions are off whatever the build's NDEBUG: on they pull assert, printf, abort and
+// malloc into a flight image, and every size and index here is fixed at compile time.
+#ifndef EIGEN_NO_DEBUG
+#define EIGEN_NO_DEBUG 1
+#endif
+
 #include "{name}.h"
 
 #include <cstdint>
@@ -387,7 +597,8 @@ using T = {name}::Traits;
 using Ctl = aofc::Controller<T>;
 namespace api = aofc::c_api;
 static_assert(api::storage_bytes<T>() <= {P}_STORAGE_BYTES, "{P}_STORAGE_BYTES too small for the controller");
-static_assert(alignof(Ctl) <= {P}_STORAGE_ALIGN && api::kOffset % alignof(Ctl) == 0, "{P}_t alignment");
+static_assert(alignof(Ctl) <= {P}_STORAGE_ALIGN && api::kOffset % alignof(Ctl) == 0 &&
+              {P}_STORAGE_ALIGN == api::kStorageAlign, "{P}_t alignment");
 static_assert(alignof({P}_t) == {P}_STORAGE_ALIGN, "{P}_t alignment");
 static_assert(std::is_same<{P}_real, T::Scalar>::value, "{P}_real");
 static_assert(aofc::frame::kBytes == {P}_FRAME_BYTES && aofc::frame::kVersion == {P}_FRAME_VERSION, "frame layout");
@@ -396,19 +607,24 @@ static_assert({P}_N_YBAR == T::n_ybar && {P}_HCAP == T::hcap && {P}_DCAP == T::d
 static_assert(int(aofc::Result::kNonFinite) == {P}_E_NONFINITE &&
               int(aofc::Result::kOutOfRange) == {P}_E_OUT_OF_RANGE && int(aofc::Result::kCapacity) == {P}_E_CAPACITY &&
               int(aofc::Result::kNotInitialised) == {P}_E_NOT_INITIALISED &&
-              int(aofc::Result::kMismatch) == {P}_E_MISMATCH && api::kNullPointer == {P}_E_NULL_POINTER,
+              int(aofc::Result::kMismatch) == {P}_E_MISMATCH && api::kNullPointer == {P}_E_NULL_POINTER &&
+              api::kMisaligned == {P}_E_MISALIGNED,
               "return codes");
 static_assert({P}_STATUS_NOT_INITIALISED == aofc::kNotInitialised && {P}_STATUS_REJECTED == aofc::kRejected,
               "status bits");
 
-Ctl* get({P}_t* c) noexcept {{ return c != nullptr ? api::get<T>(c->opaque) : nullptr; }}
-const Ctl* get(const {P}_t* c) noexcept {{ return c != nullptr ? api::get<T>(c->opaque) : nullptr; }}
+// The address is tested before c->opaque is formed: a misaligned {P}_t is never accessed.
+Ctl* get({P}_t* c) noexcept {{ return c != nullptr && api::aligned(c) ? api::get<T>(c->opaque) : nullptr; }}
+const Ctl* get(const {P}_t* c) noexcept {{
+    return c != nullptr && api::aligned(c) ? api::get<T>(c->opaque) : nullptr;
+}}
 }}  // namespace
 
 extern "C" {{
 
 AOFC_COLD int {P}_init({P}_t* c) noexcept {{
     if (c == nullptr) return {P}_E_NULL_POINTER;
+    if (!api::aligned(c)) return {P}_E_MISALIGNED;
     return static_cast<int>(api::construct<T>(c->opaque)->init({name}::params()).result);
 }}
 
@@ -440,6 +656,7 @@ void {P}_reset({P}_t* c) noexcept {{
 
 int {P}_save(const {P}_t* c, {P}_checkpoint_t* out) noexcept {{
     if (c == nullptr || out == nullptr) return {P}_E_NULL_POINTER;
+    if (!api::aligned(c)) return {P}_E_MISALIGNED;
     const Ctl* k = get(c);
     if (k == nullptr || !k->ready()) return {P}_E_NOT_INITIALISED;
     api::save(*k, *out);
@@ -448,6 +665,7 @@ int {P}_save(const {P}_t* c, {P}_checkpoint_t* out) noexcept {{
 
 int {P}_restore({P}_t* c, const {P}_checkpoint_t* in) noexcept {{
     if (c == nullptr || in == nullptr) return {P}_E_NULL_POINTER;
+    if (!api::aligned(c)) return {P}_E_MISALIGNED;
     Ctl* k = get(c);
     if (k == nullptr) return {P}_E_NOT_INITIALISED;
     return api::restore(*k, *in);
@@ -519,6 +737,17 @@ def write(design, name, out_dir, scalar="double"):
     return _write_files(files, out_dir)
 
 
+def _create_temporary(out_dir: str, fname: str) -> tuple[int, str]:
+    """A new hidden file beside fname, created 0666 less the umask as open() creates any source
+    file (mkstemp's 0600 would leave the generated files unreadable to a build by another user)."""
+    while True:
+        tmp = os.path.join(out_dir, f".{fname}.{secrets.token_hex(6)}.tmp")
+        try:
+            return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), tmp
+        except FileExistsError:
+            continue
+
+
 def _write_files(files: dict[str, str], out_dir) -> list[str]:
     out_dir = os.fspath(out_dir)
     os.makedirs(out_dir, exist_ok=True)
@@ -532,7 +761,7 @@ def _write_files(files: dict[str, str], out_dir) -> list[str]:
                     continue
         except (OSError, UnicodeDecodeError):
             pass
-        fd, tmp = tempfile.mkstemp(prefix=f".{fname}.", dir=out_dir)
+        fd, tmp = _create_temporary(out_dir, fname)
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as f:
                 f.write(text)

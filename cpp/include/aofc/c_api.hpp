@@ -18,8 +18,10 @@
 namespace aofc {
 namespace c_api {
 
-// The C API's return codes: Result's values, and this one for a null pointer.
+// The C API's return codes: Result's values, and these for a null pointer and for storage aligned
+// below kStorageAlign (constructing there would fault on an aligned vector store).
 constexpr int kNullPointer = -1;
+constexpr int kMisaligned = -2;
 
 // ---- parameters from constant data (NAME.hpp)
 
@@ -41,15 +43,22 @@ inline void load(V, Unused&) noexcept {}
 
 // ---- the controller in the caller's storage (NAME_t)
 
-// The storage holds a magic word at offset 0 and the controller at kOffset, so a NAME_t that
-// init() never constructed is told apart (all functions then refuse) without touching it as an
-// object: the magic is read as bytes.
+// The storage holds a magic word at offset 0 and the controller at kOffset, so storage whose first
+// word is not the magic (zeroed, or never passed to init) is told apart (all functions then refuse)
+// without touching it as an object: the magic is read as bytes. Bytes an earlier init left at the
+// same address (a reused stack slot, a byte copy) carry the magic and are not told apart.
 constexpr std::uint32_t kMagic = 0x43464F41u;  // "AOFC"
 constexpr std::size_t kOffset = 16;
+// NAME_STORAGE_ALIGN: what NAME_t declares, at least what the controller needs on any target.
+constexpr std::size_t kStorageAlign = 16;
 
 template <class T>
 constexpr std::size_t storage_bytes() noexcept { return kOffset + sizeof(Controller<T>); }
 
+// Whether p may hold a controller: tested on the address alone, before anything is read through it.
+inline bool aligned(const void* p) noexcept { return reinterpret_cast<std::uintptr_t>(p) % kStorageAlign == 0; }
+
+// storage: non-null and aligned(storage) (the caller refuses anything else with its own code).
 template <class T>
 inline Controller<T>* construct(unsigned char* storage) noexcept {
     Controller<T>* c = ::new (static_cast<void*>(storage + kOffset)) Controller<T>();
@@ -59,7 +68,7 @@ inline Controller<T>* construct(unsigned char* storage) noexcept {
 
 template <class T>
 inline Controller<T>* get(unsigned char* storage) noexcept {
-    if (storage == nullptr) return nullptr;
+    if (storage == nullptr || !aligned(storage)) return nullptr;
     std::uint32_t m = 0;
     std::memcpy(&m, storage, sizeof m);
     return m == kMagic ? std::launder(reinterpret_cast<Controller<T>*>(storage + kOffset)) : nullptr;
