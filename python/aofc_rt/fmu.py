@@ -25,9 +25,10 @@ package as ``aofc_rt/include``; ``AOFC_INCLUDE_DIR`` overrides) and Eigen 3.4 (`
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
-import shutil
+import secrets
 import subprocess
 import tempfile
 import uuid
@@ -319,6 +320,43 @@ def _model_description3(design: Design, name: str, rows: list[tuple[str, str, st
     return "\n".join(out)
 
 
+def _c_double(x: float) -> str:
+    """A C expression of the double x (exact: hex), HUGE_VAL for +Inf."""
+    return "HUGE_VAL" if x == np.inf else float(x).hex()
+
+
+def _held_bounds(design: Design) -> list[str]:
+    """What a held output of an accepted step can be (fmu_common.h checks a restored state's against
+    them): bounds from the core's state bounds (the reference's state_bounds, the same bits), the
+    hedge as eq. 49 computes it, which signals are zero for this design, the known status bits."""
+    from .reference import state_bounds, validate
+
+    p = validate(design)
+    b = state_bounds(p, design.n_c)
+    y_max = min(float(p["y_max"]), b["y_hist"])  # what an accepted step's |y| is within
+    c_e0 = float(np.sum(np.abs(np.asarray(p["C_e"])[0])))
+    # e = (C_e x_rm)_0 - y, x_rm within its bound before the step; the factor covers the sum's rounding.
+    e_bound = (c_e0 * b["x_rm"] + y_max) * (1.0 + 2.0 ** -20)
+    status_bits = 0
+    for st in spec.Status.__members__.values():
+        status_bits |= int(st)
+    return [
+        "/* A held output of an accepted step: |y_rm| (x_rm[0] before the step), |e|, |v|, |u_hat| within these. */",
+        f"#define AOFC_FMU_Y_RM_MAX {_c_double(b['x_rm'])}",
+        f"#define AOFC_FMU_E_MAX {_c_double(e_bound)}",
+        f"#define AOFC_FMU_V_MAX {_c_double(b['v_hist'])}",
+        f"#define AOFC_FMU_U_HAT_MAX {_c_double(float(p['act_pos']))}",
+        "/* The hedge (eq. 49): v_h = HEDGE ? HEDGE_GAIN (u_cmd - u_hat) : 0. */",
+        f"#define AOFC_FMU_HEDGE {1 if bool(p['hedge']) else 0}",
+        f"#define AOFC_FMU_HEDGE_GAIN {_c_double(float(p['hedge_gain']))}",
+        "/* Delta_h_hat is 0 without a filter (filter_order 0), eps outside the composite law. */",
+        f"#define AOFC_FMU_FILTERED {1 if design.filter_order > 0 else 0}",
+        f"#define AOFC_FMU_COMPOSITE {1 if int(p['adaptation']) == 1 else 0}",
+        f"#define AOFC_FMU_STATUS_BITS 0x{status_bits:X}u",
+        f"#define AOFC_FMU_STATUS_NOT_INITIALISED 0x{int(spec.Status.NOT_INITIALISED):X}u",
+    ]
+
+
 def _config_h(design: Design, name: str, fmi: int = 2) -> str:
     vr = _vr(design.n_ybar)
     tel = " ".join(f"X({vr[t]}, {t})" for t in spec.TELEMETRY if t != "u_cmd")
@@ -342,6 +380,7 @@ def _config_h(design: Design, name: str, fmi: int = 2) -> str:
         f"#define AOFC_FMU_VR_STATUS {vr['status']}u",
         "/* The Real outputs besides u_cmd: X(value reference, NAME_telemetry_t field). */",
         f"#define AOFC_FMU_TELEMETRY(X) {tel}",
+        *_held_bounds(design),
         "",
     ])
 
@@ -409,7 +448,8 @@ def fmu(design, name, path, fmi=2):
         A C identifier (as :func:`aofc_rt.export.write` takes it): the model name, the
         ``modelIdentifier`` and ``binaries/linux64/NAME.so`` (FMI 3: ``binaries/x86_64-linux/NAME.so``).
     path : str or os.PathLike
-        The ``.fmu`` file, written to a temporary name and renamed (nothing written on an error).
+        The ``.fmu`` file, in an existing folder, not itself a folder; written to a temporary name
+        beside it and renamed (nothing left on an error), with the mode 0666 less the umask.
     fmi : {2, 3}
         The FMI version: 2 (FMI 2.0 co-simulation) or 3 (FMI 3.0 co-simulation).
 
@@ -421,7 +461,8 @@ def fmu(design, name, path, fmi=2):
     Raises
     ------
     ValueError
-        A bad design, name or ``fmi``.
+        A bad design, name, ``fmi`` or ``path`` (a folder, or in no existing folder), before anything
+        is built.
     RuntimeError
         No compiler, core headers or Eigen, or a failed build (with the compiler's messages).
 
@@ -443,22 +484,42 @@ def fmu(design, name, path, fmi=2):
     xml = model_description(design, name, fmi)  # checks design and name first
     text = _design_text(design)
     path = os.fspath(path)
-    out_dir = os.path.dirname(os.path.abspath(path))
+    out_dir = _check_path(path)
     with tempfile.TemporaryDirectory(prefix="aofc_fmu_") as tmp:
         so = _build_so(design, name, Path(tmp), fmi)
-        fd, part = tempfile.mkstemp(prefix=".fmu.", dir=out_dir)
-        os.close(fd)
+        fd, part = _create_part(out_dir)
         try:
-            with zipfile.ZipFile(part, "w") as z:
+            with os.fdopen(fd, "wb") as f, zipfile.ZipFile(f, "w") as z:
                 _zip_write(z, "modelDescription.xml", xml.encode("utf-8"))
                 _zip_write(z, f"binaries/{_platform(fmi)}/{name}.so", so.read_bytes(), 0o755)
                 _zip_write(z, f"resources/{name}.design", text.encode("ascii"))
                 _zip_write(z, f"documentation/licenses/fmi{fmi}-headers.txt",
                            (_TEMPLATE / f"fmi{fmi}" / "LICENSE.txt").read_bytes())
-            os.chmod(part, 0o644)
-            shutil.move(part, path)
+            os.replace(part, path)  # refuses a folder that appeared at path meanwhile
         except BaseException:
-            if os.path.exists(part):
+            with contextlib.suppress(FileNotFoundError):
                 os.unlink(part)
             raise
     return path
+
+
+def _check_path(path: str) -> str:
+    """The folder the FMU goes to; refused: a path that is a folder or in no existing folder."""
+    if os.path.isdir(path):
+        raise ValueError(f"path: {path} is a directory, not an .fmu file to write")
+    out_dir = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(out_dir):
+        raise ValueError(f"path: {path} is not in an existing folder ({out_dir} is not an existing folder)")
+    return out_dir
+
+
+def _create_part(out_dir: str) -> tuple[int, str]:
+    """A new temporary file in out_dir, opened for writing, created with mode 0666 so that the
+    umask (and a default ACL) decides its mode, as for any file the user creates."""
+    for _ in range(100):
+        part = os.path.join(out_dir, f".fmu.{secrets.token_hex(8)}.part")
+        try:
+            return os.open(part, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), part
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"path: no free temporary name in {out_dir}")

@@ -4,14 +4,18 @@ Controller's outputs bit for bit; the R-50 closed loop with the FMU as the contr
 sim.run's columns bit for bit; two instances in one process stay independent; a restored FMU state
 (get/set, serialize/deserialize) continues identically; a wrong step size is refused and logged;
 fmpy's validator accepts the FMU; FMI 3's functions that do not apply refuse with a logged "not
-supported". The fast subset builds the R-50 FMU once per FMI version (about 6 s each, in parallel);
-the slow tests add a random design's, once per version.
+supported"; a state whose held outputs no step leaves is refused, randomly corrupted states are
+refused or restore consistently, and every documented refusal is fed; the output file follows the
+umask and a path that cannot be written is refused before building. The fast subset builds the
+R-50 FMU once per FMI version (about 6 s each, in parallel); the slow tests add a random design's,
+once per version, and a UBSan build of the FMI 3 wrapper.
 """
 from __future__ import annotations
 
 import contextlib
 import ctypes
 import hashlib
+import os
 import re
 import struct
 import subprocess
@@ -67,6 +71,10 @@ class Built:
         return Path(self.unzipdir) / "binaries" / ("linux64" if self.fmi == 2 else "x86_64-linux") / f"{self.name}.so"
 
 
+#: The umask the command line runs under when the fixture builds the R-50 FMU of each FMI version.
+UMASKS = {2: 0o027, 3: 0o002}
+
+
 @pytest.fixture(scope="session")
 def fmus(request, tmp_path_factory):
     """The FMUs the selected tests need, each built once, two at a time. Keys: the R-50 paper design's
@@ -80,8 +88,10 @@ def fmus(request, tmp_path_factory):
 
     def cli(key, fmi):
         out = root / f"{key}.fmu"
+        # Under a umask of its own per version, which the file's mode must follow (UMASKS).
         p = subprocess.run([sys.executable, "-m", "aofc_rt.export", str(root / "r50.design"), "--name", "r50",
-                            "--fmu", str(out), *(["--fmi", "3"] if fmi == 3 else [])], capture_output=True, text=True)
+                            "--fmu", str(out), *(["--fmi", "3"] if fmi == 3 else [])], capture_output=True, text=True,
+                           umask=UMASKS[fmi])
         assert p.returncode == 0 and p.stdout.strip() == str(out), p.stderr
         return out
 
@@ -602,3 +612,541 @@ def test_bad_arguments_are_refused(tmp_path, capsys):
                                 *extra]) == 1
         assert msg in capsys.readouterr().err
     assert not list(tmp_path.glob("*.fmu")) and not list(tmp_path.glob(".fmu.*"))
+
+
+# ---- the output file ------------------------------------------------------------------------------
+def test_fmu_file_follows_the_umask_and_leaves_nothing_else(built):
+    """The fixture wrote each R-50 FMU through the command line under its own umask (UMASKS): the
+    file's mode is 0666 less that umask, and nothing else (no hidden temporary file) is left beside it."""
+    assert built.path.stat().st_mode & 0o777 == 0o666 & ~UMASKS[built.fmi]
+    assert not [p.name for p in built.path.parent.iterdir() if p.name.startswith(".")]
+
+
+def test_fmu_path_that_cannot_be_written_is_refused_before_building(tmp_path, capsys, monkeypatch):
+    """An existing folder as the FMU's path, or a path in a folder that does not exist, is refused
+    (ValueError "path: ..."; the command line exits 1) before anything is built or written; a failed
+    build leaves nothing behind."""
+    d = r50.paper_design()
+    d.save_text(tmp_path / "r50.design")
+    folder = tmp_path / "out"
+    folder.mkdir()
+    monkeypatch.setenv("CXX", "false")  # were anything built, the build would fail: the refusals come first
+    assert export.main([str(tmp_path / "r50.design"), "--name", "r50", "--fmu", str(folder)]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"path: {folder} is a directory" in err, err
+    assert not list(folder.iterdir())
+    with pytest.raises(ValueError, match="path: .* is not an existing folder"):
+        fmu.fmu(d, "r50", tmp_path / "missing" / "x.fmu", fmi=3)
+    with pytest.raises(RuntimeError, match="fmu: build failed"):
+        fmu.fmu(d, "r50", folder / "x.fmu")
+    assert not list(folder.iterdir())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "r50.design"]
+
+
+# ---- FMU states: everything a state carries is checked ---------------------------------------
+class _Tel(ctypes.Structure):
+    """NAME_telemetry_t."""
+    _fields_ = [*((n, ctypes.c_double) for n in spec.TELEMETRY), ("status", ctypes.c_uint32)]
+
+
+@dataclass
+class StateLayout:
+    """Where things are in a serialized state (fmu_common.h's fmu_state_t): the checkpoint's entries
+    (offset, shape) from byte 24 and the wrapper's io_t at io_offset."""
+    entries: dict
+    io_offset: int
+    Io: type
+
+    def io(self, blob):
+        return self.Io.from_buffer_copy(bytes(blob), self.io_offset)
+
+    def checkpoint(self, blob) -> dict:
+        return {k: (np.frombuffer(bytes(blob), "<f8", int(np.prod(shape)), off).reshape(shape).copy()
+                    if np.prod(shape) else np.zeros(shape)) for k, (off, shape) in self.entries.items()}
+
+    def field(self, name: str) -> int:
+        """The offset of an io_t field ("u_cmd", "tel.e", ...)."""
+        if name.startswith("tel."):
+            return self.io_offset + self.Io.tel.offset + getattr(_Tel, name[4:]).offset
+        return self.io_offset + getattr(self.Io, name).offset
+
+
+def _layout(b: Built, size: int) -> StateLayout:
+    boolean = ctypes.c_int if b.fmi == 2 else ctypes.c_uint8  # fmi2Boolean is an int, fmi3Boolean a C bool
+
+    class Io(ctypes.Structure):
+        _fields_ = [("y_com", ctypes.c_double), ("y", ctypes.c_double),
+                    ("ybar", ctypes.c_double * max(b.design.n_ybar, 1)), ("u_cmd", ctypes.c_double), ("tel", _Tel),
+                    ("time", ctypes.c_double), ("nn_engaged", boolean), ("nn_applied", boolean)]
+
+    off, entries = 24, {}  # after the layout tag, the byte count and the design id
+    for e in spec.STATE:
+        shape = spec.shape(e.shape, b.design.sizes)
+        entries[e.name] = (off, shape)
+        off += 8 * max(int(np.prod(shape)), 1)  # an empty entry is a length-1 placeholder
+    lay = StateLayout(entries, size - ctypes.sizeof(Io), Io)
+    assert lay.io_offset == off + 8, "the test's picture of fmu_state_t is not the FMU's"  # nn_spacing, act_delay
+    return lay
+
+
+def _held(s: Slave) -> tuple[np.ndarray, int, float, bool]:
+    """Every output the FMU holds: (u_cmd and the telemetry, status, time, nn_engaged)."""
+    out, status = s.outputs()
+    if s.fmi == 3:
+        return out, status, s.s.getFloat64([0])[0], s.s.getBoolean([s.vr["nn_engaged"]])[0]
+    t = ctypes.c_double()
+    s.s.fmi2GetRealStatus(s.s.component, 2, ctypes.byref(t))  # fmi2LastSuccessfulTime
+    return out, status, t.value, bool(s.s.getBoolean([s.vr["nn_engaged"]])[0])
+
+
+def _assert_held_same(a, b, where):
+    (oa, sa, ta, na), (ob, sb, tb, nb) = a, b
+    assert sa == sb and na == nb and bits(ta) == bits(tb), where
+    assert np.array_equal(bits(oa), bits(ob)), where
+
+
+def _refuse(s: Slave, call, field: str):
+    """call() is refused with fmiError, and the logged message names field."""
+    n = len(s.log)
+    with pytest.raises(FMICallException):
+        call()
+    assert s.log[n:] and s.log[-1][0] == 3 and "state refused, " in s.log[-1][2] and field in s.log[-1][2], (
+        field, s.log[n:])
+
+
+_OUT_EDITS = [("u_cmd", v) for v in (np.nan, np.inf, -np.inf, 1e300)] + [
+    (f"tel.{t}", v) for t in spec.TELEMETRY for v in (np.nan, 1e300)] + [
+    ("tel.status", 1 << 11), ("tel.status", 0xFFFFFFFF), ("tel.status", int(spec.Status.NOT_INITIALISED)),
+    ("time", np.nan), ("time", np.inf), ("nn_engaged", 2), ("nn_applied", 2), ("nn_engaged", 255)]
+
+
+def test_state_with_an_edited_held_output_is_refused(built):
+    """u_cmd, each telemetry output, status, time and the NN switch edited to what no step holds
+    (NaN, ±Inf, 1e300, unknown status bits, a Boolean byte of 2 or 255): fmiDeserializeFMUState
+    refuses the bytes, and fmiSetFMUState the same edit made in a state's memory, each naming the
+    field; nothing changes, and the instance continues as the controller does."""
+    b = built
+    rows = _stream(b.design, 7, 200)
+    s, ctrl = Slave(b), Controller(b.design)
+    for row in rows[:100]:
+        _assert_same(s.step(*row), _expected(ctrl, *row), "before")
+    st = s.get_state()
+    blob = s.serialize(st)
+    lay = _layout(b, len(blob))
+    held = _held(s)
+    for name, value in _OUT_EDITS:
+        field = name.split(".")[-1]
+        off = lay.field(name)
+        if name == "tel.status":
+            raw = struct.pack("<I", value)
+        elif name.startswith("nn_"):
+            raw = value.to_bytes(4 if b.fmi == 2 else 1, "little")
+        else:
+            raw = struct.pack("<d", value)
+        edited = bytearray(blob)
+        edited[off:off + len(raw)] = raw
+        _refuse(s, lambda: s.deserialize(bytes(edited)), field)
+        mem = s.get_state()  # the same edit in a state's memory
+        ctypes.memmove(mem.value + off, raw, len(raw))
+        _refuse(s, lambda: s.set_state(mem), field)
+        s.free_state(mem)
+        _assert_held_same(_held(s), held, f"{name} = {value}: refused, nothing changed")
+    s.set_state(st)  # the unedited state restores
+    _assert_held_same(_held(s), held, "the unedited state")
+    s.free_state(st)
+    for i, row in enumerate(rows[100:]):
+        _assert_same(s.step(*row), _expected(ctrl, *row), f"after the refusals, step {100 + i}")
+    s.free()
+
+
+def test_rejected_sample_right_after_a_restore_holds_the_restored_outputs(built):
+    """A rejected sample changes only status (u_cmd is the last valid command): right after a restore,
+    into the instance that ran on or into a fresh one, the held telemetry is the restored state's, not
+    what the instance computed before the restore."""
+    b = built
+    rows = _stream(b.design, 6, 300)
+    s, ctrl = Slave(b), Controller(b.design)
+    for row in rows[:150]:
+        _assert_same(s.step(*row), _expected(ctrl, *row), "before")
+    st = s.get_state()
+    blob = s.serialize(st)
+    for row in rows[150:]:
+        s.step(*row)
+    bad = (0.1, float("nan"), [0.0] * b.design.n_ybar, None)
+    want = _expected(ctrl, *bad)
+    assert want[1] & spec.Status.BAD_Y
+    s.set_state(st)
+    _assert_same(s.step(*bad), want, "a rejected sample after fmiSetFMUState")
+    other = Slave(b, "other")
+    st2 = other.deserialize(blob)
+    other.set_state(st2)
+    _assert_same(other.step(*bad), want, "a rejected sample after deserializing into a fresh instance")
+    for i, row in enumerate(rows[150:250]):
+        want = _expected(ctrl, *row)
+        _assert_same(s.step(*row), want, f"restored, step {150 + i}")
+        _assert_same(other.step(*row), want, f"deserialized, step {150 + i}")
+    s.free_state(st)
+    other.free_state(st2)
+    s.free()
+    other.free()
+
+
+def _held_unless_used(held: np.ndarray, want):
+    """The FMU's outputs after a step of which the Controller gave want: the Controller's where the
+    sample was used; where it was rejected, its u_cmd and status with the telemetry held as it was (the
+    Controller's own telemetry, right after its set_state, is still that of its last step)."""
+    out, status = want
+    if status & spec.Status.REJECTED:
+        return np.array([out[0], *held[1:]]), status
+    return want
+
+
+_BAD_FLOATS = [np.nan, -np.nan, np.inf, -np.inf, 1e300, -1e300, 1e150, 5e-324, -0.0, 0.0, 1.0, -1.0, 2.0]
+N_CORRUPTED = 2000  # per FMI version
+
+
+@pytest.mark.parametrize("key", KEYS)
+def test_randomly_corrupted_states_either_refused_or_consistent(fmus, key):
+    """N_CORRUPTED random edits of a serialized state (a double of the held outputs set to a bad or
+    plausible value, a double anywhere after the header, or 1-3 random bytes anywhere): each is refused
+    (deserialize or set; nothing changes) or accepted, and then every held output reads back as the
+    state carries it, finite, with u_cmd the checkpoint's last valid command, status bits known and the
+    NN switch true or false; and the FMU then steps as aofc_rt.Controller restored from the same
+    checkpoint, bit for bit. Refusals and acceptances both occur."""
+    b = fmus(key)
+    rng = np.random.default_rng(0x5747 + b.fmi)
+    rows = _stream(b.design, 8, 160)
+    s = Slave(b)
+    for row in rows[:120]:
+        s.step(*row)
+    st = s.get_state()
+    blob = s.serialize(st)
+    s.free_state(st)
+    lay = _layout(b, len(blob))
+    known = 0
+    for bit in spec.Status.__members__.values():
+        known |= int(bit)
+    valid = (0.1 * min(float(b.design.params["y_com_max"]), 1.0), 0.01, [0.0] * b.design.n_ybar)
+    rejected = (float("nan"), 0.0, [0.0] * b.design.n_ybar, None)
+    counts = {"accepted": 0, "refused": 0}
+    for trial in range(N_CORRUPTED):
+        edited = bytearray(blob)
+        kind = rng.integers(0, 3)
+        if kind < 2:  # a double: of the held outputs, or anywhere after the header
+            lo = lay.io_offset if kind == 0 else 24
+            off = lo + 8 * int(rng.integers(0, (len(blob) - lo) // 8))
+            old = struct.unpack_from("<d", edited, off)[0]
+            pick = rng.integers(0, len(_BAD_FLOATS) + 2)
+            v = (_BAD_FLOATS[pick] if pick < len(_BAD_FLOATS) else
+                 np.nextafter(old, np.inf) if pick == len(_BAD_FLOATS) else old * (1 + rng.standard_normal()))
+            struct.pack_into("<d", edited, off, v)
+        else:
+            for _ in range(rng.integers(1, 4)):
+                edited[rng.integers(0, len(blob))] = rng.integers(0, 256)
+        before = _held(s)
+        try:
+            state = s.deserialize(bytes(edited))
+        except FMICallException:
+            counts["refused"] += 1
+            _assert_held_same(_held(s), before, f"trial {trial}: refused at deserialization, nothing changed")
+            continue
+        try:
+            s.set_state(state)
+        except FMICallException:
+            counts["refused"] += 1
+            _assert_held_same(_held(s), before, f"trial {trial}: refused, nothing changed")
+            continue
+        finally:
+            s.free_state(state)
+        counts["accepted"] += 1
+        io, ckpt = lay.io(edited), lay.checkpoint(edited)
+        out, status, t, nn = held = _held(s)
+        carried = np.array([io.u_cmd, *(getattr(io.tel, n) for n in OUT_REAL[1:])])
+        _assert_held_same(held, (carried, io.tel.status, io.time, bool(io.nn_engaged)), f"trial {trial}: held")
+        assert np.isfinite(out).all() and np.isfinite(t), f"trial {trial}: {out}, {t}"
+        assert bits(out[0]) == bits(ckpt["u_last"][0]), f"trial {trial}: u_cmd is not the last valid command"
+        assert status & ~known == 0 and io.nn_engaged in (0, 1) and io.nn_applied in (0, 1), f"trial {trial}"
+        ctrl = Controller(b.design)
+        ctrl.set_state(ckpt)  # the same core: what the FMU accepted, the Controller accepts
+        nn_change = bool(io.nn_engaged) if io.nn_engaged != io.nn_applied else None
+        s.t = t
+        _assert_same(s.step(*valid), _held_unless_used(out, _expected(ctrl, *valid, nn_change)),
+                     f"trial {trial}: a valid sample")
+        out = s.outputs()[0]
+        _assert_same(s.step(*rejected), _held_unless_used(out, _expected(ctrl, *rejected)), f"trial {trial}: a NaN")
+    print(f"FMI {b.fmi}: {N_CORRUPTED} corrupted states, {counts['accepted']} accepted, {counts['refused']} refused")
+    assert counts["accepted"] > N_CORRUPTED // 20 and counts["refused"] > N_CORRUPTED // 4, counts
+    s.free()
+
+
+# ---- every documented refusal ---------------------------------------------------------------------
+def _u32(*v):
+    return (ctypes.c_uint32 * max(len(v), 1))(*v)
+
+
+def _f64(n=1):
+    return (ctypes.c_double * n)()
+
+
+def _refusals2(s: Slave, b: Built):
+    """(call, what the logged message says) for each refusal of the FMI 2 wrapper on a live instance."""
+    f, c, vr = s.s, s.s.component, s.vr
+    none_vr = [0, 3 + b.design.n_ybar, 89, 91, 99, vr["status"] + 1, vr["status"]]  # time is FMI 3's only
+    st = f.getFMUstate()
+    size = ctypes.c_size_t()
+    f.fmi2SerializedFMUstateSize(c, st, ctypes.byref(size))
+    blob = f.serializeFMUstate(st)
+    calls = [(lambda v=v: f.fmi2GetReal(c, _u32(v), 1, _f64()), f"no Real variable has value reference {v}")
+             for v in none_vr]
+    calls += [(lambda v=v: f.fmi2SetReal(c, _u32(v), 1, _f64()), f"value reference {v} is not a Real input")
+              for v in (vr["u_cmd"], vr["e"], vr["status"], vr["nn_engaged"], 3 + b.design.n_ybar)]
+    calls += [
+        (lambda: f.fmi2GetReal(c, None, 1, _f64()), "NULL array"),
+        (lambda: f.fmi2SetReal(c, _u32(1), 1, None), "NULL array"),
+        (lambda: f.fmi2GetInteger(c, _u32(vr["u_cmd"]), 1, (ctypes.c_int * 1)()),
+         f"no Integer variable has value reference {vr['u_cmd']}"),
+        (lambda: f.fmi2GetInteger(c, None, 1, None), "NULL array"),
+        (lambda: f.fmi2SetInteger(c, _u32(vr["status"]), 1, (ctypes.c_int * 1)()), "the FMU has no Integer input"),
+        (lambda: f.fmi2GetBoolean(c, _u32(vr["y"]), 1, (ctypes.c_int * 1)()),
+         f"no Boolean variable has value reference {vr['y']}"),
+        (lambda: f.fmi2SetBoolean(c, _u32(vr["u_cmd"]), 1, (ctypes.c_int * 1)(1)),
+         f"value reference {vr['u_cmd']} is not a Boolean input"),
+        (lambda: f.fmi2GetBoolean(c, _u32(vr["nn_engaged"]), 1, None), "NULL array"),
+        (lambda: f.fmi2SetBoolean(c, None, 1, None), "NULL array"),
+        (lambda: f.fmi2GetString(c, _u32(1), 1, (ctypes.c_char_p * 1)()), "the FMU has no String variable"),
+        (lambda: f.fmi2SetString(c, _u32(1), 1, (ctypes.c_char_p * 1)()), "the FMU has no String variable"),
+        (lambda: f.fmi2SetupExperiment(c, False, 0.0, 0.0, False, 0.0), "only after fmi2Instantiate"),
+        (lambda: f.fmi2DoStep(c, float("nan"), b.design.dt, False), "currentCommunicationPoint: must be finite"),
+        (lambda: f.fmi2DoStep(c, float("inf"), b.design.dt, False), "currentCommunicationPoint: must be finite"),
+        (lambda: f.fmi2EnterInitializationMode(c), "only after fmi2Instantiate"),
+        (lambda: f.fmi2ExitInitializationMode(c), "only in initialization mode"),
+        (lambda: f.fmi2GetFMUstate(c, None), "FMUstate is NULL"),
+        (lambda: f.fmi2SetFMUstate(c, None), "not an FMU state of this FMU and design"),
+        (lambda: f.fmi2SerializedFMUstateSize(c, st, None), "size is NULL"),
+        (lambda: f.fmi2SerializeFMUstate(c, None, ctypes.create_string_buffer(size.value), size),
+         "not an FMU state of this FMU"),
+        (lambda: f.fmi2SerializeFMUstate(c, st, ctypes.create_string_buffer(size.value), size.value - 1),
+         "smaller than fmi2SerializedFMUstateSize"),
+        (lambda: f.fmi2SerializeFMUstate(c, st, None, size), "the buffer is NULL"),
+        (lambda: f.fmi2DeSerializeFMUstate(c, ctypes.create_string_buffer(blob, len(blob)), len(blob), None),
+         "NULL pointer"),
+        (lambda: f.fmi2DeSerializeFMUstate(c, None, len(blob), ctypes.byref(ctypes.c_void_p())), "NULL pointer"),
+        (lambda: f.deSerializeFMUstate(blob[:-8]), "the size is not this FMU's state size"),
+        (lambda: f.deSerializeFMUstate(blob + bytes(8)), "the size is not this FMU's state size"),
+        (lambda: f.deSerializeFMUstate(b"x" + blob[1:]), "not a state of this FMU (layout or design id differs)"),
+        (lambda: f.deSerializeFMUstate(blob[:4] + b"\0\0\0\0" + blob[8:]), "not a state of this FMU"),
+        (lambda: f.fmi2GetDirectionalDerivative(c, _u32(vr["u_cmd"]), 1, _u32(vr["y"]), 1, _f64(), _f64()),
+         "not provided (providesDirectionalDerivative=false)"),
+        (lambda: f.fmi2SetRealInputDerivatives(c, _u32(vr["y"]), 1, (ctypes.c_int * 1)(1), _f64()),
+         "canInterpolateInputs=false"),
+        (lambda: f.fmi2GetRealOutputDerivatives(c, _u32(vr["u_cmd"]), 1, (ctypes.c_int * 1)(1), _f64()),
+         "maxOutputDerivativeOrder=0"),
+        (lambda: f.fmi2CancelStep(c), "fmi2DoStep never returns fmi2Pending"),
+        (lambda: f.fmi2GetStatus(c, 0, ctypes.byref(ctypes.c_int())), "no asynchronous step: nothing to report"),
+        (lambda: f.fmi2GetRealStatus(c, 0, ctypes.byref(ctypes.c_double())), "only fmi2LastSuccessfulTime"),
+        (lambda: f.fmi2GetRealStatus(c, 2, None), "only fmi2LastSuccessfulTime"),
+        (lambda: f.fmi2GetIntegerStatus(c, 0, ctypes.byref(ctypes.c_int())), "no Integer status"),
+        (lambda: f.fmi2GetBooleanStatus(c, 0, ctypes.byref(ctypes.c_int())), "only fmi2Terminated"),
+        (lambda: f.fmi2GetStringStatus(c, 0, ctypes.byref(ctypes.c_char_p())), "no String status"),
+    ]
+    return calls, lambda: f.freeFMUstate(st)
+
+
+def _refusals3(s: Slave, b: Built):
+    """The same for the FMI 3 wrapper (its "not supported" functions: test_fmi3_functions_that_do_not_apply...)."""
+    f, c, vr = s.s, s.s.component, s.vr
+    none_vr = [3 + b.design.n_ybar, 89, 91, 99, vr["status"] + 1, vr["status"]]
+    st = f.getFMUState()
+    size = ctypes.c_size_t()
+    f.fmi3SerializedFMUStateSize(c, st, ctypes.byref(size))
+    blob = f.serializeFMUState(st)
+    b1 = (ctypes.c_bool * 1)
+    calls = [(lambda v=v: f.fmi3GetFloat64(c, _u32(v), 1, _f64(), 1), f"no Float64 variable has value reference {v}")
+             for v in none_vr]
+    calls += [(lambda v=v: f.fmi3SetFloat64(c, _u32(v), 1, _f64(), 1), f"value reference {v} is not a Float64 input")
+              for v in (0, vr["u_cmd"], vr["e"], vr["status"], vr["nn_engaged"], 3 + b.design.n_ybar)]
+    calls += [
+        (lambda: f.fmi3GetFloat64(c, _u32(1), 1, _f64(2), 2), "nValues must equal nValueReferences"),
+        (lambda: f.fmi3SetFloat64(c, _u32(1, 2), 2, _f64(2), 1), "nValues must equal nValueReferences"),
+        (lambda: f.fmi3GetFloat64(c, None, 1, _f64(), 1), "NULL array"),
+        (lambda: f.fmi3SetFloat64(c, _u32(1), 1, None, 1), "NULL array"),
+        (lambda: f.fmi3GetUInt32(c, _u32(vr["u_cmd"]), 1, (ctypes.c_uint32 * 1)(), 1),
+         f"no UInt32 variable has value reference {vr['u_cmd']}"),
+        (lambda: f.fmi3GetUInt32(c, _u32(vr["status"]), 1, (ctypes.c_uint32 * 2)(), 2), "nValues must equal"),
+        (lambda: f.fmi3SetUInt32(c, _u32(vr["status"]), 1, (ctypes.c_uint32 * 1)(), 1), "the FMU has no UInt32 input"),
+        (lambda: f.fmi3GetBoolean(c, _u32(vr["y"]), 1, b1(), 1), f"no Boolean variable has value reference {vr['y']}"),
+        (lambda: f.fmi3SetBoolean(c, _u32(vr["u_cmd"]), 1, b1(True), 1),
+         f"value reference {vr['u_cmd']} is not a Boolean input"),
+        (lambda: f.fmi3SetBoolean(c, _u32(vr["nn_engaged"]), 1, b1(True), 0), "nValues must equal"),
+        (lambda: f.fmi3GetBoolean(c, None, 1, None, 1), "NULL array"),
+        (lambda: f.fmi3GetFloat32(c, _u32(1), 1, (ctypes.c_float * 1)(), 1), "the FMU has no Float32 variable"),
+        (lambda: f.fmi3SetInt64(c, _u32(1), 1, (ctypes.c_int64 * 1)(), 1), "the FMU has no Int64 variable"),
+        (lambda: f.fmi3GetString(c, _u32(1), 1, (ctypes.c_char_p * 1)(), 1), "the FMU has no String variable"),
+        (lambda: f.fmi3GetBinary(c, _u32(1), 1, (ctypes.c_size_t * 1)(), (ctypes.POINTER(ctypes.c_uint8) * 1)(), 1),
+         "the FMU has no Binary variable"),
+        (lambda: f.fmi3SetBinary(c, _u32(1), 1, (ctypes.c_size_t * 1)(), (ctypes.POINTER(ctypes.c_uint8) * 1)(), 1),
+         "the FMU has no Binary variable"),
+        (lambda: f.fmi3GetOutputDerivatives(c, _u32(vr["u_cmd"]), 1, (ctypes.c_int32 * 1)(1), _f64(), 1),
+         "not supported: maxOutputDerivativeOrder=0"),
+        (lambda: f.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0),
+         "only after fmi3InstantiateCoSimulation or fmi3Reset"),
+        (lambda: f.fmi3ExitInitializationMode(c), "only in initialization mode"),
+        (lambda: f.doStep(float("nan"), b.design.dt), "currentCommunicationPoint: must be finite"),
+        (lambda: f.fmi3GetFMUState(c, None), "FMUState is NULL"),
+        (lambda: f.fmi3SetFMUState(c, None), "not an FMU state of this FMU and design"),
+        (lambda: f.fmi3SerializedFMUStateSize(c, st, None), "size is NULL"),
+        (lambda: f.fmi3SerializeFMUState(c, None, (ctypes.c_uint8 * size.value)(), size),
+         "not an FMU state of this FMU"),
+        (lambda: f.fmi3SerializeFMUState(c, st, (ctypes.c_uint8 * size.value)(), size.value - 1),
+         "smaller than fmi3SerializedFMUStateSize"),
+        (lambda: f.fmi3DeserializeFMUState(c, (ctypes.c_uint8 * len(blob)).from_buffer_copy(blob), len(blob), None),
+         "NULL pointer"),
+        (lambda: f.deserializeFMUState(blob[:-8]), "the size is not this FMU's state size"),
+        (lambda: f.deserializeFMUState(b"x" + blob[1:]), "not a state of this FMU (layout or design id differs)"),
+    ]
+    return calls, lambda: f.freeFMUState(st)
+
+
+def test_every_documented_refusal_is_logged_and_changes_nothing(built):
+    """Each refusal of the wrapper (a value reference the model lacks or of the wrong type or
+    causality, NULL arrays, nValues, calls in the wrong phase, the state functions' NULL, size and
+    foreign-state checks, the functions that do not apply): fmiError and one logged error naming
+    it; the held outputs stay and the instance then steps as the controller does. Before
+    initialisation, doStep (and FMI 3's fmi3EnterStepMode) is refused; fmi2GetRealStatus and
+    fmi2GetBooleanStatus answer what they provide."""
+    b = built
+    rows = _stream(b.design, 9, 120)
+    s, ctrl = Slave(b), Controller(b.design)
+    for row in rows[:60]:
+        _assert_same(s.step(*row), _expected(ctrl, *row), "before")
+    held = _held(s)
+    calls, done = (_refusals2 if b.fmi == 2 else _refusals3)(s, b)
+    for i, (call, message) in enumerate(calls):
+        n = len(s.log)
+        with pytest.raises(FMICallException):
+            call()
+        assert len(s.log) == n + 1 and s.log[-1][0] == 3 and message in s.log[-1][2], (i, message, s.log[n:])
+        assert s.log[-1][1] == "logStatusError"
+        _assert_held_same(_held(s), held, f"after refusal {i} ({message})")
+    done()
+    if b.fmi == 2:
+        t, term = ctypes.c_double(), ctypes.c_int(1)
+        s.s.fmi2GetRealStatus(s.s.component, 2, ctypes.byref(t))
+        s.s.fmi2GetBooleanStatus(s.s.component, 3, ctypes.byref(term))
+        assert t.value == s.t and term.value == 0  # the end of the last step
+    for i, row in enumerate(rows[60:]):
+        _assert_same(s.step(*row), _expected(ctrl, *row), f"after the refusals, step {60 + i}")
+    s.s.reset()  # instantiated, not initialised: no step yet
+    _refuse_message(s, lambda: s.s.doStep(0.0, b.design.dt), "only ")
+    if b.fmi == 3:
+        _refuse_message(s, lambda: s.s.enterStepMode(), "only after fmi3ExitInitializationMode")
+        _refuse_message(s, lambda: s.s.enterInitializationMode(startTime=float("nan")), "startTime: must be finite")
+    else:
+        _refuse_message(s, lambda: s.s.exitInitializationMode(), "only in initialization mode")
+        _refuse_message(s, lambda: s.s.setupExperiment(startTime=float("inf")), "startTime: must be finite")
+    s._initialize()
+    ctrl = Controller(b.design)
+    _assert_same(s.step(*rows[0]), _expected(ctrl, *rows[0]), "after fmiReset")
+    s.free()
+
+
+def _refuse_message(s: Slave, call, message: str):
+    n = len(s.log)
+    with pytest.raises(FMICallException):
+        call()
+    assert s.log[n:] and s.log[-1][0] == 3 and message in s.log[-1][2], (message, s.log[n:])
+
+
+def test_fmi2_instantiation_refusals_are_logged(fmus):
+    """fmi2Instantiate refuses (NULL, and a logged reason) an empty instance name, model exchange,
+    another GUID and an allocateMemory that returns NULL; without callbacks it returns NULL."""
+    b = fmus("r50")
+    s = Slave(b)
+    f, guid = s.s, b.md.guid.encode()
+    log: list[bytes] = []
+    keep = []
+
+    def callbacks(alloc):
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, cat, msg: log.append(msg))
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(alloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(lambda p: None)
+        keep.append(cb)
+        return ctypes.byref(cb)
+
+    null = callbacks(lambda n, size: None)  # the first three are refused before anything is allocated
+    for args, message in (((b"", 1, guid, b"", null), b"instanceName must be a non-empty string"),
+                          ((b"m", 0, guid, b"", null), b"co-simulation only (fmi2CoSimulation)"),
+                          ((b"m", 1, b"{another}", b"", null), b"fmuGUID is not this FMU's"),
+                          ((b"m", 1, guid, b"", null), b"allocateMemory returned NULL")):
+        n = len(log)
+        assert not f.fmi2Instantiate(*args, False, False)
+        assert len(log) == n + 1 and message in log[-1], (message, log[n:])
+    assert not f.fmi2Instantiate(b"m", 1, guid, b"", None, False, False)
+    s.free()
+
+
+_UBSAN_SESSION = r"""
+import ctypes, sys
+from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi3 import FMU3Slave
+unzipdir, offset = sys.argv[1], int(sys.argv[2])
+md = read_model_description(unzipdir)
+s = FMU3Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier="r50", instanceName="u")
+s.instantiate()
+s.enterInitializationMode(startTime=0.0)
+s.exitInitializationMode()
+dt = float(md.defaultExperiment.stepSize)
+s.doStep(0.0, dt)
+st = s.getFMUState()
+blob = bytearray(s.serializeFMUState(st))
+blob[offset] = 2
+verdicts = []
+try:
+    st2 = s.deserializeFMUState(bytes(blob))
+    s.setFMUState(st2)
+    verdicts.append("deserialized and set")
+except FMICallException:
+    verdicts.append("refused")
+ctypes.memmove(st.value + offset, b"\x02", 1)  # the same byte in a state's memory
+try:
+    s.setFMUState(st)
+    verdicts.append("set")
+except FMICallException:
+    verdicts.append("refused")
+s.doStep(dt, dt)
+print(" ".join(verdicts), s.getBoolean([90])[0])
+"""
+
+
+@pytest.mark.slow
+def test_fmi3_boolean_byte_of_2_is_refused_under_ubsan(tmp_path, monkeypatch):
+    """The FMI 3 wrapper built with UBSan's bool check: a state whose nn_engaged byte is 2, as bytes or
+    in a state's memory, is refused before any load of it as a C bool (UBSan reports nothing)."""
+    san = ["-fsanitize=bool,undefined", "-fno-omit-frame-pointer"]
+    monkeypatch.setattr(fmu, "CFLAGS", [*fmu.CFLAGS, *san])
+    monkeypatch.setattr(fmu, "_LDFLAGS", [*fmu._LDFLAGS, *san])
+    d = r50.paper_design()
+    path = fmu.fmu(d, "r50", tmp_path / "u.fmu", fmi=3)
+    unzipdir = extract(str(path), str(tmp_path / "x"))
+    b = Built(d, "r50", Path(path), unzipdir, read_model_description(str(path)), 3)
+    deps = subprocess.run(["ldd", str(b.so)], capture_output=True, text=True, check=True).stdout
+    assert "libubsan" in deps  # the sanitizer is in
+    offset = _layout(b, len(_serialized_state(b))).field("nn_engaged")
+    p = subprocess.run([sys.executable, "-c", _UBSAN_SESSION, unzipdir, str(offset)], capture_output=True,
+                       text=True, env={**os.environ, "UBSAN_OPTIONS": "print_stacktrace=1"})
+    assert "runtime error" not in p.stderr, p.stderr
+    # fmpy's default logger prints the two refusals; the session's verdicts are the last line.
+    assert p.returncode == 0 and p.stdout.splitlines()[-1].split() == ["refused", "refused", "True"], (p.stdout,
+                                                                                                      p.stderr)
+    assert p.stdout.count("nn_engaged: must be 0 or 1") == 2
+
+
+def _serialized_state(b: Built) -> bytes:
+    s = Slave(b)
+    st = s.get_state()
+    blob = s.serialize(st)
+    s.free_state(st)
+    s.free()
+    return blob

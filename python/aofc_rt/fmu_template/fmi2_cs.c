@@ -24,6 +24,7 @@
 #define FMU_TRUE fmi2True
 #define FMU_FALSE fmi2False
 #define FMU_VR fmi2ValueReference
+#define FMU_BOOLEAN_BYTES int /* fmi2Boolean is an int */
 #define FMU_STATE_MAGIC 0x31554D46u /* "FMU1": the layout's version */
 #define FMU_STATE_NAME "FMUstate"
 #define FMU_INSTANCE_FIELDS \
@@ -115,6 +116,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
     (void)stopTimeDefined;
     (void)stopTime;
     if (in->phase != PH_INSTANTIATED) return fail(in, "fmi2SetupExperiment", "only after fmi2Instantiate");
+    if (!isfinite(startTime)) return fail(in, "fmi2SetupExperiment", "startTime: must be finite");
     in->io.time = startTime;
     return fmi2OK;
 }

@@ -28,6 +28,7 @@
 #define FMU_TRUE fmi3True
 #define FMU_FALSE fmi3False
 #define FMU_VR fmi3ValueReference
+#define FMU_BOOLEAN_BYTES unsigned char /* fmi3Boolean is a C bool: one byte */
 #define FMU_STATE_MAGIC 0x33554D46u /* "FMU3": the layout's version */
 #define FMU_STATE_NAME "FMUState"
 #define FMU_INSTANCE_FIELDS \
@@ -171,6 +172,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean toleranceDefi
     (void)stopTime;
     if (in->phase != PH_INSTANTIATED)
         return fail(in, "fmi3EnterInitializationMode", "only after fmi3InstantiateCoSimulation or fmi3Reset");
+    if (!isfinite(startTime)) return fail(in, "fmi3EnterInitializationMode", "startTime: must be finite");
     in->io.time = startTime;
     in->phase = PH_INIT;
     return fmi3OK;

@@ -4,6 +4,7 @@
 
      FMU_FN(x)           the standard's function name as a string ("fmi2" x)
      FMU_STATUS, FMU_OK, FMU_WARNING, FMU_ERROR, FMU_BOOLEAN, FMU_TRUE, FMU_FALSE, FMU_VR
+     FMU_BOOLEAN_BYTES   an integer type of FMU_BOOLEAN's size, to read a Boolean's bytes as stored
      FMU_STATE_MAGIC     the FMU state layout's version
      FMU_STATE_NAME      "FMUstate" (FMI 2) or "FMUState" (FMI 3), as the function names spell it
      FMU_INSTANCE_FIELDS the version's own members of instance_t (logger, environment, allocator)
@@ -223,6 +224,8 @@ static int status_vr(instance_t *in, const char *fn, const char *type, FMU_VR vr
     return 0;
 }
 
+_Static_assert(sizeof(FMU_BOOLEAN_BYTES) == sizeof(FMU_BOOLEAN), "FMU_BOOLEAN_BYTES");
+
 /* ---- FMU state: the core's checkpoint and the wrapper's io_t */
 
 static FMU_STATUS state_into(instance_t *in, fmu_state_t *s, const char *fn) {
@@ -266,9 +269,58 @@ FMU_ALLOCATES FMU_STATUS get_state(instance_t *in, const char *fn, void **state,
     return st;
 }
 
+/* A Boolean as stored: 0 or 1, read as bytes (a C bool holding another value may not be loaded). */
+static int boolean_valid(const FMU_BOOLEAN *b) {
+    FMU_BOOLEAN_BYTES v;
+    memcpy(&v, b, sizeof v);
+    return v == 0 || v == 1;
+}
+
+static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+
+/* Why a state's inputs, held outputs, time and NN switch cannot be restored ("field: condition"),
+   or NULL. The held outputs must be what a step leaves: finite, u_cmd the checkpoint's last valid
+   command, the telemetry within the bounds and identities of the step that computed it (v and v_h
+   recomputed as the core does, -ffp-contract=off), known status bits. Inputs may hold any value. */
+static const char *io_refusal(const fmu_state_t *s) {
+    const io_t *io = &s->io;
+    const tel_t *t = &io->tel;
+    if (!isfinite(io->u_cmd)) return "u_cmd: must be finite";
+#define AOFC_FMU_FINITE(ref, field) \
+    if (!isfinite(t->field)) return #field ": must be finite";
+    AOFC_FMU_TELEMETRY(AOFC_FMU_FINITE)
+#undef AOFC_FMU_FINITE
+    if (!isfinite(t->u_cmd)) return "telemetry u_cmd: must be finite";
+    if (!isfinite(io->time)) return "time: must be finite";
+    if (!same_bits(io->u_cmd, s->ckpt.u_last)) return "u_cmd: must be the checkpoint's u_last (the last valid command)";
+    if (!same_bits(t->u_cmd, s->ckpt.u_last)) return "telemetry u_cmd: must be the checkpoint's u_last";
+    if (!(fabs(t->e) <= AOFC_FMU_E_MAX)) return "e: beyond what a step computes";
+    if (!(fabs(t->v) <= AOFC_FMU_V_MAX)) return "v: beyond the bound of an accepted step";
+    if (!(t->v == t->v_rm + t->v_dc - t->v_ad)) return "v: must be v_rm + v_dc - v_ad";
+    if (!(t->v_h == (AOFC_FMU_HEDGE ? AOFC_FMU_HEDGE_GAIN * (t->u_cmd - t->u_hat) : 0.0)))
+        return "v_h: must be the hedge of u_cmd and u_hat";
+    if (!(fabs(t->u_hat) <= AOFC_FMU_U_HAT_MAX)) return "u_hat: beyond the actuator position limit";
+    if (!(fabs(t->y_rm) <= AOFC_FMU_Y_RM_MAX)) return "y_rm: beyond the reference model's bound";
+    if (!(t->nn_gain >= 0.0 && t->nn_gain <= 1.0)) return "nn_gain: must be in [0, 1]";
+    if (!AOFC_FMU_FILTERED && t->Delta_h_hat != 0.0) return "Delta_h_hat: must be 0 (the design has no filter)";
+    if (!AOFC_FMU_COMPOSITE && t->eps != 0.0) return "eps: must be 0 (the design's law is not the composite one)";
+    if ((t->status & ~AOFC_FMU_STATUS_BITS) != 0u) return "status: unknown bits";
+    if ((t->status & AOFC_FMU_STATUS_NOT_INITIALISED) != 0u) return "status: NOT_INITIALISED on an initialised FMU";
+    if (!boolean_valid(&io->nn_engaged)) return "nn_engaged: must be 0 or 1";
+    if (!boolean_valid(&io->nn_applied)) return "nn_applied: must be 0 or 1";
+    return NULL;
+}
+
 static FMU_STATUS set_state(instance_t *in, const char *fn, const void *state) {
     const fmu_state_t *s = (const fmu_state_t *)state;
     if (s == NULL || !state_valid(s)) return fail(in, fn, "not an FMU state of this FMU and design");
+    /* Before the core's restore, so that a refusal changes nothing; the memory may have been edited
+       since fmiXGetFMUstate or fmiXDeSerializeFMUstate checked it. */
+    const char *why = io_refusal(s);
+    if (why != NULL) {
+        say(in, FMU_ERROR, "logStatusError", "%s: state refused, %s", fn, why);
+        return FMU_ERROR;
+    }
     const int rc = API(_restore)(&in->ctl, &s->ckpt);
     if (rc != API(_OK)) {
         say(in, FMU_ERROR, "logStatusError", "%s: the core refused the checkpoint (code %d)", fn, rc);
@@ -294,6 +346,11 @@ FMU_ALLOCATES FMU_STATUS deserialize_state(instance_t *in, const char *fn, const
     if (size != sizeof tmp) return fail(in, fn, "the size is not this FMU's state size");
     memcpy(&tmp, bytes, sizeof tmp);
     if (!state_valid(&tmp)) return fail(in, fn, "not a state of this FMU (layout or design id differs)");
+    const char *why = io_refusal(&tmp);
+    if (why != NULL) {
+        say(in, FMU_ERROR, "logStatusError", "%s: state refused, %s", fn, why);
+        return FMU_ERROR;
+    }
     fmu_state_t *s = (fmu_state_t *)*state;
     if (s == NULL) {
         s = (fmu_state_t *)FMU_ALLOC(in, sizeof *s); /* freed in fmiXFreeFMUstate */
@@ -309,6 +366,8 @@ FMU_ALLOCATES FMU_STATUS deserialize_state(instance_t *in, const char *fn, const
 /* The inputs set before it (those at t) sampled, one controller step, its results held as the
    outputs over [t, t + h]; h must be the design's sample time (nothing changes otherwise). */
 static FMU_STATUS do_step(instance_t *in, const char *fn, double t, double h) {
+    /* The time is held (and in every FMU state): finite, as a restored state's must be. */
+    if (!isfinite(t)) return fail(in, fn, "currentCommunicationPoint: must be finite");
     /* The tolerance is the one aofc_rt.sim.run allows plant.dt. */
     if (!(fabs(h - AOFC_FMU_DT) <= 1e-9 * AOFC_FMU_DT)) {
         say(in, FMU_ERROR, "logStatusError",
@@ -323,7 +382,12 @@ static FMU_STATUS do_step(instance_t *in, const char *fn, double t, double h) {
         io->nn_applied = io->nn_engaged;
     }
     io->u_cmd = API(_step)(&in->ctl, io->y_com, io->y, io->ybar);
-    API(_telemetry)(&in->ctl, &io->tel);
+    /* A rejected sample changes only the status (the core keeps its last step's signals): the held
+       telemetry stays, which after a restore is the state's, not the core's from before it. */
+    tel_t tel;
+    API(_telemetry)(&in->ctl, &tel);
+    if ((tel.status & API(_STATUS_REJECTED)) != 0u) io->tel.status = tel.status;
+    else io->tel = tel;
     io->time = t + h;
     if ((io->tel.status & API(_STATUS_REJECTED)) != 0u)
         say(in, FMU_WARNING, "logStatusWarning", "%s: t = %.17g s, sample rejected (status 0x%X)", fn, t,
