@@ -2,14 +2,15 @@
 // a checkpoint Python wrote, and Python one that a flight program wrote. For the ground, not the
 // loop: iostreams and strings.
 //
-// Line 1: aofc-checkpoint 1 r n_c n_ybar n1 n2 nn_spacing act_delay
+// Line 1: aofc-checkpoint 1 r n_c n_ybar n1 n2 nn_spacing act_delay [filter_order]
 // Then one line per AOFC_CHECKPOINT entry, in order: name rows cols values… (row-major, %.17g).
+// The reader's rules and messages are aofc_rt.checkpoint's (tests/cpp/text_reader_files.py).
 #pragma once
 
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <sstream>
+#include <memory>
 #include <string>
 
 #include <aofc/state.hpp>
@@ -40,25 +41,6 @@ void write_scalar_entry(std::ostream& out, const char* name, S x) {
     out << name << " 1 1 " << buf << '\n';
 }
 
-template <typename M>
-bool read_entry(std::istringstream& in, M& m, const int dims[2], int ndim) {
-    long rows = 0, cols = 0;
-    if (!(in >> rows >> cols)) return false;
-    const long want_rows = ndim == 0 ? 1 : dims[0], want_cols = ndim == 2 ? dims[1] : 1;
-    if (rows != want_rows || cols != want_cols) return false;
-    m.setZero();
-    for (long i = 0; i < rows; ++i)
-        for (long j = 0; j < cols; ++j) {
-            double x = 0;
-            if (!read_double(in, x)) return false;
-            if (ndim == 2)
-                m(i, j) = static_cast<typename M::Scalar>(x);
-            else
-                m(i) = static_cast<typename M::Scalar>(x);
-        }
-    return true;
-}
-
 // Scalars (Checkpoint's Scalar entries) and Eigen entries under one name for the macros.
 template <typename M>
 void write_entry_any(std::ostream& out, const char* name, const M& m, const int dims[2], int ndim) {
@@ -66,16 +48,13 @@ void write_entry_any(std::ostream& out, const char* name, const M& m, const int 
 }
 inline void write_entry_any(std::ostream& out, const char* name, double x, const int*, int) { write_scalar_entry(out, name, x); }
 inline void write_entry_any(std::ostream& out, const char* name, float x, const int*, int) { write_scalar_entry(out, name, x); }
-template <typename M>
-bool read_entry_any(std::istringstream& in, M& m, const int dims[2], int ndim) { return read_entry(in, m, dims, ndim); }
-inline bool read_entry_any(std::istringstream& in, double& x, const int*, int) { return read_scalar(in, x); }
-inline bool read_entry_any(std::istringstream& in, float& x, const int*, int) { return read_scalar(in, x); }
 }  // namespace detail
 
-// Returns an empty string on success, else what was wrong.
+// Returns an empty string on success, else what was wrong: a write, the flush or the close that
+// fails (a full disk) is reported, never a file that only looks written.
 template <class T>
 std::string write_checkpoint(const std::string& path, const Checkpoint<T>& c) {
-    std::ofstream f(path);
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
     if (!f) return "cannot write " + path;
     f << "aofc-checkpoint 1 " << T::r << ' ' << T::n_c << ' ' << T::n_ybar << ' ' << T::n1 << ' ' << T::n2 << ' '
       << c.nn_spacing << ' ' << c.act_delay;
@@ -84,46 +63,68 @@ std::string write_checkpoint(const std::string& path, const Checkpoint<T>& c) {
     const Sizes z = c.sizes();
     int dims[2] = {0, 0};
 #define AOFC_WRITE_ENTRY(name, type, shape, doc) \
-    detail::write_entry_any(f, #name, c.name, dims, z.dims_of(shape, dims));
+    if (f) detail::write_entry_any(f, #name, c.name, dims, z.dims_of(shape, dims));
     AOFC_CHECKPOINT(AOFC_WRITE_ENTRY)
 #undef AOFC_WRITE_ENTRY
-    return f ? std::string() : "write failed: " + path;
+    if (f) f.flush();
+    const bool written = static_cast<bool>(f);
+    f.close();  // the last buffer goes to the file here: its failure sets failbit
+    return written && !f.fail() ? std::string() : "write failed: " + path;
 }
 
+// Returns an empty string on success, else "FILE:LINE: FIELD: what is wrong"; c is left as it was
+// unless the whole file reads. Each entry must appear once, in the core's order (AOFC_CHECKPOINT).
 template <class T>
 std::string read_checkpoint(const std::string& path, Checkpoint<T>& c) {
-    std::ifstream f(path);
-    if (!f) return "cannot open " + path;
-    std::istringstream head;
-    const std::string bad = detail::read_header<T>(f, path, "aofc-checkpoint", head);
-    if (!bad.empty()) return bad;
-    if (!(head >> c.nn_spacing >> c.act_delay)) return path + ": no nn_spacing and act_delay in its header";
-    c.filter_order = 0;
-    std::string word;
-    if (head >> word) {  // optional: the filter's order, a whole number and the last word
-        char* end = nullptr;
-        const long n = std::strtol(word.c_str(), &end, 10);
-        if (end != word.c_str() + word.size() || n < 0 || n > T::fcap || (head >> word))
-            return path + ": bad filter order in its header";
-        c.filter_order = static_cast<int>(n);
+    using detail::at;
+    std::ifstream f(path, std::ios::binary);
+    if (!f) return path + ": cannot be opened";
+    std::string text;
+    if (!std::getline(f, text)) return at(path, 1, "header", "missing: the file is empty");
+    const std::vector<std::string> head = detail::words_of(text);
+    if (head.size() < 2 || head[0] != "aofc-checkpoint")
+        return at(path, 1, "header", "not an aofc-checkpoint file (line 1 must start with 'aofc-checkpoint 1')");
+    if (head[1] != "1") return at(path, 1, "header", "version " + detail::quoted(head[1]) + ", this reader knows version 1");
+    if (head.size() != 9 && head.size() != 10)
+        return at(path, 1, "header", "expected 'aofc-checkpoint 1 r n_c n_ybar n1 n2 nn_spacing act_delay [filter_order]', got " +
+                                         std::to_string(head.size() - 2) + " values after the version");
+    const char* header_names[8] = {"r", "n_c", "n_ybar", "n1", "n2", "nn_spacing", "act_delay", "filter_order"};
+    long long d[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    for (std::size_t i = 0; i + 2 < head.size(); ++i) {
+        const std::string bad = detail::header_word(path, header_names[i], head[i + 2], d[i]);
+        if (!bad.empty()) return bad;
     }
-    std::string line;
-    if (c.nn_spacing < 1 || c.nn_spacing > T::hcap || c.len_v_hist() > T::hcap || c.len_y_hist() > T::hcap || c.act_delay < 0 ||
-        c.act_delay > T::dcap || c.filter_order < 0 || c.filter_order > T::fcap)
-        return path + ": history lengths or filter order beyond this instantiation's capacity";
-    const Sizes z = c.sizes();
-    int dims[2] = {0, 0};
-#define AOFC_READ_ENTRY(name, type, shape, doc)                                                  \
-    {                                                                                            \
-        std::string n;                                                                           \
-        if (!std::getline(f, line)) return path + ": missing " #name;                           \
-        std::istringstream in(line);                                                             \
-        if (!(in >> n) || n != #name || !detail::read_entry_any(in, c.name, dims, z.dims_of(shape, dims))) \
-            return path + ": bad entry " #name;                                                  \
+    std::string bad = detail::header_dims(path, d);
+    if (bad.empty()) bad = detail::header_instantiation<T>(path, d);
+    if (!bad.empty()) return bad;
+    // Capacities before anything is sized by them, as Params::validate bounds a design's.
+    const auto q = std::make_unique<Checkpoint<T>>();
+    q->nn_spacing = static_cast<int>(d[5]);
+    q->act_delay = static_cast<int>(d[6]);
+    q->filter_order = static_cast<int>(d[7]);
+    if (q->nn_spacing < 1) return at(path, 1, "nn_spacing", "must be >= 1");
+    if (q->nn_spacing > T::hcap || q->len_v_hist() > T::hcap || q->len_y_hist() > T::hcap)
+        return at(path, 1, "nn_spacing", "NN history exceeds the compiled capacity HCAP");
+    if (q->act_delay > T::dcap) return at(path, 1, "act_delay", "exceeds the compiled capacity DCAP");
+    if (q->filter_order > T::fcap) return at(path, 1, "filter_order", "exceeds the compiled capacity FCAP");
+    const Sizes z = q->sizes();
+    const char* const names[] = {
+#define AOFC_TOOLS_NAME_(name, type, shape, doc) #name,
+        AOFC_CHECKPOINT(AOFC_TOOLS_NAME_)
+#undef AOFC_TOOLS_NAME_
+    };
+    const int count = static_cast<int>(sizeof names / sizeof names[0]);
+    int index = 0;
+#define AOFC_READ_ENTRY(name, type, shape, doc)                                                                     \
+    if (bad.empty()) {                                                                                              \
+        bad = detail::read_line(f, path, index + 2, names, count, index, q->name, detail::Kind::any, z, shape);     \
+        ++index;                                                                                                    \
     }
     AOFC_CHECKPOINT(AOFC_READ_ENTRY)
 #undef AOFC_READ_ENTRY
-    return {};
+    if (bad.empty()) bad = detail::read_end(f, path, count + 2);
+    if (bad.empty()) c = *q;
+    return bad;
 }
 
 }  // namespace tools

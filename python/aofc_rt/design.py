@@ -162,15 +162,16 @@ class Design:
 
         Line 1: ``aofc-design 1 r n_c n_ybar n1 n2 dt``; then ``name rows cols values…`` per parameter
         in :data:`PARAM_NAMES` order, row-major, each value in shortest round-trip form (exact).
-        :meth:`load_text` reads it back.
+        :meth:`load_text` reads it back. The file is written atomically (a temporary in the same
+        folder, fsynced, renamed over ``path``): a reader sees the old file or the whole new one.
         """
         lines = ["aofc-design 1 " + " ".join(str(x) for x in self.dims) + f" {self.dt!r}"]
         for name in PARAM_NAMES:
             a = np.asarray(self.params[name], dtype=np.float64)
             rows, cols = (a.shape + (1, 1))[:2] if a.ndim else (1, 1)
             lines.append(f"{name} {rows} {cols} " + " ".join(repr(float(x)) for x in a.ravel()))
-        with open(path, "w", encoding="ascii") as f:
-            f.write("\n".join(lines) + "\n")
+        from .design_text import write_atomic
+        write_atomic(path, "\n".join(lines) + "\n")
 
     @classmethod
     def load_text(cls, path) -> Design:

@@ -10,6 +10,15 @@ function(aofc_test name)
   target_link_libraries(${name} PRIVATE aofc aofc_warnings)
 endfunction()
 
+# The text readers of cpp/tools against aofc_rt's, first: seconds, and the first to see a reader's bug.
+find_program(AOFC_PYTHON NAMES python3 python)
+aofc_test(text_readers)
+if(AOFC_PYTHON)
+  add_test(NAME text_readers COMMAND ${AOFC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/text_reader_files.py
+           $<TARGET_FILE:text_readers> ${CMAKE_BINARY_DIR}/text_readers)
+  set_tests_properties(text_readers PROPERTIES LABELS readers)
+endif()
+
 aofc_test(test_controller)
 add_test(NAME controller COMMAND test_controller ${AOFC_TEST_DESIGN})
 

@@ -46,7 +46,7 @@ def main(tool: str, work: str) -> int:
             failures += 1
             if failures < 5:
                 print(f"sample {k}: C++ {u_cpp} {st_cpp}, Python {u!r} {st}")
-    header, cpp_state = checkpoint.load_text(out / "cpp.ckpt")
+    header, cpp_state = checkpoint.load_text(out / "cpp.ckpt", design)
     ref_state = ref.state()
     for key in ref_state:
         if not np.array_equal(bits(ref_state[key]), bits(cpp_state[key])):
