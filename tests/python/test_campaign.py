@@ -238,6 +238,7 @@ def local2():
         yield c
 
 
+@pytest.mark.slow                  # starts Dask clusters
 def test_serial_and_cluster_with_1_and_2_workers_bit_identical(spec, serial, tmp_path, local2, capsys):
     out1, out2 = tmp_path / "w1", tmp_path / "w2"
     cluster.run(spec, N, out1, workers=1, progress=False)
@@ -249,6 +250,7 @@ def test_serial_and_cluster_with_1_and_2_workers_bit_identical(spec, serial, tmp
     assert {r["state"] for r in serial} - {"stable"}, "the cases should not all be alike"
 
 
+@pytest.mark.slow                  # starts Dask clusters
 def test_resume_writes_no_duplicate(spec, serial, tmp_path, local2):
     out = tmp_path / "res"
 
@@ -276,6 +278,7 @@ def test_resume_writes_no_duplicate(spec, serial, tmp_path, local2):
                     scheduler=local2.scheduler_address)
 
 
+@pytest.mark.slow                  # starts Dask clusters
 def test_killed_worker_loses_no_case(spec, serial, tmp_path):
     """A worker of a cluster started here killed by its pid mid-run: every case once, same bits."""
     from distributed import LocalCluster

@@ -9,22 +9,28 @@ Nothing here imports Dask or pyarrow.
 from __future__ import annotations
 
 import functools
+import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
 
 from .. import _core, sim
+from .. import metrics as _metrics
 from .. import r50 as _r50
 from ..r50 import cases as _cases
 from ..r50 import evaluation as _evaluation
+from . import spec as _spec
 from .spec import Spec
 
-__all__ = ["Built", "build", "fly", "simulate", "row", "run_cases", "run_task", "METRICS", "Sensors", "BATCH"]
+__all__ = ["Built", "build", "fly", "simulate", "row", "run_cases", "run_task", "METRICS", "Sensors", "BATCH",
+           "FLY_BYTES", "batch_size"]
 
-#: Cases per call of the compiled loop: bounds the memory of one call's arrays (about 1 MB a case).
+#: Cases per call of the compiled loop at most, and the memory a batch may hold (each case at most
+#: ``spec.BYTES_PER_SAMPLE`` a sample): they bound the memory of one call's arrays.
 BATCH = 16
+FLY_BYTES = 256 * 2 ** 20
 
 #: The metric columns of a row (floats; NaN where a run has none) and ``state``, ``error``.
 METRICS = ("rms_e_hedged_deg", "rms_e_unhedged_deg", "rms_e_hedged_away_deg", "max_residual_p2p_deg",
@@ -58,6 +64,9 @@ class Built:
             self.error = str(exc)
             return
         self.n = int(round(spec.duration / self.design.dt))
+        if case["command.amplitude_deg"] * _r50.DEG == 0.0:     # no step: nothing to measure
+            self.error = f"command.amplitude_deg: gives no step, got {case['command.amplitude_deg']!r}"
+            return
         self.command = _r50.paper_command(case["command.amplitude_deg"] * _r50.DEG, case["command.t_on"],
                                           case["command.hold"])
         dt = self.design.dt
@@ -190,6 +199,12 @@ def row(spec: Spec, b: Built, out: dict | None) -> dict:
     if out is None:
         r["state"] = "infeasible"
         return r
+    if not _metrics.residual_oscillation(out)[1:]:
+        # A hold of 1 s that rounds to fewer samples, or a run that ends a second after t_on, leaves
+        # no hold after the first step to measure: the case cannot be evaluated (not a crash of the run).
+        r["state"] = "infeasible"
+        r["error"] = "command: no hold after the first step lasts the 1 s its residual oscillation is measured over"
+        return r
     ev = _evaluation.evaluate(b.r50_case(), b.design, out)
     r["state"] = ev["state"]
     r["projected_fraction"] = ev["projected_fraction"]
@@ -209,8 +224,18 @@ def row(spec: Spec, b: Built, out: dict | None) -> dict:
     return r
 
 
-def run_cases(spec: Spec, cases: Sequence[dict], *, keep: bool = False):
+def batch_size(spec: Spec) -> int:
+    """Cases flown (and held) at once: :data:`BATCH`, fewer where a case's samples make that more
+    than :data:`FLY_BYTES`, at least one (a case is at most ``MAX_SAMPLES`` samples)."""
+    per_case = _spec.BYTES_PER_SAMPLE * _spec.samples(spec.duration, spec.rate_hz)
+    return max(1, min(BATCH, FLY_BYTES // per_case))
+
+
+def run_cases(spec: Spec, cases: Iterable[dict], *, keep: bool = False):
     """Rows (and, with ``keep``, outputs) of ``cases`` through the compiled loop, in order.
+
+    The cases are built and flown :func:`batch_size` at a time (each batch grouped by design
+    dimensions), so without ``keep`` a task's memory is one batch's and its rows.
 
     Examples
     --------
@@ -219,6 +244,20 @@ def run_cases(spec: Spec, cases: Sequence[dict], *, keep: bool = False):
     >>> [r["state"] for r in run_cases(s, [s.case(i) for i in range(2)])]  # doctest: +SKIP
     ['stable', 'stable']
     """
+    rows: list[dict] = []
+    kept: list[dict | None] = []
+    size = batch_size(spec)
+    it = iter(cases)
+    while chunk := list(itertools.islice(it, size)):
+        r, o = _run_batch(spec, chunk)
+        rows += r
+        if keep:
+            kept += o
+        del o                                   # this batch's outputs, unless kept, before the next
+    return (rows, kept) if keep else rows
+
+
+def _run_batch(spec: Spec, cases: list[dict]) -> tuple[list[dict], list[dict | None]]:
     built = [build(spec, c) for c in cases]
     outs: list[dict | None] = [None] * len(built)
     groups: dict[tuple, list[int]] = {}
@@ -226,12 +265,9 @@ def run_cases(spec: Spec, cases: Sequence[dict], *, keep: bool = False):
         if b.error is None:
             groups.setdefault((b.n, b.design.dims), []).append(i)
     for idx in groups.values():
-        for s in range(0, len(idx), BATCH):
-            part = idx[s:s + BATCH]
-            for i, o in zip(part, fly([built[i] for i in part])):
-                outs[i] = o
-    rows = [row(spec, b, o) for b, o in zip(built, outs)]
-    return (rows, outs) if keep else rows
+        for i, o in zip(idx, fly([built[i] for i in idx])):
+            outs[i] = o
+    return [row(spec, b, o) for b, o in zip(built, outs)], outs
 
 
 def run_task(spec_text: str, source: str, start: int, stop: int, version: str | None = None) -> list[dict]:
@@ -245,4 +281,4 @@ def run_task(spec_text: str, source: str, start: int, stop: int, version: str | 
     if version is not None and version != __version__:
         raise RuntimeError(f"campaign: this worker has aofc_rt {__version__}, the client {version}")
     spec = loads(spec_text, source)
-    return run_cases(spec, [spec.case(i) for i in range(start, stop)])
+    return run_cases(spec, (spec.case(i) for i in range(start, stop)))

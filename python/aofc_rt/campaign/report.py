@@ -139,9 +139,9 @@ def write(out, *, figures: bool = True) -> pathlib.Path:
     >>> write("out/r50")                                     # doctest: +SKIP
     PosixPath('out/r50/report')
     """
+    s = summarise(out)                   # first: results to report, or refused
     folder = pathlib.Path(out) / "report"
     folder.mkdir(exist_ok=True)
-    s = summarise(out)
     text = _markdown(s, out)
     if figures:
         from .. import _plot

@@ -34,6 +34,10 @@ Case ``i`` is sample ``i // D`` flown by design ``i % D`` (D designs). Sample ``
 parameter at position ``k`` of :data:`PARAMETERS` comes from
 ``np.random.default_rng(SeedSequence(seed, spawn_key=(j, k)))`` and its sensor noise from spawn
 key ``(j, len(PARAMETERS))``: the same numbers on any machine, whatever else the spec disperses.
+
+What cannot run is refused here, before anything runs: ``rate_hz`` outside [:data:`RATE_HZ_MIN`,
+:data:`RATE_HZ_MAX`], a ``duration`` of more than :data:`MAX_SAMPLES` samples per case (memory per
+case) and ``cases_per_task`` above :data:`MAX_CASES_PER_TASK` (memory per task).
 """
 from __future__ import annotations
 
@@ -54,7 +58,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["Spec", "SpecError", "load", "loads", "PARAMETERS", "DISTRIBUTIONS", "BASES", "NOMINAL"]
+__all__ = ["Spec", "SpecError", "load", "loads", "PARAMETERS", "DISTRIBUTIONS", "BASES", "NOMINAL", "RATE_HZ_MIN",
+           "RATE_HZ_MAX", "MAX_SAMPLES", "BYTES_PER_SAMPLE", "MAX_CASES_PER_TASK", "samples", "check_cases_per_task"]
 
 #: Every dispersable parameter with its nominal value, in the fixed order of the seeds' spawn keys.
 NOMINAL: dict[str, float] = {
@@ -72,6 +77,16 @@ DISTRIBUTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "fixed": (("value",), ()),
     "choice": (("values",), ()),
 }
+#: The controller's rates a campaign flies [Hz]: at least 10 samples in the last second of a hold
+#: (where the residual oscillation is measured); at most what the compiled histories (64 samples) hold
+#: of every base design's NN window and actuator-model delay.
+RATE_HZ_MIN, RATE_HZ_MAX = 10.0, 1000.0
+#: Samples per case at most (``round(duration * rate_hz)``): one flown case holds its outputs and the
+#: metrics' temporaries, at most :data:`BYTES_PER_SAMPLE` a sample (tested), so about 1 GiB at most.
+MAX_SAMPLES = 2 ** 19
+BYTES_PER_SAMPLE = 2048
+#: Cases per task at most: a task holds its rows (a few KiB each) until it returns them.
+MAX_CASES_PER_TASK = 100_000
 BASES = ("paper", "tuned", "composite", "observer", "observer_f40")   # keys of r50.cases.DESIGNS
 _CAMPAIGN_KEYS = {"name": str, "seed": int, "duration": float, "rate_hz": float, "substeps": int,
                   "cases_per_task": int, "limits_max": float}
@@ -244,8 +259,15 @@ def loads(text: str, source: str = "<spec>") -> Spec:
             fail("campaign", f"{key}: must be positive and finite, got {settings[key]}")
     if not 1 <= settings["substeps"] <= r50.MAX_SUBSTEPS:
         fail("campaign", f"substeps: must be in [1, {r50.MAX_SUBSTEPS}], got {settings['substeps']}")
-    if not settings["cases_per_task"] >= 1:
-        fail("campaign", f"cases_per_task: must be >= 1, got {settings['cases_per_task']}")
+    if not RATE_HZ_MIN <= settings["rate_hz"] <= RATE_HZ_MAX:
+        fail("campaign", f"rate_hz: must be in [{RATE_HZ_MIN:g}, {RATE_HZ_MAX:g}] Hz, got {settings['rate_hz']:g}")
+    n = samples(settings["duration"], settings["rate_hz"])
+    if n > MAX_SAMPLES:
+        fail("campaign", f"duration: {settings['duration']} s at {settings['rate_hz']} Hz is {n} samples per case, "
+                         f"more than {MAX_SAMPLES} (memory per case, {BYTES_PER_SAMPLE} bytes a sample)")
+    bad = check_cases_per_task(settings["cases_per_task"])
+    if bad:
+        fail("campaign", f"cases_per_task: {bad}")
     if not 0 <= settings["limits_max"] <= 1:
         fail("campaign", f"limits_max: must be in [0, 1], got {settings['limits_max']}")
 
@@ -291,6 +313,20 @@ def loads(text: str, source: str = "<spec>") -> Spec:
         fail("campaign", f"duration: must cover t_on + hold (the first step's hold), "
                          f"{span['command.t_on']} + {span['command.hold']} s, got {settings['duration']}")
     return Spec(text=text, source=source, designs=tuple(designs), dispersions=tuple(dispersions), **settings)
+
+
+def samples(duration: float, rate_hz: float) -> int:
+    """A case's samples: ``round(duration / dt)``, as the engine counts them."""
+    return int(round(duration / (1.0 / rate_hz)))
+
+
+def check_cases_per_task(size) -> str:
+    """Why ``size`` cannot be a task's number of cases ("" if it can)."""
+    if isinstance(size, bool) or not isinstance(size, int):
+        return f"must be a whole number, got {size!r}"
+    if not 1 <= size <= MAX_CASES_PER_TASK:
+        return f"must be in [1, {MAX_CASES_PER_TASK}] (memory per task), got {size}"
+    return ""
 
 
 def _typed(val, typ, fail):
