@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import types
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -29,7 +30,8 @@ import scipy.signal
 
 from . import spec
 
-__all__ = ["Design", "make", "from_state_space", "PARAM_NAMES", "param_shapes"]
+__all__ = ["Design", "make", "from_state_space", "for_plant", "Actuator", "DesignWarning", "BANDWIDTH_PER_ACTUATOR",
+           "PARAM_NAMES", "param_shapes"]
 
 # Order and names of the discrete parameters: the core's list (aofc_rt.spec, AOFC_PARAMS).
 PARAM_NAMES = spec.PARAM_NAMES
@@ -590,18 +592,8 @@ def from_state_space(sys, *, horizon_s: float = 2.0, rtol: float = 1e-9) -> dict
     c_i y + c̄_i ȳ = C_0 A^i W Cᵀ (C W Cᵀ)⁻¹ m; a derivative that is measured is kept exactly.
     ``make(**from_state_space(sys), ...)`` then takes the rest of the choices.
     """
-    if getattr(sys, "dt", None) not in (None, 0, 0.0):
-        _fail("sys", f"must be continuous-time, got dt = {sys.dt}")
-    try:
-        A, B, C, D = (np.atleast_2d(np.asarray(getattr(sys, k), dtype=np.float64)) for k in "ABCD")
-    except (AttributeError, TypeError, ValueError):
-        _fail("sys", "must have real matrices A, B, C, D (a StateSpace)")
+    A, B, C, D = _state_space("sys", sys)
     n = A.shape[0]
-    if A.shape != (n, n) or B.shape != (n, 1) or C.shape[1] != n or D.shape != (C.shape[0], 1) or n == 0:
-        _fail("sys", f"must have one input and n states, got A {A.shape}, B {B.shape}, C {C.shape}, D {D.shape}")
-    for name, M in zip("ABCD", (A, B, C, D)):
-        if not np.all(np.isfinite(M)):
-            _fail(f"sys.{name}", "must be finite")
     if np.any(D != 0):
         _fail("sys.D", "must be zero (relative degree >= 1)")
     horizon_s = _pos("horizon_s", horizon_s)
@@ -700,3 +692,300 @@ def random_design(rng: np.random.Generator, r: int, n_c: int, n_ybar: int, n1: i
         except ValueError:
             continue  # an unstable draw of Ā or Ā - K C̄: draw again
     raise RuntimeError(f"no valid random design for dims {(r, n_c, n_ybar, n1, n2)} in {max_tries} tries")
+
+
+# ---- a recipe for any axis of any aircraft
+
+
+class DesignWarning(UserWarning):
+    """A design that builds but that the recipe's rules say will fly poorly (the message names the number)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Actuator:
+    """The actuator between the controller's command and the surface, as :func:`for_plant` models it.
+
+    ``tau`` [s]: first-order lag; ``delay`` [s]: transport delay (rounded to whole samples in the
+    design); ``rate`` [unit/s]: rate limit; ``pos_min`` < 0 < ``pos_max``: travel about trim, in the
+    command's unit. The controller's hedge models the symmetric travel min(-pos_min, pos_max).
+    """
+
+    tau: float
+    delay: float = 0.0
+    rate: float = math.inf
+    pos_min: float = -math.inf
+    pos_max: float = math.inf
+
+    def __post_init__(self):
+        for name in ("tau", "delay", "rate", "pos_min", "pos_max"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or math.isnan(v):
+                _fail(f"actuator.{name}", f"must be a real number, got {v!r}")
+        if not (0 < self.tau < math.inf):
+            _fail("actuator.tau", f"must be positive and finite, got {self.tau}")
+        if not (0 <= self.delay < math.inf):
+            _fail("actuator.delay", f"must be >= 0 and finite, got {self.delay}")
+        if not self.rate > 0:
+            _fail("actuator.rate", f"must be positive, got {self.rate}")
+        if not self.pos_min < 0 < self.pos_max:
+            _fail("actuator.pos_min", f"travel must contain trim: pos_min < 0 < pos_max, got [{self.pos_min}, "
+                  f"{self.pos_max}]")
+
+    @property
+    def pos(self) -> float:
+        """The symmetric travel about trim that the hedge models."""
+        return min(-float(self.pos_min), float(self.pos_max))
+
+    def with_lag(self, sys) -> scipy.signal.StateSpace:
+        """``sys`` (surface to outputs) with this actuator's lag in front: x = [x_sys, δ], u = δ_cmd."""
+        A, B, C, D = _state_space("model", sys)
+        n = A.shape[0]
+        Aa = np.zeros((n + 1, n + 1))
+        Aa[:n, :n], Aa[:n, n], Aa[n, n] = A, B[:, 0], -1.0 / self.tau
+        Ba = np.zeros((n + 1, 1))
+        Ba[n, 0] = 1.0 / self.tau
+        Ca = np.zeros((C.shape[0], n + 1))
+        Ca[:, :n] = C
+        return scipy.signal.StateSpace(Aa, Ba, Ca, np.zeros((C.shape[0], 1)))
+
+
+def _state_space(field: str, sys) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    if getattr(sys, "dt", None) not in (None, 0, 0.0):
+        _fail(field, f"must be continuous-time, got dt = {sys.dt}")
+    try:
+        A, B, C, D = (np.atleast_2d(np.asarray(getattr(sys, k), dtype=np.float64)) for k in "ABCD")
+    except (AttributeError, TypeError, ValueError):
+        _fail(field, "must have real matrices A, B, C, D (a StateSpace)")
+    n = A.shape[0]
+    if A.shape != (n, n) or B.shape != (n, 1) or C.shape[1] != n or D.shape != (C.shape[0], 1) or n == 0:
+        _fail(field, f"must have one input and n states, got A {A.shape}, B {B.shape}, C {C.shape}, D {D.shape}")
+    for name, M in zip("ABCD", (A, B, C, D)):
+        if not np.all(np.isfinite(M)):
+            _fail(f"{field}.{name}", "must be finite")
+    return A, B, C, D
+
+
+#: The recipe's default reference-model bandwidth as a fraction of the actuator's, 1/τ.
+BANDWIDTH_PER_ACTUATOR = 1.0 / 3.0
+
+
+def _inverse_effort(airframe: scipy.signal.StateSpace, rm_den, rm_num: float, amplitude: float,
+                    rate: float, horizon_s: float) -> tuple[float, float, float]:
+    """(peak |δ|, peak |δ'|, time with |δ'| > ``rate``) of the surface that makes the airframe (surface
+    to y) follow the reference model's response to a step of ``amplitude`` exactly: the step and
+    impulse responses of G_rm(s) / G_air(s) over ``horizon_s``. Infinite when that inverse is
+    improper or grows within the horizon (a zero of G_air right of 1/horizon_s)."""
+    A, B, C, _ = _state_space("model", airframe)
+    num, den = scipy.signal.ss2tf(A, B, C[:1], np.zeros((1, 1)))
+    # The numerator's degree is n − k for the airframe's relative degree k (its first Markov parameter
+    # C A^(k−1) B ≠ 0): the leading coefficients ss2tf leaves are rounding, and their spurious far
+    # zeros would decide the inverse's stability.
+    row, k = C[0], 0
+    for j in range(1, A.shape[0] + 1):
+        if abs(float(row @ B[:, 0])) > 1e-9 * float(np.linalg.norm(row) * np.linalg.norm(B)):
+            k = j
+            break
+        row = row @ A
+    if k == 0:
+        return math.inf, math.inf, math.inf
+    num = num[0][k:]
+    inv_num = rm_num * np.asarray(den, dtype=float)
+    inv_den = np.polymul(np.append(1.0, np.asarray(rm_den)[::-1]), num)
+    # A zero of G_air in the right half-plane makes the exact inverse grow; one slower than the horizon
+    # (a helicopter's speed coupling) grows too little to matter within it.
+    if len(inv_num) >= len(inv_den) or np.any(np.roots(inv_den).real > 1.0 / horizon_s):
+        return math.inf, math.inf, math.inf
+    t = np.linspace(0.0, horizon_s, 4001)
+    sys = scipy.signal.TransferFunction(inv_num, inv_den)
+    _, pos = scipy.signal.step(sys, T=t)
+    _, dpos = scipy.signal.impulse(sys, T=t)
+    pos, dpos = np.abs(pos) * amplitude, np.abs(dpos) * amplitude
+    return float(np.max(pos)), float(np.max(dpos)), float(np.count_nonzero(dpos > rate)) * (t[1] - t[0])
+
+
+def _error_poles(r: int, w: float, pole_ratio: float) -> list[complex]:
+    """The tracking error's poles for bandwidth ω: the reference model's pair ω(−0.8 ± 0.6j) and reals
+    at −pole_ratio ω (further reals each 20 % faster), r of them."""
+    if r == 1:
+        return [complex(-w)]
+    reals = [complex(-pole_ratio * w * 1.2 ** i) for i in range(r - 2)]
+    return reals + [w * (-0.8 + 0.6j), w * (-0.8 - 0.6j)]
+
+
+def _reference_poles(r: int, w: float, zeta: float) -> list[complex]:
+    """The reference model's poles: a pair of natural frequency ω and damping ζ and reals at −2ω, r in all."""
+    if r == 1:
+        return [complex(-w)]
+    return [complex(-2 * w)] * (r - 2) + list(np.roots([1, 2 * zeta * w, w ** 2]))
+
+
+def for_plant(model, actuator: Actuator, rate_hz: float, *, adaptive: bool = True, hedge: bool = True,
+              adaptation: str = "observer", bandwidth: float | None = None, amplitude: float | None = None,
+              zeta: float = 0.8, pole_ratio: float = 2.0, integral: bool = True,
+              n1: int = 5, nn_spacing_s: float = 0.02, n2: int = 5,
+              a_sigma=(2.0, 1.6, 1.2, 0.8, 0.2), gamma_W: float = 50.0, gamma_V: float = 10.0,
+              k_sigma: float = 5.0, q_lyap: float = 1.0, observer_speed: float = 4.0, horizon_s: float = 2.0,
+              mu_ref: float | None = None, y_com_max: float = math.inf, y_max: float = math.inf, ybar_max=None,
+              W_max: float = 20.0, V_max: float = 20.0, info: Mapping[str, object] | None = None,
+              **overrides) -> Design:
+    """A design for one axis of an aircraft from its linear model and its actuator, by documented rules.
+
+    ``model``: a continuous-time ``scipy.signal.StateSpace`` (or anything with ``A``, ``B``, ``C``,
+    ``D``) from the surface (one input, relative to trim) to the outputs [y, ȳ_1, …], each ȳ_i a
+    derivative of y. ``actuator``: an :class:`Actuator`; its lag is put in front of the model, so the
+    plant's relative degree r is the airframe's plus one. The rules (docs/design-recipe.md):
+
+    - reference model: order r, a pair of bandwidth ``bandwidth`` = ω and damping ``zeta``, further
+      poles at −2ω, unit gain. ω defaults to :data:`BANDWIDTH_PER_ACTUATOR` / τ, lowered (never
+      raised) until the surface that makes the airframe follow the reference model's response to a
+      step of ``amplitude`` exactly stays within the actuator's travel and is on its rate limit for
+      no longer than 1/ω;
+    - desired dynamics a = [0, …, 0, p], b0 = p, and the compensator's d_c, so that the tracking
+      error has the poles ω(−0.8 ± 0.6j) and −``pole_ratio`` ω (eq. 27-30); ``integral`` adds an
+      integrator of e with a pole at −ω/2 (for r = 3 as two compensator states, the second unused,
+      so that the compiled (3, 2, 1, n1, n2) controller flies it; n2 and ``a_sigma`` gain a neuron of
+      potential 0.4 when left at their defaults);
+    - the observer, the NN (``n1``, ``n2``, spacing ``nn_spacing_s`` in whole samples, learning rates,
+      ``mu_ref`` scaling as :func:`aofc_rt.jsbsim.design` documents), the hedge's actuator model
+      (lag, delay in whole samples, rate, the symmetric travel ``actuator.pos``) and the guards;
+    - the law: ``adaptation`` defaults to ``"observer"`` with the hedged-error estimate's filter F of
+      order 3 at 4ω (``filter_bandwidths`` = (4ω, 4ω, 4ω)), the same filter for ``"composite"``;
+      measured on the project's aircraft set against the linear design it does no harm
+      (docs/design-recipe.md, "The default law"); ``"paper"`` is eq. 66 as the paper gives it;
+    - ``overrides`` go to :func:`make` last.
+
+    It refuses (``ValueError`` naming the field) a model it cannot invert or whose measured
+    derivatives do not cover y … y^(r−2), and warns (:class:`DesignWarning`, naming the number) when
+    a given ω breaks the actuator rule above for ``amplitude``, when the actuator's lag (ωτ > 0.5) or
+    delay (ω T_D > 0.35 rad of phase) is large at ω, or when ω is more than ten times from the
+    airframe's fastest mode.
+    """
+    if not isinstance(actuator, Actuator):
+        _fail("actuator", f"must be an aofc_rt.design.Actuator, got {type(actuator).__name__}")
+    for name in ("rate", "pos_min", "pos_max"):
+        if not math.isfinite(getattr(actuator, name)):
+            _fail(f"actuator.{name}", "must be finite: the hedge models the actuator's limits")
+    rate_hz = _pos("rate_hz", rate_hz)
+    dt = 1.0 / rate_hz
+    A0, B0, C0, D0 = _state_space("model", model)
+    if np.any(D0 != 0):
+        _fail("model.D", "must be zero (the surface does not reach the outputs directly)")
+    airframe = scipy.signal.StateSpace(A0, B0, C0, D0)
+    try:
+        inv = from_state_space(actuator.with_lag(airframe), horizon_s=horizon_s)
+    except ValueError as exc:       # the model with the actuator's lag in front: name it as the caller did
+        raise ValueError(str(exc).replace("sys", "model", 1)) from None
+    r = inv["r"]
+    measured = [int(np.flatnonzero(row)[0]) for row in inv["C_e"]]
+    missing = [j for j in range(r - 1) if j not in measured]
+    if missing:
+        _fail("model", f"relative degree {r} (with the actuator's lag) needs y and its derivatives up to "
+              f"y^({r - 2}) measured; missing y^({missing[0]})")
+    zeta = _pos("zeta", zeta)
+    pole_ratio = _pos("pole_ratio", pole_ratio)
+    if amplitude is not None:
+        amplitude = _pos("amplitude", amplitude)
+    notes: list[str] = []
+    modes = np.abs(np.linalg.eigvals(A0))
+    modes = modes[modes > 1e-6 * max(1.0, float(np.max(modes, initial=0.0)))]
+
+    def rm_of(w):
+        # rm_num: the product of the poles' magnitudes, unit gain (2 ω³ for r = 3).
+        rm = np.real(np.poly(_reference_poles(r, w, zeta)))
+        return rm[:0:-1], (w if r == 1 else 2.0 ** (r - 2) * w ** r)
+
+    def effort(w):
+        rm_den, rm_num = rm_of(w)
+        assert amplitude is not None
+        return _inverse_effort(airframe, rm_den, rm_num, amplitude, actuator.rate, max(horizon_s, 10.0 / w))
+
+    def limits(w) -> list[str]:
+        """What the actuator cannot follow at w: the surface beyond its travel, or on its rate limit
+        for longer than the reference model's time constant 1/w."""
+        pos, rate, t_over = effort(w)
+        out = []
+        if pos > actuator.pos:
+            out.append(f"bandwidth {w:.4g} rad/s asks the surface for {pos:.4g} for a {amplitude:.4g} step, "
+                       f"beyond its travel {actuator.pos:.4g}")
+        if t_over > 1.0 / w:
+            out.append(f"bandwidth {w:.4g} rad/s asks the surface for up to {rate:.4g}/s for a {amplitude:.4g} step, "
+                       f"beyond the actuator's rate limit {actuator.rate:.4g}/s for {t_over:.3g} s "
+                       "(more than 1/bandwidth)")
+        return out
+
+    problems: list[str] = []
+    if bandwidth is None:
+        w = BANDWIDTH_PER_ACTUATOR / actuator.tau
+        if amplitude is not None and limits(w):
+            lo, hi = w / 64.0, w
+            if limits(lo):
+                problems.append(f"no bandwidth down to {lo:.4g} rad/s lets the actuator follow a {amplitude:.4g} step")
+            else:
+                for _ in range(20):
+                    mid = math.sqrt(lo * hi)
+                    lo, hi = (mid, hi) if not limits(mid) else (lo, mid)
+                notes.append(f"bandwidth lowered from {w:.4g} to {lo:.4g} rad/s so that the actuator follows "
+                             f"a {amplitude:.4g} step")
+            w = lo
+    else:
+        w = _pos("bandwidth", bandwidth)
+        if amplitude is not None:
+            problems += limits(w)
+    if w * actuator.tau > 0.5:
+        problems.append(f"bandwidth {w:.4g} rad/s is {w * actuator.tau:.3g} times the actuator's 1/tau "
+                        f"({1 / actuator.tau:.4g} rad/s): above 0.5 its lag dominates the loop")
+    if w * actuator.delay > 0.35:
+        problems.append(f"bandwidth {w:.4g} rad/s with the actuator's delay {actuator.delay:.4g} s costs "
+                        f"{math.degrees(w * actuator.delay):.3g} deg of phase (above 20)")
+    if modes.size and not 0.1 <= w / float(np.max(modes)) <= 10.0:
+        problems.append(f"bandwidth {w:.4g} rad/s is {w / float(np.max(modes)):.3g} times the airframe's "
+                        f"fastest mode ({float(np.max(modes)):.4g} rad/s): outside 0.1 to 10")
+    for msg in problems:
+        warnings.warn(msg, DesignWarning, stacklevel=2)
+
+    poles = _error_poles(r, w, pole_ratio)
+    comp: dict[str, Any] = {}
+    if integral:
+        poles = poles + [complex(-0.5 * w)]
+    den = np.real(np.poly(poles))
+    p = float(den[1])
+    # The error's characteristic polynomial s^r + p s^(r-1) + p Σ d_j s^j (times s, plus p K_I, with the
+    # integrator): d_c's entry for the measured derivative j is den[r - j] / p (zero for j = r - 1,
+    # which p already weighs).
+    d_c = np.array([den[r - j] / p if j <= r - 2 else 0.0 for j in measured])
+    if integral:
+        K_I = float(den[r + 1]) / p
+        ones = [1.0] + [0.0] * (len(measured) - 1)
+        if r == 3:
+            comp = dict(A_c=[[0.0, 0.0], [0.0, -pole_ratio * w]], B_c=[ones, ones], c_c=[K_I, 0.0])
+        else:
+            comp = dict(A_c=[[0.0]], B_c=[ones], c_c=[K_I])
+        if n2 == 5 and len(a_sigma) == 5:
+            n2, a_sigma = 6, (*a_sigma, 0.4)
+    rm_den, rm_num = rm_of(w)
+    if mu_ref is not None:
+        mu_ref = _pos("mu_ref", mu_ref)
+        n_v = n1 - r
+        overrides.setdefault("mu_scale", [1.0] + [1.0 / (w ** r * mu_ref)] * n_v + [1.0 / mu_ref] * n1)
+    if adaptation != "paper":
+        overrides.setdefault("filter_bandwidths", (4.0 * w,) * 3)
+    args: dict[str, Any] = dict(
+        rate_hz=rate_hz, r=r, b0=p, a=[0.0] * (r - 1) + [p], inv_c=inv["inv_c"], inv_cbar=inv["inv_cbar"],
+        d_r=inv["d_r"], rm_den=rm_den, rm_num=rm_num, C_e=inv["C_e"], d_c=d_c,
+        q_lyap=q_lyap, observer_speed=observer_speed,
+        n1=n1, n2=n2, nn_spacing=max(1, int(round(nn_spacing_s / dt))), a_sigma=a_sigma, gamma_W=gamma_W,
+        gamma_V=gamma_V, k_sigma=k_sigma, act_tau=actuator.tau,
+        act_delay=int(round(actuator.delay / dt)), act_rate=actuator.rate, act_pos=actuator.pos,
+        adaptive=adaptive, hedge=hedge, adaptation=adaptation, y_com_max=y_com_max, y_max=y_max,
+        ybar_max=ybar_max, W_max=W_max, V_max=V_max, **comp)
+    args.update(overrides)
+    meta: dict[str, Any] = {"p": p, "d_c": d_c, "omega": w, "zeta": zeta, "model": airframe,
+                            "actuator": actuator, "inversion": inv, "recipe_notes": tuple(notes + problems)}
+    meta["K_P"] = float(den[r]) / p                  # the gains on e and e' (d_c's, where measured)
+    if r >= 2:
+        meta["K_D"] = float(den[r - 1]) / p
+    if integral:
+        meta["K_I"] = K_I
+    meta.update(args.pop("info", None) or {})
+    meta.update(info or {})
+    return make(**args, info=meta)

@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 import scipy.signal
 
-from . import _plot
+from . import _plot, sim
 from . import design as _design
 
-__all__ = ["Plant", "Airframe", "AIRFRAMES", "Model", "METHODS", "identify", "input_3211", "design",
+__all__ = ["Plant", "Airframe", "AIRFRAMES", "Model", "METHODS", "identify", "input_3211", "design", "actuator",
            "OMEGA_PER_ACTUATOR", "DEG", "doublet", "steps", "CASES", "DESIGNS", "CONDITIONS", "scenario_command",
            "SLOW_NN", "DESIGN_KW", "evaluate", "study", "TUNING", "tuning", "FIGURE_CASES", "FIGURES",
            "figure_pitch", "figure_nn", "main"]
@@ -87,6 +87,9 @@ AIRFRAMES: dict[str, Airframe] = {
     # which keeps α within about 1° of trim: its aero tables break every 5° of α (docs/jsbsim.md).
     "f16": Airframe(k_pos=0.436, k_neg=0.436, norm_range=(-1.0, 0.44), tau=1 / 20.2, delay=0.01, rate=60 * DEG,
                     setup={"fcs/fbw-override": 1.0}, model="fit", ident_deg=0.5, ident_width=0.5),
+    # A slow business jet: its "Elevator Control" aerosurface_scale maps ±1 to ±0.35 rad; the default
+    # servo (the study's slow jet, docs/design-recipe.md).
+    "global5000": Airframe(k_pos=0.35, k_neg=0.35),
 }
 
 
@@ -298,8 +301,7 @@ class Plant:
                 dc = self._queue.popleft()
             else:
                 dc = u
-            # Lag solved exactly over the FDM step, then the rate and position limits.
-            d = min(max(d + min(max(alpha * (dc - d), -rate_h), rate_h), lo), hi)
+            d = sim.actuator_substep(d, dc, alpha, rate_h, lo, hi)
             self._write(d)
             self.fdm.run()
         self.delta = d
@@ -508,75 +510,59 @@ def identify(plant: Plant, method: str | None = None, *, doublet_deg: float | No
 
 # ---- design
 
-#: The reference model's bandwidth as a fraction of the actuator's, 1/τ: the loop as fast as the
-#: actuator allows with a margin of 3 (c172p and f16: about 6.7 rad/s, the c172p's short period 7 rad/s).
-OMEGA_PER_ACTUATOR = 1.0 / 3.0
+#: The reference model's bandwidth as a fraction of the actuator's, 1/τ: the recipe's
+#: (:data:`aofc_rt.design.BANDWIDTH_PER_ACTUATOR`; c172p and f16: about 6.7 rad/s, the c172p's short period 7 rad/s).
+OMEGA_PER_ACTUATOR = _design.BANDWIDTH_PER_ACTUATOR
+
+
+def actuator(plant: Plant) -> _design.Actuator:
+    """The plant's actuator as :func:`aofc_rt.design.for_plant` models it: lag, delay (in whole FDM
+    steps), rate limit and the surface's travel about trim."""
+    return _design.Actuator(tau=plant.tau, delay=plant.nominal_delay, rate=plant.rate,
+                            pos_min=plant.pos_limits[0], pos_max=plant.pos_limits[1])
 
 
 def design(plant: Plant, adaptive: bool = True, hedge: bool = True, *, model: Model | str | None = None,
-           omega: float | None = None, zeta: float = 0.8, pole_ratio: float = 2.0,
+           omega: float | None = None, amplitude: float = 5 * DEG, zeta: float = 0.8, pole_ratio: float = 2.0,
            n1: int = 5, nn_spacing_s: float = 0.02, n2: int = 5,
            a_sigma: Sequence[float] = (2.0, 1.6, 1.2, 0.8, 0.2), gamma_W: float = 50.0, gamma_V: float = 10.0,
            k_sigma: float = 5.0, q_lyap: float = 1.0, observer_speed: float = 4.0, horizon_s: float = 2.0,
            integral: bool = True, mu_ref: float | None = None,
            y_com_max: float = 30 * DEG, y_max: float = math.pi / 2, q_max: float = 5.0,
            W_max: float = 20.0, V_max: float = 20.0, **overrides) -> _design.Design:
-    """A design for ``plant`` from its identified model (:func:`identify`), by the project's tools.
+    """A design for ``plant`` from its identified model (:func:`identify`): :func:`aofc_rt.design.for_plant`
+    on the airframe model and :func:`actuator`.
 
-    The model with the actuator lag goes through :func:`aofc_rt.design.from_state_space` (relative
-    degree, control effectiveness and the inversion model from θ and q), then
-    :func:`aofc_rt.design.make` with the paper's structure (eq. 71-81): desired dynamics
-    a = [0, 0, p], b0 = p, the error poles (−``pole_ratio`` ω, ω (−0.8 ± 0.6j)) placed by p, K_P,
-    K_D, a third-order reference model of bandwidth ``omega`` (default :data:`OMEGA_PER_ACTUATOR` / τ)
-    and damping ``zeta``, the plant's
-    actuator (lag, delay in whole samples, rate limit, the surface's margin about trim) as the
-    hedge's model. ``mu_ref`` [rad], when given, scales the NN's inputs μ = [1, v…, θ…] to order 1
-    for attitude changes of that size (θ by 1/mu_ref, v by 1/(ω³ mu_ref), the reference model's
-    pseudo-control for such a step); unscaled, as in the paper, when None. ``overrides`` go to
-    ``make`` last, among them the laws beyond the paper: ``adaptation="composite"`` or ``"observer"``
-    with ``filter_bandwidths`` and ``gamma_c`` (docs/paper.md, "Beyond the paper"; the estimate Δ̂_h
-    is formed from this model's inversion, ``aofc_rt.r50.laws.jsbsim_runs`` flies them). ``info``
-    records the model, ``"plant"`` (a factory for a nominal twin) and the identified numbers.
+    The recipe's rules (docs/design-recipe.md) with the paper's structure (eq. 71-81): desired
+    dynamics a = [0, 0, p], b0 = p, the error poles (−``pole_ratio`` ω, ω (−0.8 ± 0.6j)) placed by p,
+    K_P, K_D (and K_I with ``integral``), a third-order reference model of bandwidth ``omega`` and
+    damping ``zeta``; ``omega`` defaults to :data:`OMEGA_PER_ACTUATOR` / τ, lowered where the
+    actuator cannot follow an attitude step of ``amplitude`` [rad]. ``mu_ref`` [rad], when given,
+    scales the NN's inputs μ = [1, v…, θ…] to order 1 for attitude changes of that size (θ by
+    1/mu_ref, v by 1/(ω³ mu_ref)); unscaled, as in the paper, when None. ``overrides`` go to
+    ``make`` last, among them the laws beyond the paper (the default here is ``adaptation="paper"``,
+    where the recipe's is ``"observer"``): ``"composite"`` or ``"observer"`` with ``filter_bandwidths``
+    (:func:`aofc_rt.design.make`'s when not given) and ``gamma_c`` (docs/paper.md, "Beyond the paper";
+    ``aofc_rt.r50.laws.jsbsim_runs`` flies them). ``info`` records the model, ``"plant"`` (a factory
+    for a nominal twin) and the identified numbers.
     """
     model = identify(plant, model) if model is None or isinstance(model, str) else model
-    omega = OMEGA_PER_ACTUATOR / plant.tau if omega is None else float(omega)
-    inv = _design.from_state_space(model.with_actuator, horizon_s=horizon_s)
-    if inv["r"] != 3:
-        raise ValueError(f"model: relative degree {inv['r']}, the design expects 3 (elevator, lag, θ)")
-    poles = [-pole_ratio * omega, omega * (-0.8 + 0.6j), omega * (-0.8 - 0.6j)]
-    comp: dict[str, Any] = {}
-    if integral:
-        # e''' + p e'' + p (K_D e' + K_P e + K_I ∫e) = 0: a fourth pole at -omega/2. The core's r = 3
-        # instantiation with a compensator has two states: the second, a first-order filter of e at
-        # -pole_ratio omega, is not used (c_c = 0) and only costs a pole.
-        poles.append(-0.5 * omega)
-    den = np.real(np.poly(poles))
-    p = float(den[1])
-    K_D, K_P = float(den[2]) / p, float(den[3]) / p
-    if integral:
-        K_I = float(den[4]) / p
-        comp = dict(A_c=[[0.0, 0.0], [0.0, -pole_ratio * omega]], B_c=[[1.0, 0.0], [1.0, 0.0]], c_c=[K_I, 0.0])
-        n2 = 6 if n2 == 5 else n2
-        a_sigma = (*a_sigma, 0.4) if len(a_sigma) == 5 else a_sigma
-    rm = np.real(np.poly([-2 * omega, *np.roots([1, 2 * zeta * omega, omega ** 2])]))
-    dt = plant.dt
-    if mu_ref is not None:
-        n_v = 2 * n1 - 3 - n1                     # μ = [1, v(k−1), …, y(k), …]: 2 n1 − r + 1 entries
-        overrides.setdefault("mu_scale", [1.0] + [1.0 / (omega ** 3 * mu_ref)] * n_v + [1.0 / mu_ref] * n1)
-    args: dict[str, Any] = dict(
-        rate_hz=1.0 / dt, r=3, b0=p, a=[0.0, 0.0, p], inv_c=inv["inv_c"], inv_cbar=inv["inv_cbar"],
-        d_r=inv["d_r"], rm_den=rm[:0:-1], rm_num=2 * omega ** 3, C_e=inv["C_e"], d_c=[K_P, K_D],
-        q_lyap=q_lyap, observer_speed=observer_speed,
-        n1=n1, n2=n2, nn_spacing=max(1, int(round(nn_spacing_s / dt))), a_sigma=a_sigma, gamma_W=gamma_W,
-        gamma_V=gamma_V, k_sigma=k_sigma, act_tau=plant.tau,
-        act_delay=int(round(plant.nominal_delay / dt)), act_rate=plant.rate, act_pos=plant.pos_limit,
-        adaptive=adaptive, hedge=hedge, y_com_max=y_com_max, y_max=y_max, ybar_max=[q_max],
-        W_max=W_max, V_max=V_max, **comp)
-    args.update(overrides)
-    info = {"p": p, "K_P": K_P, "K_D": K_D, "omega": omega, "zeta": zeta, "model": model,
-            "inversion": inv, "aircraft": plant.aircraft, "plant": _Twin(plant._args)}
-    info.update(args.pop("info", None) or {})
-    return _design.make(**args, info=info)
+    info = dict(overrides.pop("info", None) or {})
+    # The paper's law unless asked, and make's filters for the others (the recipe's defaults are the
+    # observer at 4ω): every JSBSim result keeps its bits.
+    law = overrides.setdefault("adaptation", "paper")
+    if law != "paper" and law in _design._DEFAULT_BANDWIDTHS:
+        overrides.setdefault("filter_bandwidths", _design._DEFAULT_BANDWIDTHS[law])
+    dsg = _design.for_plant(
+        model.airframe, actuator(plant), 1.0 / plant.dt, adaptive=adaptive, hedge=hedge, bandwidth=omega,
+        amplitude=amplitude, zeta=zeta, pole_ratio=pole_ratio, integral=integral, n1=n1,
+        nn_spacing_s=nn_spacing_s, n2=n2, a_sigma=a_sigma, gamma_W=gamma_W, gamma_V=gamma_V, k_sigma=k_sigma,
+        q_lyap=q_lyap, observer_speed=observer_speed, horizon_s=horizon_s, mu_ref=mu_ref, y_com_max=y_com_max,
+        y_max=y_max, ybar_max=[q_max], W_max=W_max, V_max=V_max,
+        info={"model": model, "aircraft": plant.aircraft, "plant": _Twin(plant._args), **info}, **overrides)
+    if dsg.r != 3:
+        raise ValueError(f"model: relative degree {dsg.r}, the design expects 3 (elevator, lag, θ)")
+    return dsg
 
 
 @dataclasses.dataclass(frozen=True)
@@ -639,7 +625,6 @@ def study(aircraft: str = "c172p", *, duration: float = 30.0, amplitude: float =
 
     ``method`` goes to :func:`identify`, ``design_kw`` to :func:`design`.
     """
-    from . import sim
     nominal = Plant(aircraft, **plant_kw)
     model = identify(nominal, method)
     cmd = scenario_command(amplitude)
@@ -783,7 +768,6 @@ TUNING: tuple[tuple[str, str, dict[str, Any]], ...] = (
 
 def tuning(aircraft: str, cases: Sequence[str] = ("nominal", "effectiveness -50 %")) -> str:
     """The sweep :data:`TUNING` on ``aircraft`` over ``cases``: a markdown table."""
-    from . import sim
     cond = CONDITIONS.get(aircraft, {})
     nominal = Plant(aircraft, **cond)
     model = identify(nominal)

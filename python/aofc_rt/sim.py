@@ -5,6 +5,8 @@ A plant is any object with the members of :class:`Plant` (structural typing: not
 """
 from __future__ import annotations
 
+import collections
+import inspect
 import math
 import numbers
 from collections.abc import Callable, Sequence
@@ -12,12 +14,12 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from .design import Design
+from .design import Actuator, Design, _state_space
 
 if TYPE_CHECKING:
     from . import _core, reference
 
-__all__ = ["run", "make_controller", "Plant", "Measurement", "KEYS", "OPTIONAL_KEYS"]
+__all__ = ["run", "make_controller", "Plant", "LinearPlant", "Sensors", "Measurement", "KEYS", "OPTIONAL_KEYS"]
 
 #: What a plant measures: ``(y, ybar)``, ``ybar`` a sequence of ``design.n_ybar`` numbers, or one
 #: number when ``n_ybar`` is 1.
@@ -86,6 +88,18 @@ def _measurement(m, n_ybar: int):
     return y, ybar
 
 
+def _is_plant(plant) -> bool:
+    """Whether ``plant`` has :class:`Plant`'s members, found without reading them: ``isinstance`` with
+    a runtime protocol evaluates a property (before Python 3.12), and ``y`` is read exactly once."""
+    try:
+        step = inspect.getattr_static(plant, "step")
+        inspect.getattr_static(plant, "dt")
+        inspect.getattr_static(plant, "y")
+    except AttributeError:
+        return False
+    return callable(step) or isinstance(step, (staticmethod, classmethod))
+
+
 def _row_dot(row, x) -> float:
     acc = 0.0
     for a, b in zip(row, x):
@@ -141,13 +155,17 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
     elif plant_kwargs:
         raise TypeError(f"{', '.join(plant_kwargs)}: plant keyword arguments build the design's default "
                         "plant; they cannot go with plant=")
-    if not isinstance(plant, Plant):
+    if not _is_plant(plant):
         raise TypeError(f"plant: must have dt, y and step(u) (aofc_rt.sim.Plant), got {type(plant).__name__}")
     if not math.isclose(float(plant.dt), design.dt, rel_tol=1e-9, abs_tol=0.0):
         raise ValueError(f"plant.dt: is {plant.dt}, the design's dt is {design.dt}")
     n_ybar = design.n_ybar
     names = _output_names(plant, n_ybar)
-    has_delta = hasattr(plant, "delta")
+    try:                                # found without reading it, as y (the reads stay as documented)
+        inspect.getattr_static(plant, "delta")
+        has_delta = True
+    except AttributeError:
+        has_delta = False
     inversion_error: Any = getattr(plant, "inversion_error", None)  # optional members: not in Plant
 
     n = int(round(duration / design.dt))
@@ -178,7 +196,7 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
         col["y_rm_unhedged"][k] = x_u[0]
         col["delta_cmd"][k] = u
         if delta is not None:
-            delta[k] = plant.delta  # type: ignore[attr-defined]  # has_delta: the plant has it
+            delta[k] = plant.delta  # type: ignore[union-attr]  # has_delta: the plant has it
         if Delta is not None:
             Delta[k] = inversion_error(u, design)
         for key in _TELEMETRY:
@@ -192,3 +210,184 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
         for i, name in enumerate(names[1:]):
             out[name] = np.ascontiguousarray(Ybar[:, i])
     return out
+
+
+class LinearPlant:
+    """A linear airframe behind an actuator, with sensor noise and bias: your own aircraft as a plant.
+
+    ``model``: continuous-time, from the surface (relative to trim) to the measured outputs
+    [y, ȳ_1, …] (a ``scipy.signal.StateSpace`` or anything with ``A``, ``B``, ``C``, ``D``, D = 0);
+    ``actuator``: an :class:`aofc_rt.design.Actuator`. Each sample of ``dt`` is ``substeps``
+    sub-intervals h; on each, the actuator takes the command of ``round(actuator.delay / h)``
+    sub-intervals ago, moves toward it by its exact first-order lag, limited to ``rate`` h and then to
+    [``pos_min``, ``pos_max``], and the airframe integrates exactly for the surface linear over the
+    sub-interval (first-order hold), with ``effectiveness`` scaling B (a degraded surface).
+    The measurements are C x plus ``bias`` plus white noise of standard deviation ``noise`` per output,
+    drawn once per sample from ``numpy.random.default_rng(seed)`` after the step (``y`` reads the same
+    values until the next step); ``truth`` keeps the true y of each. Every sum runs in a fixed order
+    on Python floats.
+
+    Examples
+    --------
+    >>> import scipy.signal
+    >>> from aofc_rt.design import Actuator
+    >>> model = scipy.signal.StateSpace([[0.0, 1.0], [0.0, -2.0]], [[0.0], [8.0]], [[1.0, 0.0], [0.0, 1.0]],
+    ...                                 [[0.0], [0.0]])
+    >>> p = LinearPlant(model, Actuator(tau=0.05, rate=1.0, pos_min=-0.3, pos_max=0.3), dt=0.01)
+    >>> y, ybar = p.step(0.1)
+    >>> round(p.delta, 6), y > 0.0, len(ybar)       # the first sample at the rate limit
+    (0.01, True, 1)
+    """
+
+    def __init__(self, model, actuator, dt: float, *, substeps: int = 10, effectiveness: float = 1.0,
+                 noise=None, bias=None, seed=None, x0=None, output_names=None) -> None:
+        if not isinstance(actuator, Actuator):
+            raise TypeError(f"actuator: must be an aofc_rt.design.Actuator, got {type(actuator).__name__}")
+        if not (isinstance(dt, numbers.Real) and 0 < dt < math.inf):
+            raise ValueError(f"dt: must be positive and finite, got {dt!r}")
+        if isinstance(substeps, bool) or not isinstance(substeps, numbers.Integral) or not 1 <= substeps <= 1000:
+            raise ValueError(f"substeps: must be an integer in [1, 1000], got {substeps!r}")
+        if not (isinstance(effectiveness, numbers.Real) and math.isfinite(effectiveness) and effectiveness != 0):
+            raise ValueError(f"effectiveness: must be finite and non-zero, got {effectiveness!r}")
+        A, B, C, D = _state_space("model", model)
+        if np.any(D != 0):
+            raise ValueError("model.D: must be zero (the surface does not reach the outputs directly)")
+        n, n_out = A.shape[0], C.shape[0]
+        self.dt, self.h = float(dt), float(dt) / int(substeps)
+        self.substeps: int = int(substeps)
+        self.actuator: Actuator = actuator
+        self.effectiveness = float(effectiveness)
+        self.noise: tuple[float, ...] = self._per_output("noise", noise, n_out, nonneg=True)
+        self.bias: tuple[float, ...] = self._per_output("bias", bias, n_out, nonneg=False)
+        self.n_delay: int = int(round(actuator.delay / self.h))
+        self.A, self.B, self.C = A, B[:, 0] * self.effectiveness, C
+        self._Phi, self._G0, self._G1 = _foh(A, self.B, self.h)
+        self._rows: tuple[tuple[float, ...], ...] = tuple(tuple(map(float, r)) for r in self._Phi)
+        self._g0: tuple[float, ...] = tuple(map(float, self._G0))
+        self._g1: tuple[float, ...] = tuple(map(float, self._G1))
+        self._c_rows: tuple[tuple[float, ...], ...] = tuple(tuple(map(float, r)) for r in C)
+        self._alpha: float = -math.expm1(-self.h / actuator.tau)
+        self._rate_h: float = actuator.rate * self.h
+        self.x: list[float] = [0.0] * n if x0 is None else [float(v) for v in np.asarray(x0, dtype=float).reshape(n)]
+        self.delta: float = 0.0
+        self._queue: collections.deque[float] = collections.deque([0.0] * self.n_delay)
+        self._rng: np.random.Generator = np.random.default_rng(seed)
+        if output_names is not None:
+            self.output_names = tuple(output_names)
+        #: The true y (no bias, no noise) of every measurement so far, the initial one first: row k of
+        #: a ``run`` is ``truth[k]``, so tracking is judged on the airframe, not on the sensor.
+        self.truth: list[float] = []
+        self._m: tuple[float, list[float]] = self._measure()
+
+    @staticmethod
+    def _per_output(field: str, v, n_out: int, nonneg: bool) -> tuple[float, ...]:
+        try:
+            a = np.zeros(n_out) if v is None else np.broadcast_to(np.asarray(v, dtype=float), (n_out,)).copy()
+        except (TypeError, ValueError):
+            a = np.full(1, np.nan)
+        if a.shape != (n_out,) or not np.all(np.isfinite(a)) or (nonneg and np.any(a < 0)):
+            raise ValueError(f"{field}: must be {'>= 0 and ' if nonneg else ''}finite, one per output, got {v!r}")
+        return tuple(map(float, a))
+
+    def _measure(self) -> tuple[float, list[float]]:
+        clean = [_row_dot(row, self.x) for row in self._c_rows]
+        self.truth.append(clean[0])
+        m = [v + b for v, b in zip(clean, self.bias)]
+        if any(self.noise):
+            w = self._rng.standard_normal(len(m))
+            m = [v + s * float(e) for v, s, e in zip(m, self.noise, w)]
+        return m[0], m[1:]
+
+    @property
+    def y(self) -> Measurement:
+        """The measurements now: (y, [ȳ_1, …])."""
+        return self._m[0], list(self._m[1])
+
+    def step(self, u: float) -> Measurement:
+        """Hold the command u over dt, advance, and return the measurements at the end."""
+        u = float(u)
+        if not math.isfinite(u):
+            raise ValueError(f"u: must be finite, got {u}")
+        lo, hi = float(self.actuator.pos_min), float(self.actuator.pos_max)
+        for _ in range(self.substeps):
+            if self.n_delay:
+                self._queue.append(u)
+                dc = self._queue.popleft()
+            else:
+                dc = u
+            d0 = self.delta
+            d1 = actuator_substep(d0, dc, self._alpha, self._rate_h, lo, hi)
+            self.x = [_row_dot(row, self.x) + g0 * d0 + g1 * d1
+                      for row, g0, g1 in zip(self._rows, self._g0, self._g1)]
+            self.delta = d1
+        self._m = self._measure()
+        return self.y
+
+
+def actuator_substep(d: float, dc: float, alpha: float, rate_h: float, lo: float, hi: float) -> float:
+    """The actuator one sub-step h on: its first-order lag solved exactly (``alpha`` = 1 − e^(−h/τ))
+    toward the command ``dc``, the move limited to ±``rate_h``, the position to [``lo``, ``hi``]."""
+    return min(max(d + min(max(alpha * (dc - d), -rate_h), rate_h), lo), hi)
+
+
+def _foh(A: np.ndarray, b: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """x(h) = Φ x(0) + G0 u(0) + G1 u(h) for u linear over [0, h] (first-order hold)."""
+    import scipy.linalg
+    n = A.shape[0]
+    M = np.zeros((n + 2, n + 2))
+    M[:n, :n], M[:n, n], M[n, n + 1] = A * h, b * h, 1.0
+    E = scipy.linalg.expm(M)
+    Phi, G_int, G_ramp = E[:n, :n], E[:n, n], E[:n, n + 1]
+    return Phi, G_int - G_ramp, G_ramp
+
+
+class Sensors:
+    """Any plant's measurements with a bias and white noise: ``(y + bias[0] + n_0, [ȳ_i + bias[i] + n_i])``.
+
+    ``noise`` and ``bias``: one number per measurement (y, then each ȳ), or one for all. The noise is
+    drawn once per sample from ``numpy.random.default_rng(seed)`` (``y`` reads the same values until
+    the next step), so runs with the same seed see the same sequence whatever the law. ``truth``
+    keeps the plant's own y of each measurement (row k of a :func:`run` is ``truth[k]``); ``delta``
+    (when the plant has it) and ``output_names`` are the plant's.
+    """
+
+    def __init__(self, plant, noise, bias=0.0, seed=None) -> None:
+        if not _is_plant(plant):
+            raise TypeError(f"plant: must have dt, y and step(u) (aofc_rt.sim.Plant), got {type(plant).__name__}")
+        self.plant, self.dt = plant, plant.dt
+        self._rng = np.random.default_rng(seed)
+        self.truth: list[float] = []
+        self._noise_spec, self._bias_spec = noise, bias
+        self._noise: tuple[float, ...] | None = None
+        self._m = self._measure(plant.y)
+        names = getattr(plant, "output_names", None)
+        if names is not None:
+            self.output_names = names
+        try:                                   # the plant's actuator position, copied after each step
+            inspect.getattr_static(plant, "delta")
+            self._has_delta = True
+            self.delta: float = plant.delta
+        except AttributeError:
+            self._has_delta = False
+
+    def _measure(self, m) -> tuple[float, list[float]]:
+        y, ybar = m
+        ybar = [ybar] if isinstance(ybar, numbers.Real) else list(ybar)
+        if self._noise is None:               # the measurement count is known at the first reading
+            n = 1 + len(ybar)
+            self._noise = LinearPlant._per_output("noise", self._noise_spec, n, nonneg=True)
+            self._bias = LinearPlant._per_output("bias", self._bias_spec, n, nonneg=False)
+        self.truth.append(float(y))
+        w = self._rng.standard_normal(1 + len(ybar))
+        out = [float(v) + b + s * float(e) for v, b, s, e in zip([y, *ybar], self._bias, self._noise, w)]
+        return out[0], out[1:]
+
+    @property
+    def y(self) -> Measurement:
+        return self._m[0], list(self._m[1])
+
+    def step(self, u: float) -> Measurement:
+        self._m = self._measure(self.plant.step(u))
+        if self._has_delta:
+            self.delta = self.plant.delta
+        return self.y

@@ -191,8 +191,8 @@ def test_nothing_outside_r50_imports_r50():
     root = pathlib.Path(aofc_rt.__file__).parent
     # The two entry points kept for `python -m aofc_rt.paper` / `aofc_rt.demo` forward to r50.
     forwarders = {root / "paper.py", root / "demo.py"}
-    # The studies on top: r50 itself and campaign (Monte Carlo campaigns of the R-50 loop).
-    studies = {root / "r50", root / "campaign"}
+    # The studies on top: r50 itself, campaign (Monte Carlo campaigns of the R-50 loop) and studies.
+    studies = {root / "r50", root / "campaign", root / "studies"}
     checked = 0
     for path in root.rglob("*.py"):
         if studies & set(path.parents) or path in forwarders:
@@ -227,3 +227,37 @@ def test_unhedged_reference_model_is_the_transfer_function_sampled_before_the_st
     _, y_ref, _ = scipy.signal.dlsim((Ad, Bd, Cd, Dd, g.dt), out["y_com"])
     assert np.max(np.abs(out["y_com"])) > 0.1          # the command moves within the run
     np.testing.assert_allclose(out["y_rm_unhedged"], y_ref[:, 0], rtol=0, atol=1e-9)
+
+
+def test_run_reads_y_exactly_once_and_delta_once_a_sample():
+    # A plant that counts its reads: y once before the first step (sim.Plant's contract), delta once
+    # per sample, after the controller's step.
+    import math as _m
+
+    from aofc_rt import r50
+
+    class Counting:
+        output_names = ("theta", "q")
+
+        def __init__(self, dt):
+            self.inner, self.dt = r50.Plant(dt), dt
+            self.y_reads = self.delta_reads = 0
+
+        @property
+        def y(self):
+            self.y_reads += 1
+            return self.inner.y
+
+        @property
+        def delta(self):
+            self.delta_reads += 1
+            return self.inner.delta
+
+        def step(self, u):
+            return self.inner.step(u)
+
+    d = r50.paper_design()
+    p = Counting(d.dt)
+    out = sim.run(d, plant=p, duration=0.1, command=lambda t: 0.01)
+    assert p.y_reads == 1 and p.delta_reads == len(out["t"]) == round(0.1 / d.dt)
+    assert _m.isfinite(float(out["delta"][-1]))
