@@ -67,3 +67,22 @@ if(AOFC_PYTHON)
   add_test(NAME exp COMMAND ${AOFC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/exp_data.py
            $<TARGET_FILE:test_exp> ${CMAKE_BINARY_DIR}/exp)
 endif()
+
+# The scalar path a Cortex-M flies, on this host: the bit-exact core tests again with the vector
+# lanes off (-DAOFC_LANES=0), against the same reference data. Plain build only (the sanitized one
+# tests the lanes' path).
+if(NOT AOFC_SANITIZE)
+  foreach(t test_controller test_blocks test_exp)
+    add_executable(${t}_scalar ${t}.cpp)
+    target_include_directories(${t}_scalar PRIVATE ${PROJECT_SOURCE_DIR}/cpp/tools)
+    target_link_libraries(${t}_scalar PRIVATE aofc aofc_warnings)
+    target_compile_definitions(${t}_scalar PRIVATE AOFC_LANES=0)
+  endforeach()
+  add_test(NAME controller_scalar COMMAND test_controller_scalar ${AOFC_TEST_DESIGN})
+  if(AOFC_PYTHON)
+    add_test(NAME blocks_scalar COMMAND ${AOFC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/block_data.py
+             $<TARGET_FILE:test_blocks_scalar> ${CMAKE_BINARY_DIR}/blocks_scalar)
+    add_test(NAME exp_scalar COMMAND ${AOFC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/exp_data.py
+             $<TARGET_FILE:test_exp_scalar> ${CMAKE_BINARY_DIR}/exp_scalar)
+  endif()
+endif()

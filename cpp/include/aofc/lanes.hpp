@@ -15,10 +15,17 @@
 #include <emmintrin.h>
 #endif
 
+// -DAOFC_LANES=0 builds the scalar code where lanes exist (the host then tests what a Cortex-M
+// flies); lanes cannot be forced on where the compiler has no vector registers for them.
 #if (defined(__SSE2__) || defined(__ARM_NEON)) && defined(__GNUC__)
-#define AOFC_LANES 1
+#define AOFC_LANES_AVAILABLE 1
 #else
-#define AOFC_LANES 0
+#define AOFC_LANES_AVAILABLE 0
+#endif
+#ifndef AOFC_LANES
+#define AOFC_LANES AOFC_LANES_AVAILABLE
+#elif AOFC_LANES && !AOFC_LANES_AVAILABLE
+#error "AOFC_LANES=1 needs GCC or Clang with SSE2 or NEON"
 #endif
 
 #if AOFC_LANES
