@@ -89,3 +89,18 @@ def wide():
     """Dimensions with every state non-empty: r = 4, n_c = 1, two ȳ."""
     from aofc_rt.design import random_design
     return random_design(np.random.default_rng(11), 4, 1, 2, 6, 3)
+
+
+# Under the poisoning allocator (make test-python-debug, make test-python-sanitize) the point is the
+# compiled module's memory: these files run only the generator and compilers and programs of their
+# own in subprocesses, so the plain pytest run covers them and the allocator runs skip them.
+NO_CORE_IN_PROCESS = {"test_c_api_names.py", "test_c_api_storage.py"}
+
+
+def pytest_collection_modifyitems(config, items):
+    if POISON != "1":
+        return
+    skip = pytest.mark.skip(reason="no compiled code in this process: the plain pytest run covers it")
+    for item in items:
+        if item.path.name in NO_CORE_IN_PROCESS:
+            item.add_marker(skip)
