@@ -598,13 +598,7 @@ def from_state_space(sys, *, horizon_s: float = 2.0, rtol: float = 1e-9) -> dict
         _fail("sys.D", "must be zero (relative degree >= 1)")
     horizon_s = _pos("horizon_s", horizon_s)
     c0 = C[0]
-    rows, r = [c0], 0
-    for k in range(1, n + 1):
-        # Zero up to rounding: small against |C_0 A^(k-1)| |B|.
-        if abs(float(rows[-1] @ B[:, 0])) > rtol * float(np.linalg.norm(rows[-1]) * np.linalg.norm(B)):
-            r = k
-            break
-        rows.append(rows[-1] @ A)
+    rows, r = _markov_rows(A, B, c0, rtol)
     if r == 0:
         _fail("sys", "u does not reach y (C A^k B = 0 for every k < n)")
     d_r = float(rows[r - 1] @ B[:, 0])
@@ -631,6 +625,18 @@ def from_state_space(sys, *, horizon_s: float = 2.0, rtol: float = 1e-9) -> dict
     inv_c = np.concatenate(([1.0], K[:, 0]))
     inv_cbar = np.vstack([np.zeros(C.shape[0] - 1), K[:, 1:]])
     return {"r": r, "d_r": d_r, "inv_c": inv_c, "inv_cbar": inv_cbar, "C_e": C_e}
+
+
+def _markov_rows(A: np.ndarray, B: np.ndarray, c0: np.ndarray, rtol: float) -> tuple[list[np.ndarray], int]:
+    """([C_0, C_0 A, …, C_0 A^(r−1)], r): the relative degree r of y = c0 x, the first k with
+    C_0 A^(k−1) B ≠ 0 (0 when u never reaches y)."""
+    rows = [c0]
+    for k in range(1, A.shape[0] + 1):
+        # Zero up to rounding: small against |C_0 A^(k-1)| |B|.
+        if abs(float(rows[-1] @ B[:, 0])) > rtol * float(np.linalg.norm(rows[-1]) * np.linalg.norm(B)):
+            return rows, k
+        rows.append(rows[-1] @ A)
+    return rows, 0
 
 
 def _distinct(poles: np.ndarray) -> np.ndarray:
@@ -780,12 +786,7 @@ def _inverse_effort(airframe: scipy.signal.StateSpace, rm_den, rm_num: float, am
     # The numerator's degree is n − k for the airframe's relative degree k (its first Markov parameter
     # C A^(k−1) B ≠ 0): the leading coefficients ss2tf leaves are rounding, and their spurious far
     # zeros would decide the inverse's stability.
-    row, k = C[0], 0
-    for j in range(1, A.shape[0] + 1):
-        if abs(float(row @ B[:, 0])) > 1e-9 * float(np.linalg.norm(row) * np.linalg.norm(B)):
-            k = j
-            break
-        row = row @ A
+    _, k = _markov_rows(A, B, C[0], 1e-9)
     if k == 0:
         return math.inf, math.inf, math.inf
     num = num[0][k:]
