@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/campaign_scale.py [--cases 4000] [--json bench/campaign_scale.json]
 
-Prints a Markdown table (the README's "Campaigns" figures) and writes the numbers as JSON. The
+Prints a Markdown table (the figures of docs/campaigns.md) and writes the numbers as JSON. The
 spec is examples/campaigns/r50.toml. Timings are wall-clock medians on whatever else the
 machine is doing; compare them only within one run.
 """
