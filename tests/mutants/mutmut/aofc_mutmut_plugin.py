@@ -1,7 +1,7 @@
 """pytest plugin for mutmut's per-mutant runs (run.py loads it with -p; idle in any other run).
 
 - The test files run in ORDER (the cheapest, with their module fixtures, and the most direct tests
-  of the design first; files not listed, e.g. tests/python/test_mutmut_*.py, before them), each
+  of the design first; files not listed, e.g. the gap tests (run.py's GAP_TESTS), before them), each
   file's tests in their own order, so that a killed mutant stops (-x) early and each module fixture
   is built once.
 - AOFC_MUTMUT_QUICK=1 (run.py's first pass): the files in QUICK_SKIP are left out. They compare
@@ -22,15 +22,17 @@ from __future__ import annotations
 
 import os
 
-QUICK_SKIP = ("test_bit_exact.py", "test_hardening.py", "test_fault_tolerance.py", "test_plot_optional.py",
+QUICK_SKIP = ("test_bit_exact.py", "test_checkpoints.py", "test_conversion.py", "test_threads.py",
+              "test_design_validation.py", "test_fault_tolerance.py", "test_plot_optional.py",
               "test_poison.py", "test_campaign.py", "test_jsbsim.py")
 
 NEVER = ("test_export.py", "test_fmu.py")
 CLUSTER = ("test_campaign.py::test_serial_and_cluster_with_1_and_2_workers_bit_identical",
            "test_campaign.py::test_resume_writes_no_duplicate", "test_campaign.py::test_killed_worker_loses_no_case")
 
-ORDER = ("test_design.py", "test_paper_guards.py", "test_paper_blocks.py", "test_api.py", "test_typing.py",
-         "test_r50.py", "test_paper_claims.py", "test_sim_plant.py", "test_fault_tolerance.py", "test_hardening.py",
+ORDER = ("test_design.py", "test_guards.py", "test_paper_blocks.py", "test_api.py", "test_typing.py",
+         "test_r50.py", "test_paper_claims.py", "test_sim_plant.py", "test_fault_tolerance.py", "test_checkpoints.py",
+         "test_conversion.py", "test_threads.py", "test_design_validation.py",
          "test_bit_exact.py", "test_plot_optional.py", "test_poison.py", "test_campaign.py", "test_jsbsim.py")
 
 

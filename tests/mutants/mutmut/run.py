@@ -11,7 +11,7 @@ Two passes: the first with AOFC_MUTMUT_QUICK=1 (aofc_mutmut_plugin.py leaves out
 reference files), the second reruns the first's survivors with the whole fast suite.
 
 The scratch copy (default /tmp/aofc_mutmut/src) holds the tracked files at HEAD or --rev (--worktree: as in
-the working tree) and this folder's files and tests/python/test_mutmut_*.py from the working tree,
+the working tree) and this folder's files and the gap tests (GAP_TESTS) from the working tree,
 with python/aofc_rt copied to src/aofc_rt plus a _core built from that copy (/tmp/aofc_mutmut/build),
 and setup.cfg from this folder; mutmut writes only there (mutants/). The figures and every mutant's
 status go to build/mutmut/results.json in the repository.
@@ -31,6 +31,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[2]
+# The tests written for the survivors (triage.md), copied with this folder into the scratch tree.
+GAP_TESTS = ("test_design_defaults.py", "test_r50_plant.py", "test_sim_refusals.py")
 VENV_PY = ROOT / ".venv" / "bin" / "python"
 
 # The functions mutated, as mutmut name globs. design.random_design is left out: it draws random
@@ -48,7 +50,7 @@ STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests"
 
 def sync(scratch: Path, keep_mutants: bool, worktree: bool, rev: str | None) -> str:
     """The sources into scratch (mutants/ kept with keep_mutants): the tracked files at HEAD (with
-    worktree: as they are in the working tree), plus this folder and tests/python/test_mutmut_*.py
+    worktree: as they are in the working tree), plus this folder and the gap tests (GAP_TESTS)
     from the working tree; python/aofc_rt also as src/aofc_rt, with a _core built from them."""
     if scratch.exists():
         for p in scratch.iterdir():
@@ -80,7 +82,7 @@ def sync(scratch: Path, keep_mutants: bool, worktree: bool, rev: str | None) -> 
                                  capture_output=True).stdout
         subprocess.run(["tar", "-xf", "-", "-C", str(scratch)], input=archive, check=True)
         listed = []
-    own = [p.relative_to(ROOT) for p in (*HERE.rglob("*"), *(ROOT / "tests" / "python").glob("test_mutmut_*.py"))
+    own = [p.relative_to(ROOT) for p in (*HERE.rglob("*"), *(ROOT / "tests" / "python" / f for f in GAP_TESTS))
            if p.is_file() and "__pycache__" not in p.parts]
     for rel in [*filter(None, listed), *map(str, own)]:
         src = ROOT / rel

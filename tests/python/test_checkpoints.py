@@ -1,14 +1,10 @@
-"""A hostile user's inputs, the same contract for the C++ module and the NumPy reference: memory
-safety of every conversion, checkpoints that cannot lock the controller, one source of truth for a
-design, one rule for numbers and switches, errors that name the field, pickling and threads."""
+"""Checkpoints and the safe state, the same contract for the C++ module and the NumPy reference:
+set_state reads converted values while they live, no checkpoint locks the controller, flushing
+after a restore, recovery, reset and the state bounds; pickling and copies bit for bit."""
 import copy
 import dataclasses
-import decimal
-import fractions
 import math
 import pickle
-import threading
-import time
 
 import numpy as np
 import pytest
@@ -47,6 +43,7 @@ def _outcome(fn):
         return None, (type(exc), str(exc))
 
 
+
 # ---- 1. set_state converts every value and reads it while it is alive -----------------------------
 @pytest.mark.parametrize("cls", BACKENDS)
 def test_set_state_reads_converted_values(cls, design):
@@ -66,112 +63,6 @@ def test_set_state_reads_converted_values(cls, design):
     assert got["W"].tolist() == [1.0, 0.0, -1.0, 2.0, 0.0, 1.0]
     assert np.array_equal(bits(got["V"]), bits(np.ascontiguousarray(V)))
     assert np.array_equal(bits(got["v_hist"]), bits(np.array(st["v_hist"])))
-
-
-# ---- 2. no state shared between controllers ---------------------------------------------------------
-class _RestoresOther:
-    """An array-like whose conversion restores another controller first."""
-
-    def __init__(self, value, other, other_state):
-        self.value, self.other, self.other_state = value, other, other_state
-
-    def __array__(self, dtype=None, copy=None):
-        self.other.set_state(self.other_state)
-        return np.asarray(self.value, dtype=dtype)
-
-
-@pytest.mark.parametrize("cls", BACKENDS)
-def test_reentrant_restore_keeps_checkpoints_apart(cls, design):
-    a, b = cls(design), cls(design)
-    _warm(a, 200, seed=1)
-    _warm(b, 300, seed=2)
-    sa, sb = a.state(), b.state()
-    tampered = dict(sa)
-    for key in STATE_FIELDS + ("nn_on",):
-        tampered[key] = _RestoresOther(sa[key], b, sb)
-    a.set_state(tampered)
-    assert _same(a.state(), sa) and _same(b.state(), sb)
-
-
-class _Yields:
-    """An array-like whose conversion lets another thread run (time.sleep releases the GIL)."""
-
-    def __init__(self, value):
-        self.value = value
-
-    def __array__(self, dtype=None, copy=None):
-        time.sleep(0)
-        return np.asarray(self.value, dtype=dtype)
-
-
-@pytest.mark.parametrize("cls", BACKENDS)
-def test_threads_restoring_two_controllers(cls, design):
-    cs = [cls(design) for _ in range(2)]
-    checkpoints = []
-    for i, c in enumerate(cs):
-        _warm(c, 100 + 100 * i, seed=i)
-        checkpoints.append(c.state())
-    bad = []
-
-    def work(i):
-        yielding = {k: _Yields(v) for k, v in checkpoints[i].items()}
-        for _ in range(200):
-            cs[i].set_state(yielding)
-            if not _same(cs[i].state(), checkpoints[i]):
-                bad.append(i)
-
-    threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    assert bad == []
-
-
-# ---- 3. ȳ items that run Python code ----------------------------------------------------------------
-class _ClearsList(float):
-    """A float whose float() empties the list it came in."""
-
-    def __new__(cls, value, victim):
-        obj = super().__new__(cls, value)
-        obj.victim = victim
-        return obj
-
-    def __float__(self):
-        self.victim.clear()
-        return float.__float__(self) * 2.0
-
-
-def test_ybar_item_that_clears_its_list(wide):
-    outs = []
-    for cls in BACKENDS:
-        c = cls(wide)
-        ybar = [0.0, 0.0]
-        ybar[0] = _ClearsList(0.01, ybar)
-        ybar[1] = _ClearsList(-0.02, ybar)
-        outs.append(c.step(0.1, 0.0, ybar))
-        assert c.telemetry()["status"] == Status.OK
-        assert ybar == []
-    assert bits(outs[0]) == bits(outs[1])
-    # The values were float() of the items: 0.02 and -0.04.
-    twin = Controller(wide)
-    assert bits(twin.step(0.1, 0.0, [0.02, -0.04])) == bits(outs[0])
-
-
-# ---- 4. an instance without __init__, and a second __init__ -----------------------------------------
-@pytest.mark.parametrize("cls", BACKENDS)
-def test_methods_without_init_raise(cls, design):
-    c = cls.__new__(cls)
-    calls = [lambda: c.step(0, 0, [0]), c.state, c.reset, lambda: c.engage(True), c.telemetry,
-             lambda: c.set_state({}), lambda: c.step_many(np.zeros(1), np.zeros(1), np.zeros((1, 1)))]
-    for call in calls:
-        with pytest.raises(RuntimeError, match="__init__ has not run"):
-            call()
-    if cls is Controller:
-        with pytest.raises(RuntimeError, match="__init__ has not run"):
-            c.design  # noqa: B018
-    with pytest.raises(RuntimeError, match="already initialised"):
-        cls(design).__init__(r50.paper_design(rate_hz=100))
 
 
 # ---- 5. no finite checkpoint locks the controller -----------------------------------------------------
@@ -305,93 +196,6 @@ def test_status_flags_are_the_cores():
         assert int(getattr(_core.Status, name)) == int(Status[name]), name
 
 
-# ---- 6. one source of truth for a design ---------------------------------------------------------------
-@pytest.mark.parametrize("change, message", [
-    ({"nn_spacing": 3}, "nn_spacing: params give 2, Design.nn_spacing is 3"),
-    ({"act_delay": 2}, "act_delay: params give 6, Design.act_delay is 2"),
-    ({"r": 2}, "has shape"),
-    ({"n2": 4}, "has shape"),
-    ({"dt": 0.0}, "dt: must be positive"),
-    ({"n1": 3}, r"n1: must be >= r \+ 1"),
-])
-def test_design_fields_and_params_cannot_disagree(design, change, message):
-    with pytest.raises(ValueError, match=message):
-        dataclasses.replace(design, **change)
-
-
-def test_design_params_are_read_only(design):
-    with pytest.raises(TypeError):
-        design.params["nn_spacing"] = np.array(3.0)
-    with pytest.raises(ValueError, match="read-only"):
-        design.params["W0"][0] = 1.0
-    with pytest.raises(dataclasses.FrozenInstanceError):
-        design.nn_spacing = 3
-
-
-@pytest.mark.parametrize("value", [3.0, True, "3", None])
-def test_design_dimensions_must_be_integers(design, value):
-    with pytest.raises(TypeError, match="^r: must be an integer"):
-        dataclasses.replace(design, r=value)
-
-
-# ---- 7. the reference refuses exactly what C++ refuses --------------------------------------------------
-def _bad_designs(g):
-    """(what, design or the error its construction raised) for one bad value each."""
-    p = g.params
-    edits = [
-        ("Phi_rm NaN", {"Phi_rm": np.where(np.eye(g.r) > 0, np.nan, p["Phi_rm"])}, {}),
-        ("PB inf", {"PB": np.full(g.n_e, np.inf)}, {}),
-        ("y_max NaN", {"y_max": np.nan}, {}),
-        ("y_max 0", {"y_max": 0.0}, {}),
-        ("y_com_max -1", {"y_com_max": -1.0}, {}),
-        ("ybar_max NaN", {"ybar_max": np.full(g.n_ybar, np.nan)}, {}),
-        ("W_max 0", {"W_max": 0.0}, {}),
-        ("W_max inf", {"W_max": np.inf}, {}),
-        ("V_max NaN", {"V_max": np.nan}, {}),
-        ("act_delay -1", {"act_delay": -1.0}, {"act_delay": -1}),
-        ("act_delay 65", {"act_delay": 65.0}, {"act_delay": 65}),
-        ("act_delay 2.5", {"act_delay": 2.5}, {}),
-        ("nn_spacing 0", {"nn_spacing": 0.0}, {"nn_spacing": 0}),
-        ("nn_spacing 70", {"nn_spacing": 70.0}, {"nn_spacing": 70}),
-        ("act_alpha 1.5", {"act_alpha": 1.5}, {}),
-        ("act_alpha 0", {"act_alpha": 0.0}, {}),
-        ("act_rate_step 0", {"act_rate_step": 0.0}, {}),
-        ("act_pos -1", {"act_pos": -1.0}, {}),
-        ("W0 beyond W_max", {"W0": np.full(g.n2 + 1, 100.0)}, {}),
-        ("V0 beyond V_max", {"V0": np.full((g.n_mu, g.n2), 100.0)}, {}),
-        ("b0 0", {"b0": 0.0}, {}),
-        ("lambda_W 1.5", {"lambda_W": np.full(g.n2 + 1, 1.5)}, {}),
-        ("lambda_V -0.1", {"lambda_V": np.full(g.n_mu, -0.1)}, {}),
-        ("nn_fade_step 0", {"nn_fade_step": 0.0}, {}),
-        ("nn_fade_step 1.5", {"nn_fade_step": 1.5}, {}),
-        ("adaptive 2", {"adaptive": 2.0}, {}),
-        ("hedge 0.5", {"hedge": 0.5}, {}),
-        ("mu_scale text", {"mu_scale": ["x"] * g.n_mu}, {}),
-        ("Gamma_o wrong shape", {"Gamma_o": np.zeros((2, 2))}, {}),
-    ]
-    for what, params, fields in edits:
-        try:
-            yield what, dataclasses.replace(g, params=dict(g.params, **params), **fields)
-        except (TypeError, ValueError) as exc:
-            yield what, exc
-
-
-@pytest.mark.parametrize("which", ["r50", "wide"])
-def test_same_bad_designs_refused_by_both(which, design, wide):
-    g = design if which == "r50" else wide
-    by_design = by_controllers = 0
-    for what, bad in _bad_designs(g):
-        if isinstance(bad, Exception):
-            assert isinstance(bad, ValueError), what
-            by_design += 1
-            continue
-        results = [_outcome(lambda cls=cls: cls(bad)) for cls in BACKENDS]
-        assert results[0][1] is not None and results[0][1] == results[1][1], (what, results)
-        assert results[0][1][0] is ValueError
-        by_controllers += 1
-    assert by_design >= 3 and by_controllers >= 20
-
-
 # ---- 8. flushing after set_state -------------------------------------------------------------------
 @pytest.mark.parametrize("which", ["r50", "wide"])
 def test_tiny_values_in_a_checkpoint_are_flushed_alike(which, design, wide):
@@ -453,135 +257,6 @@ def test_states_decaying_through_tiny_are_flushed_alike(design):
     assert n_tiny_u > 0                               # the commands did pass through the tiny range
 
 
-# ---- 9. one rule for numbers and switches ---------------------------------------------------------------
-NOT_REAL = [np.bool_(True), np.array(0.1), decimal.Decimal("0.1"), "0.1", None, 1j, np.complex128(1.0), b"1", [0.1]]
-REAL = [True, 3, np.int64(-2), np.uint8(7), np.float32(0.1), np.float16(0.5), fractions.Fraction(1, 10),
-        np.longdouble(0.1), 0.1, np.float64(-0.2)]
-
-
-@pytest.mark.parametrize("value", NOT_REAL, ids=repr)
-@pytest.mark.parametrize("where", ["y_com", "y", "ybar"])
-def test_what_is_not_a_real_number_raises_type_error_in_both(design, value, where):
-    for cls in BACKENDS:
-        c = cls(design)
-        _warm(c, 20)
-        before = c.state()
-        args = {"y_com": 0.1, "y": 0.0, "ybar": [0.0]}
-        args[where] = [value] if where == "ybar" else value
-        with pytest.raises(TypeError, match="real number"):
-            c.step(args["y_com"], args["y"], args["ybar"])
-        assert _same(before, c.state())
-
-
-@pytest.mark.parametrize("value", REAL, ids=repr)
-@pytest.mark.parametrize("where", ["y_com", "y", "ybar"])
-def test_real_numbers_of_any_type_give_the_same_bits(design, value, where):
-    outs = []
-    for cls in BACKENDS:
-        c = cls(design)
-        args = {"y_com": 0.0, "y": 0.0, "ybar": [0.0]}
-        args[where] = [value] if where == "ybar" else value
-        outs.append((c.step(args["y_com"], args["y"], args["ybar"]), c.telemetry()["status"]))
-        c2 = cls(design)
-        args[where] = [float(value)] if where == "ybar" else float(value)
-        assert bits(c2.step(args["y_com"], args["y"], args["ybar"])) == bits(outs[-1][0])
-    assert bits(outs[0][0]) == bits(outs[1][0]) and outs[0][1] == outs[1][1]
-
-
-@pytest.mark.parametrize("value, flag", [
-    (10 ** 400, "BAD"), (-10 ** 400, "BAD"), (fractions.Fraction(10 ** 400, 3), "BAD"), (10 ** 300, "RANGE"),
-])
-@pytest.mark.parametrize("where", ["y_com", "y", "ybar"])
-def test_numbers_beyond_the_double_range_are_rejected_samples(design, value, flag, where):
-    expected = getattr(Status, f"{flag}_{where.upper()}")
-    for cls in BACKENDS:
-        c = cls(design)
-        _warm(c, 50)
-        before, last = c.state(), c.telemetry()["u_cmd"]
-        args = {"y_com": 0.1, "y": 0.0, "ybar": [0.0]}
-        args[where] = [value] if where == "ybar" else value
-        assert bits(c.step(args["y_com"], args["y"], args["ybar"])) == bits(last)
-        assert c.telemetry()["status"] == expected
-        assert _same(before, c.state())
-
-
-@pytest.mark.parametrize("cls", BACKENDS)
-def test_engage_takes_bools_only(cls, design):
-    c = cls(design)
-    for bad in ("no", None, math.nan, 1, 0, 1.0, np.array(True), [True]):
-        with pytest.raises(TypeError, match="bool"):
-            c.engage(bad)
-        assert c.state()["nn_on"][0] == 1.0
-    c.engage(np.bool_(False))
-    assert c.state()["nn_on"][0] == 0.0
-    c.engage(True)
-    assert c.state()["nn_on"][0] == 1.0
-
-
-def test_arrays_for_ybar_follow_the_rule(wide):
-    for cls in BACKENDS:
-        c = cls(wide)
-        with pytest.raises(TypeError):
-            c.step(0.1, 0.0, np.array([True, False]))
-        with pytest.raises(TypeError):
-            c.step(0.1, 0.0, np.array([1j, 0]))
-        u = c.step(0.1, 0.0, np.array([1, -1], dtype=np.int8))
-        assert bits(u) == bits(cls(wide).step(0.1, 0.0, [1.0, -1.0]))
-
-
-# ---- 10. errors name the field; other exceptions propagate -----------------------------------------------
-class _Hostile(dict):
-    """A params mapping whose lookup of one name raises exc."""
-
-    def __init__(self, base, name, exc):
-        super().__init__(base)
-        self.name, self.exc = name, exc
-
-    def __getitem__(self, key):
-        if key == self.name:
-            raise self.exc
-        return super().__getitem__(key)
-
-
-@pytest.mark.parametrize("exc", [KeyboardInterrupt, MemoryError, RuntimeError("boom")])
-def test_non_conversion_errors_propagate_unchanged(design, exc):
-    with pytest.raises(type(exc) if isinstance(exc, Exception) else exc):
-        dataclasses.replace(design, params=_Hostile(design.params, "PB", exc))
-    # Past the Design (object.__setattr__), both controllers let it through too.
-    bad = copy.copy(design)
-    object.__setattr__(bad, "params", _Hostile(design.params, "PB", exc))
-    for cls in BACKENDS:
-        with pytest.raises(type(exc) if isinstance(exc, Exception) else exc):
-            cls(bad)
-
-
-class _ArrayRaises:
-    def __init__(self, exc):
-        self.exc = exc
-
-    def __array__(self, dtype=None, copy=None):
-        raise self.exc
-
-
-@pytest.mark.parametrize("cls", BACKENDS)
-def test_interrupt_during_set_state_propagates(cls, design):
-    c = cls(design)
-    _warm(c, 30)
-    good = c.state()
-    with pytest.raises(KeyboardInterrupt):
-        c.set_state(dict(good, W=_ArrayRaises(KeyboardInterrupt)))
-    with pytest.raises(ValueError, match="^W: must be real numbers"):
-        c.set_state(dict(good, W=_ArrayRaises(TypeError("no"))))
-    assert _same(c.state(), good)
-
-
-@pytest.mark.parametrize("kw, field", [({"rate_hz": math.inf}, "rate_hz"), ({"rate_hz": 0.0}, "rate_hz"),
-                                        ({"rate_hz": math.nan}, "rate_hz"), ({"act_tau": -1.0}, "act_tau")])
-def test_paper_design_errors_name_the_field(kw, field):
-    with pytest.raises(ValueError, match=f"^{field}: "):
-        r50.paper_design(**kw)
-
-
 # ---- 11. pickle, copy, deepcopy ---------------------------------------------------------------------------
 @pytest.mark.parametrize("how", ["pickle", "copy", "deepcopy"])
 @pytest.mark.parametrize("cls", BACKENDS)
@@ -604,83 +279,6 @@ def test_design_pickles(design):
     assert back.dims == design.dims and back.nn_spacing == design.nn_spacing and back.act_delay == design.act_delay
     assert all(np.array_equal(bits(back.params[k]), bits(design.params[k])) for k in design.params)
     assert bits(Controller(back).step(0.1, 0.0, [0.0])) == bits(Controller(design).step(0.1, 0.0, [0.0]))
-
-
-# ---- GIL and threads ---------------------------------------------------------------------------------------
-def _recorded(design, n, seed):
-    rng = np.random.default_rng(seed)
-    y_com = np.where(np.sin(np.arange(n) * 0.003 + seed) > 0, 0.15, -0.1)
-    y = rng.normal(0, 0.05, n)
-    ybar = rng.normal(0, 0.2, (n, design.n_ybar))
-    y[n // 3] = np.nan  # a bad sample in every stream
-    return y_com, y, ybar
-
-
-@pytest.mark.parametrize("which", ["r50", "wide"])
-def test_step_many_is_step(which, design, wide):
-    design = design if which == "r50" else wide   # wide: two ȳ per row, so the row stride matters
-    y_com, y, ybar = _recorded(design, 2000, 1)
-    outs = []
-    for cls in BACKENDS:
-        c, one = cls(design), cls(design)
-        u, status = c.step_many(y_com, y, ybar)
-        assert u.dtype == np.float64 and status.dtype == np.uint32 and u.shape == status.shape == (2000,)
-        u1 = [one.step(float(a), float(b), list(row)) for a, b, row in zip(y_com, y, ybar)]
-        assert np.array_equal(bits(u), bits(np.array(u1)))
-        assert status[2000 // 3] == Status.BAD_Y and np.count_nonzero(status & Status.REJECTED) == 1
-        assert _same(c.state(), one.state())
-        outs.append(u)
-    assert np.array_equal(bits(outs[0]), bits(outs[1]))
-    c = Controller(design)
-    with pytest.raises(ValueError, match="ybar: has shape"):
-        c.step_many(y_com, y, ybar[:-1])
-    with pytest.raises(TypeError):
-        c.step_many(list(y_com), y, ybar)
-
-
-def test_many_controllers_in_many_threads_bit_identical_to_serial(design):
-    n_ctrl, n = 8, 20000
-    streams = [_recorded(design, n, s) for s in range(n_ctrl)]
-    serial = [Controller(design).step_many(*streams[i])[0] for i in range(n_ctrl)]
-    ctrls = [Controller(design) for _ in range(n_ctrl)]
-    results = [None] * n_ctrl
-
-    def work(i):
-        parts = []
-        for lo in range(0, n, 5000):  # several calls: the state carries over between them
-            parts.append(ctrls[i].step_many(*(a[lo:lo + 5000] for a in streams[i]))[0])
-        results[i] = np.concatenate(parts)
-
-    threads = [threading.Thread(target=work, args=(i,)) for i in range(n_ctrl)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    for i in range(n_ctrl):
-        assert np.array_equal(bits(results[i]), bits(serial[i])), i
-
-
-def test_a_controller_busy_in_another_thread_refuses_calls(design):
-    c = Controller(design)
-    y_com, y, ybar = _recorded(design, 400000, 2)
-    started, refused = threading.Event(), []
-
-    def work():
-        started.set()
-        c.step_many(y_com, y, ybar)
-
-    t = threading.Thread(target=work)
-    t.start()
-    started.wait()
-    while t.is_alive() and not refused:
-        try:
-            c.step(0.1, 0.0, [0.0])
-        except RuntimeError as exc:
-            refused.append(str(exc))
-    t.join()
-    assert refused and "in use by step_many" in refused[0]
-    c.step(0.1, 0.0, [0.0])  # usable again once the other thread is done
-    assert c.telemetry()["status"] == Status.OK
 
 
 # ---- the catalogue's last survivors: safe state, reset, bounds -------------------------------------------
