@@ -22,11 +22,12 @@ TRACES := paper random
 all: linux firmware footprint
 
 # ---- generated code and traces
-$(B)/$(NAME).design: $(wildcard python/aofc_rt/*.py python/aofc_rt/r50/*.py)
+$(B)/$(NAME).design: $(wildcard python/aofc_rt/*.py)
 	mkdir -p $(@D)
 	cd /tmp && $(VPY) -c "from aofc_rt import r50; r50.paper_design().save_text('$(CURDIR)/$@')"
 
-$(B)/gen/%/$(NAME).cpp: $(B)/$(NAME).design python/aofc_rt/export.py
+$(B)/gen/%/$(NAME).cpp: $(B)/$(NAME).design python/aofc_rt/export.py python/aofc_rt/c_api.py \
+  $(wildcard python/aofc_rt/c_api_template/*)
 	$(VPY) -m aofc_rt.export $< --name $(NAME) --out $(@D) --scalar $* >/dev/null
 	touch $@
 

@@ -1,7 +1,7 @@
-"""The controller as an FMI 2.0 or FMI 3.0 co-simulation FMU (issue 16).
+"""The controller as an FMI 2.0 or FMI 3.0 co-simulation FMU.
 
 :func:`fmu` (also ``aofc_rt.export.fmu`` and ``python -m aofc_rt.export DESIGN_FILE --name NAME
---fmu OUT.fmu [--fmi 2|3]``) generates the C API of a design (:func:`aofc_rt.export.generate`),
+--fmu OUT.fmu [--fmi 2|3]``) generates the C API of a design (:func:`aofc_rt.c_api.generate`),
 compiles it with the FMI wrapper (``fmu_template/fmi2_cs.c`` into ``binaries/linux64/NAME.so``, or
 ``fmu_template/fmi3_cs.c`` into ``binaries/x86_64-linux/NAME.so``) with the system ``gcc``/``g++``
 and the project's flags, and zips it with ``modelDescription.xml`` and the design text
@@ -39,8 +39,10 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from . import _core, spec
+from . import __version__, _core, c_api, spec
 from .design import Design
+from .reference import Controller as Reference
+from .validation import state_bounds, validate
 
 __all__ = ["fmu", "model_description", "design_sha256", "guid", "value_references", "CFLAGS", "CXXFLAGS"]
 
@@ -150,16 +152,12 @@ def _platform(fmi: int) -> str:
 
 def model_description(design: Design, name: str, fmi: int = 2) -> str:
     """The text of the FMU's ``modelDescription.xml`` (FMI 2.0 or, ``fmi=3``, FMI 3.0; co-simulation)."""
-    from . import export
-
     fmi = _check_fmi(fmi)
-    from .reference import Controller as Reference
-
-    export.generate(design, name)  # the same checks (name, design) as the code it describes
+    c_api.generate(design, name)  # the same checks (name, design) as the code it describes
     y_unit, u_unit = _units(design)
     vr = _vr(design.n_ybar)
     sha = design_sha256(design)
-    did = export.design_id(design)
+    did = c_api.design_id(design)
     names = _signal_names(design)
     start = Reference(design).telemetry()  # the outputs of a freshly initialised controller
     nn_default = bool(design.params["adaptive"])
@@ -212,7 +210,7 @@ def model_description(design: Design, name: str, fmi: int = 2) -> str:
         f"  modelName={quoteattr(name)}",
         f"  guid={quoteattr(guid(design))}",
         f"  description={quoteattr(desc)}",
-        f"  generationTool={quoteattr('aofc_rt.export ' + export._version())}",
+        f"  generationTool={quoteattr('aofc_rt.export ' + __version__)}",
         f"  version={quoteattr(did)}",
         '  variableNamingConvention="flat"',
         '  numberOfEventIndicators="0">',
@@ -265,8 +263,6 @@ def _model_description3(design: Design, name: str, rows: list[tuple[str, str, st
                         units: list[str], desc: str) -> str:
     """FMI 3.0: the rows of the FMI 2 description as Float64/UInt32/Boolean variables, the independent
     ``time`` first, no InitialUnknowns (every output has initial="exact" and a start value)."""
-    from . import export
-
     vr = _vr(design.n_ybar)
     units = sorted(set(units) | {"s"})
     out = [
@@ -275,8 +271,8 @@ def _model_description3(design: Design, name: str, rows: list[tuple[str, str, st
         f"  modelName={quoteattr(name)}",
         f"  instantiationToken={quoteattr(guid(design))}",
         f"  description={quoteattr(desc)}",
-        f"  generationTool={quoteattr('aofc_rt.export ' + export._version())}",
-        f"  version={quoteattr(export.design_id(design))}",
+        f"  generationTool={quoteattr('aofc_rt.export ' + __version__)}",
+        f"  version={quoteattr(c_api.design_id(design))}",
         '  variableNamingConvention="flat">',
         f"  <CoSimulation modelIdentifier={quoteattr(name)} needsExecutionTool=\"false\"",
         '    canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true"',
@@ -329,8 +325,6 @@ def _held_bounds(design: Design) -> list[str]:
     """What a held output of an accepted step can be (fmu_common.h checks a restored state's against
     them): bounds from the core's state bounds (the reference's state_bounds, the same bits), the
     hedge as eq. 49 computes it, which signals are zero for this design, the known status bits."""
-    from .reference import state_bounds, validate
-
     p = validate(design)
     b = state_bounds(p, design.n_c)
     y_max = min(float(p["y_max"]), b["y_hist"])  # what an accepted step's |y| is within
@@ -413,18 +407,15 @@ def _run(cmd: list[str], cwd: Path) -> None:
 
 
 def _build_so(design: Design, name: str, work: Path, fmi: int = 2) -> Path:
-    from . import export
-
     core, eigen = _include_dirs()
-    for fname, text in export.generate(design, name).items():
+    for fname, text in c_api.generate(design, name).items():
         (work / fname).write_text(text, encoding="utf-8")
     (work / "aofc_fmu_config.h").write_text(_config_h(design, name, fmi), encoding="ascii")
     cc, cxx = os.environ.get("CC", "gcc"), os.environ.get("CXX", "g++")
-    headers, wrapper = _TEMPLATE / f"fmi{fmi}", f"fmi{fmi}_cs"
+    wrapper = f"fmi{fmi}_cs"  # includes fmi{fmi}_decl.h beside it
     _run([cxx, *CXXFLAGS, "-I", str(work), "-I", str(core), "-isystem", str(eigen), "-c", f"{name}.cpp",
           "-o", f"{name}_api.o"], work)
-    _run([cc, *CFLAGS, "-I", str(work), "-isystem", str(headers), "-c", str(_TEMPLATE / f"{wrapper}.c"),
-          "-o", f"{wrapper}.o"], work)
+    _run([cc, *CFLAGS, "-I", str(work), "-c", str(_TEMPLATE / f"{wrapper}.c"), "-o", f"{wrapper}.o"], work)
     so = work / f"{name}.so"
     _run([cxx, "-fPIC", f"{wrapper}.o", f"{name}_api.o", "-o", so.name, *_LDFLAGS], work)
     return so
@@ -476,9 +467,23 @@ def fmu(design, name, path, fmi=2):
 
     Examples
     --------
-    >>> import tempfile, os
-    >>> from aofc_rt import r50, export
-    >>> p = export.fmu(r50.paper_design(), "r50", os.path.join(tempfile.mkdtemp(), "r50.fmu"))  # doctest: +SKIP
+    What the FMU will hold, without building it (building takes a few seconds and the compilers):
+
+    >>> from aofc_rt import fmu, r50
+    >>> d = r50.paper_design()
+    >>> refs = fmu.value_references(d, fmi=3)
+    >>> refs["time"], refs["y_com"], refs["y"], refs["ybar_1"]
+    (0, 1, 2, 3)
+    >>> fmu.model_description(d, "r50", fmi=3).splitlines()[1]
+    '<fmiModelDescription fmiVersion="3.0"'
+    >>> fmu.guid(d) == fmu.guid(r50.paper_design())  # the same design, the same GUID
+    True
+
+    The FMU itself (``python -m aofc_rt.export r50.design --name r50 --fmu r50.fmu`` alike):
+
+    >>> import os, tempfile
+    >>> with tempfile.TemporaryDirectory() as out:  # doctest: +SKIP
+    ...     fmu.fmu(d, "r50", os.path.join(out, "r50.fmu"), fmi=3)
     """
     fmi = _check_fmi(fmi)
     xml = model_description(design, name, fmi)  # checks design and name first
@@ -493,8 +498,6 @@ def fmu(design, name, path, fmi=2):
                 _zip_write(z, "modelDescription.xml", xml.encode("utf-8"))
                 _zip_write(z, f"binaries/{_platform(fmi)}/{name}.so", so.read_bytes(), 0o755)
                 _zip_write(z, f"resources/{name}.design", text.encode("ascii"))
-                _zip_write(z, f"documentation/licenses/fmi{fmi}-headers.txt",
-                           (_TEMPLATE / f"fmi{fmi}" / "LICENSE.txt").read_bytes())
             os.replace(part, path)  # refuses a folder that appeared at path meanwhile
         except BaseException:
             with contextlib.suppress(FileNotFoundError):

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from aofc_rt import export, r50
+from aofc_rt import c_api, export, r50
 
 ROOT = Path(__file__).resolve().parents[2]
 INCLUDE = ROOT / "cpp" / "include"
@@ -30,7 +30,7 @@ C_HEADERS = ("assert complex ctype errno fenv float inttypes iso646 limits local
 POSIX_HEADERS = ("unistd fcntl pthread sched poll dirent strings sysexits sys/types sys/stat sys/wait "
                  "sys/select").split()
 
-# (name, what the message must say): the forms the issue found compiling badly, and one of each rule.
+# (name, what the message must say): names a bare identifier check lets through that break the build, one per rule.
 REFUSED = [
     ("errno", "C library"), ("printf", "C library"), ("size", "size_t"), ("int32", "stdint"), ("api", "generated"),
     ("AOFC", "core's or Eigen's macros"), ("linux", "predefine"), ("unix", "predefine"), ("assert", "C library"),
@@ -82,7 +82,7 @@ def test_colliding_name_is_refused_saying_why(design_file, tmp_path, name, why):
 def test_suffix_list_is_what_the_generated_files_use():
     files = export.generate(r50.paper_design(), "zq")
     used = set().union(*(re.findall(r"\bzq_(\w+)", text) for text in files.values()))
-    assert used == {g[len("zq_"):] for g in export._generated("zq")}
+    assert used == {g[len("zq_"):] for g in c_api._generated("zq")}
 
 
 def test_edge_names_are_accepted():
@@ -139,7 +139,7 @@ def test_every_c_library_name_is_refused(tmp_path, std, posix):
     for kind, found in names.items():
         for n in sorted(found):
             name = n[:-2] if kind == "typedef" and n.endswith("_t") and len(n) > 2 else n
-            if export._refusal(name) is None:
+            if c_api._refusal(name) is None:
                 accepted.setdefault(kind, []).append(n)
     assert accepted == {}, accepted
 
@@ -153,7 +153,7 @@ def test_predefined_macros_are_refused(tmp_path, cc):
     out = subprocess.run([cc, "-std=gnu++17" if lang == "c++" else "-std=gnu11", "-dM", "-E", "-x", lang, "-"],
                          input="", capture_output=True, text=True, check=True).stdout
     names = {m.group(1) for m in re.finditer(r"^#define ([A-Za-z]\w*)", out, re.M)}
-    assert [n for n in sorted(names) if export._refusal(n) is None] == []
+    assert [n for n in sorted(names) if c_api._refusal(n) is None] == []
 
 
 # ---- the accepted names compile ----------------------------------------------------------------

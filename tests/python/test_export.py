@@ -24,7 +24,7 @@ import pytest
 from conftest import bits
 
 import aofc_rt
-from aofc_rt import export, r50, reference, spec, telemetry
+from aofc_rt import c_api, export, r50, reference, spec, telemetry
 from aofc_rt.design import Design, random_design
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -418,6 +418,21 @@ def test_capacities_are_the_smallest_the_core_accepts():
     for law, n_f in (("composite", 2), ("observer", 3)):
         assert f"aofc::Traits<3, 0, 1, 5, 5, 8, 6, double, {n_f}>" in export.generate(
             r50.paper_design(adaptation=law), "g")["g.hpp"]
+
+
+def test_templates_take_exactly_the_fields_the_generator_gives():
+    """NAME.h, NAME.hpp and NAME.cpp come from c_api_template/ (shipped in the package); a field the
+    template lacks, or one it uses that is not given, is refused rather than left in the output."""
+    folder = Path(c_api.__file__).parent / "c_api_template"
+    assert sorted(p.name for p in folder.iterdir()) == ["NAME.cpp.in", "NAME.h.in", "NAME.hpp.in"]
+    text = export.generate(r50.paper_design(), "g")
+    assert not any("${" in t for t in text.values())
+    fields = {"name": "g", "P": "g", "source": "s", "version": "v"}
+    assert c_api._fill("NAME.cpp.in", **fields).startswith("// g: the C API of g.h")
+    with pytest.raises(KeyError, match="extra"):
+        c_api._fill("NAME.cpp.in", **fields, extra=1)
+    with pytest.raises(KeyError, match="version"):
+        c_api._fill("NAME.cpp.in", name="g", P="g", source="s")
 
 
 def test_frame_list_is_the_cores():

@@ -1,4 +1,4 @@
-"""The controller as an FMI 2.0 and an FMI 3.0 co-simulation FMU (aofc_rt.fmu, issue 16), driven by
+"""The controller as an FMI 2.0 and an FMI 3.0 co-simulation FMU (aofc_rt.fmu), driven by
 fmpy's FMU2Slave and FMU3Slave: a recorded input stream (bad samples, NN switched) gives the Python
 Controller's outputs bit for bit; the R-50 closed loop with the FMU as the controller reproduces
 sim.run's columns bit for bit; two instances in one process stay independent; a restored FMU state
@@ -25,6 +25,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+import fmpy
 import numpy as np
 import pytest
 from conftest import bits
@@ -464,9 +465,9 @@ def test_fmi3_heap_only_at_instantiation_and_states_and_nothing_on_stdout(fmus, 
 
 
 def _standard_functions(fmi: int) -> set[str]:
-    """Every function the standard's header declares (fmu_template/fmi3/fmi3Functions.h, or FMI 2's)."""
-    header = Path(fmu.__file__).parent / "fmu_template" / f"fmi{fmi}" / f"fmi{fmi}Functions.h"
-    return set(re.findall(rf"^FMI{fmi}_Export\s+\w+TYPE\s+(fmi{fmi}\w+);", header.read_text(), re.M))
+    """Every function the standard's header declares (fmi3Functions.h, or FMI 2's, as fmpy ships it)."""
+    header = Path(fmpy.__file__).parent / "c-code" / f"fmi{fmi}Functions.h"
+    return set(re.findall(rf"^\s*FMI{fmi}_Export\s+\w+TYPE\s+(fmi{fmi}\w+);", header.read_text(), re.M))
 
 
 def test_shared_object_exports_the_standards_functions_and_imports_no_heap_or_stdio(built):
@@ -587,7 +588,8 @@ def test_validates_and_describes_the_design(fmus, key):
         assert v[f"ybar_{i + 1}"].unit == ("rad" if j == 0 else "rad/s" if j == 1 else f"rad/s{j}")
     with zipfile.ZipFile(b.path) as z:
         text = z.read(f"resources/{b.name}.design")
-        assert f"documentation/licenses/fmi{b.fmi}-headers.txt" in z.namelist()
+        assert sorted(z.namelist()) == sorted(["modelDescription.xml", f"resources/{b.name}.design",
+                                               f"binaries/{'linux64' if b.fmi == 2 else 'x86_64-linux'}/{b.name}.so"])
     assert hashlib.sha256(text).hexdigest() == fmu.design_sha256(d)
     # A design file records no plant: generic descriptions. A design that records one (paper_design:
     # r50.Plant, output_names ("theta", "q")) names its signals.

@@ -11,7 +11,7 @@
    Timing: fmi2DoStep(t, h) samples the inputs set before it (those at t), runs one controller step
    and holds the results (u_cmd and the telemetry) as the outputs over [t, t + h]; h must be the
    design's sample time. */
-#include "fmi2Functions.h"
+#include "fmi2_decl.h"
 
 #include "aofc_fmu_config.h"
 

@@ -15,7 +15,7 @@
    "not supported". What it shares with the FMI 2 wrapper is in fmu_common.h. */
 #include <stdlib.h>
 
-#include "fmi3Functions.h"
+#include "fmi3_decl.h"
 
 #include "aofc_fmu_config.h"
 

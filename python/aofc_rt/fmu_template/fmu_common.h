@@ -1,6 +1,6 @@
 /* What the FMI 2 and FMI 3 co-simulation wrappers (fmi2_cs.c, fmi3_cs.c) share: the instance, the
    wrapper's inputs and outputs, logging, the Float64 / Boolean variables, the FMU state and one
-   step. Each wrapper includes it after its fmiXFunctions.h and aofc_fmu_config.h, having defined:
+   step. Each wrapper includes it after its fmiX_decl.h and aofc_fmu_config.h, having defined:
 
      FMU_FN(x)           the standard's function name as a string ("fmi2" x)
      FMU_STATUS, FMU_OK, FMU_WARNING, FMU_ERROR, FMU_BOOLEAN, FMU_TRUE, FMU_FALSE, FMU_VR
