@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from aofc_rt import spec
+from aofc_rt import reference, spec, validation
 
 TELEMETRY, CHECKPOINT = spec.TELEMETRY, spec.STATE_KEYS  # the core's lists, as NAME.h has them
 
@@ -69,11 +69,10 @@ def random_records(d, n=2000):
     disengaged and engaged again, checkpoints saved and restored (one refused for a NaN, one for
     nn_on = 0.5, one at the edge of the state bounds that the steps after it reject until the safe
     state), and a reset."""
-    from aofc_rt import reference
     rng = np.random.default_rng(SEED)
     p = d.params
     ycm, ym, ybm = float(p["y_com_max"]), float(p["y_max"]), float(p["ybar_max"][0])
-    bound_x = reference.state_bounds(reference.validate(d), d.n_c)["x_rm"]
+    bound_x = validation.state_bounds(validation.validate(d), d.n_c)["x_rm"]
     bad = [math.nan, -math.nan, math.inf, -math.inf, 5e-324, -0.0, 1e300]
     recs = []
     y_com = y = q = 0.0
@@ -138,7 +137,6 @@ def _checkpoint_values(st):
 
 def reference_outputs(d, recs) -> bytes:
     """The NumPy reference's output file for a double trace (cross/replay.c's layout)."""
-    from aofc_rt import reference
     c = reference.Controller(d)
     slots: dict[int, dict] = {}
     body = []

@@ -28,7 +28,7 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
-from . import spec
+from . import design_text, spec, validation
 
 __all__ = ["Design", "make", "from_state_space", "for_plant", "Actuator", "DesignWarning", "BANDWIDTH_PER_ACTUATOR",
            "PARAM_NAMES", "param_shapes"]
@@ -172,15 +172,32 @@ class Design:
             a = np.asarray(self.params[name], dtype=np.float64)
             rows, cols = (a.shape + (1, 1))[:2] if a.ndim else (1, 1)
             lines.append(f"{name} {rows} {cols} " + " ".join(repr(float(x)) for x in a.ravel()))
-        from .design_text import write_atomic
-        write_atomic(path, "\n".join(lines) + "\n")
+        design_text.write_atomic(path, "\n".join(lines) + "\n")
 
     @classmethod
     def load_text(cls, path) -> Design:
-        """The design :meth:`save_text` wrote (``info`` empty); a bad file raises ValueError naming
-        the file, the line and the field (``aofc_rt.design_text.load``)."""
-        from .design_text import load
-        return load(path)
+        """The design :meth:`save_text` wrote (``info`` empty), its parameters checked as
+        ``Controller(design)`` checks them (:func:`aofc_rt.validation.validate`); a bad file raises
+        :class:`aofc_rt.design_text.TextFileError` (a ValueError) naming the file, the line and the field.
+
+        Examples
+        --------
+        >>> import os, tempfile
+        >>> from aofc_rt import r50
+        >>> d = r50.paper_design()
+        >>> f = os.path.join(tempfile.mkdtemp(), "r50.design")
+        >>> d.save_text(f)
+        >>> Design.load_text(f).dims == d.dims
+        True
+        """
+        dt, (r, n_c, n_ybar, n1, n2), params = design_text.read(path)
+        try:
+            design = cls(dt=dt, r=r, n_c=n_c, n_ybar=n_ybar, n1=n1, n2=n2,
+                         nn_spacing=int(params["nn_spacing"]), act_delay=int(params["act_delay"]), params=params)
+            validation.validate(design)
+        except ValueError as exc:
+            raise design_text.located(path, exc) from None
+        return design
 
 
 def _design_from_fields(fields: dict) -> Design:
@@ -319,33 +336,103 @@ def make(
 ) -> Design:
     """Build and validate a discrete design.
 
-    Arguments, in the paper's notation:
+    Each block is built, and its arguments checked, in this order (the first bad argument is the
+    one named):
+
     - ``b0``, ``a`` (a_0 … a_{r-1}): the desired linearised system G_d = b0/D_d (eq. 8-9);
-    - ``inv_c`` (c_0 … c_r), ``inv_cbar`` ((r+1) × n_ybar), ``d_r``: the linear inversion model of
+      ``inv_c`` (c_0 … c_r), ``inv_cbar`` ((r+1) × n_ybar), ``d_r``: the linear inversion model of
       eq. 7 with c_0 = 1, c̄_0 = 0 (eq. 13); ``d_r_true`` the true control effectiveness where known;
-    - ``rm_den`` (α_0 … α_{r-1}) and ``rm_num``: reference model y_RM^(r) = -Σ α_i y_RM^(i) + rm_num y_com;
-    - ``C_e`` (n_m × r): row i picks the derivative of e that measured signal i gives (row 0 is e);
+      ``C_e`` (n_m × r): row i picks the derivative of e that measured signal i gives (row 0 is e)
+      (:func:`_inversion`);
+    - ``rm_den`` (α_0 … α_{r-1}) and ``rm_num``: reference model y_RM^(r) = -Σ α_i y_RM^(i) + rm_num y_com
+      (:func:`_reference_model`);
     - ``A_c, B_c, c_c, d_c``: the compensator of eq. 27 with input e_m (n_m measured error signals);
-    - ``q_lyap``: Q = q_lyap I in Āᵀ P + P Ā = -Q, unless ``Q`` (symmetric positive definite,
-      n_e × n_e) is given; ``bbar_b0``: B̄ = b̄ b0 (else b̄);
+      ``bbar_b0``: B̄ = b̄ b0 (else b̄) (:func:`_compensator`);
     - ``observer_speed``: eigenvalues of Ā - K C̄ this many times Ā's, unless ``K`` is given;
-    - NN: window ``n1``, spacing ``nn_spacing`` (d) [samples], ``n2`` hidden neurons with potentials ``a_sigma``
-      (eq. 79), learning rates Γ_W = gamma_W I, Γ_V = gamma_V I, σ-modification gain ``k_sigma``;
+      ``q_lyap``: Q = q_lyap I in Āᵀ P + P Ā = -Q, unless ``Q`` (symmetric positive definite,
+      n_e × n_e) is given (:func:`_observer`);
+    - NN: window ``n1``, spacing ``nn_spacing`` (d) [samples], ``n2`` hidden neurons with potentials
+      ``a_sigma`` (eq. 79), learning rates Γ_W = gamma_W I, Γ_V = gamma_V I, σ-modification gain
+      ``k_sigma``, anchors ``W0``, ``V0``, input scaling ``mu_scale`` (:func:`_nn`);
     - controller actuator model for PCH: lag ``act_tau`` [s], ``act_delay`` [samples], rate limit
-      ``act_rate`` [unit/s], position limit ``act_pos``;
+      ``act_rate`` [unit/s], position limit ``act_pos``; ``hedge`` (:func:`_actuator_model`);
     - guards: samples with |y_com| > ``y_com_max``, |y| > ``y_max`` or |ȳ_i| > ``ybar_max[i]`` are
       rejected (+Inf: never); ‖W‖_F <= ``W_max``, ‖V‖_F <= ``V_max`` (projection); the NN's share of v
-      ramps over ``nn_fade_s`` seconds when it is engaged or disengaged at run time;
-    - beyond the paper (docs/paper.md, "Beyond the paper"): ``adaptation`` is ``"paper"`` (eq. 66),
-      ``"composite"`` (eq. 66 plus a fit of the NN to the hedged-error estimate Δ̂_h through the
-      filtered regressor φ = F[σ̄], gain ``gamma_c`` = Γ_c) or ``"observer"`` (no NN: v_ad = Δ̂_h, a
-      disturbance observer). Δ̂_h = F[(Σ a_i y^(i))/b0 - (û + inv_y y + inv_ybar·ȳ)/inv_v] with
-      F(s) = Π ω_i/(s + ω_i), ``filter_bandwidths`` the ω_i [rad/s] (its order at least r minus the
-      highest measured derivative); none (the default for ``"paper"``) gives no estimate. Defaults:
-      (40, 40) for ``"composite"``, (100, 100, 30) for ``"observer"``.
+      ramps over ``nn_fade_s`` seconds when it is engaged or disengaged at run time (:func:`_guards`);
+    - the weight law (:func:`_adaptation`), beyond the paper (docs/paper.md, "Beyond the paper"):
+      ``adaptation`` is ``"paper"`` (eq. 66), ``"composite"`` (eq. 66 plus a fit of the NN to the
+      hedged-error estimate Δ̂_h through the filtered regressor φ = F[σ̄], gain ``gamma_c`` = Γ_c) or
+      ``"observer"`` (no NN: v_ad = Δ̂_h, a disturbance observer). Δ̂_h = F[(Σ a_i y^(i))/b0 - (û +
+      inv_y y + inv_ybar·ȳ)/inv_v] with F(s) = Π ω_i/(s + ω_i), ``filter_bandwidths`` the ω_i
+      [rad/s] (its order at least r minus the highest measured derivative); none (the default for
+      ``"paper"``) gives no estimate. Defaults: (40, 40) for ``"composite"``, (100, 100, 30) for
+      ``"observer"``. ``adaptive`` engages the NN from the start.
+
+    A bad argument raises ``ValueError("field: condition")``.
+
+    Examples
+    --------
+    A first-order loop (r = 1) with a proportional compensator:
+
+    >>> from aofc_rt import design
+    >>> d = design.make(rate_hz=100, r=1, b0=2.0, a=[2.0], inv_c=[1.0, 0.5], inv_cbar=[], d_r=4.0,
+    ...                 rm_den=[5.0], rm_num=5.0, C_e=[[1.0]], d_c=[1.0], n1=2, n2=3,
+    ...                 a_sigma=[1.0, 1.0, 1.0], gamma_W=10.0, gamma_V=5.0, k_sigma=1.0,
+    ...                 act_tau=0.02, act_delay=1, act_rate=5.0, act_pos=0.5)
+    >>> d.dims, d.dt, d.adaptation
+    ((1, 0, 0, 2, 3), 0.01, 'paper')
+    >>> design.make(rate_hz=-1, r=1, b0=2.0, a=[2.0], inv_c=[1.0, 0.5], inv_cbar=[], d_r=4.0,
+    ...             rm_den=[5.0], rm_num=5.0, C_e=[[1.0]], d_c=[1.0], n1=2, n2=3,
+    ...             a_sigma=[1.0, 1.0, 1.0], gamma_W=10.0, gamma_V=5.0, k_sigma=1.0,
+    ...             act_tau=0.02, act_delay=1, act_rate=5.0, act_pos=0.5)
+    Traceback (most recent call last):
+        ...
+    ValueError: rate_hz: must be positive, got -1.0
     """
     dt = 1.0 / _pos("rate_hz", rate_hz)
     r = _nonneg_int("r", r, 1)
+    inv = _inversion(r, b0=b0, a=a, inv_c=inv_c, inv_cbar=inv_cbar, C_e=C_e, d_r=d_r, d_r_true=d_r_true)
+    rm = _reference_model(dt, r, inv.b0, rm_den=rm_den, rm_num=rm_num)
+    comp = _compensator(dt, inv, A_c=A_c, B_c=B_c, c_c=c_c, d_c=d_c, bbar_b0=bbar_b0)
+    obs = _observer(dt, comp, observer_speed=observer_speed, K=K, q_lyap=q_lyap, Q=Q)
+    nn = _nn(dt, r, comp.n_c, inv.n_ybar, n1=n1, n2=n2, nn_spacing=nn_spacing, a_sigma=a_sigma,
+             gamma_W=gamma_W, gamma_V=gamma_V, k_sigma=k_sigma, W0=W0, V0=V0, mu_scale=mu_scale)
+    act = _actuator_model(dt, inv, act_tau=act_tau, act_delay=act_delay, act_rate=act_rate, act_pos=act_pos,
+                          hedge=hedge)
+    guards = _guards(dt, inv.n_ybar, nn, y_com_max=y_com_max, y_max=y_max, ybar_max=ybar_max, W_max=W_max,
+                     V_max=V_max, nn_fade_s=nn_fade_s)
+    law = _adaptation(dt, inv, adaptive=adaptive, adaptation=adaptation, filter_bandwidths=filter_bandwidths,
+                      gamma_c=gamma_c)
+
+    blocks = (rm, inv, comp, obs, nn, act, guards, law)
+    parts = {name: value for b in blocks for name, value in b.params.items()}
+    assert len(parts) == sum(len(b.params) for b in blocks) and set(parts) == set(PARAM_NAMES), \
+        "make() must fill each of the core's parameters once"
+    params = {name: parts[name] for name in PARAM_NAMES}
+    for p in spec.PARAMS:  # a bound may be +inf (no bound); everything else must come out finite
+        if p.kind != "bound" and not np.all(np.isfinite(params[p.name])):
+            _fail(p.name, "computed value is not finite")
+    meta = {"Abar": comp.Abar, "Cbar": comp.Cbar, "K": obs.K, "P": obs.P, "Bbar": comp.Bbar, "A_rm": rm.A_rm,
+            "eig_Abar": comp.ev, "eig_Atil": obs.eig_Atil,
+            "gamma_W": nn.gamma_W, "gamma_V": nn.gamma_V, "k_sigma": nn.k_sigma, "q_lyap": obs.q_lyap, "Q": obs.Q,
+            "act_tau": act.act_tau, "act_rate": act.act_rate, "d_r": inv.d_r,
+            "adaptation": adaptation, "filter_bandwidths": law.est["bandwidths"], "gamma_c": law.gamma_c,
+            "estimate_tf": law.est["tf"]}
+    meta.update(info or {})
+    return Design(dt=dt, r=r, n_c=comp.n_c, n_ybar=inv.n_ybar, n1=nn.n1, n2=nn.n2, nn_spacing=nn.nn_spacing,
+                  act_delay=act.act_delay,
+                  params={k: np.array(v, dtype=np.float64, order="C") for k, v in params.items()}, info=meta)
+
+
+def _inversion(r: int, *, b0, a, inv_c, inv_cbar, C_e, d_r, d_r_true) -> types.SimpleNamespace:
+    """The desired dynamics, the linear inversion model and the measured error signals.
+
+    The desired linearised system G_d = b0/D_d, D_d = s^r + Σ a_i s^i (eq. 8-10); the inversion of
+    eq. 13, u = (b0 v - Σᵢ₌₀ʳ aᵢ (cᵢ y + c̄ᵢ ȳ)) / d_r with a_r = 1, c_0 = 1, c̄_0 = 0, stored as
+    ``inv_v`` = b0/d_r, ``inv_y`` and ``inv_ybar``; ``d_r`` must share the sign of the true control
+    effectiveness and exceed half its magnitude where that is known (eq. 20-23). ``C_e``'s row i
+    picks the derivative of e that measured signal i gives (row 0: e itself).
+    """
     b0 = float(_arr("b0", b0, ()))
     if b0 == 0:
         _fail("b0", "must be non-zero")
@@ -374,21 +461,47 @@ def make(
             _fail("d_r", f"sign differs from the true control effectiveness {d_r_true} (eq. 21)")
         if not abs(d_r) > 0.5 * abs(d_r_true):
             _fail("d_r", f"|d_r| = {abs(d_r):.6g} must exceed half the true |{d_r_true:.6g}| (eq. 22-23)")
+    a_full = np.append(a, 1.0)
+    params = {"a": a, "b0": np.array(b0),
+              "inv_v": np.array(b0 / d_r), "inv_y": np.array(float(a_full @ inv_c) / d_r),
+              "inv_ybar": (a_full @ inv_cbar) / d_r, "C_e": C_e}
+    return types.SimpleNamespace(params=params, r=r, b0=b0, a=a, C_e=C_e, n_m=n_m, n_ybar=n_ybar, d_r=d_r)
 
+
+def _reference_model(dt: float, r: int, b0: float, *, rm_den, rm_num) -> types.SimpleNamespace:
+    """The reference model, y_RM^(r) = -Σ α_i y_RM^(i) + rm_num y_com (eq. 24), with the hedge.
+
+    Its state x_RM = [y_RM … y_RM^(r-1)] has the companion matrix of ``rm_den`` (Hurwitz); the hedge
+    -b0 v_h enters the highest derivative (eq. 50-51). Discretised by ZOH with [y_com, v_h] held:
+    ``Gamma_rm``'s columns are the command's and the hedge's.
+    """
     rm_den = _arr("rm_den", rm_den, (r,))
     rm_num = float(_arr("rm_num", rm_num, ()))
     A_rm = companion(rm_den)
     _hurwitz("rm_den", A_rm)
+    Phi_rm, Gamma_rm = zoh(A_rm, np.column_stack([rm_num * np.eye(r)[:, -1], -b0 * np.eye(r)[:, -1]]), dt)
+    params = {"Phi_rm": Phi_rm, "Gamma_rm": Gamma_rm, "rm_a": rm_den, "rm_b": np.array(rm_num)}
+    return types.SimpleNamespace(params=params, A_rm=A_rm)
 
+
+def _compensator(dt: float, inv: types.SimpleNamespace, *, A_c, B_c, c_c, d_c, bbar_b0: bool) -> types.SimpleNamespace:
+    """The linear compensator and the tracking-error dynamics it gives.
+
+    The compensator of eq. 27, η' = A_c η + B_c e_m, v_dc = c_c η + d_c e_m, driven by the measured
+    error signals e_m = C_e e (none of A_c, B_c, c_c: n_c = 0, a static gain); the error dynamics
+    E' = Ā E + B̄ (v_ad - Δ) of eq. 28-31 with E = [e, …, e^(r-1), η] must be stable (Ā Hurwitz);
+    C̄ gives z = [e_m, η] (eq. 32); B̄ = b̄ b0 (eq. 64's derivation) or b̄ (``bbar_b0`` false).
+    The compensator is discretised by ZOH.
+    """
+    r, b0, C_e, n_m = inv.r, inv.b0, inv.C_e, inv.n_m
     n_c = 0 if A_c is None else int(np.shape(A_c)[0])
     A_c = _arr("A_c", np.zeros((0, 0)) if A_c is None else A_c, (n_c, n_c))
     B_c = _arr("B_c", np.zeros((0, n_m)) if B_c is None else B_c, (n_c, n_m))
     c_c = _arr("c_c", np.zeros(0) if c_c is None else c_c, (n_c,))
     d_c = _arr("d_c", d_c, (n_m,))
-
     # Tracking error dynamics, eq. 28-30, with the compensator driven by e_m = C_e e.
     n_e = r + n_c
-    A, bvec, acoef = companion(np.zeros(r)), np.eye(r)[:, -1], a
+    A, bvec, acoef = companion(np.zeros(r)), np.eye(r)[:, -1], inv.a
     Abar = np.zeros((n_e, n_e))
     Abar[:r, :r] = A - np.outer(bvec, b0 * (d_c @ C_e) + acoef)
     Abar[:r, r:] = -b0 * np.outer(bvec, c_c)
@@ -401,12 +514,25 @@ def make(
     bbar = np.zeros(n_e)
     bbar[r - 1] = 1.0
     Bbar = bbar * (b0 if bbar_b0 else 1.0)
+    Phi_c, Gamma_c = zoh(A_c, B_c, dt)
+    params = {"Phi_c": Phi_c, "Gamma_c": Gamma_c, "c_c": c_c, "d_c": d_c}
+    return types.SimpleNamespace(params=params, n_c=n_c, n_e=n_e, Abar=Abar, ev=ev, Cbar=Cbar, Bbar=Bbar)
 
+
+def _observer(dt: float, comp: types.SimpleNamespace, *, observer_speed, K, q_lyap, Q) -> types.SimpleNamespace:
+    """The observer of the tracking error and the P of the weight laws.
+
+    Ê' = Ā Ê + K (z - C̄ Ê) (eq. 33-34) with Ā - K C̄ Hurwitz: K places its eigenvalues
+    ``observer_speed`` times Ā's unless given. P solves Āᵀ P + P Ā = -Q (the error dynamics'
+    Lyapunov equation, eq. 64 read with Ā: docs/notes.md), Q = ``q_lyap`` I unless given; the weight
+    laws use P B̄ (``PB``). The observer is discretised by ZOH with z held.
+    """
+    Abar, Cbar, ev, n_e = comp.Abar, comp.Cbar, comp.ev, comp.n_e
     # Observer gain (eq. 33-34): eigenvalues observer_speed times faster than Ā's.
     if K is None:
         poles = _distinct(_pos("observer_speed", observer_speed) * ev)
         K = scipy.signal.place_poles(Abar.T, Cbar.T, poles).gain_matrix.T
-    K = _arr("K", K, (n_e, n_m + n_c))
+    K = _arr("K", K, (n_e, Cbar.shape[0]))
     Atil = Abar - K @ Cbar
     _hurwitz("K (Abar - K Cbar)", Atil)
     q_lyap = _pos("q_lyap", q_lyap)
@@ -414,8 +540,21 @@ def make(
     if not (np.array_equal(Q, Q.T) and np.all(np.linalg.eigvalsh(Q) > 0)):
         _fail("Q", "must be symmetric positive definite")
     P = scipy.linalg.solve_continuous_lyapunov(Abar.T, -Q)
+    Phi_o, Gamma_o = zoh(Atil, K, dt)
+    params = {"Phi_o": Phi_o, "Gamma_o": Gamma_o, "PB": P @ comp.Bbar}
+    return types.SimpleNamespace(params=params, K=K, P=P, q_lyap=q_lyap, Q=Q,
+                                 eig_Atil=np.linalg.eigvals(Atil) if n_e else ev)
 
-    # NN (eq. 36-39, 66, 79).
+
+def _nn(dt: float, r: int, n_c: int, n_ybar: int, *, n1, n2, nn_spacing, a_sigma, gamma_W, gamma_V, k_sigma,
+        W0, V0, mu_scale) -> types.SimpleNamespace:
+    """The single-hidden-layer NN and its learning rates.
+
+    Inputs μ: the bias, n1 - r past pseudo-controls and n1 outputs, ``nn_spacing`` samples apart
+    (eq. 38), scaled by ``mu_scale``; ``n2`` sigmoids of potentials ``a_sigma`` (eq. 79); v_ad =
+    Wᵀ σ̄(Vᵀ μ) (eq. 36-39), the weights leaking towards the anchors ``W0``, ``V0``
+    (:func:`_sigma_modification`, eq. 66).
+    """
     n1 = _nonneg_int("n1", n1, r + 1)
     n2 = _nonneg_int("n2", n2, 1)
     nn_spacing = _nonneg_int("nn_spacing", nn_spacing, 1)
@@ -423,22 +562,57 @@ def make(
     a_sigma = _arr("a_sigma", a_sigma, (n2,))
     if not np.all(a_sigma > 0):
         _fail("a_sigma", "activation potentials must be positive")
-    gamma_W = _pos("gamma_W", gamma_W)
-    gamma_V = _pos("gamma_V", gamma_V)
-    k_sigma = _pos("k_sigma", k_sigma)
+    law = _sigma_modification(dt, n2, n_mu, gamma_W=gamma_W, gamma_V=gamma_V, k_sigma=k_sigma)
     W0 = _arr("W0", np.zeros(n2 + 1) if W0 is None else W0, (n2 + 1,))
     V0 = _arr("V0", np.zeros((n_mu, n2)) if V0 is None else V0, (n_mu, n2))
     mu_scale = _arr("mu_scale", np.ones(n_mu) if mu_scale is None else mu_scale, (n_mu,))
+    params = {"a_sigma": a_sigma, "mu_scale": mu_scale, "W0": W0, "V0": V0, **law.params,
+              "nn_spacing": np.array(float(nn_spacing))}
+    return types.SimpleNamespace(params=params, n1=n1, n2=n2, nn_spacing=nn_spacing, W0=W0, V0=V0,
+                                 gamma_W=law.gamma_W, gamma_V=law.gamma_V, k_sigma=law.k_sigma)
+
+
+def _sigma_modification(dt: float, n2: int, n_mu: int, *, gamma_W, gamma_V, k_sigma) -> types.SimpleNamespace:
+    """The weight laws' σ-modification (eq. 66), integrated exactly in its leakage.
+
+    Ẇ = -Γ_W (grad + k (W - W0)) with the learning term held over the sample gives
+    W+ = W0 + λ (W - W0) - (1 - λ)/k · grad, λ = exp(-Γ k T): stable at any sample rate, where
+    forward Euler is not at 100 Hz (docs/notes.md); the same for V with Γ_V.
+    """
+    gamma_W = _pos("gamma_W", gamma_W)
+    gamma_V = _pos("gamma_V", gamma_V)
+    k_sigma = _pos("k_sigma", k_sigma)
     lam_W = math.exp(-gamma_W * k_sigma * dt)
     lam_V = math.exp(-gamma_V * k_sigma * dt)
+    params = {"lambda_W": np.full(n2 + 1, lam_W), "g_W": np.full(n2 + 1, (1.0 - lam_W) / k_sigma),
+              "lambda_V": np.full(n_mu, lam_V), "g_V": np.full(n_mu, (1.0 - lam_V) / k_sigma)}
+    return types.SimpleNamespace(params=params, gamma_W=gamma_W, gamma_V=gamma_V, k_sigma=k_sigma)
 
-    # Controller actuator model for PCH (Fig. 2), lag discretised exactly.
+
+def _actuator_model(dt: float, inv: types.SimpleNamespace, *, act_tau, act_delay, act_rate, act_pos,
+                    hedge: bool) -> types.SimpleNamespace:
+    """The controller's own actuator model and the hedge (pseudo-control hedging, Fig. 2).
+
+    û follows the delayed command through the first-order lag ``act_tau`` discretised exactly
+    (``act_alpha`` = 1 - exp(-T/τ)), then the rate limit per sample and the position limit; the hedge
+    is v_h = (d_r/b0)(u_cmd - û) (eq. 49 with a linear ĥ_r), off when ``hedge`` is false.
+    """
     act_tau = _pos("act_tau", act_tau)
     act_delay = _nonneg_int("act_delay", act_delay)
     act_rate = _pos("act_rate", act_rate)
     act_pos = _pos("act_pos", act_pos)
+    params = {"hedge_gain": np.array(inv.d_r / inv.b0),
+              "act_alpha": np.array(-math.expm1(-dt / act_tau)), "act_rate_step": np.array(act_rate * dt),
+              "act_pos": np.array(act_pos), "act_delay": np.array(float(act_delay)),
+              "hedge": np.array(1.0 if hedge else 0.0)}
+    return types.SimpleNamespace(params=params, act_tau=act_tau, act_delay=act_delay, act_rate=act_rate)
 
-    # Guards (fault tolerance): bounds may be +Inf, never NaN or <= 0.
+
+def _guards(dt: float, n_ybar: int, nn: types.SimpleNamespace, *, y_com_max, y_max, ybar_max, W_max, V_max,
+            nn_fade_s) -> types.SimpleNamespace:
+    """The guards (beyond the paper; docs/notes.md): the bounds beyond which a sample is rejected
+    (+inf: none; never NaN or <= 0), the projection radii of W and V (which the anchors must lie
+    within), and the per-sample step of the NN's fade when it is engaged or disengaged."""
     def _bound(field, x, shape=()):
         b = np.array(x, dtype=np.float64)
         if b.shape != shape:
@@ -450,13 +624,27 @@ def make(
     y_max = _bound("y_max", y_max)
     ybar_max = _bound("ybar_max", np.full(n_ybar, math.inf) if ybar_max is None else ybar_max, (n_ybar,))
     W_max, V_max = _pos("W_max", W_max), _pos("V_max", V_max)
-    if not np.linalg.norm(W0) <= W_max:
-        _fail("W0", f"norm {np.linalg.norm(W0):.6g} exceeds W_max")
-    if not np.linalg.norm(V0) <= V_max:
-        _fail("V0", f"norm {np.linalg.norm(V0):.6g} exceeds V_max")
+    if not np.linalg.norm(nn.W0) <= W_max:
+        _fail("W0", f"norm {np.linalg.norm(nn.W0):.6g} exceeds W_max")
+    if not np.linalg.norm(nn.V0) <= V_max:
+        _fail("V0", f"norm {np.linalg.norm(nn.V0):.6g} exceeds V_max")
     nn_fade_step = min(1.0, dt / _pos("nn_fade_s", nn_fade_s))
+    params = {"y_com_max": y_com_max, "y_max": y_max, "ybar_max": ybar_max,
+              "W_max": np.array(W_max), "V_max": np.array(V_max), "nn_fade_step": np.array(nn_fade_step)}
+    return types.SimpleNamespace(params=params)
 
-    # Beyond the paper: the weight law and the Δ_h estimate (estimator.hpp).
+
+def _adaptation(dt: float, inv: types.SimpleNamespace, *, adaptive: bool, adaptation, filter_bandwidths,
+                gamma_c) -> types.SimpleNamespace:
+    """The weight law and the hedged-error estimate Δ̂_h (beyond the paper; docs/paper.md).
+
+    ``"paper"``: eq. 66 alone; ``"composite"``: eq. 66 then the exact solution over the sample of
+    Ẇ = -Γ_c φ (φᵀW - Δ̂_h), φ = F[σ̄] (``gamma_c_dt`` = Γ_c T); ``"observer"``: no NN, v_ad = Δ̂_h.
+    Δ̂_h = F[(Σ a_i y^(i))/b0 - (û + inv_y y + inv_ybar·ȳ)/inv_v] estimates the hedged inversion
+    error Δ_h = Δ + v_h that drives the error dynamics (for the R-50, eq. 78's Δ: docs/paper.md),
+    through the low-pass F (:func:`estimate_filter`); the last two laws need it.
+    ``adaptive`` engages the NN from the first step.
+    """
     if adaptation not in spec.ADAPTATIONS:
         _fail("adaptation", f"must be one of {', '.join(map(repr, spec.ADAPTATIONS))}, got {adaptation!r}")
     if filter_bandwidths is None:
@@ -464,52 +652,18 @@ def make(
     gamma_c = float(_arr("gamma_c", gamma_c, ()))
     if not gamma_c >= 0:
         _fail("gamma_c", "must be >= 0")
-    est = estimate_filter(r=r, a=a, b0=b0, C_e=C_e, inv_v=b0 / d_r, inv_y=float(np.append(a, 1.0) @ inv_c) / d_r,
-                          inv_ybar=(np.append(a, 1.0) @ inv_cbar) / d_r, bandwidths=filter_bandwidths, dt=dt)
+    r, a, b0, d_r = inv.r, inv.a, inv.b0, inv.d_r
+    est = estimate_filter(r=r, a=a, b0=b0, C_e=inv.C_e, inv_v=b0 / d_r,
+                          inv_y=float(inv.params["inv_y"]), inv_ybar=inv.params["inv_ybar"],
+                          bandwidths=filter_bandwidths, dt=dt)
     if adaptation != "paper" and est["n_f"] == 0:
         _fail("filter_bandwidths", f"adaptation {adaptation!r} needs the Δ_h estimate: give at least one bandwidth")
-
-    Phi_rm, Gamma_rm = zoh(A_rm, np.column_stack([rm_num * np.eye(r)[:, -1], -b0 * np.eye(r)[:, -1]]), dt)
-    Phi_c, Gamma_c = zoh(A_c, B_c, dt)
-    Phi_o, Gamma_o = zoh(Atil, K, dt)
-
-    # Inversion (eq. 13): u = (b0 v - Σ a_i (c_i y + c̄_i ȳ)) / d_r, a_r = 1; hedge (eq. 49).
-    a_full = np.append(a, 1.0)
-    params = {
-        "Phi_rm": Phi_rm, "Gamma_rm": Gamma_rm, "rm_a": rm_den, "rm_b": np.array(rm_num),
-        "a": a, "b0": np.array(b0),
-        "inv_v": np.array(b0 / d_r), "inv_y": np.array(float(a_full @ inv_c) / d_r),
-        "inv_ybar": (a_full @ inv_cbar) / d_r, "hedge_gain": np.array(d_r / b0), "C_e": C_e,
-        "Phi_c": Phi_c, "Gamma_c": Gamma_c, "c_c": c_c, "d_c": d_c,
-        "Phi_o": Phi_o, "Gamma_o": Gamma_o, "PB": P @ Bbar,
-        "a_sigma": a_sigma, "mu_scale": mu_scale, "W0": W0, "V0": V0,
-        "lambda_W": np.full(n2 + 1, lam_W), "g_W": np.full(n2 + 1, (1.0 - lam_W) / k_sigma),
-        "lambda_V": np.full(n_mu, lam_V), "g_V": np.full(n_mu, (1.0 - lam_V) / k_sigma),
-        "act_alpha": np.array(-math.expm1(-dt / act_tau)), "act_rate_step": np.array(act_rate * dt),
-        "act_pos": np.array(act_pos), "act_delay": np.array(float(act_delay)),
-        "nn_spacing": np.array(float(nn_spacing)),
-        "adaptive": np.array(1.0 if adaptive else 0.0), "hedge": np.array(1.0 if hedge else 0.0),
-        "adaptation": np.array(float(spec.ADAPTATIONS.index(adaptation))),
-        "filter_order": np.array(float(est["n_f"])),
-        "y_com_max": y_com_max, "y_max": y_max, "ybar_max": ybar_max,
-        "W_max": np.array(W_max), "V_max": np.array(V_max), "nn_fade_step": np.array(nn_fade_step),
-        "Phi_h": est["Phi_h"], "Gamma_h": est["Gamma_h"], "c_h": est["c_h"], "d_h": est["d_h"],
-        "Phi_F": est["Phi_F"], "Gamma_F": est["Gamma_F"], "c_F": est["c_F"], "gamma_c_dt": np.array(gamma_c * dt),
-    }
-    assert tuple(params) == PARAM_NAMES, "make() must fill the core's parameters in order"
-    for p in spec.PARAMS:  # a bound may be +inf (no bound); everything else must come out finite
-        if p.kind != "bound" and not np.all(np.isfinite(params[p.name])):
-            _fail(p.name, "computed value is not finite")
-    meta = {"Abar": Abar, "Cbar": Cbar, "K": K, "P": P, "Bbar": Bbar, "A_rm": A_rm,
-            "eig_Abar": ev, "eig_Atil": np.linalg.eigvals(Atil) if n_e else ev,
-            "gamma_W": gamma_W, "gamma_V": gamma_V, "k_sigma": k_sigma, "q_lyap": q_lyap, "Q": Q,
-            "act_tau": act_tau, "act_rate": act_rate, "d_r": d_r,
-            "adaptation": adaptation, "filter_bandwidths": est["bandwidths"], "gamma_c": gamma_c,
-            "estimate_tf": est["tf"]}
-    meta.update(info or {})
-    return Design(dt=dt, r=r, n_c=n_c, n_ybar=n_ybar, n1=n1, n2=n2, nn_spacing=nn_spacing, act_delay=act_delay,
-                  params={k: np.array(v, dtype=np.float64, order="C") for k, v in params.items()},
-                  info=meta)
+    params = {"adaptive": np.array(1.0 if adaptive else 0.0),
+              "adaptation": np.array(float(spec.ADAPTATIONS.index(adaptation))),
+              "filter_order": np.array(float(est["n_f"])),
+              "Phi_h": est["Phi_h"], "Gamma_h": est["Gamma_h"], "c_h": est["c_h"], "d_h": est["d_h"],
+              "Phi_F": est["Phi_F"], "Gamma_F": est["Gamma_F"], "c_F": est["c_F"], "gamma_c_dt": np.array(gamma_c * dt)}
+    return types.SimpleNamespace(params=params, est=est, gamma_c=gamma_c)
 
 
 _DEFAULT_BANDWIDTHS = {"paper": (), "composite": (40.0, 40.0), "observer": (100.0, 100.0, 30.0)}
@@ -653,9 +807,9 @@ def random_design(rng: np.random.Generator, r: int, n_c: int, n_ybar: int, n1: i
                   *, max_tries: int = 200, adaptation: str | None = None) -> Design:
     """A random valid design of the given dimensions (tests, fuzzing): stable choices throughout.
 
-    ``adaptation`` (none: the paper's law, the same draws as before it existed) also draws the
-    Δ_h estimate's filter: an order from the least the measurements allow to ``spec.FCAP``,
-    bandwidths in [5, 100] rad/s, Γ_c in [10, 500]."""
+    ``adaptation``, when given, also draws the Δ_h estimate's filter: an order from the least the
+    measurements allow to ``spec.FCAP``, bandwidths in [5, 100] rad/s, Γ_c in [10, 500]; none
+    gives the paper's law and draws nothing more, so a seed's other draws do not depend on it."""
     def stable_poly(n, lo=0.5, hi=6.0):
         return np.real(np.poly(-rng.uniform(lo, hi, n)))[::-1][:-1]   # a_0 … a_{n-1}
 
@@ -714,6 +868,16 @@ class Actuator:
     ``tau`` [s]: first-order lag; ``delay`` [s]: transport delay (rounded to whole samples in the
     design); ``rate`` [unit/s]: rate limit; ``pos_min`` < 0 < ``pos_max``: travel about trim, in the
     command's unit. The controller's hedge models the symmetric travel min(-pos_min, pos_max).
+
+    Examples
+    --------
+    >>> from aofc_rt.design import Actuator
+    >>> Actuator(tau=0.05, delay=0.01, rate=1.0, pos_min=-0.4, pos_max=0.3).pos
+    0.3
+    >>> Actuator(tau=0.0)
+    Traceback (most recent call last):
+        ...
+    ValueError: actuator.tau: must be positive and finite, got 0.0
     """
 
     tau: float
@@ -860,6 +1024,19 @@ def for_plant(model, actuator: Actuator, rate_hz: float, *, adaptive: bool = Tru
     a given ω breaks the actuator rule above for ``amplitude``, when the actuator's lag (ωτ > 0.5) or
     delay (ω T_D > 0.35 rad of phase) is large at ω, or when ω is more than ten times from the
     airframe's fastest mode.
+
+    Examples
+    --------
+    A short-period pitch model, x = [α, q, θ], outputs [θ, q], behind a servo:
+
+    >>> import scipy.signal
+    >>> from aofc_rt.design import Actuator, for_plant
+    >>> model = scipy.signal.StateSpace([[-1.2, 1.0, 0.0], [-6.0, -1.8, 0.0], [0.0, 1.0, 0.0]],
+    ...                                 [[0.0], [-9.0], [0.0]], [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0]],
+    ...                                 [[0.0], [0.0]])
+    >>> d = for_plant(model, Actuator(tau=0.05, delay=0.01, rate=1.0, pos_min=-0.4, pos_max=0.3), 100)
+    >>> d.dims, d.adaptation, round(d.info["omega"], 3)
+    ((3, 2, 1, 5, 6), 'observer', 6.667)
     """
     if not isinstance(actuator, Actuator):
         _fail("actuator", f"must be an aofc_rt.design.Actuator, got {type(actuator).__name__}")

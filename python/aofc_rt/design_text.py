@@ -1,13 +1,15 @@
-"""Reading the design text file that :meth:`aofc_rt.design.Design.save_text` writes, and what the
-design and checkpoint text files (:mod:`aofc_rt.checkpoint`) share.
+"""The design text file that :meth:`aofc_rt.design.Design.save_text` writes, and what the design and
+checkpoint text files (:mod:`aofc_rt.checkpoint`) share.
 
 Line 1: ``aofc-design 1 r n_c n_ybar n1 n2 dt``; then one line ``name rows cols values…`` per
 parameter in the core's order (``aofc_rt.spec.PARAMS``), row-major, each exactly once. Every problem
 is reported as :class:`TextFileError` (a ``ValueError``: ``"FILE:LINE: FIELD: what is wrong"``; a
-missing file as ``FileNotFoundError``), and the parameters are checked as ``Controller(design)``
-checks them (``aofc_rt.reference.validate``). The C++ readers (``cpp/tools``) accept and refuse the
-same files with the same messages: words split where C's ``isspace`` splits, whole numbers as
-signed decimal digits, numbers as decimal or ``inf``/``infinity``/``nan`` (no hex, no ``1_0``).
+missing file as ``FileNotFoundError``). :func:`read` reads the words; :meth:`aofc_rt.design.Design.load_text`
+builds the design and checks its parameters as ``Controller(design)`` checks them
+(``aofc_rt.validation.validate``), each refusal placed by :func:`located`. The C++ readers
+(``cpp/tools``) accept and refuse the same files with the same messages: words split where C's
+``isspace`` splits, whole numbers as signed decimal digits, numbers as decimal or
+``inf``/``infinity``/``nan`` (no hex, no ``1_0``). This module needs only :mod:`aofc_rt.spec`.
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ import numpy as np
 
 from . import spec
 
-__all__ = ["load", "TextFileError", "DesignFileError", "write_atomic"]
+__all__ = ["read", "located", "TextFileError", "write_atomic"]
 
 _HEADER = ("r", "n_c", "n_ybar", "n1", "n2")
 # The largest header word: the sizes that follow from the header are C ints (n1 * nn_spacing).
@@ -43,26 +45,11 @@ class TextFileError(ValueError):
         self.path, self.line, self.field, self.problem = str(path), line, field, problem
 
 
-DesignFileError = TextFileError  # the name this error had when only design files raised it
 
-
-def load(path):
-    """Read a design file into an :class:`aofc_rt.design.Design` (``info`` is empty).
-
-    Examples
-    --------
-    >>> import tempfile, os
-    >>> from aofc_rt import r50
-    >>> from aofc_rt.design import Design
-    >>> d = r50.paper_design()
-    >>> f = os.path.join(tempfile.mkdtemp(), "r50.design")
-    >>> d.save_text(f)
-    >>> Design.load_text(f).dims == d.dims
-    True
-    """
-    from .design import Design  # design.py imports this module lazily, from Design.load_text
-    from .reference import validate
-
+def read(path) -> tuple[float, tuple[int, int, int, int, int], dict[str, np.ndarray]]:
+    """``(dt, (r, n_c, n_ybar, n1, n2), params)`` of a design file, each parameter an array of its
+    shape; a file that is not one raises :class:`TextFileError` (the file's parameters are checked
+    together, as a design, by :meth:`aofc_rt.design.Design.load_text`)."""
     lines = read_lines(path, "design")
     head = words(lines[0]) if lines else []
     if len(head) < 2 or head[0] != "aofc-design":
@@ -99,19 +86,16 @@ def load(path):
             sz = spec.sizes(r, n_c, n_ybar, n1, n2, filter_order=int(n_f))
         params[p.name] = params[p.name].reshape(shape)
     read_end(path, lines, len(names) + 2)
+    return dt, (r, n_c, n_ybar, n1, n2), params
 
-    def located(exc: ValueError) -> TextFileError:
-        field, _, problem = str(exc).partition(": ")
-        line = names.index(field) + 2 if field in names else 1
-        return TextFileError(path, line, field, problem or str(exc))
 
-    try:
-        design = Design(dt=dt, r=r, n_c=n_c, n_ybar=n_ybar, n1=n1, n2=n2,
-                        nn_spacing=int(params["nn_spacing"]), act_delay=int(params["act_delay"]), params=params)
-        validate(design)
-    except ValueError as exc:
-        raise located(exc) from None
-    return design
+def located(path, exc: ValueError) -> TextFileError:
+    """A design's refusal of the parameters read from ``path`` (``"field: problem"``) as the
+    :class:`TextFileError` of the field's line (line 1 for the header's fields)."""
+    field, _, problem = str(exc).partition(": ")
+    names = spec.PARAM_NAMES
+    line = names.index(field) + 2 if field in names else 1
+    return TextFileError(path, line, field, problem or str(exc))
 
 
 # ---- what the design and checkpoint files share (the C++ side: cpp/tools/design_file.hpp)

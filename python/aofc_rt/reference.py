@@ -15,11 +15,10 @@ import numbers
 import numpy as np
 
 from .design import Design
-from .spec import (DCAP, FCAP, HCAP, PARAMS, PROJECT_MARGIN, RECOVER_AFTER, SIGMOID_CLIP, STATE, STATE_LIMIT, TELEMETRY,
-                   TINY, Status)
+from .spec import PROJECT_MARGIN, RECOVER_AFTER, SIGMOID_CLIP, STATE, TELEMETRY, TINY, Status
+from .validation import frobenius, state_bounds, validate
 
-__all__ = ["Controller", "Status", "TINY", "SIGMOID_CLIP", "PROJECT_MARGIN", "RECOVER_AFTER", "state_bounds",
-           "validate", "det_exp"]
+__all__ = ["Controller", "Status", "TINY", "SIGMOID_CLIP", "PROJECT_MARGIN", "RECOVER_AFTER", "det_exp"]
 
 
 # ---- linalg: sums in a fixed order (cpp/include/aofc/linalg.hpp) --------------------------------
@@ -36,14 +35,6 @@ def matvec(A: np.ndarray, x: np.ndarray) -> np.ndarray:
     for j in range(A.shape[1]):
         y = y + A[:, j] * x[j]
     return y
-
-
-def frobenius(x: np.ndarray) -> float:
-    """Norm with the squares summed row by row in index order."""
-    s = 0.0
-    for v in np.asarray(x).reshape(-1):
-        s = s + float(v) * float(v)
-    return math.sqrt(s)
 
 
 def project(x: np.ndarray, bound: float):
@@ -116,8 +107,11 @@ def det_exp(x: float) -> float:
 
     Examples
     --------
-    >>> det_exp(0.0), det_exp(1.0)
-    (1.0, 2.718281828459045)
+    The same bits on every machine, here one ulp above the correctly rounded e:
+
+    >>> import math
+    >>> det_exp(0.0), det_exp(1.0), det_exp(1.0) == math.e + math.ulp(math.e)
+    (1.0, 2.7182818284590455, True)
     """
     if x != x:
         return x
@@ -265,110 +259,21 @@ def actuator_model_update(p, u_hat: float, u_del: float) -> float:
     return min(max(u_hat + step, -pos), pos)
 
 
-# ---- params.hpp: Params::validate and the binding's conversions ---------------------------------
-def validate(design: Design) -> dict:
-    """The design's parameters as float64 arrays, refused exactly as ``Controller(design)`` (C++)
-    refuses them, in the same order and with the same ``field: condition`` message."""
-    p = {}
-    for spec_p in PARAMS:  # the binding's conversions, in the core's order
-        name = spec_p.name
-        try:
-            p[name] = np.array(design.params[name], dtype=np.float64)
-        except KeyError:
-            raise ValueError(f"{name}: missing from design.params") from None
-        except (TypeError, ValueError, OverflowError) as exc:
-            raise ValueError(f"{name}: must be real numbers") from exc
-        x = float(p[name]) if spec_p.kind in ("count", "flag") else 0.0
-        if spec_p.kind == "count" and (not (-1e9 <= x <= 1e9) or x != int(x)):
-            raise ValueError(f"{name}: must be a whole number")
-        if spec_p.kind == "flag" and x not in (0.0, 1.0):
-            raise ValueError(f"{name}: must be 0 or 1")
-        if name == "filter_order" and x < 0:  # it sizes the filter's fields: checked at once
-            raise ValueError("filter_order: must be >= 0")
-        if name == "filter_order" and x > FCAP:
-            raise ValueError("filter_order: exceeds the compiled capacity FCAP")
-
-    def fail(field, condition):
-        raise ValueError(f"{field}: {condition}")
-    for spec_p in PARAMS:  # by kind, as the generated part of Params::validate
-        a = p[spec_p.name]
-        if spec_p.kind == "real" and not np.all(np.isfinite(a)):
-            fail(spec_p.name, "must be finite")
-        if spec_p.kind == "bound" and not np.all(a > 0):
-            fail(spec_p.name, "must be positive")
-    f = {k: float(p[k]) for k in ("W_max", "V_max", "nn_fade_step", "b0", "act_alpha", "act_rate_step", "act_pos",
-                                  "act_delay", "nn_spacing")}
-    if not f["W_max"] > 0:
-        fail("W_max", "must be positive")
-    if not f["V_max"] > 0:
-        fail("V_max", "must be positive")
-    if not 0 < f["nn_fade_step"] <= 1:
-        fail("nn_fade_step", "must be in (0, 1]")
-    if not frobenius(p["W0"]) <= f["W_max"]:
-        fail("W0", "norm exceeds W_max")
-    if not frobenius(p["V0"]) <= f["V_max"]:
-        fail("V0", "norm exceeds V_max")
-    if f["b0"] == 0:
-        fail("b0", "must be non-zero")
-    if not 0 < f["act_alpha"] <= 1:
-        fail("act_alpha", "must be in (0, 1]")
-    if not f["act_rate_step"] > 0:
-        fail("act_rate_step", "must be positive")
-    if not f["act_pos"] > 0:
-        fail("act_pos", "must be positive")
-    if not all(0 <= x <= 1 for x in p["lambda_W"]):
-        fail("lambda_W", "must be in [0, 1]")
-    if not all(0 <= x <= 1 for x in p["lambda_V"]):
-        fail("lambda_V", "must be in [0, 1]")
-    if f["act_delay"] < 0:
-        fail("act_delay", "must be >= 0")
-    if f["act_delay"] > DCAP:
-        fail("act_delay", "exceeds the compiled capacity DCAP")
-    if f["nn_spacing"] < 1:
-        fail("nn_spacing", "must be >= 1")
-    if f["nn_spacing"] > HCAP or design.len_y_hist > HCAP or design.len_v_hist > HCAP:
-        fail("nn_spacing", "NN history exceeds the compiled capacity HCAP")
-    if float(p["adaptation"]) not in (0.0, 1.0, 2.0):
-        fail("adaptation", "must be 0 (paper), 1 (composite) or 2 (observer)")
-    if float(p["adaptation"]) != 0.0 and float(p["filter_order"]) < 1:
-        fail("filter_order", "must be >= 1 for the composite law and the observer")
-    if not float(p["gamma_c_dt"]) >= 0:
-        fail("gamma_c_dt", "must be >= 0")
-    return p
-
-
-def _abs_sum(a) -> float:
-    s = 0.0
-    for v in np.asarray(a).reshape(-1):
-        s = s + abs(float(v))
-    return s
-
-
-def _max_abs_row_sum(A) -> float:
-    m = 0.0
-    for row in np.asarray(A):
-        m = max(m, _abs_sum(row))
-    return m
-
-
-def state_bounds(p: dict, n_c: int) -> dict:
-    """Bounds on |each entry| that set_state enforces (aofc::state_bounds): STATE_LIMIT over the
-    largest absolute row sum of the parameters that multiply the entry in step, at least 1."""
-    n_m = p["C_e"].shape[0]
-    x_rm = max(1.0, _abs_sum(p["rm_a"]), _abs_sum(p["a"]), _max_abs_row_sum(p["C_e"]),
-               _max_abs_row_sum(p["Phi_rm"]))
-    eta = max(1.0, _abs_sum(p["c_c"]), _max_abs_row_sum(p["Phi_c"]), _max_abs_row_sum(p["Gamma_o"][:, n_m:n_m + n_c]))
-    E_hat = max(1.0, _abs_sum(p["PB"]), _max_abs_row_sum(p["Phi_o"]))
-    hist = max(1.0, _abs_sum(p["mu_scale"]) * max(1.0, float(p["V_max"])))
-    filt = max(1.0, _abs_sum(p["c_h"]), _max_abs_row_sum(p["Phi_h"]), _abs_sum(p["c_F"]), _max_abs_row_sum(p["Phi_F"]))
-    return {"x_rm": STATE_LIMIT / x_rm, "eta": STATE_LIMIT / eta, "E_hat": STATE_LIMIT / E_hat,
-            "v_hist": STATE_LIMIT / hist, "y_hist": STATE_LIMIT / hist, "u_hist": STATE_LIMIT, "u_last": STATE_LIMIT,
-            "x_h": STATE_LIMIT / filt, "X_phi": STATE_LIMIT / filt}
-
-
 # ---- controller.hpp: Fig. 1 and Fig. 4 ----------------------------------------------------------
 class Controller:
-    """The NumPy reference. The same constructor, methods, checks and bits as the C++ ``Controller``."""
+    """The NumPy reference. The same constructor, methods, checks and bits as the C++ ``Controller``.
+
+    Examples
+    --------
+    >>> import aofc_rt
+    >>> from aofc_rt import r50
+    >>> from aofc_rt.reference import Controller
+    >>> d = r50.paper_design()
+    >>> ref, core = Controller(d), aofc_rt.Controller(d)
+    >>> u = ref.step(0.1, 0.0, [0.0])
+    >>> u == core.step(0.1, 0.0, [0.0]), ref.telemetry()["status"]
+    (True, 0)
+    """
 
     def __init__(self, design: Design):
         if getattr(self, "_ready", False):

@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 
-from aofc_rt import r50
+from aofc_rt import r50, validation
 from aofc_rt import reference as ref
 from aofc_rt.design import random_design
 
@@ -19,7 +19,7 @@ def _line(name, x):
 
 
 def records(design, rng, n):
-    p = ref.validate(design)
+    p = validation.validate(design)
     g = design
     out = []
     for _ in range(n):

@@ -1,4 +1,4 @@
-"""The guards exactly at their bounds (issue 15), in both implementations.
+"""The guards exactly at their bounds, in both implementations.
 
 Every guard at, one ulp inside and one ulp beyond its bound (np.nextafter): the input bounds,
 the weight projection, the NN fade ramp, the actuator position; the commit's finite/bounds check
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from conftest import bits
 
-from aofc_rt import Controller, r50
+from aofc_rt import Controller, r50, validation
 from aofc_rt import reference as ref
 from aofc_rt.design import make, random_design
 from aofc_rt.reference import Controller as ReferenceController
@@ -251,7 +251,7 @@ QUANTITIES = ("v_rm", "v_dc", "v_ad", "v", "v_h", "u_cmd", "x_rm", "eta", "E_hat
 
 def _would_be(design, s, y_com, y, ybar):
     """Every output and new state of one step, from the reference's blocks (the commit's inputs)."""
-    p = ref.validate(design)
+    p = validation.validate(design)
     ybar = np.array(ybar, dtype=float)
     with np.errstate(all="ignore"):
         y_rm_r = ref.reference_model_derivative(p, s["x_rm"], y_com)

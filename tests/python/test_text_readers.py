@@ -237,7 +237,7 @@ def test_save_text_into_a_directory_fails_and_leaves_no_temporary(design, tmp_pa
 
 
 def test_one_error_type_for_both_files():
-    assert checkpoint.TextFileError is design_text.TextFileError is design_text.DesignFileError
+    assert checkpoint.TextFileError is design_text.TextFileError
     assert issubclass(TextFileError, ValueError)
 
 
