@@ -42,6 +42,15 @@ endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 include(GNUInstallDirs)
+# Where an install puts the headers and the CMake package: the system's folders, or inside the wheel
+# (aofc_rt/include, aofc_rt/cmake: python -m aofc_rt --include and --cmake-dir print them).
+if(SKBUILD)
+  set(AOFC_INSTALL_INCLUDEDIR aofc_rt/include)
+  set(AOFC_INSTALL_CMAKEDIR aofc_rt/cmake)
+else()
+  set(AOFC_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR})
+  set(AOFC_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/aofc)
+endif()
 
 # The header-only core. Bit-exactness with the NumPy reference needs the baseline ISA (no FMA),
 # no fast-math and no contraction: consumers get -ffp-contract=off with it.
@@ -49,7 +58,7 @@ add_library(aofc INTERFACE)
 add_library(aofc::aofc ALIAS aofc)
 target_include_directories(aofc INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  $<INSTALL_INTERFACE:${AOFC_INSTALL_INCLUDEDIR}>)
 target_link_libraries(aofc INTERFACE Eigen3::Eigen)
 target_compile_features(aofc INTERFACE cxx_std_17)
 target_compile_options(aofc INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off -fno-fast-math>)
@@ -59,29 +68,42 @@ add_library(aofc_warnings INTERFACE)
 target_compile_options(aofc_warnings INTERFACE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror>)
 
+# The Python modules: aofc_rt._core (cpp/src) and aofc_rt.studies._r50_loop (cpp/studies/r50, the
+# R-50 closed loop of the studies: not part of the library, its headers not installed). As
+# pybind11_add_module: each exports only its PyInit_, so its calls into the core are direct (not
+# through the PLT) and its symbols cannot clash with another module's.
+set(AOFC_BINDING_SOURCES cpp/src/conversion.cpp)
+function(aofc_python_module name)
+  python_add_library(${name} MODULE ${ARGN} ${AOFC_BINDING_SOURCES} WITH_SOABI)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src)
+  target_link_libraries(${name} PRIVATE pybind11::headers aofc aofc_warnings)
+  set_target_properties(${name} PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+endfunction()
+macro(aofc_python_modules)
+  aofc_python_module(_core cpp/src/module.cpp cpp/src/controller.cpp cpp/src/fast_path.cpp)
+  aofc_python_module(_r50_loop cpp/studies/r50/r50_loop.cpp)
+  target_include_directories(_r50_loop PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/studies/r50)
+endmacro()
+
 if(SKBUILD)
   set(PYBIND11_FINDPYTHON ON)
   find_package(pybind11 CONFIG REQUIRED)
-  python_add_library(_core MODULE cpp/src/python.cpp WITH_SOABI)
-  target_link_libraries(_core PRIVATE pybind11::headers aofc aofc_warnings)
-  # As pybind11_add_module: the module exports only PyInit__core, so its calls into the core are direct
-  # (not through the PLT) and its symbols cannot clash with another module's.
-  set_target_properties(_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  aofc_python_modules()
   install(TARGETS _core DESTINATION aofc_rt)
-  # The core's headers in the package: aofc_rt.fmu compiles an FMU against them at export time.
-  install(DIRECTORY cpp/include/aofc DESTINATION aofc_rt/include)
-else()
-  include(CMakePackageConfigHelpers)
-  install(DIRECTORY cpp/include/aofc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-  install(TARGETS aofc EXPORT aofcTargets)
-  install(EXPORT aofcTargets NAMESPACE aofc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aofc)
-  configure_package_config_file(cmake/aofcConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/aofcConfig.cmake
-    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aofc)
-  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/aofcConfigVersion.cmake
-    COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
-  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/aofcConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/aofcConfigVersion.cmake
-    cmake/aofc_generate.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/aofc)
+  install(TARGETS _r50_loop DESTINATION aofc_rt/studies)
 endif()
+# The headers and the CMake package (find_package(aofc), aofc_generate), on the system or in the
+# wheel, where aofc_rt.fmu also compiles an FMU against the headers at export time.
+include(CMakePackageConfigHelpers)
+install(DIRECTORY cpp/include/aofc DESTINATION ${AOFC_INSTALL_INCLUDEDIR})
+install(TARGETS aofc EXPORT aofcTargets)
+install(EXPORT aofcTargets NAMESPACE aofc:: DESTINATION ${AOFC_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/aofcConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/aofcConfig.cmake
+  INSTALL_DESTINATION ${AOFC_INSTALL_CMAKEDIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/aofcConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/aofcConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/aofcConfigVersion.cmake
+  cmake/aofc_generate.cmake DESTINATION ${AOFC_INSTALL_CMAKEDIR})
 
 if(AOFC_PYTHON_MODULE AND NOT SKBUILD)
   enable_language(C)
@@ -95,11 +117,7 @@ if(AOFC_PYTHON_MODULE AND NOT SKBUILD)
   endif()
   set(PYBIND11_FINDPYTHON ON)
   find_package(pybind11 CONFIG REQUIRED)
-  python_add_library(_core MODULE cpp/src/python.cpp WITH_SOABI)
-  target_link_libraries(_core PRIVATE pybind11::headers aofc aofc_warnings)
-  # As pybind11_add_module: the module exports only PyInit__core, so its calls into the core are direct
-  # (not through the PLT) and its symbols cannot clash with another module's.
-  set_target_properties(_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  aofc_python_modules()
   add_subdirectory(tests/python/poison)
 endif()
 

@@ -1,4 +1,4 @@
-"""Type stub of the compiled module ``aofc_rt._core`` (cpp/src/python.cpp).
+"""Type stub of the compiled module ``aofc_rt._core`` (cpp/src/module.cpp, controller.cpp, fast_path.cpp).
 
 Kept in step with the module by tests/python/test_typing.py: every public name of ``_core`` (and of
 ``Controller`` and ``Status``) is here, and nothing else.
@@ -97,14 +97,3 @@ def dims(r: _Int, n_c: _Int, n_ybar: _Int, n1: _Int, n2: _Int, nn_spacing: _Int 
 
 def instantiations() -> list[tuple[int, int, int, int, int]]:
     """Dimension sets (r, n_c, n_ybar, n1, n2) compiled into this module."""
-
-def fly_r50(designs: list[Design], plant: dict[str, _Samples], y_com: _Samples, inversion: _Samples,
-            noise: _Samples | None = None, bias: _Samples | None = None) -> dict[str, NDArray[np.float64]]:
-    """A batch of R-50 closed loops (aofc/sim/closed_loop.hpp) with the GIL released.
-
-    One case per design: ``plant`` holds (N, ...) arrays ``A`` (5, 5), ``B``, ``Phi`` (5, 5), ``G0``,
-    ``G1``, ``x0`` (5), ``h``, ``tau``, ``pos_limit``, ``rate_limit``, ``substeps``, ``n_delay``;
-    ``y_com`` is (N, n); ``inversion`` (N, 4) is each design's p, Mq_hat, Md_hat, tau_hat; ``noise``
-    (N, n, 2) and ``bias`` (N, 2) both or neither. Returns sim.run's columns (and ``u_cmd``,
-    ``nn_gain``) as (N, n[, ...]) arrays.
-    """

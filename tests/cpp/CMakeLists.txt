@@ -22,12 +22,14 @@ endif()
 aofc_test(test_controller)
 add_test(NAME controller COMMAND test_controller ${AOFC_TEST_DESIGN})
 
+# cpp/studies/r50 (not installed): the R-50 plant and closed loop of aofc_rt.studies._r50_loop.
 aofc_test(test_freestanding)
 target_compile_options(test_freestanding PRIVATE -fno-exceptions -fno-rtti)
+target_include_directories(test_freestanding PRIVATE ${PROJECT_SOURCE_DIR}/cpp/studies/r50)
 add_test(NAME freestanding COMMAND test_freestanding)
 
-# aofc/sim: the R-50 plant and closed loop of aofc_rt.campaign (test_freestanding builds them too).
 aofc_test(test_sim)
+target_include_directories(test_sim PRIVATE ${PROJECT_SOURCE_DIR}/cpp/studies/r50)
 add_test(NAME sim COMMAND test_sim ${AOFC_TEST_DESIGN} ${AOFC_TEST_AIRFRAME})
 
 aofc_test(soak)

@@ -486,9 +486,9 @@ static void test_zero_anchor_laws(const aofc::Params<R50>& p0) {
 #endif
 }
 
-// linear_rows (the linear blocks' rows packed two to a vector) against the blocks' own functions:
-// the same raw bits for rm_a·x_RM, a·x_RM, C_e x_RM, the reference model's and the observer's
-// updates and Êᵀ P B̄,
+// The step's forms of the linear blocks (linear_rows: their rows packed two to a vector) against
+// the blocks' scalar functions: the same raw bits for y_RM^(r), v_RM, C_e x_RM, the reference
+// model's and the observer's updates and Êᵀ P B̄,
 // over operands with ±0, tiny, huge and ±Inf entries (each row's sum in column order).
 static void test_linear_rows(const aofc::Params<R50>& p0) {
 #if AOFC_LANES
@@ -523,24 +523,26 @@ static void test_linear_rows(const aofc::Params<R50>& p0) {
         for (int j = 0; j < R50::r; ++j) x(j) = trial % 3 ? r() : -0.0;
         for (int j = 0; j < R50::n_e; ++j) E(j) = r();
         for (int j = 0; j < R50::n_m; ++j) e_m(j) = r();
-        aofc::linear_rows::XrmSums<R50> xs;
-        aofc::linear_rows::x_rm_sums(L, x, xs);
-        CHECK(same(xs.rm_a(), aofc::linalg::dot(p.rm_a, x)) && same(xs.a(), aofc::linalg::dot(p.a, x)));
+        const double y_com = r(), v_h = r();
+        double y_rm_r = 0.0, v_rm = 0.0;
+        R50::VecNM xs;
+        aofc::reference_model::outputs(p, L, x, y_com, y_rm_r, v_rm, xs);
+        const double d = aofc::reference_model::derivative(p, x, y_com);
+        CHECK(same(y_rm_r, d) && same(v_rm, aofc::reference_model::v_rm(p, x, d)));
         R50::VecNM ce;
         R50::VecR ph;
         aofc::linalg::matvec(p.C_e, x, ce);
         aofc::linalg::matvec(p.Phi_rm, x, ph);
-        for (int i = 0; i < R50::n_m; ++i) CHECK(same(xs.C_e(i), ce(i)));
+        for (int i = 0; i < R50::n_m; ++i) CHECK(same(xs(i), ce(i)));
         R50::VecR xa, xb;
-        const double y_com = r(), v_h = r();
-        aofc::linear_rows::reference_update(p, L, x, y_com, v_h, xa);
+        aofc::reference_model::update(p, L, x, y_com, v_h, xa);
         aofc::reference_model::update(p, x, y_com, v_h, xb);
         for (int i = 0; i < R50::r; ++i) CHECK(same(xa(i), xb(i)));
-        aofc::linear_rows::EhatSums<R50> es;
-        aofc::linear_rows::E_hat_sums(L, E, es);
+        aofc::observer::Sums<R50> es;
+        aofc::observer::sums(L, E, es);
         CHECK(same(es.PB(), aofc::linalg::dot(E, p.PB)));
         R50::VecNE a, b;
-        aofc::linear_rows::observer_update(L, es, e_m, eta, a);
+        aofc::observer::update(p, L, es, e_m, eta, a);
         aofc::observer::update(p, E, e_m, eta, b);
         for (int i = 0; i < R50::n_e; ++i) CHECK(same(a(i), b(i)));
         for (int i = 0; i < R50::r; ++i) zero_sums += ph(i) == 0.0 ? 1 : 0;  // where the sum's 0 start decides the sign

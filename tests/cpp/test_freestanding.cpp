@@ -1,8 +1,8 @@
 // The core builds and runs with -fno-exceptions -fno-rtti (a microcontroller's flags), in float and
-// double, with no design file: parameters filled by hand. aofc/sim (the R-50 plant and closed loop of
+// double, with no design file: parameters filled by hand. cpp/studies/r50 (the R-50 plant and closed loop of
 // aofc_rt.campaign) builds with them too.
 #include <aofc/aofc.hpp>
-#include <aofc/sim/closed_loop.hpp>
+#include "closed_loop.hpp"  // cpp/studies/r50
 
 #include "check.hpp"
 
@@ -58,7 +58,7 @@ static void run() {
     for (int k = 0; k < 1000; ++k) u = c.step(S(0.1), S(0), yb);
     CHECK(c.telemetry().status == aofc::kOk);
     CHECK(u == u);
-    if constexpr (T::n_ybar == 1) {  // the R-50 closed loop of aofc/sim on an inert airframe
+    if constexpr (T::n_ybar == 1) {  // the R-50 closed loop of cpp/studies/r50 on an inert airframe
         static aofc::sim::R50Plant<S> plant;
         aofc::sim::R50Config<S> cfg;
         for (int i = 0; i < 5; ++i) cfg.Phi[i][i] = S(1);

@@ -1,4 +1,4 @@
-// aofc/sim (the R-50 plant and closed loop of aofc_rt.campaign): refused configurations change
+// cpp/studies/r50 (the R-50 plant and closed loop of the studies and campaigns): refused configurations change
 // nothing; the delay queue, the rate and position limits as r50.Plant; the paper design's closed
 // loop on the airframe of the soak (ZOH at dt, one sub-step) stays bounded, allocates nothing, and
 // builds freestanding (test_freestanding.cpp). Bits against r50.Plant and sim.run: tests/python/test_campaign.py.
@@ -8,7 +8,7 @@
 #include <string>
 
 #include <aofc/aofc.hpp>
-#include <aofc/sim/closed_loop.hpp>
+#include "closed_loop.hpp"  // cpp/studies/r50
 #include <design_file.hpp>
 
 #include "alloc_hook.hpp"

@@ -1,5 +1,5 @@
-"""The type stub python/aofc_rt/_core.pyi says what the compiled module has, no more and no less,
-and the package installs it with its py.typed marker."""
+"""The type stubs python/aofc_rt/_core.pyi and python/aofc_rt/studies/_r50_loop.pyi say what the
+compiled modules have, no more and no less, and the package installs them with its py.typed marker."""
 import ast
 import importlib.metadata
 import pathlib
@@ -8,8 +8,11 @@ import re
 import pytest
 
 from aofc_rt import _core
+from aofc_rt.studies import _r50_loop
 
-STUB = pathlib.Path(__file__).resolve().parents[2] / "python" / "aofc_rt" / "_core.pyi"
+PACKAGE = pathlib.Path(__file__).resolve().parents[2] / "python" / "aofc_rt"
+STUB = PACKAGE / "_core.pyi"
+R50_LOOP_STUB = PACKAGE / "studies" / "_r50_loop.pyi"
 
 
 def _public(names):
@@ -32,6 +35,11 @@ def _stub_names(body) -> dict:
 @pytest.fixture(scope="module")
 def stub() -> dict:
     return _stub_names(ast.parse(STUB.read_text(encoding="utf-8")).body)
+
+
+@pytest.fixture(scope="module")
+def r50_loop_stub() -> dict:
+    return _stub_names(ast.parse(R50_LOOP_STUB.read_text(encoding="utf-8")).body)
 
 
 def _runtime_params(fn) -> list[tuple[str, bool]]:
@@ -71,9 +79,18 @@ def test_controller_pickles_and_initialises_as_the_stub_says(stub):
         assert hasattr(_core.Controller, name) and name in members, name
 
 
-@pytest.mark.parametrize("name", ["spec", "dims", "instantiations", "fly_r50"])
+def test_r50_loop_names_match_its_stub(r50_loop_stub):
+    assert _public(dir(_r50_loop)) == _public(r50_loop_stub)
+
+
+@pytest.mark.parametrize("name", ["spec", "dims", "instantiations"])
 def test_function_signatures_match_the_stub(stub, name):
     assert _stub_params(stub[name]) == _runtime_params(getattr(_core, name))
+
+
+@pytest.mark.parametrize("name", ["fly_r50"])
+def test_r50_loop_signatures_match_its_stub(r50_loop_stub, name):
+    assert _stub_params(r50_loop_stub[name]) == _runtime_params(getattr(_r50_loop, name))
 
 
 @pytest.mark.parametrize("name", ["__init__", "step", "step_many", "reset", "engage", "state", "set_state",
@@ -91,4 +108,5 @@ def test_status_members_match_the_stub(stub):
 def test_stub_and_marker_are_installed():
     files = {str(f) for f in importlib.metadata.files("aofc_rt") or ()}
     assert "aofc_rt/_core.pyi" in files
+    assert "aofc_rt/studies/_r50_loop.pyi" in files
     assert "aofc_rt/py.typed" in files

@@ -11,6 +11,7 @@
 #include "compensator.hpp"
 #include "estimator.hpp"
 #include "hints.hpp"
+#include "input_bounds.hpp"
 #include "inversion.hpp"
 #include "linalg.hpp"
 #include "linear_rows.hpp"
@@ -38,27 +39,19 @@ public:
         p_ = p;
         p_.clear_unused();  // entries beyond the filter's order: zero, never uninitialised
         // Subnormal anchors as 0: each weight law reads W0, V0 on every step, and a subnormal
-        // operand cost a step 6.4x on an Intel (bench: subnormal_anchors). The reference does the
-        // same; in double no committed value changes (docs/notes.md).
+        // operand makes a step several times slower on some CPUs. The reference does the same; in
+        // double no committed value changes (docs/notes.md).
         linalg::zero_subnormal(p_.W0.data(), int(p_.W0.size()));
         linalg::zero_subnormal(p_.V0.data(), int(p_.V0.size()));
-#if AOFC_LANES
-        zero_anchors_ = linalg::all_positive_zero(p_.W0.data(), int(p_.W0.size())) &&
-                        linalg::all_positive_zero(p_.V0.data(), int(p_.V0.size()));
+        // What the step reads packed (empty without vector registers).
+        nn::zero_anchors(p_, zero_anchors_);
         nn::pack_v_rows(p_, v_rows_);
         linear_rows::pack(p_, rows_);
-        constexpr S big = std::numeric_limits<S>::max();
-        const auto finite_max = [](S b) { return b < big ? b : big; };
-        in_max_[0] = finite_max(p_.y_com_max);
-        in_max_[1] = finite_max(p_.y_max);
-        for (int i = 0; i < T::n_ybar; ++i) in_max_[2 + i] = finite_max(p_.ybar_max(i));
-#endif
+        input_bounds::pack(p_, in_max_);
         bounds_ = state_bounds(p_);
         if constexpr (T::fcap > 0) filter_bound_ = filter_bound(p_);
         v_s_bound_ = nn::v_finite_s_bound(p_, nn::v_law_bound(p_, bounds_.v_hist));
-#if AOFC_LANES
         nn::taps(p_, taps_);
-#endif
         ready_ = true;
         reset();
         return c;
@@ -220,23 +213,8 @@ public:
     AOFC_INLINE S step(S y_com, S y, const typename T::VecNYB& ybar_in) noexcept {
         using linalg::flush;
         if (!ready_) return reject(kNotInitialised);
-#if AOFC_LANES
-        // The common case in one test: every |input| within its bound and finite, i.e. within
-        // in_max_ (the bound, or the largest finite number where the bound is +Inf). NaN fails
-        // every comparison. Otherwise say which. (On a Cortex-M the flags one by one: this test's
-        // registers cost the step 8 B of stack.)
-        const bool in_y_com = std::abs(y_com) <= in_max_[0], in_y = std::abs(y) <= in_max_[1];
-        bool in = in_y_com & in_y;  // & (not &&): one branch
-        AOFC_UNROLL
-        for (int i = 0; i < T::n_ybar; ++i) {
-            const bool in_i = std::abs(ybar_in(i)) <= in_max_[2 + i];
-            in = in & in_i;
-        }
-        if (!in) return reject(input_status_cold(y_com, y, ybar_in));
-#else
-        const Status status = input_status(y_com, y, ybar_in);
+        const Status status = input_bounds::check(p_, in_max_, y_com, y, ybar_in);
         if (status != kOk) return reject(status);
-#endif
         y_com = flush(y_com);
         y = flush(y);
         typename T::VecNYB ybar;
@@ -256,26 +234,6 @@ public:
     }
 
 private:
-    // What is wrong with the inputs (kOk: nothing).
-    Status input_status(S y_com, S y, const typename T::VecNYB& ybar_in) const noexcept {
-        using linalg::finite;
-        Status status = kOk;
-        if (!finite(y_com)) status |= kBadYCom;
-        if (!finite(y)) status |= kBadY;
-        if (!linalg::all_finite(ybar_in)) status |= kBadYbar;
-        // Beyond a bound (finite values only: ±Inf is already flagged as not finite).
-        if (finite(y_com) && std::abs(y_com) > p_.y_com_max) status |= kRangeYCom;
-        if (finite(y) && std::abs(y) > p_.y_max) status |= kRangeY;
-        for (int i = 0; i < T::n_ybar; ++i)
-            if (finite(ybar_in(i)) && std::abs(ybar_in(i)) > p_.ybar_max(i)) status |= kRangeYbar;
-        return status;
-    }
-
-    // The same, out of line: for inputs that step's common-case test refused (never kOk then).
-    AOFC_COLD Status input_status_cold(S y_com, S y, const typename T::VecNYB& ybar_in) const noexcept {
-        return input_status(y_com, y, ybar_in);
-    }
-
     // One step: the signals, then every new state; committed, with the telemetry, only when every
     // output and new state is finite and within its bound. Otherwise false and nothing changed.
     // The small new states are locals; V (the largest) is updated in place once the step is known
@@ -283,26 +241,13 @@ private:
     bool advance(S y_com, S y, const typename T::VecNYB& ybar, Status extra) noexcept {
         State<T>& s = s_;
         const S y_rm = s.x_rm(0);
-#if AOFC_LANES
-        // The linear blocks' sums over x_RM and over Ê, each in one pass (linear_rows.hpp).
-        linear_rows::XrmSums<T> xr;
-        linear_rows::x_rm_sums(rows_, s.x_rm, xr);
-        linear_rows::EhatSums<T> eo;
-        linear_rows::E_hat_sums(rows_, s.E_hat, eo);
-        // Reference model and v_RM (eq. 24, 51), as reference_model::derivative and v_rm.
-        const S y_rm_r = p_.rm_b * y_com - xr.rm_a();
-        const S v_rm = (y_rm_r + xr.a()) / p_.b0;
-        // Measured error signals e_m = C_e x_RM - [y, ȳ] (remark 3).
+        // Reference model and v_RM (eq. 24, 51); measured error signals e_m = C_e x_RM - [y, ȳ]
+        // (remark 3).
+        S y_rm_r, v_rm;
         typename T::VecNM e_m;
-        for (int i = 0; i < T::n_m; ++i) e_m(i) = xr.C_e(i);
-#else
-        // Reference model and v_RM (eq. 24, 51).
-        const S y_rm_r = reference_model::derivative(p_, s.x_rm, y_com);
-        const S v_rm = reference_model::v_rm(p_, s.x_rm, y_rm_r);
-        // Measured error signals e_m = C_e x_RM - [y, ȳ] (remark 3).
-        typename T::VecNM e_m;
-        linalg::matvec(p_.C_e, s.x_rm, e_m);
-#endif
+        reference_model::outputs(p_, rows_, s.x_rm, y_com, y_rm_r, v_rm, e_m);
+        observer::Sums<T> eo;  // Φ_o Ê and Êᵀ P B̄
+        observer::sums(rows_, s.E_hat, eo);
         e_m(0) = e_m(0) - y;
         for (int i = 0; i < T::n_ybar; ++i) e_m(1 + i) = e_m(1 + i) - ybar(i);
         // Compensator (eq. 27).
@@ -326,38 +271,20 @@ private:
         const bool observer = T::fcap > 0 && p_.adaptation == Params<T>::kObserver;
         // NN (eq. 38-39), its share of v ramping on engage/disengage.
         typename T::VecMu mu;
-#if AOFC_LANES
         nn::input(p_, taps_, s, y, mu);
-#else
-        nn::input(p_, s, y, mu);
-#endif
         const S nn_gain = s.nn_gain;
         const bool nn_active = s.nn_on || nn_gain > S(0);
         const bool learn = nn_active && !observer;
         S v_ad = S(0);
         typename T::VecW W;
         typename T::VecN2 sv;  // V's learning vector
-#if defined(__SSE2__) || defined(__ARM_NEON)
-        constexpr bool fused = false;  // with vector registers: all neurons at once (det_exp in lanes)
-#else
-        constexpr bool fused = true;  // without: neuron by neuron (nn::forward_update_W)
-#endif
-        if (learn && fused && !composite) {
+        if (learn && nn::kFusedForwardUpdateW && !composite) {
             v_ad = nn_gain * nn::forward_update_W(p_, s.W, s.V, mu, s.E_hat, W, sv);
         } else if (learn) {
             nn::Forward<T> f;
             nn::forward(p_, s.W, s.V, mu, f);
             v_ad = nn_gain * f.v_ad;
-#if AOFC_LANES
-            if (zero_anchors_ && !composite)  // W then only tested and flushed: F
-                nn::update_W<T, true, true>(p_, s.W, f, eo.PB(), W, sv);
-            else if (zero_anchors_)
-                nn::update_W<T, true>(p_, s.W, f, eo.PB(), W, sv);
-            else
-                nn::update_W(p_, s.W, f, eo.PB(), W, sv);
-#else
-            nn::update_W(p_, s.W, f, s.E_hat, W, sv);
-#endif
+            nn::update_W(p_, zero_anchors_, composite, s.W, f, eo.PB(), W, sv);
             if constexpr (T::fcap > 0)
                 if (composite) {
                     eps = nn::composite_step(p_, s.X_phi, Delta_h, W);
@@ -378,19 +305,11 @@ private:
 
         // New states.
         typename T::VecR x_rm;
-#if AOFC_LANES
-        linear_rows::reference_update(p_, rows_, s.x_rm, y_com, v_h, x_rm);  // reference_model::update
-#else
-        reference_model::update(p_, s.x_rm, y_com, v_h, x_rm);
-#endif
+        reference_model::update(p_, rows_, s.x_rm, y_com, v_h, x_rm);  // eq. 50
         typename T::VecNC eta;
         compensator::update(p_, s.eta, e_m, eta);
         typename T::VecNE E_hat;
-#if AOFC_LANES
-        linear_rows::observer_update(rows_, eo, e_m, s.eta, E_hat);  // observer::update
-#else
-        observer::update(p_, s.E_hat, e_m, s.eta, E_hat);  // z = [e_m, η] read in place (eq. 32)
-#endif
+        observer::update(p_, rows_, eo, e_m, s.eta, E_hat);  // z = [e_m, η] read in place (eq. 32)
         const S u_hat_next = actuator_model::update(p_, u_hat, u_del);
         const S nn_gain_next =
             linalg::clamp(s.nn_on ? nn_gain + p_.nn_fade_step : nn_gain - p_.nn_fade_step, S(0), S(1));
@@ -423,12 +342,7 @@ private:
         Status guards = kOk;
         if (learn) {
             if (linalg::flush_project_copy(W, s.W, p_.W_max)) guards |= kWProjected;
-#if AOFC_LANES
-            const bool projected = zero_anchors_ ? nn::update_V_flush_project<T, true>(p_, v_rows_, s.V, mu, sv, v_near_)
-                                                 : nn::update_V_flush_project(p_, v_rows_, s.V, mu, sv, v_near_);
-#else
-            const bool projected = nn::update_V_flush_project(p_, s.V, mu, sv, v_near_);
-#endif
+            const bool projected = nn::update_V_flush_project(p_, v_rows_, zero_anchors_, s.V, mu, sv, v_near_);
             if (projected) guards |= kVProjected;
             if constexpr (T::fcap > 0)
                 if (composite) flush_into(X_phi, s.X_phi);
@@ -539,23 +453,16 @@ private:
     Tel tel_{};
     S v_s_bound_ = S(0);  // nn::v_finite_s_bound, for nn::update_V_finite
     int rejections_ = 0;
-#if AOFC_LANES
-    // μ's ring offsets for nn_spacing (init). Not on a Cortex-M (nn::input).
-    nn::MuTaps<T> taps_{};
-#endif
+    // The members marked AOFC_LANES_MEMBER are empty without vector registers. Their order is the
+    // storage layout that c_api.storage_bytes models (NAME_t).
+    AOFC_LANES_MEMBER nn::StepTaps<T> taps_{};  // μ's ring offsets for nn_spacing (init)
     bool ready_ = false;
     bool v_near_ = false;  // the last commit's ‖V‖ not clearly inside V_max: which code, never which bits
-#if AOFC_LANES
-    // Every anchor W0, V0 is +0: the weight laws' shorter form (nn::sigma_law_zero), the same bits.
-    // With vector registers only: a Cortex-M's flash would hold both forms.
-    bool zero_anchors_ = false;
-#endif
+    AOFC_LANES_MEMBER nn::ZeroAnchors zero_anchors_{};  // every anchor W0, V0 is +0 (init)
     [[no_unique_address]] typename T::ScalarF filter_bound_{};  // on x_h, X_phi (filter_bound); empty with FCAP = 0
-#if AOFC_LANES
-    nn::VRows<T> v_rows_{};  // λ_V, g_V as lanes, for update_V (init); last: NAME_t's layout (export.py)
-    linear_rows::Rows<T> rows_{};  // the linear blocks' rows by the vector they multiply (init)
-    S in_max_[2 + T::n_ybar]{};  // step's input test: min(bound, largest finite) of y_com, y, ȳ (init)
-#endif
+    AOFC_LANES_MEMBER nn::VRows<T> v_rows_{};  // λ_V, g_V as lanes, for update_V (init)
+    AOFC_LANES_MEMBER linear_rows::Rows<T> rows_{};  // the linear blocks' rows by the vector they multiply (init)
+    AOFC_LANES_MEMBER input_bounds::Max<T> in_max_{};  // step's input test (init)
 };
 
 }  // namespace aofc

@@ -28,6 +28,14 @@
 #error "AOFC_LANES=1 needs GCC or Clang with SSE2 or NEON"
 #endif
 
+// On a member that only the vector-register build uses (an empty type on the scalar path): there
+// it takes no storage, so each build's controller has its own layout (c_api.storage_bytes).
+#if AOFC_LANES
+#define AOFC_LANES_MEMBER
+#else
+#define AOFC_LANES_MEMBER [[no_unique_address]]
+#endif
+
 #if AOFC_LANES
 namespace aofc {
 namespace lanes {

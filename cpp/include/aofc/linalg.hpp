@@ -279,8 +279,8 @@ AOFC_NOINLINE bool flush_scale_in_place(Eigen::PlainObjectBase<Derived>& x, type
 // flush_project_into(x, x, bound) for a fixed-size x, given whether some |x| < tiny() (NaN aside;
 // false: flush changes nothing). The ordered sum of squares, then one pass in lanes: x f flushed
 // when projecting (flush(flush(x) f) = flush(x f), as f < 1), else x flushed only if some value
-// needs it. The same bits as flush_project_into. Out of line: only near the bound, and inlined it
-// costs the common step (the Python module's Controller.step 186 -> 209 ns).
+// needs it. The same bits as flush_project_into. Out of line: it runs only near the bound, and
+// inlined it would slow the common step.
 template <typename Derived>
 AOFC_NOINLINE bool flush_project_in_place(Eigen::PlainObjectBase<Derived>& x, typename Derived::Scalar bound,
                                           bool maybe_tiny) noexcept {

@@ -1,19 +1,19 @@
 // The linear blocks' rows grouped by the vector they multiply, two rows to a vector (made at init;
 // vector-register builds): one pass over x_RM gives v_RM's and the error signals' sums (eq. 24, 51,
-// remark 3), one later the reference model's update (eq. 50); one over Ê the observer's Φ_o Ê and
-// the weight laws' Êᵀ P B̄ (eq. 33, 66), one over z = [e_m, η] the observer's Γ_o z. Each row summed
-// over its columns in order, as linalg::dot and matvec sum it: the same bits as the blocks' own
-// functions.
+// remark 3; reference_model::outputs), one later the reference model's update (eq. 50); one over Ê
+// the observer's Φ_o Ê and the weight laws' Êᵀ P B̄ (eq. 33, 66; observer::sums), one over
+// z = [e_m, η] the observer's Γ_o z. Each row summed over its columns in order, as linalg::dot and
+// matvec sum it: the same bits as the blocks' scalar functions. Without lanes, Rows is empty.
 #pragma once
 
 #include "lanes.hpp"
 #include "linalg.hpp"
 #include "params.hpp"
 
-#if AOFC_LANES
 namespace aofc {
 namespace linear_rows {
 
+#if AOFC_LANES
 template <class T>
 struct Rows {
     using S = typename T::Scalar;
@@ -59,22 +59,6 @@ struct XrmSums {
     typename T::Scalar C_e(int i) const noexcept { return v[2 + i]; }
 };
 
-template <class T>
-AOFC_INLINE void x_rm_sums(const Rows<T>& L, const typename T::VecR& x_rm, XrmSums<T>& out) noexcept {
-    linalg::matvec_rows(L.x_rm, x_rm.data(), out.v);
-}
-
-// reference_model::update from Φ_rm packed: x_RM+ = Φ_rm x_RM + Γ_rm [y_com, v_h]. A pass of its
-// own, late in the step: with the early pass, its sums stayed live through the NN (13 instructions
-// of spills and reloads step).
-template <class T>
-AOFC_INLINE void reference_update(const Params<T>& p, const Rows<T>& L, const typename T::VecR& x_rm,
-                                  typename T::Scalar y_com, typename T::Scalar v_h, typename T::VecR& out) noexcept {
-    typename T::Scalar y[2 * Rows<T>::Phi::pairs];
-    linalg::matvec_rows(L.Phi_rm, x_rm.data(), y);
-    for (int i = 0; i < T::r; ++i) out(i) = y[i] + p.Gamma_rm(i, 0) * y_com + p.Gamma_rm(i, 1) * v_h;
-}
-
 // The sums over Ê: Φ_o Ê and Êᵀ P B̄.
 template <class T>
 struct EhatSums {
@@ -83,23 +67,13 @@ struct EhatSums {
     typename T::Scalar PB() const noexcept { return v[T::n_e]; }
 };
 
+#else
 template <class T>
-AOFC_INLINE void E_hat_sums(const Rows<T>& L, const typename T::VecNE& E_hat, EhatSums<T>& out) noexcept {
-    linalg::matvec_rows(L.E_hat, E_hat.data(), out.v);
-}
+struct Rows {};
 
-// observer::update from Φ_o Ê: Ê+ = Φ_o Ê + Γ_o z, z = [e_m, η] (eq. 32-33).
 template <class T>
-AOFC_INLINE void observer_update(const Rows<T>& L, const EhatSums<T>& e, const typename T::VecNM& e_m,
-                                 const typename T::VecNC& eta, typename T::VecNE& out) noexcept {
-    using S = typename T::Scalar;
-    S z[T::n_z], g[2 * Rows<T>::Z::pairs];
-    for (int i = 0; i < T::n_m; ++i) z[i] = e_m(i);
-    for (int i = 0; i < T::n_c; ++i) z[T::n_m + i] = eta(i);
-    linalg::matvec_rows(L.z, z, g);
-    for (int i = 0; i < T::n_e; ++i) out(i) = e.Phi_o(i) + g[i];
-}
+AOFC_COLD void pack(const Params<T>&, Rows<T>&) noexcept {}
+#endif
 
 }  // namespace linear_rows
 }  // namespace aofc
-#endif

@@ -60,6 +60,51 @@ inline void input(const Params<T>& p, const State<T>& s, typename T::Scalar y, t
     for (int j = 1; j < T::n1; ++j) mu(1 + T::n_v + j) = p.mu_scale(1 + T::n_v + j) * s.y_hist(j * p.nn_spacing - 1);
 }
 
+// The step's taps: MuTaps with vector registers; without, none (input then reads nn_spacing).
+#if AOFC_LANES
+template <class T>
+using StepTaps = MuTaps<T>;
+#else
+template <class T>
+struct StepTaps {};
+
+template <class T>
+AOFC_COLD void taps(const Params<T>&, StepTaps<T>&) noexcept {}
+
+template <class T>
+inline void input(const Params<T>& p, const StepTaps<T>&, const State<T>& s, typename T::Scalar y,
+                  typename T::VecMu& mu) noexcept {
+    input(p, s, y, mu);
+}
+#endif
+
+// Every anchor W0, V0 is +0 (zero_anchors, at init): the weight laws' shorter form (sigma_law_zero),
+// the same bits. With vector registers only: a Cortex-M's flash would hold both forms.
+#if AOFC_LANES
+struct ZeroAnchors {
+    bool on = false;
+};
+
+template <class T>
+AOFC_COLD void zero_anchors(const Params<T>& p, ZeroAnchors& z) noexcept {
+    z.on = linalg::all_positive_zero(p.W0.data(), int(p.W0.size())) &&
+           linalg::all_positive_zero(p.V0.data(), int(p.V0.size()));
+}
+#else
+struct ZeroAnchors {};
+
+template <class T>
+AOFC_COLD void zero_anchors(const Params<T>&, ZeroAnchors&) noexcept {}
+#endif
+
+// Whether the step runs forward and update_W fused neuron by neuron (forward_update_W): on cores
+// without vector registers, where z_j, σ_j and the exp then stay scalars off the stack.
+#if defined(__SSE2__) || defined(__ARM_NEON)
+constexpr bool kFusedForwardUpdateW = false;
+#else
+constexpr bool kFusedForwardUpdateW = true;
+#endif
+
 template <class T>
 struct Forward {
     typename T::VecN2 z;    // Vᵀ μ
@@ -226,6 +271,25 @@ inline void update_W(const Params<T>& p, const typename T::VecW& W, const Forwar
     update_W<T, Z, F>(p, W, f, linalg::dot(E_hat, p.PB), W_out, s);  // Êᵀ P B̄
 }
 
+// update_W as the step runs it, rerr from observer::sums (Êᵀ P B̄, or Ê to sum it from): with zero
+// anchors the shorter forms, and F where no composite law reads W_out before its flush.
+template <class T, class R>
+AOFC_INLINE void update_W(const Params<T>& p, ZeroAnchors zero, bool composite, const typename T::VecW& W,
+                          const Forward<T>& f, const R& rerr, typename T::VecW& W_out, typename T::VecN2& s) noexcept {
+#if AOFC_LANES
+    if (zero.on && !composite)
+        update_W<T, true, true>(p, W, f, rerr, W_out, s);
+    else if (zero.on)
+        update_W<T, true>(p, W, f, rerr, W_out, s);
+    else
+        update_W(p, W, f, rerr, W_out, s);
+#else
+    (void)zero;
+    (void)composite;
+    update_W(p, W, f, rerr, W_out, s);
+#endif
+}
+
 // V's law in place: the step calls it only once the sample is known to commit (update_V_finite).
 // Row by row (row-major: a row is V(i, 0..n2-1)), two neurons to a vector where there are lanes.
 // Returns Σ|x| in any order, which bounds ‖V_new‖ from above (linalg::norm_clearly_inside) and
@@ -240,7 +304,7 @@ struct VUpdate {
 
 #if AOFC_LANES
 // λ_V and g_V of each row of V as two lanes (Controller::init, pack_v_rows): update_V multiplies by
-// them from memory instead of making the lanes on every row (two instructions each, 32 step).
+// them from memory instead of making the lanes on every row.
 template <class T>
 struct VRows {
     lanes::Pair<typename T::Scalar> lam[T::n_mu], g[T::n_mu];
@@ -261,12 +325,18 @@ AOFC_INLINE lanes::Pair<S> v_pair(S* v, const S* v0, lanes::Pair<S> lam, lanes::
                                   lanes::Pair<S>& l1, lanes::Pair<S>& smallest) noexcept {
     const lanes::Pair<S> x0 = Z ? lanes::splat(S(0)) : lanes::load(v0);
     const lanes::Pair<S> x = nn::law<Z, true>(x0, lanes::load(v), lam, g, grad);
-    lanes::store(v, x);  // before |x|: GCC 12 then takes |x| in x's register (16 copies fewer)
+    lanes::store(v, x);  // before |x|: GCC then takes |x| in x's register (no copies)
     const lanes::Pair<S> a = lanes::abs<S>(x);
     l1 = l1 + a;
     smallest = lanes::min<S>(a, smallest);
     return x;
 }
+#else
+template <class T>
+struct VRows {};
+
+template <class T>
+AOFC_COLD void pack_v_rows(const Params<T>&, VRows<T>&) noexcept {}
 #endif
 
 #if AOFC_LANES
@@ -289,7 +359,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, const VRows
         l1[k] = lanes::splat(S(0));
         sp[k] = lanes::load(s.data() + 2 * k);
     }
-    AOFC_UNROLL_2  // by twos: 8 fewer instructions step than rolled, 22 fewer than unrolled
+    AOFC_UNROLL_2  // by twos: fewer instructions than rolled or unrolled
     for (int i = 0; i < T::n_mu; ++i) {
         const S m = mu(i);
         AOFC_UNROLL
@@ -371,8 +441,8 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, typename T:
 #if AOFC_LANES
 // update_V, and also the sum of the new values' squares in frobenius' order (row by row, each row
 // in column order): the sum linalg::flush_project_in_place makes after the update, made while the
-// values are: its chain of n_mu n2 dependent adds then overlaps the update instead of following it
-// (the projection-every-step case 1.46x the realistic p50 on an Intel). The odd neuron's value is
+// values are: its chain of n_mu n2 dependent adds then overlaps the update instead of following
+// it. The odd neuron's value is
 // made beside its row's pairs, as the scalar code makes it, so each row's squares are in order.
 template <class T>
 inline VUpdate<typename T::Scalar> update_V_squares(const Params<T>& p, const VRows<T>& rows, typename T::MatV& V,
@@ -448,8 +518,8 @@ AOFC_INLINE typename T::Scalar forward_update_W(const Params<T>& p, const typena
 
 #if AOFC_LANES
 // The commit near V_max (update_V_flush_project, when the last step's norm was not clearly inside):
-// update_V_squares, then the projection on its ordered sum. Out of line: the common step stays as
-// it was (an inlined rare path cost the Python module's Controller.step 23 ns before, c1d0990).
+// update_V_squares, then the projection on its ordered sum. Out of line: inlined, the rare path
+// would slow the common step.
 template <class T>
 AOFC_NOINLINE bool update_V_flush_project_near(const Params<T>& p, const VRows<T>& rows, typename T::MatV& V,
                                                const typename T::VecMu& mu, const typename T::VecN2& s,
@@ -502,6 +572,21 @@ inline bool update_V_flush_project(const Params<T>& p, typename T::MatV& V, cons
     return linalg::project_flushed(V, std::sqrt(sq), p.V_max);
 }
 #endif
+
+// update_V_flush_project as the step runs it: with zero anchors the shorter form (Z).
+template <class T>
+AOFC_INLINE bool update_V_flush_project(const Params<T>& p, const VRows<T>& rows, ZeroAnchors zero,
+                                        typename T::MatV& V, const typename T::VecMu& mu,
+                                        const typename T::VecN2& s, bool& near) noexcept {
+#if AOFC_LANES
+    return zero.on ? update_V_flush_project<T, true>(p, rows, V, mu, s, near)
+                   : update_V_flush_project(p, rows, V, mu, s, near);
+#else
+    (void)rows;
+    (void)zero;
+    return update_V_flush_project(p, V, mu, s, near);
+#endif
+}
 
 // Eq. 66 for both layers out of place (aofc_rt.reference.nn_update): the block as a whole.
 template <class T>

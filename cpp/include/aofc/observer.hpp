@@ -1,7 +1,9 @@
 // Linear observer of the tracking error dynamics (eq. 32-33).
 #pragma once
 
+#include "hints.hpp"
 #include "linalg.hpp"
+#include "linear_rows.hpp"
 #include "params.hpp"
 
 namespace aofc {
@@ -34,6 +36,48 @@ inline void update(const Params<T>& p, const typename T::VecNE& E_hat, const typ
         for (int j = 0; j < T::n_c; ++j) bu = bu + p.Gamma_o(i, T::n_m + j) * eta(j);
         out(i) = ax + bu;
     }
+}
+
+// What the step reads of Ê twice, made once: Φ_o Ê (eq. 33) and the weight laws' Êᵀ P B̄ (eq. 66).
+// With vector registers the sums of one pass over the packed rows; without, Ê itself, read in
+// place by update and by the weight laws (nn::update_W sums Êᵀ P B̄ from it).
+#if AOFC_LANES
+template <class T>
+using Sums = linear_rows::EhatSums<T>;
+
+template <class T>
+AOFC_INLINE void sums(const linear_rows::Rows<T>& L, const typename T::VecNE& E_hat, Sums<T>& out) noexcept {
+    linalg::matvec_rows(L.E_hat, E_hat.data(), out.v);
+}
+#else
+template <class T>
+struct Sums {
+    const typename T::VecNE* E_hat;
+    const typename T::VecNE& PB() const noexcept { return *E_hat; }  // for nn::update_W's Êᵀ P B̄
+};
+
+template <class T>
+AOFC_INLINE void sums(const linear_rows::Rows<T>&, const typename T::VecNE& E_hat, Sums<T>& out) noexcept {
+    out.E_hat = &E_hat;
+}
+#endif
+
+// update as the step runs it, from sums: Ê+ = Φ_o Ê + Γ_o z, z = [e_m, η] read in place.
+template <class T>
+AOFC_INLINE void update(const Params<T>& p, const linear_rows::Rows<T>& L, const Sums<T>& e,
+                        const typename T::VecNM& e_m, const typename T::VecNC& eta, typename T::VecNE& out) noexcept {
+#if AOFC_LANES
+    using S = typename T::Scalar;
+    (void)p;
+    S z[T::n_z], g[2 * linear_rows::Rows<T>::Z::pairs];
+    for (int i = 0; i < T::n_m; ++i) z[i] = e_m(i);
+    for (int i = 0; i < T::n_c; ++i) z[T::n_m + i] = eta(i);
+    linalg::matvec_rows(L.z, z, g);
+    for (int i = 0; i < T::n_e; ++i) out(i) = e.Phi_o(i) + g[i];
+#else
+    (void)L;
+    update(p, *e.E_hat, e_m, eta, out);
+#endif
 }
 
 }  // namespace observer

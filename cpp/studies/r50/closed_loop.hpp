@@ -4,7 +4,7 @@
 // validated number of samples into the caller's buffers.
 #pragma once
 
-#include "../controller.hpp"
+#include <aofc/controller.hpp>
 #include "r50_plant.hpp"
 
 namespace aofc::sim {
