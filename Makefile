@@ -1,48 +1,64 @@
-# make demo | make test | make check | make bench: each sets everything up first (Debian packages
-# (make deb), .venv, build). make lint: ruff + mypy. CONTRIBUTING.md describes every target.
+# make demo: only what the demo needs (a C++ compiler, Eigen, a venv with NumPy, SciPy and the
+# package). make test | make check | make bench: everything first (make deb: also valgrind and
+# clang; the dev tools in .venv). make lint: ruff, mypy, import-linter. CONTRIBUTING.md: every target.
 SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -c
 PYTHON ?= python3
 VENV := .venv
 VPY := $(VENV)/bin/python
 BUILD := build
-DEB_PACKAGES := libeigen3-dev valgrind clang-14 libclang-rt-14-dev
+# What building _core needs (cmake and ninja come from pip), and what the tests add to it.
+BUILD_DEB_PACKAGES := g++ libeigen3-dev
+DEB_PACKAGES := $(BUILD_DEB_PACKAGES) valgrind clang-14 libclang-rt-14-dev
 SOURCES := $(shell find cpp python cmake -type f -not -name '*.pyc' -not -path '*/__pycache__/*') CMakeLists.txt pyproject.toml
 
-.PHONY: setup deb demo test check lint test-cpp test-sanitize test-python test-python-debug test-python-sanitize \
-  test-fuzz fuzz-build check-api bench fuzz clean
+.PHONY: setup deb deb-build demo test check lint test-cpp test-sanitize test-python test-python-debug \
+  test-python-sanitize test-fuzz fuzz-build check-api bench fuzz clean
 
-setup: $(VENV)/.installed
+setup: $(VENV)/.installed $(VENV)/.deps $(BUILD)/.debian
 
-# The Debian packages: make deb checks (and installs what is missing) every time; the stamp
-# $(BUILD)/.debian lets the other targets check once.
+# $(call install_debian,PACKAGES,STAMP): the missing PACKAGES (and python3-dev, python3-venv for a Python
+# without headers or ensurepip); make deb, deb-build check every time, the stamps let targets check once.
 define install_debian
-	@missing=""; for p in $(DEB_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	@missing=""; for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	$(PYTHON) -c "import sysconfig, os, sys; sys.exit(not os.path.isfile(sysconfig.get_paths()['include'] + '/Python.h'))" \
+	  || missing="$$missing python3-dev"; \
+	$(PYTHON) -c "import ensurepip" 2>/dev/null || missing="$$missing python3-venv"; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages:$$missing"; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
 	fi
-	@mkdir -p $(BUILD) && touch $(BUILD)/.debian
+	@mkdir -p $(BUILD) && touch $(2)
 endef
 
 deb:
-	$(install_debian)
-
+	$(call install_debian,$(DEB_PACKAGES),$(BUILD)/.debian)
 $(BUILD)/.debian:
-	$(install_debian)
+	$(call install_debian,$(DEB_PACKAGES),$@)
+deb-build:
+	$(call install_debian,$(BUILD_DEB_PACKAGES),$(BUILD)/.debian-build)
+$(BUILD)/.debian-build:
+	$(call install_debian,$(BUILD_DEB_PACKAGES),$@)
 
-# requirements-dev.txt: the build and test tools, ruff and mypy, and matplotlib (the extra aofc_rt[plot]).
-$(VENV)/.deps: requirements-dev.txt
+# requirements.txt: the runtime dependencies and the build requirements of pyproject.toml (the
+# package is built without isolation, against these), all make demo installs.
+$(VENV)/.base: requirements.txt
 	test -x $(VPY) || $(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -q --upgrade pip
+	$(VPY) -m pip install -q -r requirements.txt
+	touch $@
+
+# requirements-dev.txt: requirements.txt and the test tools, ruff, mypy, import-linter, matplotlib.
+$(VENV)/.deps: requirements-dev.txt requirements.txt | $(VENV)/.base
 	$(VPY) -m pip install -q -r requirements-dev.txt
 	touch $@
 
-$(VENV)/.installed: $(SOURCES) $(VENV)/.deps $(BUILD)/.debian
+# Built once for make demo and make test alike: the dev tools are not build inputs.
+$(VENV)/.installed: $(SOURCES) | $(VENV)/.base $(BUILD)/.debian-build
 	$(VPY) -m pip install -q --no-build-isolation --no-deps .
 	touch $@
 
-demo: deb setup
+demo: deb-build $(VENV)/.installed
 	cd /tmp && $(CURDIR)/$(VPY) -m aofc_rt.demo
 
 $(BUILD)/cpp/build.ninja: CMakeLists.txt tests/cpp/CMakeLists.txt | $(VENV)/.deps $(BUILD)/.debian
@@ -68,20 +84,25 @@ test-sanitize: $(BUILD)/asan/build.ninja $(BUILD)/asan/r50_200hz.design
 	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan
 	cd $(BUILD)/asan && PATH=$(CURDIR)/$(VENV)/bin:$$PATH ctest --output-on-failure
 
+# PYTEST_JOBS: pytest-xdist workers for the plain runs (make check, test-python); the allocator
+# runs below stay in one process.
+PYTEST_JOBS ?= 2
 test-python: setup
-	$(VPY) -m pytest
+	$(VPY) -m pytest -n $(PYTEST_JOBS)
 
-# ruff and mypy, configured in pyproject.toml (mypy reads _core's types from python/aofc_rt/_core.pyi).
+# ruff, mypy and import-linter, configured in pyproject.toml (mypy reads _core's types from
+# python/aofc_rt/_core.pyi; lint-imports reads python/, the source tree, not the installed copy).
 lint: $(VENV)/.deps
 	$(VPY) -m ruff check .
 	$(VPY) -m mypy
+	PYTHONPATH=$(CURDIR)/python $(VENV)/bin/lint-imports
 
 # The quick loop while working (under 2 minutes): the plain C++ tests in build/cpp less those labelled
 # slow (the soak, valgrind), no sanitizers, then pytest less the tests marked slow.
 check: setup $(BUILD)/cpp/build.ninja $(BUILD)/cpp/r50_200hz.design
 	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/cpp
 	cd $(BUILD)/cpp && PATH=$(CURDIR)/$(VENV)/bin:$$PATH ctest --output-on-failure -LE slow
-	$(VPY) -m pytest -m "not slow"
+	$(VPY) -m pytest -m "not slow" -n $(PYTEST_JOBS)
 
 # The pytest suite against the installed module under Python's debug allocator hooks, with NumPy's
 # data allocator replaced by tests/python/poison (freed buffers filled with 0x41, no cache).
@@ -99,7 +120,7 @@ test-python-debug: setup $(BUILD)/asan/build.ninja
 # build/asan-fuzz (also -fsanitize=fuzzer-no-link: native coverage) with atheris's asan_with_fuzzer.so
 # (ASan + UBSan + libFuzzer in one runtime; with gcc's libasan preloaded its coverage stubs shadow
 # libFuzzer's and atheris fuzzes blind; that runtime lacks the vptr/function UBSan handlers).
-# Each runs from BUILD_DIR/pkg: aofc_rt there is python/aofc_rt/* (symlinks) + BUILD_DIR's _core.
+# Each runs from BUILD_DIR/pkg: aofc_rt there is python/aofc_rt/* (symlinks) + BUILD_DIR's _core and _r50_loop (in studies/).
 # pytest --capture=sys: with fd capture a report printed during a test dies with the process unseen.
 # Any sanitizer report in the output fails the target, also one from a child process.
 SAN_EXTRA_FUZZ := -fno-sanitize=vptr,function;-fsanitize=fuzzer-no-link
@@ -111,9 +132,11 @@ $(BUILD)/asan-fuzz/build.ninja: CMakeLists.txt tests/python/poison/CMakeLists.tx
 
 # $(call san_pkg,BUILD_DIR): BUILD_DIR/pkg/aofc_rt, rebuilt each run (files added or removed in python/).
 define san_pkg
-	rm -rf $(1)/pkg && mkdir -p $(1)/pkg/aofc_rt
-	for f in $(CURDIR)/python/aofc_rt/*; do case "$${f##*/}" in __pycache__|_core*) ;; *) ln -s "$$f" $(1)/pkg/aofc_rt/;; esac; done
+	rm -rf $(1)/pkg && mkdir -p $(1)/pkg/aofc_rt/studies
+	for f in $(CURDIR)/python/aofc_rt/*; do case "$${f##*/}" in __pycache__|_core*|studies) ;; *) ln -s "$$f" $(1)/pkg/aofc_rt/;; esac; done
+	for f in $(CURDIR)/python/aofc_rt/studies/*; do case "$${f##*/}" in __pycache__|*.so) ;; *) ln -s "$$f" $(1)/pkg/aofc_rt/studies/;; esac; done
 	ln -s $(CURDIR)/$(1)/_core.*.so $(1)/pkg/aofc_rt/
+	ln -s $(CURDIR)/$(1)/_r50_loop.*.so $(1)/pkg/aofc_rt/studies/
 endef
 SAN_REPORT := ERROR: AddressSanitizer|ERROR: LeakSanitizer|runtime error:|SUMMARY: (Address|UndefinedBehavior)Sanitizer
 # $(call san_env,BUILD_DIR,ASAN_RUNTIME)
@@ -125,8 +148,8 @@ GCC_ASAN = $$(gcc -print-file-name=libasan.so):$$(gcc -print-file-name=libstdc++
 ATHERIS_ASAN = $$($(CURDIR)/$(VPY) -c "import atheris; print(atheris.path())")/asan_with_fuzzer.so
 
 test-python-sanitize: $(BUILD)/asan/build.ninja $(BUILD)/asan-fuzz/build.ninja | $(VENV)/.deps
-	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan --target _core aofc_poison
-	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan-fuzz --target _core
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan --target _core _r50_loop aofc_poison
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan-fuzz --target _core _r50_loop
 	$(call san_pkg,$(BUILD)/asan)
 	cd $(BUILD)/asan/pkg && $(call san_env,$(BUILD)/asan,$(GCC_ASAN)) $(CURDIR)/$(VPY) -m pytest \
 	  -c $(CURDIR)/pyproject.toml --rootdir=$(CURDIR) --capture=sys $(MEMCHECK_PYTEST_ARGS) $(CURDIR)/tests/python 2>&1 \
@@ -189,7 +212,7 @@ bench: setup $(BUILD)/bench/build.ninja
 	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/bench
 	$(VPY) bench/run_bench.py --build $(BUILD)/bench
 
-# The mutation catalogue (tests/mutants, issue 15): each mutant applied in a scratch copy
+# The mutation catalogue (tests/mutants): each mutant applied in a scratch copy
 # (/tmp/aofc_mutate), built, ctest -LE slow and pytest -m "not slow" -x; prints the score and the
 # survivors, writes build/mutants/report.json. Not part of make test or CI (over an hour for the
 # whole catalogue). MUTATE_ARGS: e.g. --only NAME ..., --check, --list, --jobs 2.
@@ -198,8 +221,8 @@ MUTATE_ARGS ?=
 mutate: $(VENV)/.deps $(BUILD)/.debian
 	$(VPY) tests/mutants/run.py $(MUTATE_ARGS)
 
-# mutmut over the Python-only numerical code (tests/mutants/mutmut, issue 15): design.py, sim.py,
-# r50/__init__.py, r50/cases.py in a scratch copy (/tmp/aofc_mutmut), each mutant against the tests
+# mutmut over the Python-only numerical code (tests/mutants/mutmut): design.py, sim.py,
+# r50.py, studies/r50/cases.py in a scratch copy (/tmp/aofc_mutmut), each mutant against the tests
 # that reach it in pytest -m "not slow"; prints the score, writes build/mutmut/results.json.
 # mutmut is installed here only (not in requirements-dev.txt: make test and CI never need it).
 # MUTMUT_ARGS: e.g. --only 'aofc_rt.sim.*', --resume NAME ..., --results, --jobs 2.
@@ -210,7 +233,7 @@ mutmut: setup
 	$(VPY) -m pip show mutmut 2>/dev/null | grep -qx "Version: $(MUTMUT_VERSION)" || $(VPY) -m pip install -q mutmut==$(MUTMUT_VERSION)
 	$(VPY) tests/mutants/mutmut/run.py $(MUTMUT_ARGS)
 
-# ---- cross targets (issue 10, items 3-5; docs/deploy.md): the generated C API of the R-50 design on
+# ---- cross targets (docs/deploy.md): the generated C API of the R-50 design on
 # x86-64 (golden), aarch64 and armhf Linux (qemu-user), Cortex-M7 and M4F bare metal (qemu-system-arm),
 # every output record compared bit for bit; then the footprint table (printed; fails only on a
 # mismatch). The rules are in cross/cross.mk. make cross-deb: only its Debian packages.
@@ -232,7 +255,7 @@ $(BUILD)/.debian-cross:
 cross: setup $(BUILD)/.debian-cross
 	$(MAKE) --no-print-directory -k -f cross/cross.mk -j2 VPY=$(CURDIR)/$(VPY)
 
-# ---- examples/flight (issue 10, item 7): the R-50 design's generated code (aofc_rt.export) in a C and
+# ---- examples/flight: the R-50 design's generated code (aofc_rt.export) in a C and
 # a C++ flight program, built with the project's flags, run, their outputs compared, the C program's
 # telemetry log decoded by aofc_rt.telemetry.
 EX := $(BUILD)/examples

@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-# Issue 13's goals. The 170 ns is for the Intel Sapphire Rapids machine (where a pybind11 method of
+# The Python step's goals. The 170 ns is for the Intel Sapphire Rapids machine (where a pybind11 method of
 # step's signature that does nothing costs 75-78 ns); elsewhere the flag only says how far off it is.
 GOAL_STEP_NS = 170.0
 GOAL_STEP_MANY_OVER_CPP = 1.2

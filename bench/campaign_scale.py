@@ -36,6 +36,7 @@ def main() -> None:
 
     from aofc_rt import campaign
     from aofc_rt.campaign import cluster, engine, results
+    from aofc_rt.studies.r50 import loop
 
     spec = campaign.load(ROOT / "examples" / "campaigns" / "r50.toml")
     res: dict = {"cpus": os.cpu_count(), "spec": "examples/campaigns/r50.toml", "samples": 0}
@@ -43,14 +44,14 @@ def main() -> None:
     # One run: 13 s at 200 Hz, 10 plant sub-steps per sample.
     b = engine.build(spec, spec.case(0))
     res["samples"] = b.n
-    engine.fly([b])
-    res["run_cpp_ms"] = 1e3 * statistics.median(_time(lambda: engine.fly([b])) for _ in range(30))
+    loop.fly([b])
+    res["run_cpp_ms"] = 1e3 * statistics.median(_time(lambda: loop.fly([b])) for _ in range(30))
     b16 = [engine.build(spec, spec.case(i)) for i in range(16)]
-    res["run_cpp_batch16_ms"] = 1e3 * statistics.median(_time(lambda: engine.fly(b16)) for _ in range(5)) / 16
-    res["run_sim_ms"] = 1e3 * statistics.median(_time(lambda: engine.simulate(b)) for _ in range(3))
+    res["run_cpp_batch16_ms"] = 1e3 * statistics.median(_time(lambda: loop.fly(b16)) for _ in range(5)) / 16
+    res["run_sim_ms"] = 1e3 * statistics.median(_time(lambda: loop.simulate(b)) for _ in range(3))
     plain = campaign.loads("[campaign]\n[[designs]]\nname = 'paper'\n", "nominal")
     bp = engine.build(plain, plain.case(0))
-    res["run_sim_no_sensors_ms"] = 1e3 * statistics.median(_time(lambda: engine.simulate(bp)) for _ in range(3))
+    res["run_sim_no_sensors_ms"] = 1e3 * statistics.median(_time(lambda: loop.simulate(bp)) for _ in range(3))
 
     # One case in one process: build (design cached), fly, evaluate, the row.
     cases = [spec.case(i) for i in range(16, 416)]
@@ -109,7 +110,7 @@ def table(r: dict) -> str:
     lines = [
         "| measured | |",
         "|---|--:|",
-        f"| one 13 s run, {r['samples']} samples × 10 sub-steps, compiled (`_core.fly_r50`, 1 case) | "
+        f"| one 13 s run, {r['samples']} samples × 10 sub-steps, compiled (`aofc_rt.studies._r50_loop.fly_r50`, 1 case) | "
         f"{r['run_cpp_ms']:.2f} ms |",
         f"| the same, per case in a batch of 16 | {r['run_cpp_batch16_ms']:.2f} ms |",
         f"| the same run through `sim.run` (C++ controller, Python plant and sensors) | {r['run_sim_ms']:.0f} ms |",

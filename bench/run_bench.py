@@ -41,19 +41,19 @@ SCALING_N2 = (5, 10, 20, 50)
 PROJECTION_BOUND = 0.02  # W_max = V_max of the projection case
 BUDGETS_HZ = (400, 1000, 2000)
 
-# Goals of issue 4 (targets, not results).
+# Goals (targets, not results).
 GOAL_P50_NS = 200.0
 GOAL_P999_NS = 1000.0
 GOAL_INSTRUCTIONS = 3000.0
 GOAL_PYTHON_NS = 1500.0
-# Issue 13's, written once in bench_python.py (imported above): GOAL_PYTHON_STEP_NS, Controller.step
+# The Python step's, written once in bench_python.py (imported above): GOAL_PYTHON_STEP_NS, Controller.step
 # on the Intel Sapphire Rapids machine; GOAL_STEP_MANY_OVER_CPP, step_many per sample / C++ step.
 GOAL_REFERENCE_RATIO = 200.0
 GOAL_WORST_OVER_REALISTIC = 1.5
-# Issue 13's for the C++ step: instructions (baseline x86-64, GCC 12), p50 on the Intel Sapphire
+# The tighter goals for the C++ step: instructions (baseline x86-64, GCC 12), p50 on the Intel Sapphire
 # Rapids machine (on another machine the flag says how far off it is), and every worst case's p50
 # and p99.9 within GOAL_WORST_OVER_REALISTIC of the realistic ones.
-GOAL_INSTRUCTIONS_13 = 1300.0
+GOAL_INSTRUCTIONS_GCC12 = 1300.0
 GOAL_P50_NS_INTEL = 110.0
 
 
@@ -159,8 +159,8 @@ def make_cases(data: Path, design) -> dict:
         cat(real[0], np.zeros(n_zero)), cat(real[1], np.zeros(n_zero)), cat(real[2], np.zeros(n_zero)),
         cat(np.zeros(n), np.ones(n_zero)))
     add("subnormal_anchors", "the tiny-weights stream with W0 = V0 = +-1e-310 (subnormal) in the design: the weights "
-        "decay towards subnormal centres; each weight law reads W0 and V0 on every step (before 2026-12-22 the "
-        "core used them as given: every step then read subnormal operands, 6.4x the realistic p50 on an Intel)",
+        "decay towards subnormal centres; each weight law reads W0 and V0 on every step, flushed as the state is "
+        "(read as given, every step would read subnormal operands: 6.4x the realistic p50 on an Intel)",
         cat(real[0], np.zeros(n_zero)), cat(real[1], np.zeros(n_zero)), cat(real[2], np.zeros(n_zero)),
         cat(np.zeros(n), np.ones(n_zero)), anchor=1e-310)
     assert n_zero != n, "tiny_weights is told from its lead-in by length"
@@ -535,12 +535,12 @@ def fmt(x, nd=0):
 def markdown(R: dict) -> str:
     m, b, c = R["machine"], R["build"], R["cpp_step_ns"]
     L = []
-    L.append(f"Measured {R['generated']} on {m.get('cpu_model')} ({m['cpus_online']} CPUs"
+    # The date and the commit stay in results.json; the page gives the conditions a figure depends on.
+    L.append(f"Measured on {m.get('cpu_model')} ({m['cpus_online']} CPUs"
              f"{', virtual machine' if m.get('hypervisor') else ''}), Linux {m['kernel']}, "
              f"{b['compiler']} {b['compiler_version']}, `{b.get('flags')}`, {b.get('build_type')}, {b['isa']}; "
              f"load average {R['method']['loadavg_before'][0]:.2f} before, {R['method']['loadavg_after'][0]:.2f} after; "
-             f"pinned to CPU {m['pinned_cpu']}. Core: commit {str(R['git']['commit'])[:10]}"
-             f"{' with uncommitted changes in ' + ', '.join(R['git']['core_dirty_paths']) if R['git']['core_dirty'] else ''}.")
+             f"pinned to CPU {m['pinned_cpu']}.")
     L.append("")
     L.append(f"**C++ step, R-50 design** (`Traits<3, 0, 1, 5, 5>`), {c['steps_per_rep']:,} timed steps per case × "
              f"{R['method']['reps']} repetitions; each percentile is the median over repetitions, max the largest "
@@ -848,8 +848,8 @@ def main(argv=None) -> int:
         {"goal": "worst-case p99.9 / realistic p99.9", "target": f"≤ {GOAL_WORST_OVER_REALISTIC}",
          "measured": f"{worst_p999_ratio:.2f} ({worst_p999_name.replace('_', ' ')})",
          "met": worst_p999_ratio <= GOAL_WORST_OVER_REALISTIC},
-        {"goal": "instructions per step (issue 13)", "target": f"≤ {GOAL_INSTRUCTIONS_13:,.0f}",
-         "measured": f"{R['cpp_instructions_per_step']:,.0f}", "met": R["cpp_instructions_per_step"] <= GOAL_INSTRUCTIONS_13},
+        {"goal": "instructions per step (baseline x86-64, GCC 12)", "target": f"≤ {GOAL_INSTRUCTIONS_GCC12:,.0f}",
+         "measured": f"{R['cpp_instructions_per_step']:,.0f}", "met": R["cpp_instructions_per_step"] <= GOAL_INSTRUCTIONS_GCC12},
         {"goal": "C++ step p50 (goal for the Intel Sapphire Rapids machine)", "target": f"≤ {GOAL_P50_NS_INTEL:.0f} ns",
          "measured": f"{c['p50']:.0f} ns", "met": c["p50"] <= GOAL_P50_NS_INTEL},
         {"goal": "heap allocations in the timed loop", "target": "0", "measured": str(R["heap_allocations_in_timed_loop"]),

@@ -2,9 +2,11 @@
 
 ``Controller`` is the C++ core; ``aofc_rt.reference.Controller`` the NumPy reference of the same
 step; ``aofc_rt.design`` computes a design, ``aofc_rt.sim`` flies it on any plant (``sim.Plant``)
-and ``aofc_rt.metrics`` measures the run. ``aofc_rt.r50`` is the paper's R-50 example and its
-study, built on these; nothing in the library imports it (``aofc_rt.campaign``, Monte Carlo
-campaigns of its loop, is a study on top of it).
+and ``aofc_rt.metrics`` measures the run. ``aofc_rt.r50`` (the paper's R-50 plant and design) and
+``aofc_rt.jsbsim`` (JSBSim aircraft) are plants for it. The studies (``aofc_rt.studies``: the
+paper's R-50 study, the JSBSim comparison, the recipe's) sit on top and nothing in the library
+imports them; ``aofc_rt.campaign`` (Monte Carlo campaigns of the R-50 loop) on top of those.
+The layers are an import-linter contract in pyproject.toml.
 """
 from importlib import metadata as _metadata
 

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .reference import Status
+from .spec import Status
 
 __all__ = ["rms_tracking_error", "residual_oscillation", "limit_fraction", "limit_fractions",
            "actuator_limits", "hold_windows", "onsets", "away_from_onsets", "step_responses",
@@ -63,6 +63,15 @@ def rms_tracking_error(out: dict, reference: str = "y_rm", mask=None) -> float:
     """RMS of (reference - y); ``reference`` is "y_rm" (hedged) or "y_rm_unhedged".
 
     ``mask`` (boolean, per sample) restricts the samples, e.g. :func:`away_from_onsets`.
+
+    Examples
+    --------
+    >>> from aofc_rt import r50, sim
+    >>> out = sim.run(r50.paper_design(), duration=2.0)      # a 10° step at 1 s
+    >>> round(math.degrees(rms_tracking_error(out)), 2)
+    1.71
+    >>> round(math.degrees(rms_tracking_error(out, mask=away_from_onsets(out))), 2)
+    1.99
     """
     err = out[reference] - out["y"]
     if mask is not None:
@@ -74,6 +83,13 @@ def residual_oscillation(out: dict, last: float = 1.0) -> list[float]:
     """Peak-to-peak y over the last ``last`` seconds of each hold of the command.
 
     One value per hold, the hold before the first step included (0 when nothing moves).
+
+    Examples
+    --------
+    >>> from aofc_rt import r50, sim
+    >>> out = sim.run(r50.paper_design(), duration=2.0)      # level for 1 s, then the 10° step
+    >>> [round(math.degrees(p), 2) for p in residual_oscillation(out)]
+    [0.0, 12.88]
     """
     t, th = out["t"], out["y"]
     res = []
@@ -163,6 +179,14 @@ def step_responses(out: dict, band: float = 0.05) -> list[dict]:
     (the metrics of y; the key keeps the name of the paper's output), ``"reference"`` (of the
     unhedged reference model), and ``t50_theta_s``, ``t50_unhedged_s``, ``t50_hedged_s``: when y,
     the unhedged and the hedged reference model reach 50 % of the step after its onset.
+
+    Examples
+    --------
+    >>> from aofc_rt import r50, sim
+    >>> out = sim.run(r50.paper_design(), duration=2.0)
+    >>> s = step_responses(out)[0]
+    >>> s["t_onset"], round(s["theta"]["rise_s"], 3), round(s["theta"]["overshoot"], 3), s["theta"]["settling_s"]
+    (1.0, 0.215, 0.288, None)
     """
     t, c = out["t"], out["y_com"]
     idx = onsets(out)
@@ -258,17 +282,21 @@ def quasi_static_fit(out: dict, design) -> dict:
     return {"gain": gain, "r2": r2, "tau_W_s": tau}
 
 
-def diverged(out: dict, y_max: float = math.inf, weight_max: float = 1e3, *,
-             theta_max: float | None = None) -> bool:
+def diverged(out: dict, y_max: float = math.inf, weight_max: float = 1e3) -> bool:
     """True when the run left the region where the plant's model means anything.
 
     Any non-finite sample, any sample the controller rejected (a ``Status.REJECTED`` bit: e.g. a
     measurement beyond its guard), |y| above ``y_max`` (none by default; the R-50 study uses
-    ``r50.THETA_MAX`` = 90°) or a weight above ``weight_max``. ``theta_max`` is the former name of
-    ``y_max``. Weight projection (``W_PROJECTED``, ``V_PROJECTED``) alone is not divergence.
+    ``r50.THETA_MAX`` = 90°) or a weight above ``weight_max``. Weight projection (``W_PROJECTED``,
+    ``V_PROJECTED``) alone is not divergence.
+
+    Examples
+    --------
+    >>> from aofc_rt import r50, sim
+    >>> out = sim.run(r50.paper_design(), duration=2.0)
+    >>> diverged(out), diverged(out, y_max=0.1)       # the 10° step passes 0.1 rad
+    (False, True)
     """
-    if theta_max is not None:
-        y_max = theta_max
     arrays = [out[k] for k in ("y", "delta_cmd", "v_ad", "W", "V")]
     if not all(np.all(np.isfinite(a)) for a in arrays):
         return True
@@ -284,6 +312,14 @@ def summary(out: dict, design=None, *, pos_limit: float | None = None,
 
     ``limit_fraction`` uses the design's actuator limits or the given ones (:func:`limit_fractions`),
     and is None when the run has no actuator position (a plant without ``delta``).
+
+    Examples
+    --------
+    >>> from aofc_rt import r50, sim
+    >>> design = r50.paper_design()
+    >>> s = summary(sim.run(design, duration=2.0), design)
+    >>> round(s["rms_e_hedged_deg"], 2), round(s["max_residual_p2p_deg"], 2), s["limit_fraction"]
+    (1.71, 12.88, 0.185)
     """
     deg = _DEG
     osc = residual_oscillation(out)

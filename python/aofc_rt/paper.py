@@ -1,6 +1,6 @@
-"""``python -m aofc_rt.paper [OUT] [--coarse]``: forwards to ``python -m aofc_rt.r50.paper`` (the R-50 study's
-figures and report)."""
-from .r50.paper import main
+"""``python -m aofc_rt.paper [OUT] [--coarse]``: the R-50 paper study's figures and report
+(:mod:`aofc_rt.studies.r50.paper`)."""
+from .studies.r50.paper import main
 
 __all__ = ["main"]
 

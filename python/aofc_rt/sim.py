@@ -134,6 +134,18 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
     run without the hedge; the rest its telemetry and weights W, V before the sample's step), plus
     ``delta`` and ``Delta`` when the plant has ``delta`` and ``inversion_error``, plus y and each ȳ
     again under the plant's ``output_names``. For the R-50: ``theta``, ``q``, ``delta``, ``Delta``.
+
+    Examples
+    --------
+    >>> from aofc_rt import r50
+    >>> out = run(r50.paper_design(), duration=2.0)          # the R-50 and the paper's command
+    >>> out["y"].shape, out["W"].shape, float(out["t"][-1])
+    ((400,), (400, 6), 1.995)
+    >>> float(out["y_com"][199]), round(float(out["y_com"][200]), 4)      # the 10° step at 1 s
+    (0.0, 0.1745)
+    >>> ref = run(r50.paper_design(), backend="reference", duration=1.5)   # the NumPy controller: the same bits
+    >>> bool((ref["y"] == out["y"][:300]).all())
+    True
     """
     if not duration > 0:
         raise ValueError(f"duration: must be positive, got {duration}")
@@ -170,7 +182,7 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
 
     n = int(round(duration / design.dt))
     # The unhedged model on Python floats, each row summed in column order from 0.0 (not BLAS's @):
-    # the compiled closed loop of aofc/sim/closed_loop.hpp gives the same bits.
+    # the compiled closed loop of cpp/studies/r50/closed_loop.hpp gives the same bits.
     Phi = tuple(tuple(float(v) for v in row) for row in design.params["Phi_rm"])
     Gam = tuple(float(v) for v in design.params["Gamma_rm"][:, 0])
     x_u = [0.0] * design.r
@@ -347,8 +359,12 @@ class Sensors:
     ``noise`` and ``bias``: one number per measurement (y, then each ȳ), or one for all. The noise is
     drawn once per sample from ``numpy.random.default_rng(seed)`` (``y`` reads the same values until
     the next step), so runs with the same seed see the same sequence whatever the law. ``truth``
-    keeps the plant's own y of each measurement (row k of a :func:`run` is ``truth[k]``); ``delta``
-    (when the plant has it) and ``output_names`` are the plant's.
+    keeps the plant's own y of each measurement (row k of a :func:`run` is ``truth[k]``); ``delta``,
+    ``inversion_error`` and ``output_names`` (when the plant has them) are the plant's.
+
+    Measurement k is the plant's plus the bias plus ``noise`` times the k-th draw of
+    ``default_rng(seed).standard_normal(m)`` (m measurements), summed in that order: the compiled
+    R-50 loop's noisy sensors give the same bits with the (n, m) draw of the same generator.
     """
 
     def __init__(self, plant, noise, bias=0.0, seed=None) -> None:
@@ -363,6 +379,9 @@ class Sensors:
         names = getattr(plant, "output_names", None)
         if names is not None:
             self.output_names = names
+        inversion_error = getattr(plant, "inversion_error", None)   # the true Δ: the plant's, not measured
+        if inversion_error is not None:
+            self.inversion_error = inversion_error
         try:                                   # the plant's actuator position, copied after each step
             inspect.getattr_static(plant, "delta")
             self._has_delta = True

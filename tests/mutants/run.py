@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The mutation catalogue's runner (issue 15): does the test suite kill each mutant?
+"""The mutation catalogue's runner: does the test suite kill each mutant?
 
 Each file ``tests/mutants/catalogue/NAME.toml`` is one mutant (format: tests/mutants/README.md):
 its ``kind`` ("law": the same change in the C++ core and in the NumPy reference; "cpp-only";

@@ -93,8 +93,9 @@ def wide():
 
 # Under the poisoning allocator (make test-python-debug, make test-python-sanitize) the point is the
 # compiled module's memory: these files run only the generator and compilers and programs of their
-# own in subprocesses, so the plain pytest run covers them and the allocator runs skip them.
-NO_CORE_IN_PROCESS = {"test_c_api_names.py", "test_c_api_storage.py"}
+# own in subprocesses (the examples too), so the plain pytest run covers them and the allocator runs
+# skip them.
+NO_CORE_IN_PROCESS = {"test_c_api_names.py", "test_c_api_storage.py", "test_examples.py", "test_fmi_headers.py"}
 
 
 def pytest_collection_modifyitems(config, items):

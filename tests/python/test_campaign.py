@@ -18,8 +18,9 @@ from conftest import bits  # noqa: E402
 
 from aofc_rt import _core, campaign, r50, sim  # noqa: E402
 from aofc_rt.campaign import cluster, engine, report, results  # noqa: E402
-from aofc_rt.r50 import cases as r50_cases  # noqa: E402
-from aofc_rt.r50 import robustness  # noqa: E402
+from aofc_rt.studies import _r50_loop  # noqa: E402
+from aofc_rt.studies.r50 import cases as r50_cases  # noqa: E402
+from aofc_rt.studies.r50 import loop, robustness, runner  # noqa: E402
 
 # Short runs keep the file fast; every parameter group is dispersed.
 SPEC = """
@@ -108,8 +109,8 @@ def test_compiled_loop_is_sim_run_bit_for_bit(spec):
     built = [engine.build(spec, spec.case(i)) for i in range(4)]
     assert all(b.error is None for b in built)
     assert len({b.plant.n_delay for b in built}) > 1 and built[0].noise is not None
-    refs = [engine.simulate(b) for b in built]          # first: neither path changes a built case
-    for b, out, ref in zip(built, engine.fly(built), refs):
+    refs = [loop.simulate(b) for b in built]          # first: neither path changes a built case
+    for b, out, ref in zip(built, loop.fly(built), refs):
         assert set(sim.KEYS + sim.OPTIONAL_KEYS) <= set(ref)
         for key in ref:
             assert np.array_equal(bits(out[key]), bits(ref[key])), key
@@ -124,9 +125,9 @@ def test_compiled_loop_with_a_filter_is_sim_run_bit_for_bit(spec):
     comp = r50.paper_design(adaptation="composite")
     assert comp.dt == built[1].design.dt and float(comp.params["filter_order"]) > 0
     built[1].design = comp
-    refs = [engine.simulate(b) for b in built]
+    refs = [loop.simulate(b) for b in built]
     for batch in ([built[1]], built):
-        for b, out in zip(batch, engine.fly(batch)):
+        for b, out in zip(batch, loop.fly(batch)):
             ref = refs[built.index(b)]
             for key in ref:
                 assert np.array_equal(bits(out[key]), bits(ref[key])), key
@@ -142,7 +143,7 @@ def test_compiled_loop_without_sensors_is_the_paper_run():
     s = campaign.loads('[campaign]\nduration = 13.0\n[[designs]]\nname = "paper"\n', "nominal.toml")
     b = engine.build(s, s.case(0))
     assert b.noise is None
-    out = engine.fly([b])[0]
+    out = loop.fly([b])[0]
     _, ref = r50_cases.simulate(r50_cases.Case("nominal"))
     for key in ref:
         assert np.array_equal(bits(out[key]), bits(ref[key])), key
@@ -151,36 +152,36 @@ def test_compiled_loop_without_sensors_is_the_paper_run():
 def _inputs(n=10):
     d = r50.paper_design()
     p = r50.Plant(d.dt)
-    plant = {k: np.array([v], dtype=float) for k, v in engine._inputs(type("B", (), {"plant": p})()).items()}
+    plant = {k: np.array([v], dtype=float) for k, v in loop.plant_inputs(p).items()}
     inv = np.array([[d.info[k] for k in ("p", "Mq_hat", "Md_hat", "tau_hat")]])
     return d, plant, np.zeros((1, n)), inv
 
 
 def test_fly_r50_refuses_bad_inputs():
     d, plant, y_com, inv = _inputs()
-    assert _core.fly_r50([d], plant, y_com, inv)["y"].shape == (1, 10)
+    assert _r50_loop.fly_r50([d], plant, y_com, inv)["y"].shape == (1, 10)
     with pytest.raises(ValueError, match="y_com"):
-        _core.fly_r50([d], plant, np.zeros((2, 10)), inv)
+        _r50_loop.fly_r50([d], plant, np.zeros((2, 10)), inv)
     with pytest.raises(ValueError, match=r"plant\[Phi\]: wrong shape"):
-        _core.fly_r50([d], {**plant, "Phi": np.zeros((1, 4, 5))}, y_com, inv)
+        _r50_loop.fly_r50([d], {**plant, "Phi": np.zeros((1, 4, 5))}, y_com, inv)
     with pytest.raises(ValueError, match="missing key G1"):
-        _core.fly_r50([d], {k: v for k, v in plant.items() if k != "G1"}, y_com, inv)
+        _r50_loop.fly_r50([d], {k: v for k, v in plant.items() if k != "G1"}, y_com, inv)
     with pytest.raises(TypeError, match=r"plant\[h\]"):
-        _core.fly_r50([d], {**plant, "h": [0.0005]}, y_com, inv)
+        _r50_loop.fly_r50([d], {**plant, "h": [0.0005]}, y_com, inv)
     with pytest.raises(ValueError, match="n_delay"):
-        _core.fly_r50([d], {**plant, "n_delay": np.array([r50.MAX_DELAY_SUBSTEPS + 1.0])}, y_com, inv)
+        _r50_loop.fly_r50([d], {**plant, "n_delay": np.array([r50.MAX_DELAY_SUBSTEPS + 1.0])}, y_com, inv)
     with pytest.raises(ValueError, match="substeps"):
-        _core.fly_r50([d], {**plant, "substeps": np.array([0.5])}, y_com, inv)
+        _r50_loop.fly_r50([d], {**plant, "substeps": np.array([0.5])}, y_com, inv)
     with pytest.raises(ValueError, match="noise and bias"):
-        _core.fly_r50([d], plant, y_com, inv, np.zeros((1, 10, 2)))
+        _r50_loop.fly_r50([d], plant, y_com, inv, np.zeros((1, 10, 2)))
     with pytest.raises(ValueError, match="noise"):
-        _core.fly_r50([d], plant, y_com, inv, np.zeros((1, 9, 2)), np.zeros((1, 2)))
+        _r50_loop.fly_r50([d], plant, y_com, inv, np.zeros((1, 9, 2)), np.zeros((1, 2)))
     with pytest.raises(TypeError, match="Design"):
-        _core.fly_r50([object()], plant, y_com, inv)
+        _r50_loop.fly_r50([object()], plant, y_com, inv)
     with pytest.raises(ValueError, match="at least one"):
-        _core.fly_r50([], plant, y_com, inv)
+        _r50_loop.fly_r50([], plant, y_com, inv)
     with pytest.raises(ValueError, match="inversion"):
-        _core.fly_r50([d], plant, y_com, inv[:, :3])
+        _r50_loop.fly_r50([d], plant, y_com, inv[:, :3])
 
 
 # ---- specs -------------------------------------------------------------------------------------
@@ -291,7 +292,7 @@ def test_killed_worker_loses_no_case(spec, serial, tmp_path):
         assert len(first) == 2
 
         def kill(a, b):
-            if not killed:           # after the first part: the other tasks are queued or running
+            if not killed:           # after the first task: the other tasks are queued or running
                 killed.append(min(first))
                 os.kill(killed[0], signal.SIGKILL)
         res = cluster.run(spec, N, out, scheduler=lc.scheduler_address, cases_per_task=1, progress=False,
@@ -344,7 +345,7 @@ def test_robustness_maps_campaign_same_numbers_as_per_case_runs():
     grid = {"md": (0.45, 0.7), "mq": (2.0,), "td": (0.0, 0.05)}
     maps = robustness.run_maps(("paper",), jobs=1, **grid)
     cases, keys = robustness.map_cases(("paper",), **grid)
-    per_case = [res for res, _ in r50.runner.run_cases(cases, jobs=1)]
+    per_case = [res for res, _ in runner.run_cases(cases, jobs=1)]
     assert {maps["grid"]["paper"][f"{a:g},{b:g}"]["state"] for a in grid["md"] for b in grid["mq"]} >= {"infeasible"}
     for (kind, d, a, b), res in zip(keys, per_case):
         cell = maps["grid"][d][f"{a:g},{b:g}"] if kind == "grid" else maps["td"][d][f"{a:g}"]
@@ -366,9 +367,9 @@ def test_binding_names_the_shape_of_arrays_of_any_dimension():
     shape of the binding holds two dimensions; reading a third was out of bounds, seen under ASan)."""
     d, plant, y_com, inv = _inputs()
     with pytest.raises(ValueError, match=r"noise: has shape \(1, 10, 2, 1\), expected \(1, 10, 2\)"):
-        _core.fly_r50([d], plant, y_com, inv, np.zeros((1, 10, 2, 1)), np.zeros((1, 2)))
+        _r50_loop.fly_r50([d], plant, y_com, inv, np.zeros((1, 10, 2, 1)), np.zeros((1, 2)))
     with pytest.raises(ValueError, match=r"y_com: has shape \(1, 10, 1\)"):
-        _core.fly_r50([d], plant, np.zeros((1, 10, 1)), inv)
+        _r50_loop.fly_r50([d], plant, np.zeros((1, 10, 1)), inv)
     c = _core.Controller(d)
     with pytest.raises(ValueError, match=r"ybar: has shape \(4, 1, 1\), expected \(4, 1\)"):
         c.step_many(np.zeros(4), np.zeros(4), np.zeros((4, 1, 1)))
@@ -383,11 +384,11 @@ def test_fly_r50_in_many_threads_bit_identical_to_serial(spec):
     """Batches in four threads at once (the loop runs without the GIL) give the serial bits."""
     import threading
     built = [engine.build(spec, spec.case(i)) for i in range(8)]
-    serial = [engine.fly(built[i:i + 2]) for i in range(0, 8, 2)]
+    serial = [loop.fly(built[i:i + 2]) for i in range(0, 8, 2)]
     results = [None] * 4
 
     def work(k):
-        results[k] = engine.fly(built[2 * k:2 * k + 2])
+        results[k] = loop.fly(built[2 * k:2 * k + 2])
     threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
     for t in threads:
         t.start()

@@ -11,6 +11,7 @@ from conftest import bits
 from aofc_rt import campaign, r50
 from aofc_rt.campaign import engine
 from aofc_rt.campaign import spec as cspec
+from aofc_rt.studies.r50 import loop
 
 SEED = 11
 BASE = f'[campaign]\nseed = {SEED}\n[[designs]]\nname = "a"\n[[designs]]\nname = "b"\n'
@@ -205,7 +206,7 @@ def test_rates_at_their_bounds_fly_every_base():
     b = engine.build(s, s.case(0))
     b.design = r50.paper_design(rate_hz=3 * cspec.RATE_HZ_MAX)
     with pytest.raises(ValueError, match="compiled capacity"):
-        engine.fly([b])
+        loop.fly([b])
 
 
 def test_a_flown_case_needs_at_most_BYTES_PER_SAMPLE_a_sample():

@@ -1,4 +1,5 @@
-"""aofc_rt.jsbsim: the controller on JSBSim aircraft, and design.from_state_space (short runs)."""
+"""aofc_rt.jsbsim and aofc_rt.studies.jsbsim: the controller on JSBSim aircraft, and design.from_state_space
+(short runs)."""
 import math
 
 import numpy as np
@@ -12,6 +13,7 @@ from aofc_rt.reference import Status
 
 jsb = pytest.importorskip("jsbsim")
 from aofc_rt import jsbsim  # noqa: E402  (after the skip: it needs the extra)
+from aofc_rt.studies import jsbsim as jstudy  # noqa: E402
 
 DEG = math.pi / 180
 
@@ -107,7 +109,7 @@ def test_a_nonfinite_fdm_sample_reaches_the_controller_as_bad(c172):
 
 @pytest.fixture(scope="module")
 def f16():
-    plant = jsbsim.Plant("f16", rate_hz=100, **jsbsim.CONDITIONS["f16"])
+    plant = jsbsim.Plant("f16", rate_hz=100, **jstudy.CONDITIONS["f16"])
     return plant, jsbsim.identify(plant, "fit")
 
 
@@ -130,7 +132,6 @@ def test_the_least_squares_fit_predicts_the_f16_on_another_input(f16):
 # The study's claims on 12 s runs of a 5° step. Thresholds fixed from the design before these runs:
 # the reference model (ω = 1/(3τ) ≈ 6.7 rad/s, ζ = 0.8) settles to 2 % in about 4 / (ζ ω) ≈ 0.75 s, so
 # 5 s after the step every design in the loop holds θ within 10 % of the step (RMS over the last 6 s).
-# (The first part's threshold, 60 % of the step, was set after its first run; this replaces it.)
 @pytest.fixture(scope="module")
 def steps_runs(c172, f16):
     cmd = jsbsim.steps([(1.0, 5 * DEG)])
@@ -138,10 +139,10 @@ def steps_runs(c172, f16):
     for (plant, model) in (c172, f16):
         for dname, (ad, hd) in (("linear + hedge", (False, True)), ("NN + hedge", (True, True))):
             d = jsbsim.design(plant, adaptive=ad, hedge=hd, model=model)
-            for cname, kw in jsbsim.CASES.items():
+            for cname, kw in jstudy.CASES.items():
                 res[(plant.aircraft, cname, dname)] = sim.run(
                     d, duration=12.0, command=cmd,
-                    plant=jsbsim.Plant(plant.aircraft, **jsbsim.CONDITIONS[plant.aircraft], **kw))
+                    plant=jsbsim.Plant(plant.aircraft, **jstudy.CONDITIONS[plant.aircraft], **kw))
     return res
 
 
@@ -190,10 +191,10 @@ def test_with_the_hedge_the_slow_nn_tracks_the_weakened_f16_better_than_the_line
     cmd = jsbsim.steps([(1.0, 5 * DEG), (5.0, 0.0), (9.0, -5 * DEG)])
     rms = {}
     for dname in ("linear + hedge", "slow NN + hedge"):
-        ad, hd = jsbsim.DESIGNS[dname]
-        d = jsbsim.design(plant, adaptive=ad, hedge=hd, model=model, **jsbsim.DESIGN_KW.get(dname, {}))
+        ad, hd = jstudy.DESIGNS[dname]
+        d = jsbsim.design(plant, adaptive=ad, hedge=hd, model=model, **jstudy.DESIGN_KW.get(dname, {}))
         out = sim.run(d, duration=13.0, command=cmd,
-                      plant=jsbsim.Plant("f16", **jsbsim.CONDITIONS["f16"], effectiveness=0.5))
+                      plant=jsbsim.Plant("f16", **jstudy.CONDITIONS["f16"], effectiveness=0.5))
         assert np.all(out["status"] == Status.OK)
         rms[dname] = metrics.rms_tracking_error(out, "y_rm", metrics.away_from_onsets(out))
     assert rms["slow NN + hedge"] < rms["linear + hedge"], rms

@@ -1,6 +1,7 @@
-"""The adaptation laws beyond the paper on the R-50 scenario (aofc_rt.r50.laws; docs/paper.md, "Beyond the paper").
+"""The adaptation laws beyond the paper on the R-50 scenario (aofc_rt.studies.r50.laws; docs/paper.md, "Beyond the
+paper").
 
-Thresholds are the paper study's (``aofc_rt.r50.study.CLAIMS``, fixed before these runs were judged):
+Thresholds are the paper study's (``aofc_rt.studies.r50.study.CLAIMS``, fixed before these runs were judged):
 the Fig. 5-7 claims the paper's law fails (acceptable tracking, Fig. 7c) are asserted for the
 composite law with the same numbers, and the comparisons with the observer use the study's
 "oscillating" criterion (some hold's residual p2p > ``CLAIMS["sustained_p2p"]`` of the step).
@@ -11,10 +12,10 @@ from conftest import bits
 
 from aofc_rt import r50, sim
 from aofc_rt.campaign import engine, spec
-from aofc_rt.r50 import laws, robustness, study
-from aofc_rt.r50.cases import LAWS, noise_samples
-from aofc_rt.r50.report import CLAIM_TEXT
-from aofc_rt.r50.study import CLAIMS, Case
+from aofc_rt.studies.r50 import laws, loop, robustness, study
+from aofc_rt.studies.r50.cases import LAWS, noise_samples
+from aofc_rt.studies.r50.report import CLAIM_TEXT
+from aofc_rt.studies.r50.study import CLAIMS, Case
 
 
 @pytest.fixture(scope="module")
@@ -48,12 +49,12 @@ def test_reference_and_cpp_give_the_same_bits(law):
 
 @pytest.mark.parametrize("law", ["composite", "observer"])
 def test_compiled_campaign_loop_gives_sim_run_bits(law):
-    """The robustness maps fly the laws through _core.fly_r50: the same bits as sim.run on r50.Plant, noisy too."""
+    """The robustness maps fly the laws through the compiled R-50 loop: the same bits as sim.run on r50.Plant, noisy too."""
     s = spec.loads(f'[campaign]\nduration = 4.0\n[[designs]]\nname = "{law}"\nbase = "{law}"\n'
                    '[sensors.theta_noise]\ndist = "fixed"\nvalue = 0.001\n', "laws")
     b = engine.build(s, s.case(0))
     assert b.design.adaptation == law
-    a, c = engine.fly([b])[0], engine.simulate(b)
+    a, c = loop.fly([b])[0], loop.simulate(b)
     for key in ("y", "delta_cmd", "v_ad", "Delta_h_hat", "eps", "W", "y_rm", "Delta"):
         assert np.array_equal(bits(a[key]), bits(c[key])), key
 

@@ -1,4 +1,4 @@
-"""Each block against the paper and first principles (issue 15), not only C++ against NumPy.
+"""Each block against the paper and first principles, not only C++ against NumPy.
 
 Every expected value here is written out from the paper (equation numbers are the paper's) or from
 the README's "Design choices", independently of the function being checked: μ (eq. 38) from the

@@ -1,6 +1,6 @@
 """The paper's claims ("Design and Performance Results", Figs. 5-7) as tests on measured numbers.
 
-Thresholds are ``aofc_rt.r50.study.CLAIMS`` (one place, with the paper's words). A claim that does not hold
+Thresholds are ``aofc_rt.studies.r50.study.CLAIMS`` (one place, with the paper's words). A claim that does not hold
 with the paper's numbers is a strict xfail on the paper's design, and a passing test on the tuned
 design where a choice the paper leaves open makes it hold; Fig. 7c holds on neither, and
 ``test_fig7c_why`` shows why. See docs/paper.md.
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from aofc_rt import metrics, r50
-from aofc_rt.r50 import study
-from aofc_rt.r50.study import CLAIMS, Case
+from aofc_rt.studies.r50 import study
+from aofc_rt.studies.r50.study import CLAIMS, Case
 
 AMPS = (10.0, 5.0)
 

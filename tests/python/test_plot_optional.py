@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from aofc_rt.r50 import _plot, paper, robustness
+from aofc_rt.studies.r50 import _plot, paper, robustness
 
 HINT = re.escape("pip install aofc_rt[plot]")
 
@@ -41,7 +41,8 @@ def test_paper_fails_before_running_anything(no_matplotlib, tmp_path):
 def test_package_imports_without_matplotlib():
     code = ("import sys; sys.modules['matplotlib'] = None\n"
             "import aofc_rt, aofc_rt.design, aofc_rt.reference, aofc_rt.sim, aofc_rt.metrics, aofc_rt.checkpoint\n"
-            "import aofc_rt.r50, aofc_rt.r50.study, aofc_rt.r50.paper, aofc_rt.r50.robustness, aofc_rt.r50.demo\n"
+            "import aofc_rt.r50, aofc_rt.demo, aofc_rt.studies.r50.study, aofc_rt.studies.r50.paper\n"
+            "import aofc_rt.studies.r50.robustness, aofc_rt.studies.jsbsim\n"
             "from aofc_rt import r50, sim\n"
             "out = sim.run(r50.paper_design(), duration=0.1)\n"
             "assert 'matplotlib.pyplot' not in sys.modules and len(out['t']) == 20\n")

@@ -1,5 +1,5 @@
 """The R-50 plant's contract at its boundaries, its command, its airframe file and the scenario's cases
-(gaps found by mutmut over r50/__init__.py and r50/cases.py, tests/mutants/mutmut/triage.md)."""
+(gaps found by mutmut over r50.py and studies/r50/cases.py, tests/mutants/mutmut/triage.md)."""
 import math
 
 import numpy as np
@@ -8,7 +8,7 @@ import scipy.linalg
 
 from aofc_rt import design as design_mod
 from aofc_rt import r50, sim
-from aofc_rt.r50 import cases
+from aofc_rt.studies.r50 import cases
 
 DEG = math.pi / 180
 

@@ -23,8 +23,9 @@ def test_nothing_in_the_library_imports_a_study():
     import re
 
     root = pathlib.Path(recipe.__file__).resolve().parents[1]
+    above = {"studies", "campaign", "paper.py", "demo.py"}    # the studies, and what sits on them
     for path in root.rglob("*.py"):
-        if "studies" in path.relative_to(root).parts:
+        if above & set(path.relative_to(root).parts):
             continue
         text = path.read_text()
         assert not re.search(r"^\s*(from\s+(\.+|aofc_rt\.)studies|import\s+aofc_rt\.studies)", text, re.M), path

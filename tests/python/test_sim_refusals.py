@@ -4,7 +4,7 @@ import pytest
 from test_sim_plant import DoubleIntegrator, command, di_design
 
 from aofc_rt import r50, sim
-from aofc_rt.r50 import cases
+from aofc_rt.studies.r50 import cases
 
 
 @pytest.mark.parametrize("names, ok", [

@@ -1,4 +1,4 @@
-"""Controller.step's fast path (issue 13): arguments of the common types (float, int, numpy.float64;
+"""Controller.step's fast path: arguments of the common types (float, int, numpy.float64;
 ȳ a list, a tuple or a contiguous float64 array), by position or by name, go straight to the core;
 every other call goes through the general conversion. Both must give the same bits, the same
 telemetry and the same state, and the same errors; step_many must equal repeated step."""

@@ -1,31 +1,30 @@
 """One campaign case end to end: its design, plant and inputs, the compiled run, the metrics row.
 
-:func:`fly` runs cases through the compiled closed loop (``_core.fly_r50``: the controller and
-the R-50 plant in C++, a batch with the GIL released); :func:`simulate` runs one case through
-``aofc_rt.sim.run`` on the Python ``r50.Plant`` (the reference path, the same bits). Both give a
-``sim.run``-style output, so :func:`row` measures either with ``r50.evaluation.evaluate``.
-Nothing here imports Dask or pyarrow.
+A case is built (:class:`Built`, what :mod:`aofc_rt.studies.r50.loop` flies) and flown in batches
+through the compiled closed loop (:func:`aofc_rt.studies.r50.loop.fly`); ``loop.simulate`` flies
+one through ``aofc_rt.sim.run`` on the Python ``r50.Plant`` (the reference path, the same bits).
+Both give a ``sim.run``-style output, so :func:`row` measures either with
+``studies.r50.evaluation.evaluate``. Nothing here imports Dask or pyarrow.
 """
 from __future__ import annotations
 
 import functools
 import itertools
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 
-from .. import _core, sim
 from .. import metrics as _metrics
 from .. import r50 as _r50
-from ..r50 import cases as _cases
-from ..r50 import evaluation as _evaluation
+from ..studies.r50 import cases as _cases
+from ..studies.r50 import evaluation as _evaluation
+from ..studies.r50 import loop as _loop
 from . import spec as _spec
 from .spec import Spec
 
-__all__ = ["Built", "build", "fly", "simulate", "row", "run_cases", "run_task", "METRICS", "Sensors", "BATCH",
-           "FLY_BYTES", "batch_size"]
+__all__ = ["Built", "build", "row", "run_cases", "run_task", "METRICS", "BATCH", "FLY_BYTES", "batch_size"]
 
 #: Cases per call of the compiled loop at most, and the memory a batch may hold (each case at most
 #: ``spec.BYTES_PER_SAMPLE`` a sample): they bound the memory of one call's arrays.
@@ -44,7 +43,10 @@ def _design(base: str, md: float, mq: float, adaptive: bool, hedge: bool, rate_h
 
 
 class Built:
-    """A case made ready to fly: design, plant, command samples and sensor noise (or None)."""
+    """A case made ready to fly: design, plant, command samples and sensor noise (or None).
+
+    It has what :func:`aofc_rt.studies.r50.loop.fly` and ``loop.simulate`` read.
+    """
 
     def __init__(self, spec: Spec, case: dict):
         self.case = case
@@ -71,15 +73,18 @@ class Built:
                                           case["command.hold"])
         dt = self.design.dt
         self.y_com = self.command.samples(np.arange(self.n) * dt)    # sim.run's command(k * dt)
+        self.sensors: tuple | None = None
         self.noise: Any = None
         self.bias: Any = None
         if spec.noisy:
-            z = spec.noise_rng(case["sample"]).standard_normal((self.n, 2))
-            self.noise = z * np.array([case["sensors.theta_noise"], case["sensors.q_noise"]])
-            self.bias = np.array([case["sensors.theta_bias"], case["sensors.q_bias"]])
+            std = (case["sensors.theta_noise"], case["sensors.q_noise"])
+            bias = (case["sensors.theta_bias"], case["sensors.q_bias"])
+            self.sensors = (std, bias, spec.noise_seed(case["sample"]))
+            self.noise = _loop.noise(std, self.sensors[2], self.n)
+            self.bias = np.array(bias)
 
     def r50_case(self) -> _cases.Case:
-        """The case as an ``r50.cases.Case`` (what ``evaluate`` reads: labels and the amplitude)."""
+        """The case as a ``studies.r50.cases.Case`` (what ``evaluate`` reads: labels and the amplitude)."""
         c = self.case
         return _cases.Case(f"case {c['case']}", c["base"],
                            {"md_hat_ratio": c["design.md_hat_ratio"], "mq_hat_ratio": c["design.mq_hat_ratio"],
@@ -91,108 +96,12 @@ def build(spec: Spec, case: dict) -> Built:
     return Built(spec, case)
 
 
-class Sensors:
-    """A plant's measurements with a bias and a noise sample per controller sample (sim.Plant).
-
-    Measurement k is ``(theta + bias[0]) + noise[k, 0]`` and ``(q + bias[1]) + noise[k, 1]``, as
-    ``aofc/sim/closed_loop.hpp``; ``delta`` and ``inversion_error`` are the plant's own.
-    """
-
-    def __init__(self, plant, noise: np.ndarray, bias: np.ndarray):
-        self.plant, self.dt = plant, plant.dt
-        self._noise = [tuple(float(v) for v in r) for r in noise]
-        self._bias = (float(bias[0]), float(bias[1]))
-        self._k = 0
-
-    def _measure(self):
-        th, q = self.plant.y
-        nz = self._noise[min(self._k, len(self._noise) - 1)]   # the last step's is never read
-        return th + self._bias[0] + nz[0], q + self._bias[1] + nz[1]
-
-    @property
-    def y(self):
-        return self._measure()
-
-    @property
-    def delta(self):
-        return self.plant.delta
-
-    def step(self, u):
-        self.plant.step(u)
-        self._k += 1
-        return self._measure()
-
-    def inversion_error(self, u, design):
-        return self.plant.inversion_error(u, design)
-
-
-def _inputs(b: Built) -> dict:
-    p = b.plant
-    return {"A": p.A, "B": p.B, "Phi": p._Phi, "G0": p._G0, "G1": p._G1, "x0": p.x, "h": p.h, "tau": p.tau,
-            "pos_limit": p.pos_limit, "rate_limit": p.rate_limit, "substeps": p.substeps, "n_delay": p.n_delay}
-
-
-def _with_time(out: dict, b: Built) -> dict:
-    out["t"] = np.arange(b.n) * b.design.dt          # sim.run's k * dt, the same bits
-    out["y_com"] = b.y_com
-    out["theta"], out["q"] = out["y"], np.ascontiguousarray(out["ybar"][:, 0])
-    return out
-
-
-def fly(built: Sequence[Built]) -> list[dict]:
-    """The compiled runs of ``built`` (feasible, all of one duration and design dimensions).
-
-    Returns one ``sim.run``-style output per case (plus ``u_cmd``, ``nn_gain``).
-
-    Examples
-    --------
-    >>> from aofc_rt import campaign
-    >>> s = campaign.loads('[[designs]]\\nname = "paper"\\n')
-    >>> out = fly([build(s, s.case(0))])[0]
-    >>> out["y"].shape, out["W"].shape
-    ((2600,), (2600, 6))
-    """
-    if not built:
-        return []
-    n = built[0].n
-    keys = ("A", "B", "Phi", "G0", "G1", "x0", "h", "tau", "pos_limit", "rate_limit", "substeps", "n_delay")
-    ins = [_inputs(b) for b in built]
-    plant = {k: np.array([i[k] for i in ins], dtype=float) for k in keys}
-    inv = np.array([[b.design.info[k] for k in ("p", "Mq_hat", "Md_hat", "tau_hat")] for b in built])
-    y_com = np.stack([b.y_com for b in built])
-    noisy = built[0].noise is not None
-    noise = np.stack([b.noise for b in built]) if noisy else None
-    bias = np.stack([b.bias for b in built]) if noisy else None
-    res = _core.fly_r50([b.design for b in built], plant, y_com, inv, noise, bias)
-    outs = []
-    for i, b in enumerate(built):
-        assert b.n == n
-        outs.append(_with_time({k: v[i] for k, v in res.items()}, b))
-    return outs
-
-
-def simulate(b: Built) -> dict:
-    """The same run through ``aofc_rt.sim.run`` on a new ``r50.Plant`` (and :class:`Sensors`).
-
-    Examples
-    --------
-    >>> from aofc_rt import campaign
-    >>> s = campaign.loads('[[designs]]\\nname = "paper"\\n')
-    >>> b = build(s, s.case(0))
-    >>> bool((simulate(b)["y"] == fly([b])[0]["y"]).all())
-    True
-    """
-    fresh = _r50.Plant(**b.plant_kwargs)
-    plant = fresh if b.noise is None else Sensors(fresh, b.noise, b.bias)
-    return sim.run(b.design, duration=b.n * b.design.dt, command=b.command, plant=plant)
-
-
 def _f(x) -> float:
     return math.nan if x is None else float(x)
 
 
 def row(spec: Spec, b: Built, out: dict | None) -> dict:
-    """The case's inputs and metrics (``r50.evaluation.evaluate`` of ``out``), flat."""
+    """The case's inputs and metrics (``studies.r50.evaluation.evaluate`` of ``out``), flat."""
     r = dict(b.case)
     r.update({k: math.nan for k in METRICS})
     r["error"] = b.error or ""
@@ -265,7 +174,7 @@ def _run_batch(spec: Spec, cases: list[dict]) -> tuple[list[dict], list[dict | N
         if b.error is None:
             groups.setdefault((b.n, b.design.dims), []).append(i)
     for idx in groups.values():
-        for i, o in zip(idx, fly([built[i] for i in idx])):
+        for i, o in zip(idx, _loop.fly([built[i] for i in idx])):
             outs[i] = o
     return [row(spec, b, o) for b, o in zip(built, outs)], outs
 

@@ -12,7 +12,7 @@ A spec names the designs flown and a distribution for each dispersed parameter::
 
     [[designs]]              # every sample is flown by every design (paired comparison)
     name = "paper"
-    base = "paper"           # "paper" (r50.paper_design), "tuned", "composite" or "observer" (r50.cases)
+    base = "paper"           # "paper" (r50.paper_design), "tuned", "composite" or "observer" (studies.r50.cases)
     adaptive = true          # the NN on
     hedge = true
 
@@ -87,7 +87,7 @@ MAX_SAMPLES = 2 ** 19
 BYTES_PER_SAMPLE = 2048
 #: Cases per task at most: a task holds its rows (a few KiB each) until it returns them.
 MAX_CASES_PER_TASK = 100_000
-BASES = ("paper", "tuned", "composite", "observer", "observer_f40")   # keys of r50.cases.DESIGNS
+BASES = ("paper", "tuned", "composite", "observer", "observer_f40")   # keys of studies.r50.cases.DESIGNS
 _CAMPAIGN_KEYS = {"name": str, "seed": int, "duration": float, "rate_hz": float, "substeps": int,
                   "cases_per_task": int, "limits_max": float}
 _DESIGN_KEYS = {"name": str, "base": str, "adaptive": bool, "hedge": bool}
@@ -197,9 +197,13 @@ class Spec:
         row.update(values)
         return row
 
+    def noise_seed(self, sample: int) -> np.random.SeedSequence:
+        """The seed of sample ``sample``'s sensor noise (each generator made from it draws the same numbers)."""
+        return np.random.SeedSequence(self.seed, spawn_key=(sample, len(PARAMETERS)))
+
     def noise_rng(self, sample: int) -> np.random.Generator:
         """The sensor-noise generator of sample ``sample``."""
-        return np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(sample, len(PARAMETERS))))
+        return np.random.default_rng(self.noise_seed(sample))
 
 
 def load(path) -> Spec:

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""mutmut 3 over the Python-only numerical code (issue 15), in a scratch copy of the repository.
+"""mutmut 3 over the Python-only numerical code, in a scratch copy of the repository.
 
     tests/mutants/mutmut/run.py                     # everything in scope (see setup.cfg, SCOPE)
     tests/mutants/mutmut/run.py --only 'aofc_rt.sim.*'   # mutmut name globs
@@ -41,7 +41,7 @@ VENV_PY = ROOT / ".venv" / "bin" / "python"
 SCOPE = (
     "aofc_rt.design.xǁDesignǁ*", "aofc_rt.design.x_param_shapes__*", "aofc_rt.design.x__*",
     "aofc_rt.design.x_zoh__*", "aofc_rt.design.x_companion__*", "aofc_rt.design.x_make__*",
-    "aofc_rt.sim.*", "aofc_rt.r50.*", "aofc_rt.r50.cases.*",
+    "aofc_rt.sim.*", "aofc_rt.r50.*", "aofc_rt.studies.r50.cases.*",
 )
 STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 34: "skipped",
           35: "suspicious", 36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout",

@@ -1,13 +1,7 @@
 """The paper's R-50 helicopter pitch example: plant (eq. 68-70), true inversion error (eq. 78), paper design.
 
-This package is the example and its study, built on the library and not part of it: nothing in the
-library imports it (the campaign study ``aofc_rt.campaign`` sits on top of it). Its modules:
-:mod:`.cases` (the scenario as named cases and one run per case), :mod:`.evaluation` (a run's
-numbers), :mod:`.claims` (the paper's claims, thresholds and judgement), :mod:`.runner` (runs on
-all cores, progress bar), :mod:`.report` (JSON and Markdown), :mod:`.study` (all of their names in
-one place), :mod:`.robustness` (maps), :mod:`.paper`
-(``python -m aofc_rt.r50.paper``: figures and report), :mod:`.laws` (``python -m aofc_rt.r50.laws``: the
-adaptation laws beyond the paper side by side) and :mod:`.demo` (``python -m aofc_rt.r50.demo``).
+The plant and the paper's design only; the study of the example (its cases, claims, maps, report)
+is :mod:`aofc_rt.studies.r50`, on top of the library.
 
 :func:`paper_design` records the R-50 :class:`Plant` and :func:`paper_command` in the design's
 ``info`` (``"plant"``, ``"command"``), so ``aofc_rt.sim.run(r50.paper_design(), ...)`` flies the
@@ -22,8 +16,8 @@ import math
 import numpy as np
 import scipy.linalg
 
-from .. import design as _design
-from ..sim import _row_dot
+from . import design as _design
+from .sim import _row_dot
 
 __all__ = ["A", "B", "COEFFICIENTS", "airframe", "Plant", "paper_design", "paper_command", "inversion_error",
            "save_airframe_text", "DEG", "TAU", "T_D", "POS_LIMIT", "RATE_LIMIT", "THETA_MAX", "MAX_DELAY_SUBSTEPS",
@@ -83,7 +77,7 @@ T_D = 0.03                 # time delay [s]
 POS_LIMIT = 7.8 * DEG      # actuator position limit [rad]
 RATE_LIMIT = 78.0 * DEG    # actuator rate limit [rad/s]
 THETA_MAX = math.pi / 2    # beyond this pitch a run has left the linear model (metrics.diverged)
-MAX_DELAY_SUBSTEPS = 4096  # the compiled plant's delay queue (aofc/sim/r50_plant.hpp: kMaxDelay)
+MAX_DELAY_SUBSTEPS = 4096  # the compiled plant's delay queue (cpp/studies/r50/r50_plant.hpp: kMaxDelay)
 MAX_SUBSTEPS = 1000        # and its sub-steps per sample (kMaxSubsteps)
 
 
@@ -93,7 +87,7 @@ def _rows(M) -> tuple:
 
 def _affine(M: tuple, x, b: tuple, s: float) -> list[float]:
     """M x + b s: each row summed over the columns in order from 0.0 (``sim``'s row sum), then
-    + b_i s, on Python floats one IEEE operation at a time as ``aofc/sim/r50_plant.hpp`` (BLAS's
+    + b_i s, on Python floats one IEEE operation at a time as ``cpp/studies/r50/r50_plant.hpp`` (BLAS's
     ``@`` rounds otherwise)."""
     return [_row_dot(row, x) + bi * s for row, bi in zip(M, b)]
 
@@ -113,7 +107,7 @@ class Plant:
 
     ``coefficients`` replaces some of eq. 69's :data:`COEFFICIENTS` (a dispersed airframe; the
     design keeps the nominal ones). Every sum runs in a fixed order on Python floats, so the
-    compiled plant ``aofc/sim/r50_plant.hpp`` (``aofc_rt.campaign``) gives the same bits.
+    compiled plant ``cpp/studies/r50/r50_plant.hpp`` (:mod:`aofc_rt.studies.r50.loop`) gives the same bits.
 
     Examples
     --------
@@ -250,6 +244,16 @@ def paper_design(*, rate_hz: float = 200.0, adaptive: bool = True, hedge: bool =
     ``info`` also holds ``"plant"`` (the class :class:`Plant`, which ``sim.run`` calls as
     ``Plant(dt=design.dt, **plant_kwargs)``) and ``"command"`` (``paper_command()``): the plant and
     command :func:`aofc_rt.sim.run` flies when it is given none.
+
+    Examples
+    --------
+    >>> d = paper_design()
+    >>> d.dt, d.r, d.info["plant"] is Plant
+    (0.005, 3, True)
+    >>> paper_design(md_hat_ratio=0.4)
+    Traceback (most recent call last):
+    ...
+    ValueError: d_r: |d_r| = 386.267 must exceed half the true |-965.668| (eq. 22-23)
     """
     act_tau = _design._pos("act_tau", act_tau)  # before it divides M̂δ below
     rate_hz = _design._pos("rate_hz", rate_hz)  # before it divides the spacing and delay below

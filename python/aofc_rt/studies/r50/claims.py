@@ -2,7 +2,7 @@
 
 :data:`CLAIMS` holds the threshold each claim is tested against (``tests/python/test_paper_claims.py``);
 :func:`claims` judges a run without and a run with the NN (results of
-:func:`aofc_rt.r50.evaluation.evaluate`).
+:func:`aofc_rt.studies.r50.evaluation.evaluate`).
 """
 from __future__ import annotations
 

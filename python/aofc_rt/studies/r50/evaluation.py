@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import metrics
-from ..reference import Status
-from . import DEG, THETA_MAX
+from ... import metrics
+from ...r50 import DEG, THETA_MAX
+from ...spec import Status
 from .cases import Case
 from .claims import CLAIMS
 

@@ -12,8 +12,8 @@ import dataclasses
 
 import numpy as np
 
-from .. import sim
-from . import DEG, paper_command, paper_design
+from ... import sim
+from ...r50 import DEG, paper_command, paper_design
 
 __all__ = ["Case", "DESIGNS", "LAWS", "tuned_design", "composite_design", "observer_design", "observer_f40_design",
            "build_design",
@@ -123,8 +123,8 @@ class _TrueOutput:
 def simulate(case: Case):
     """(design, sim.run output) for ``case``; ValueError if the design is infeasible.
 
-    With ``case.sensors`` the controller measures θ and q through the campaign's
-    :class:`aofc_rt.campaign.engine.Sensors` (no bias, the noise of :func:`noise_samples`); the output's
+    With ``case.sensors`` the controller measures θ and q through :class:`aofc_rt.sim.Sensors` (no
+    bias, the noise of :func:`noise_samples`); the output's
     ``y``, ``theta``, ``q`` are then the plant's true values, what the metrics judge, and
     ``y_measured`` what the controller saw.
     """
@@ -132,11 +132,11 @@ def simulate(case: Case):
     command = paper_command(case.amplitude_deg * DEG)
     if case.sensors is None:
         return design, sim.run(design, duration=case.duration, command=command, **case.plant)
-    from ..campaign.engine import Sensors  # the campaign imports this module
+    th, q, seed = case.sensors
     n = int(round(case.duration / design.dt))
     true = _TrueOutput(design.info["plant"](dt=design.dt, **case.plant))
     out = sim.run(design, duration=case.duration, command=command,
-                  plant=Sensors(true, noise_samples(case, n), np.zeros(2)))
+                  plant=sim.Sensors(true, (th * DEG, q * DEG), 0.0, int(seed)))
     y = np.array(true.true[:n])
     out["y_measured"] = out["y"]
     out["y"] = out["theta"] = np.ascontiguousarray(y[:, 0])

@@ -1,4 +1,4 @@
-"""``python -m aofc_rt.r50.paper [OUT]``: the paper's Figures 5-7 again, every claim measured, ablations, maps.
+"""``python -m aofc_rt.studies.r50.paper [OUT]``: the paper's Figures 5-7 again, every claim measured, ablations, maps.
 
 (``python -m aofc_rt.paper`` forwards here.) Writes into OUT (default ``out/paper/``): ``fig5.png`` and ``fig6.png``
 (pitch tracking without and with the NN), ``fig7.png`` (W, V, Δ against v_ad), the same for the tuned design
@@ -15,11 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from .. import metrics
-from . import DEG, POS_LIMIT, RATE_LIMIT, _plot, robustness
-from .cases import AMPLITUDE_DEG, Case, tuned_design  # noqa: F401
+from ... import metrics
+from ...r50 import DEG, POS_LIMIT, RATE_LIMIT
+from . import _plot, robustness
+from .cases import AMPLITUDE_DEG, Case
 from .claims import CLAIMS, claims
-from .report import CLAIM_TEXT, RUN_HEADER, jsonable, write_json, write_report  # noqa: F401
+from .report import write_json, write_report
 from .runner import run_cases
 
 __all__ = ["main", "FIGURE_CASES", "ablation_cases", "FIG7C_STUDY", "figure_pitch", "figure_nn"]

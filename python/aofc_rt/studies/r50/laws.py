@@ -1,6 +1,6 @@
-"""``python -m aofc_rt.r50.laws [OUT]``: the three adaptation laws side by side on the paper's scenario.
+"""``python -m aofc_rt.studies.r50.laws [OUT]``: the three adaptation laws side by side on the paper's scenario.
 
-The laws (:data:`aofc_rt.r50.cases.LAWS`, each a design of :data:`aofc_rt.r50.cases.DESIGNS`, the
+The laws (:data:`aofc_rt.studies.r50.cases.LAWS`, each a design of :data:`aofc_rt.studies.r50.cases.DESIGNS`, the
 paper's numbers otherwise): ``paper`` (eq. 66), ``composite`` (eq. 66 plus a fit of the NN to the
 filtered hedged-error estimate Δ̂_h) and ``observer`` (no NN: v_ad = Δ̂_h), and a control,
 ``observer_f40`` (the observer with the composite law's filter): :data:`COMPARED`. Writes into OUT (default
@@ -8,7 +8,7 @@ filtered hedged-error estimate Δ̂_h) and ``observer`` (no NN: v_ad = Δ̂_h), 
 observer (:func:`figures`, with matplotlib): the comparison (:func:`comparison_cases`), the
 ablations (:func:`ablation_cases`: sample rate, amplitude, sensor noise, hedge), the plant's actuator
 away from the controller's model (:func:`mismatch_cases`), the robustness maps
-of :mod:`aofc_rt.r50.robustness` for each law and, with ``--jsbsim``, the laws on the JSBSim aircraft
+of :mod:`aofc_rt.studies.r50.robustness` for each law and, with ``--jsbsim``, the laws on the JSBSim aircraft
 (:func:`jsbsim_runs`). docs/paper.md, "Beyond the paper", quotes these tables.
 """
 from __future__ import annotations
@@ -21,8 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from .. import metrics
-from . import DEG, robustness
+from ... import metrics
+from ...r50 import DEG
+from . import robustness
 from .cases import AMPLITUDE_DEG, LAWS, Case
 from .report import RUN_HEADER, _f, _pct, robustness_lines, run_row, write_json
 from .runner import run_cases
@@ -32,7 +33,7 @@ __all__ = ["LAWS", "COMPARED", "JSBSIM_KW", "RATES", "AMPLITUDES", "NOISE", "NOI
            "run_all", "jsbsim_runs", "write_report", "figures", "main", "LAW_HEADER", "law_row", "compact_lines"]
 
 #: The designs compared: the three laws and the control ``observer_f40`` (the observer with the composite
-#: law's filter F = 40²/(s + 40)², :func:`aofc_rt.r50.cases.observer_f40_design`).
+#: law's filter F = 40²/(s + 40)², :func:`aofc_rt.studies.r50.cases.observer_f40_design`).
 COMPARED = (*LAWS, "observer_f40")
 #: :func:`aofc_rt.jsbsim.design` keywords of each compared design.
 JSBSIM_KW: dict[str, dict[str, Any]] = {
@@ -78,7 +79,7 @@ def mismatch_cases(laws=COMPARED) -> list[Case]:
 
 
 def extras(out: dict) -> dict:
-    """Numbers beyond :func:`aofc_rt.r50.evaluation.evaluate`: control activity and the estimate Δ̂_h.
+    """Numbers beyond :func:`aofc_rt.studies.r50.evaluation.evaluate`: control activity and the estimate Δ̂_h.
 
     ``rms_delta_cmd_rate_deg_s``: RMS of the commanded surface rate (first difference of δ_cmd / dt)
     away from onsets (:func:`aofc_rt.metrics.away_from_onsets`: the steps themselves make jumps of δ_cmd
@@ -112,7 +113,7 @@ LAW_HEADER = (RUN_HEADER.split("\n")[0] + " Δ̂_h vs Δ_h: corr / nRMS | RMS d�
 
 
 def law_row(r: dict) -> str:
-    """One line of :data:`LAW_HEADER`'s table: :func:`aofc_rt.r50.report.run_row` and the :func:`extras`."""
+    """One line of :data:`LAW_HEADER`'s table: :func:`aofc_rt.studies.r50.report.run_row` and the :func:`extras`."""
     if r["state"] in ("diverged", "infeasible"):
         return run_row(r) + " |"
     e = r.get("Delta_h_hat_vs_Delta_h")
@@ -136,10 +137,10 @@ def run_all(*, jobs: int | None = None, coarse: bool = False, maps: bool = True)
 
 def jsbsim_runs(aircraft=("c172p", "c182"), cases=("nominal", "effectiveness -50 %", "c.g. 3 in aft", "delay x2"),
                 *, laws=COMPARED, duration: float = 30.0) -> dict:
-    """Each of ``laws`` (:data:`JSBSIM_KW`), hedge on, on the JSBSim scenario (:func:`aofc_rt.jsbsim.study`).
+    """Each of ``laws`` (:data:`JSBSIM_KW`), hedge on, on the JSBSim scenario (:func:`aofc_rt.studies.jsbsim.study`).
 
     The c182 flies at the c172p's condition. Returns {aircraft: {(case, law): numbers of
-    :func:`aofc_rt.jsbsim.evaluate`, :func:`extras` less the Δ_h comparison (JSBSim gives no Δ) and
+    :func:`aofc_rt.studies.jsbsim.evaluate`, :func:`extras` less the Δ_h comparison (JSBSim gives no Δ) and
     ``rms_e_unhedged_deg``, RMS(y_rm,unhedged − θ) over the run}};
     the paper's law is the study's "NN + hedge" design.
     """
@@ -189,7 +190,7 @@ def compact_lines(results: list[dict], laws=COMPARED) -> list[str]:
 def _jsbsim_lines(js: dict) -> list[str]:
     lines = []
     for ac, runs in js.items():
-        lines += [f"**{ac}** (`aofc_rt.r50.laws.jsbsim_runs`; hedge on; the paper's law is the JSBSim study's "
+        lines += [f"**{ac}** (`aofc_rt.studies.r50.laws.jsbsim_runs`; hedge on; the paper's law is the JSBSim study's "
                   "\"NN + hedge\")", "",
                   "| case | law | RMS(y_rm − θ) away [°] | RMS(y_rm,unhedged − θ) [°] | RMS(y_com − θ) [°] | "
                   "max residual p2p / step | on a limit | max overshoot | RMS dδ_cmd/dt [°/s] |",
@@ -209,8 +210,8 @@ def _jsbsim_lines(js: dict) -> list[str]:
 def write_report(res: dict, folder: Path) -> None:
     """``metrics.md``: the tables of docs/paper.md's "Beyond the paper" section."""
     lines = ["# The adaptation laws on the paper's R-50 scenario", "",
-             f"Generated by `python -m aofc_rt.r50.laws` in {res['elapsed_s']:.0f} s. Scenario as "
-             "`python -m aofc_rt.r50.paper` (±10°, 200 Hz unless stated); noise: white Gaussian per sample, "
+             f"Generated by `python -m aofc_rt.studies.r50.laws` in {res['elapsed_s']:.0f} s. Scenario as "
+             "`python -m aofc_rt.studies.r50.paper` (±10°, 200 Hz unless stated); noise: white Gaussian per sample, "
              f"seed {NOISE_SEED}, the metrics on the true θ.", "",
              "## Comparison", "", LAW_HEADER] + [law_row(r) for r in res["comparison"]]
     lines += ["", "## Ablations", "", "Each cell: largest residual p2p [°] / RMS(y_rm − θ) away from onsets [°] / "
@@ -228,7 +229,7 @@ def write_report(res: dict, folder: Path) -> None:
 
 
 def figures(folder: Path, dpi: int = 100) -> list[str]:
-    """Fig. 6 of ``python -m aofc_rt.r50.paper`` for the composite law and the observer, Fig. 7 for the
+    """Fig. 6 of ``python -m aofc_rt.studies.r50.paper`` for the composite law and the observer, Fig. 7 for the
     composite law (the observer has no weights): the PNG names."""
     from .cases import simulate
     from .paper import figure_nn, figure_pitch

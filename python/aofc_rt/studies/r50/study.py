@@ -10,7 +10,7 @@
 - :mod:`.runner`: :func:`run_cases` on all cores with a :class:`Progress` bar;
 - :mod:`.report`: :func:`jsonable` and the JSON and Markdown outputs.
 
-Used by ``python -m aofc_rt.r50.paper`` (figures and report), :mod:`aofc_rt.r50.robustness` (maps)
+Used by ``python -m aofc_rt.studies.r50.paper`` (figures and report), :mod:`aofc_rt.studies.r50.robustness` (maps)
 and the claim tests.
 """
 from __future__ import annotations

@@ -1,16 +1,16 @@
 """Robustness maps: the closed loop with the NN over M̂δ/Mδ × M̂q/Mq and over the plant delay T_D.
 
-Each point is one run of the paper's scenario (:mod:`aofc_rt.r50.study`), classified as
+Each point is one run of the paper's scenario (:mod:`aofc_rt.studies.r50.study`), classified as
 - ``infeasible``: the design violates the contraction condition (eq. 22-23: |M̂δ| > |Mδ|/2);
 - ``diverged``: :func:`aofc_rt.metrics.diverged` (with |θ| beyond ``r50.THETA_MAX``);
 - ``oscillating``: bounded, but some hold's residual p2p exceeds ``CLAIMS["sustained_p2p"]`` of the step;
 - ``stable``: otherwise.
 The T_D sweep changes the plant only: the controller keeps its actuator model of T_D = 0.03 s.
 
-The maps are a campaign (:mod:`aofc_rt.campaign`): each point flies in the compiled closed loop
-(``_core.fly_r50``), which gives the same bits as ``sim.run`` on ``r50.Plant``, so every cell is
-the one the per-case runs of :func:`map_cases` through :func:`aofc_rt.r50.runner.run_cases` give
-(tested). What remains per point is building its design and metrics.
+Each point flies in the compiled closed loop (:func:`aofc_rt.studies.r50.loop.fly_cases`), which
+gives the same bits as ``sim.run`` on ``r50.Plant``, so every cell is the one the per-case runs of
+:func:`map_cases` through :func:`aofc_rt.studies.r50.runner.run_cases` give (tested). What remains
+per point is building its design and metrics.
 """
 from __future__ import annotations
 
@@ -20,7 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from . import T_D, _plot
+from ...r50 import T_D
+from . import _plot, loop
 from .cases import Case
 from .evaluation import evaluate
 from .runner import Progress
@@ -52,7 +53,7 @@ def _cell(res):
 
 
 def map_cases(designs=("paper", "tuned"), *, md=MD_RATIOS, mq=MQ_RATIOS, td=TD_VALUES):
-    """The maps' cases (:class:`~aofc_rt.r50.cases.Case`) and their keys (kind, design, a, b)."""
+    """The maps' cases (:class:`~aofc_rt.studies.r50.cases.Case`) and their keys (kind, design, a, b)."""
     cases, keys = [], []
     for d in designs:
         for c in grid_cases(d, md, mq):
@@ -67,31 +68,10 @@ def map_cases(designs=("paper", "tuned"), *, md=MD_RATIOS, mq=MQ_RATIOS, td=TD_V
     return cases, keys
 
 
-def _campaign_case(case: Case, i: int) -> dict:
-    """``case`` as a case of a campaign without dispersions (the nominal values otherwise)."""
-    from ..campaign.spec import NOMINAL
-    c: dict[str, Any] = {"case": i, "sample": i, "seed": 0, "design": case.design, "base": case.design,
-                         "adaptive": bool(case.overrides.get("adaptive", True)),
-                         "hedge": bool(case.overrides.get("hedge", True)), **NOMINAL}
-    c["design.md_hat_ratio"] = float(case.overrides.get("md_hat_ratio", NOMINAL["design.md_hat_ratio"]))
-    c["design.mq_hat_ratio"] = float(case.overrides.get("mq_hat_ratio", NOMINAL["design.mq_hat_ratio"]))
-    c["plant.T_D"] = float(case.plant.get("T_D", T_D))
-    c["command.amplitude_deg"] = float(case.amplitude_deg)
-    return c
-
-
 def _cells(cases: list) -> list[dict]:
     """The cells of ``cases`` through the compiled loop (one process)."""
-    from ..campaign import engine, spec
-    s = spec.loads(f"[campaign]\nduration = {cases[0].duration!r}\n", "robustness")
-    built = [engine.build(s, _campaign_case(c, i)) for i, c in enumerate(cases)]
-    ok = [i for i, b in enumerate(built) if b.error is None]
-    cells = [_cell({"state": "infeasible"}) for _ in cases]
-    for k in range(0, len(ok), engine.BATCH):
-        part = ok[k:k + engine.BATCH]
-        for i, out in zip(part, engine.fly([built[i] for i in part])):
-            cells[i] = _cell(evaluate(cases[i], built[i].design, out))
-    return cells
+    return [_cell({"state": "infeasible"}) if run is None else _cell(evaluate(c, *run))
+            for c, run in zip(cases, loop.fly_cases(cases))]
 
 
 def run_maps(designs=("paper", "tuned"), *, md=MD_RATIOS, mq=MQ_RATIOS, td=TD_VALUES, jobs=None) -> dict:
