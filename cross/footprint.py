@@ -1,6 +1,6 @@
-"""The footprint tables of docs/deploy.md and the README, from the cross build (cross/cross.mk).
+"""The footprint tables of docs/deploy.md, from the cross build (cross/cross.mk).
 
-  footprint.py BUILD_DIR [--update FILE ...]
+  footprint.py BUILD_DIR [--update [FILE ...]]   (FILE: a page under docs/; default docs/deploy.md)
 
 Reads, for each firmware image set BUILD_DIR/fw_<cpu>_<scalar>: the section sizes of fp0.elf
 (the startup and a loop, no controller), fp1.elf (+ NAME_init and NAME_step) and fp2.elf (+ every
@@ -12,6 +12,7 @@ without -DNDEBUG; their sections must equal fp1's and fp2's (exit status 1 if no
 code's footprint would depend on the user's NDEBUG).
 Prints the markdown tables, writes BUILD_DIR/footprint.md and .json, and with --update replaces
 the text between "<!-- cross-footprint:begin -->" and "<!-- cross-footprint:end -->" in each FILE.
+Measured figures live in the docs pages only (README.md links them), so FILE must be under docs/.
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ FIRMWARE = (("m7", "double"), ("m7", "float"), ("m4", "float"))
 CPU = {"m7": ("Cortex-M7", "mps2-an500", 216e6), "m4": ("Cortex-M4F", "mps2-an386", 168e6)}
 GOALS = {"flash": 16 * 1024, "ram": {"double": 2048, "float": 1024}, "stack": 512, "insn_m7": 2500}
 BEGIN, END = "<!-- cross-footprint:begin -->", "<!-- cross-footprint:end -->"
+DOCS = Path(__file__).resolve().parent.parent / "docs"
 
 
 def sections(elf: Path) -> dict[str, int]:
@@ -154,8 +156,12 @@ def main(argv: list[str]) -> int:
     (build / "footprint.json").write_text(json.dumps(rows, indent=1) + "\n")
     print(md, end="")
     if len(argv) > 1 and argv[1] == "--update":
-        for f in argv[2:]:
+        for f in argv[2:] or [str(DOCS / "deploy.md")]:
             p = Path(f)
+            if DOCS not in p.resolve().parents:
+                # The front page holds no measured figures: they go stale there unseen.
+                print(f"footprint: {f} is not a page under docs/; tables are written into docs only", file=sys.stderr)
+                return 1
             text = p.read_text()
             if BEGIN not in text or END not in text:
                 print(f"footprint: {f} has no {BEGIN} ... {END} block", file=sys.stderr)

@@ -6,7 +6,7 @@ parameters as float64 arrays (the same names in the C++ ``aofc::Params``), and t
 choices kept for reports. ``Controller(design)`` (C++) and ``reference.Controller(design)`` (NumPy)
 consume exactly the same numbers.
 
-Choices where the paper is silent (see README, "Design choices"):
+Choices where the paper is silent (docs/notes.md, "Design choices where the paper is silent"):
 - every continuous-time block (reference model, compensator, observer) is discretised by exact
   zero-order hold with the inputs held over the sample;
 - the weight laws (eq. 66) are integrated exactly for the σ-modification leakage with the learning

@@ -283,7 +283,7 @@ def test_design_pickles(design):
 
 # ---- the catalogue's last survivors: safe state, reset, bounds -------------------------------------------
 def test_recover_after_is_the_documented_three():
-    """README, status RECOVERED: the safe state after RECOVER_AFTER = 3 internal rejections in a row
+    """docs/contract.md, status RECOVERED: the safe state after RECOVER_AFTER = 3 internal rejections in a row
     (the reference reads the constant from the core, so only the documented value can tell)."""
     assert RECOVER_AFTER == 3
 

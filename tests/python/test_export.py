@@ -386,7 +386,7 @@ def test_float_equals_a_direct_cpp_build(built):
     u_ref = np.array([op[1] for op in ops if op[0] == STEP])
     assert not np.array_equal(bits(u), bits(u_ref)), "float run should round differently from double"
     # A sanity bound only (measured 1.1e-3 on this open-loop stream of commands near 1): the float
-    # oracle is the direct build above; the README's 1e-6 claim is for the closed-loop paper run.
+    # oracle is the direct build above; docs/cpp.md's 1e-6 claim is for the closed-loop paper run.
     assert np.max(np.abs(u - u_ref)) < 1e-2
     telemetry.decode(b"".join(rec[3] for op, rec in zip(ops, recs) if op[0] == STEP))
 

@@ -3,7 +3,7 @@
 Every guard at, one ulp inside and one ulp beyond its bound (np.nextafter): the input bounds,
 the weight projection, the NN fade ramp, the actuator position; the commit's finite/bounds check
 with one new state alone out of range; and each refusal of ``design.make`` at its boundary
-(eq. 21-23, Hurwitz margins). The expected outcome always comes from the rule as the README or the
+(eq. 21-23, Hurwitz margins). The expected outcome always comes from the rule as docs/contract.md or the
 paper states it, never from running the code under test. Where a test edits a design's parameters
 (a valid ``aofc::Params`` that ``make`` would not produce), it says why: to reach one guard alone.
 """
@@ -278,7 +278,7 @@ def _would_be(design, s, y_com, y, ybar):
 
 
 def _out_of_range(design, w):
-    """The quantities the README's rule rejects: any non-finite, and beyond the checkpoint bounds
+    """The quantities docs/contract.md's rule rejects: any non-finite, and beyond the checkpoint bounds
     x_rm, η, Ê (each entry), v (v_hist), y (y_hist), u_cmd (u_hist, u_last)."""
     b = ReferenceController(design).bounds
     bad = {k for k in QUANTITIES if not np.all(np.isfinite(w[k]))}
@@ -352,8 +352,8 @@ def _case(name, paper, compensated):
 def test_commit_rejects_one_state_alone_out_of_range(name, paper, compensated):
     """Exactly one new state (or output) would be non-finite or beyond its bound: both controllers
     reject the sample with NONFINITE_INTERNAL, return the last command, change nothing; the
-    RECOVER_AFTER-th rejection in a row takes the safe state (README, Fault tolerance) and computes
-    the sample from it, or rejects it as the README's rules say.
+    RECOVER_AFTER-th rejection in a row takes the safe state (docs/contract.md, fault tolerance) and computes
+    the sample from it, or rejects it as docs/contract.md's rules say.
 
     Catches the commit's check forgetting that one quantity (the C++ zero_sum or all_within, the
     reference's list). Not reachable alone, so not here: û (always within ±act_pos, finite: the
@@ -387,7 +387,7 @@ def test_commit_rejects_one_state_alone_out_of_range(name, paper, compensated):
 
 
 def _safe_state(design, s, y, ybar):
-    """README, "The safe state": NN out, W and V at W0 and V0, x_RM at the measurements (y_RM = y and
+    """docs/contract.md, "The safe state": NN out, W and V at W0 and V0, x_RM at the measurements (y_RM = y and
     the derivative each ȳ measures), compensator and observer at 0, the NN's history at y (v at 0);
     the actuator model and its delay line stay. None when the measurements exceed the state bounds."""
     b = ReferenceController(design).bounds

@@ -1,7 +1,7 @@
 """Each block against the paper and first principles, not only C++ against NumPy.
 
 Every expected value here is written out from the paper (equation numbers are the paper's) or from
-the README's "Design choices", independently of the function being checked: μ (eq. 38) from the
+docs/notes.md's "Design choices", independently of the function being checked: μ (eq. 38) from the
 samples fed in, the weight laws (eq. 66) and their exact-leakage discretisation, σ' against a finite
 difference, the actuator model's step response in closed form, the R-50 plant from the printed
 numbers of eq. 68-69. Each test names the bug it catches. Both implementations (the C++
@@ -210,7 +210,7 @@ def test_one_step_of_the_weight_laws_is_eq_66(cls, design):
     """Ŵ̇ = -Γ_W[(σ̄ - σ̄'V̄ᵀμ) ÊᵀPB̄ + k(Ŵ - Ŵ0)], V̇ = -Γ_V[μ ÊᵀPB̄ Ŵᵀσ̄' + k(V̂ - V̂0)] over one sample.
 
     Written out here: B̄ = b̄ b0, σ̄ = [1, σ], σ̄' = diag(0, σ') (the output bias), the biases of
-    the hidden layer in row 0 of V (μ0 = 1), and X+ = X0 + λ (X - X0) - (1 - λ)/k · grad (README,
+    the hidden layer in row 0 of V (μ0 = 1), and X+ = X0 + λ (X - X0) - (1 - λ)/k · grad (docs/notes.md,
     Design choices), that formula itself checked against an RK4 integration of the law.
     Catches: the -σ'Vᵀμ term dropped or with the wrong sign, σ' = σ(1 - σ) without a, the output
     bias's row taking σ or W[0] entering Wᵀσ', Ê+ used instead of Ê, Γ_W and Γ_V swapped, V
@@ -242,7 +242,7 @@ def test_one_step_of_the_weight_laws_is_eq_66(cls, design):
     np.testing.assert_allclose(dsig, (_sigmoid(a * (z + h)) - _sigmoid(a * (z - h))) / (2 * h), rtol=1e-7)
     bbar = np.zeros(design.n_e)
     bbar[design.r - 1] = 1.0
-    Bbar = bbar * float(p["b0"])                            # B̄ = b̄ b0 (README, Design choices)
+    Bbar = bbar * float(p["b0"])                            # B̄ = b̄ b0 (docs/notes.md, Design choices)
     rerr = float(s["E_hat"] @ (info["P"] @ Bbar))           # Êᵀ P B̄, with the Ê before the step
     sig_bar = np.concatenate(([1.0], sig))                  # σ̄ = [1, σ]
     dsig_z = np.concatenate(([0.0], dsig * z))              # σ̄' V̄ᵀμ with σ̄'_0 = 0
@@ -271,7 +271,7 @@ def test_one_step_of_the_weight_laws_is_eq_66(cls, design):
 
 
 def test_weights_freeze_while_the_nn_is_out(paper):
-    # With the NN out (gain 0) eq. 66 is not integrated: W, V keep their bits (README: "the weights freeze").
+    # With the NN out (gain 0) eq. 66 is not integrated: W, V keep their bits (docs/contract.md: "the weights freeze").
     for cls in BACKENDS:
         c = cls(paper)
         W, V = _random_weights(paper, np.random.default_rng(1))
