@@ -110,7 +110,7 @@ def table(r: dict) -> str:
     lines = [
         "| measured | |",
         "|---|--:|",
-        f"| one 13 s run, {r['samples']} samples × 10 sub-steps, compiled (`aofc_rt.studies._r50_loop.fly_r50`, 1 case) | "
+        f"| one 13 s run, {r['samples']} samples × 10 sub-steps, compiled (`_r50_loop.fly_r50`, 1 case) | "
         f"{r['run_cpp_ms']:.2f} ms |",
         f"| the same, per case in a batch of 16 | {r['run_cpp_batch16_ms']:.2f} ms |",
         f"| the same run through `sim.run` (C++ controller, Python plant and sensors) | {r['run_sim_ms']:.0f} ms |",

@@ -49,7 +49,7 @@ def test_reference_and_cpp_give_the_same_bits(law):
 
 @pytest.mark.parametrize("law", ["composite", "observer"])
 def test_compiled_campaign_loop_gives_sim_run_bits(law):
-    """The robustness maps fly the laws through the compiled R-50 loop: the same bits as sim.run on r50.Plant, noisy too."""
+    """The robustness maps fly the laws through the compiled R-50 loop: sim.run's bits on r50.Plant, noisy too."""
     s = spec.loads(f'[campaign]\nduration = 4.0\n[[designs]]\nname = "{law}"\nbase = "{law}"\n'
                    '[sensors.theta_noise]\ndist = "fixed"\nvalue = 0.001\n', "laws")
     b = engine.build(s, s.case(0))
