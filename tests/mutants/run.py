@@ -8,7 +8,7 @@ its ``kind`` ("law": the same change in the C++ core and in the NumPy reference;
 
 For each mutant, in a scratch copy of the working tree (SCRATCH/w0/src: the files git lists, with
 uncommitted changes, none of the ignored ones; re-synced at start, reused between mutants so that
-builds are incremental): apply it, build the C++ tests and the _core module in one CMake build
+builds are incremental): apply it, build the C++ tests and the Python modules in one CMake build
 directory (SCRATCH/w0/build, AOFC_BUILD_TESTS=ON, AOFC_PYTHON_MODULE=ON), write the R-50 design and
 airframe files with the mutated package, run ``ctest -LE slow`` (stop at the first failure), then
 ``pytest -m "not slow" -x -q`` against SCRATCH/w0/pkg/aofc_rt (the python sources as symlinks plus
@@ -292,16 +292,20 @@ class Slot:
         return subprocess.CompletedProcess(cmd, proc.returncode, text, "")
 
     def make_pkg(self) -> None:
-        """pkg/aofc_rt: python/aofc_rt/* as symlinks plus the built _core (the Makefile's san_pkg)."""
+        """pkg/aofc_rt: python/aofc_rt/* as symlinks plus the built _core, and studies/ likewise with the
+        built _r50_loop (the Makefile's san_pkg)."""
         shutil.rmtree(self.pkg, ignore_errors=True)
-        (self.pkg / "aofc_rt").mkdir(parents=True)
-        for f in (self.src / "python" / "aofc_rt").iterdir():
-            if f.name != "__pycache__" and not f.name.startswith("_core."):
-                (self.pkg / "aofc_rt" / f.name).symlink_to(f)
-        cores = [f for f in self.build.glob("_core.*.so")]
-        if len(cores) != 1:
-            raise RuntimeError(f"{self.build}: expected one _core.*.so, found {cores}")
-        (self.pkg / "aofc_rt" / cores[0].name).symlink_to(cores[0])
+        for sub, module in (("", "_core"), ("studies", "_r50_loop")):
+            dst = self.pkg / "aofc_rt" / sub
+            dst.mkdir(parents=True, exist_ok=True)
+            for f in (self.src / "python" / "aofc_rt" / sub).iterdir():
+                if f.name != "__pycache__" and not f.name.startswith(f"{module}.") and not (sub == "" and
+                                                                                          f.name == "studies"):
+                    (dst / f.name).symlink_to(f)
+            built = list(self.build.glob(f"{module}.*.so"))
+            if len(built) != 1:
+                raise RuntimeError(f"{self.build}: expected one {module}.*.so, found {built}")
+            (dst / built[0].name).symlink_to(built[0])
 
     def suite(self, log, all_stages: bool = False) -> dict:
         """Build, design files, ctest -LE slow, pytest -x: {status, killed_by, detail, seconds}."""
