@@ -56,6 +56,9 @@ def _as(kind: str, y_com, y, ybar):
     if kind == "general":
         return (_Float(y_com) if isinstance(y_com, float) else y_com, _Float(y) if isinstance(y, float) else y,
                 _List(_Float(x) for x in ybar)), {}
+    # A list subclass of exact floats: off the fast path, read by the general reader's own exact-float loop.
+    if kind == "list_subclass":
+        return (y_com, y, _List(ybar)), {}
     if kind == "strided":
         return (y_com, y, np.repeat(np.array(ybar, dtype=np.float64), 2)[::2]), {}
     if kind == "swapped":
@@ -63,7 +66,7 @@ def _as(kind: str, y_com, y, ybar):
     raise AssertionError(kind)
 
 
-KINDS = ["list", "tuple", "ndarray", "float64", "keywords", "mixed", "int", "strided", "swapped"]
+KINDS = ["list", "tuple", "ndarray", "float64", "keywords", "mixed", "int", "list_subclass", "strided", "swapped"]
 
 
 @pytest.mark.parametrize("which", ["r50", "wide"])

@@ -234,29 +234,59 @@ public:
     }
 
 private:
-    // One step: the signals, then every new state; committed, with the telemetry, only when every
-    // output and new state is finite and within its bound. Otherwise false and nothing changed.
-    // The small new states are locals; V (the largest) is updated in place once the step is known
-    // to commit (nn::update_V_finite decides that without writing), so no second State is kept.
+    // One step: the signals and every new state into locals (compute); committed, with the
+    // telemetry, only when every output and new state is finite and within its bound
+    // (admissible, then commit). Otherwise false and nothing changed. The small new states are
+    // locals; V (the largest) is updated in place once the step is known to commit
+    // (nn::update_V_finite decides that without writing), so no second State is kept. The three
+    // are forced inline: the locals stay in advance's frame, as one function's would.
     bool advance(S y_com, S y, const typename T::VecNYB& ybar, Status extra) noexcept {
-        State<T>& s = s_;
-        const S y_rm = s.x_rm(0);
+        S y_rm, v_rm, v_dc, v_ad, v, u_cmd, u_hat, v_h, Delta_h, eps, nn_gain, u_hat_next, nn_gain_next;
+        typename T::VecNM e_m;
+        typename T::VecMu mu;
+        typename T::VecW W;
+        typename T::VecN2 sv;  // V's learning vector
+        typename T::VecR x_rm;
+        typename T::VecNC eta;
+        typename T::VecNE E_hat;
+        typename T::VecF x_h;
+        typename T::MatFW X_phi;
+        bool filtered, composite, learn;
+        compute(y_com, y, ybar, y_rm, v_rm, v_dc, v_ad, v, u_cmd, u_hat, v_h, Delta_h, eps, nn_gain, u_hat_next,
+                nn_gain_next, e_m, mu, W, sv, x_rm, eta, E_hat, x_h, X_phi, filtered, composite, learn);
+        if (!admissible(y, v, u_cmd, v_h, Delta_h, eps, u_hat_next, mu, W, sv, x_rm, eta, E_hat, x_h, X_phi,
+                        filtered, composite, learn))
+            return false;
+        commit(y, y_rm, v_rm, v_dc, v_ad, v, u_cmd, u_hat, v_h, Delta_h, eps, nn_gain, u_hat_next, nn_gain_next,
+               e_m, mu, W, sv, x_rm, eta, E_hat, x_h, X_phi, filtered, composite, learn, extra);
+        return true;
+    }
+
+    // The signals of Fig. 1 / Fig. 4 and every new state, from the state and the sample (const:
+    // nothing is stored before admissible has passed them).
+    AOFC_INLINE void compute(S y_com, S y, const typename T::VecNYB& ybar, S& y_rm, S& v_rm, S& v_dc, S& v_ad, S& v,
+                             S& u_cmd, S& u_hat, S& v_h, S& Delta_h, S& eps, S& nn_gain, S& u_hat_next,
+                             S& nn_gain_next, typename T::VecNM& e_m, typename T::VecMu& mu, typename T::VecW& W,
+                             typename T::VecN2& sv, typename T::VecR& x_rm, typename T::VecNC& eta,
+                             typename T::VecNE& E_hat, [[maybe_unused]] typename T::VecF& x_h,
+                             [[maybe_unused]] typename T::MatFW& X_phi, bool& filtered,
+                             bool& composite, bool& learn) const noexcept {
+        const State<T>& s = s_;
+        y_rm = s.x_rm(0);
         // Reference model and v_RM (eq. 24, 51); measured error signals e_m = C_e x_RM - [y, ȳ]
         // (remark 3).
-        S y_rm_r, v_rm;
-        typename T::VecNM e_m;
+        S y_rm_r;
         reference_model::outputs(p_, rows_, s.x_rm, y_com, y_rm_r, v_rm, e_m);
         observer::Sums<T> eo;  // Φ_o Ê and Êᵀ P B̄
         observer::sums(rows_, s.E_hat, eo);
         e_m(0) = e_m(0) - y;
         for (int i = 0; i < T::n_ybar; ++i) e_m(1 + i) = e_m(1 + i) - ybar(i);
         // Compensator (eq. 27).
-        const S v_dc = compensator::output(p_, s.eta, e_m);
+        v_dc = compensator::output(p_, s.eta, e_m);
         // The Δ_h estimate (estimator.hpp; beyond the paper): only with a filter (FCAP > 0, n_f > 0).
-        S Delta_h = S(0), eps = S(0);
-        typename T::VecF x_h;
-        typename T::MatFW X_phi;
-        bool filtered = false;
+        Delta_h = S(0);
+        eps = S(0);
+        filtered = false;
         if constexpr (T::fcap > 0) {
             filtered = p_.filter_order > 0;
             if (filtered) {
@@ -267,17 +297,14 @@ private:
             }
         }
         // The weight law: the paper's, composite, or none (the observer: v_ad = Δ̂_h).
-        const bool composite = T::fcap > 0 && p_.adaptation == Params<T>::kComposite;
+        composite = T::fcap > 0 && p_.adaptation == Params<T>::kComposite;
         const bool observer = T::fcap > 0 && p_.adaptation == Params<T>::kObserver;
         // NN (eq. 38-39), its share of v ramping on engage/disengage.
-        typename T::VecMu mu;
         nn::input(p_, taps_, s, y, mu);
-        const S nn_gain = s.nn_gain;
+        nn_gain = s.nn_gain;
         const bool nn_active = s.nn_on || nn_gain > S(0);
-        const bool learn = nn_active && !observer;
-        S v_ad = S(0);
-        typename T::VecW W;
-        typename T::VecN2 sv;  // V's learning vector
+        learn = nn_active && !observer;
+        v_ad = S(0);
         if (learn && nn::kFusedForwardUpdateW && !composite) {
             v_ad = nn_gain * nn::forward_update_W(p_, s.W, s.V, mu, s.E_hat, W, sv);
         } else if (learn) {
@@ -296,23 +323,30 @@ private:
             sv.setZero();
         }
         // Pseudo-control (eq. 16) and inversion (eq. 13).
-        const S v = v_rm + v_dc - v_ad;
-        const S u_cmd = inversion::command(p_, v, y, ybar);
+        v = v_rm + v_dc - v_ad;
+        u_cmd = inversion::command(p_, v, y, ybar);
         // Actuator model and hedge (eq. 49).
-        const S u_hat = s.u_hat;
-        const S v_h = actuator_model::hedge(p_, u_cmd, u_hat);
+        u_hat = s.u_hat;
+        v_h = actuator_model::hedge(p_, u_cmd, u_hat);
         const S u_del = actuator_model::delayed_command(p_, s, u_cmd);
-
         // New states.
-        typename T::VecR x_rm;
         reference_model::update(p_, rows_, s.x_rm, y_com, v_h, x_rm);  // eq. 50
-        typename T::VecNC eta;
         compensator::update(p_, s.eta, e_m, eta);
-        typename T::VecNE E_hat;
         observer::update(p_, rows_, eo, e_m, s.eta, E_hat);  // z = [e_m, η] read in place (eq. 32)
-        const S u_hat_next = actuator_model::update(p_, u_hat, u_del);
-        const S nn_gain_next =
+        u_hat_next = actuator_model::update(p_, u_hat, u_del);
+        nn_gain_next =
             linalg::clamp(s.nn_on ? nn_gain + p_.nn_fade_step : nn_gain - p_.nn_fade_step, S(0), S(1));
+    }
+
+    // Whether compute's outputs and new states may be committed: finite, and within the bounds
+    // set_state accepts (V's new values included, tested without being written).
+    AOFC_INLINE bool admissible(S y, S v, S u_cmd, S v_h, S Delta_h, S eps, S u_hat_next,
+                                const typename T::VecMu& mu, const typename T::VecW& W, const typename T::VecN2& sv,
+                                const typename T::VecR& x_rm, const typename T::VecNC& eta,
+                                const typename T::VecNE& E_hat, const typename T::VecF& x_h,
+                                const typename T::MatFW& X_phi, bool filtered, bool composite,
+                                bool learn) const noexcept {
+        const State<T>& s = s_;
         // Finite: what the bounds below do not cover. Those cover x_rm, eta, E_hat, v and u_cmd
         // (NaN and ±Inf fail |x| <= bound), and v = v_rm + v_dc - v_ad is finite only if its terms are.
         using linalg::zero_sum;
@@ -334,7 +368,20 @@ private:
                 return false;
         // V's new values finite (after the bounds: its bound takes |y| within b.y_hist()).
         if (learn && !nn::update_V_finite(p_, s.V, mu, sv, v_s_bound_)) return false;
+        return true;
+    }
 
+    // Stores an admissible step: the new states, the histories and the telemetry.
+    // (Without a filter, FCAP = 0, the filter's values are not stored: maybe unused.)
+    AOFC_INLINE void commit(S y, S y_rm, S v_rm, S v_dc, S v_ad, S v, S u_cmd, S u_hat, S v_h,
+                            [[maybe_unused]] S Delta_h, [[maybe_unused]] S eps, S nn_gain, S u_hat_next,
+                            S nn_gain_next, const typename T::VecNM& e_m, const typename T::VecMu& mu,
+                            const typename T::VecW& W, const typename T::VecN2& sv, const typename T::VecR& x_rm,
+                            const typename T::VecNC& eta, const typename T::VecNE& E_hat,
+                            [[maybe_unused]] const typename T::VecF& x_h,
+                            [[maybe_unused]] const typename T::MatFW& X_phi, [[maybe_unused]] bool filtered,
+                            [[maybe_unused]] bool composite, bool learn, Status extra) noexcept {
+        State<T>& s = s_;
         // Commit: nothing below can fail. Every stored value flushed; the weights projected back
         // into their balls (an unchanged W, V is inside already: the NN off changes neither).
         using linalg::flush;
@@ -360,7 +407,6 @@ private:
         s.y_ring(s.head_h) = y;
         s.head_d = State<T>::ring(s.head_d + 1, T::dcap);
         s.u_ring(s.head_d) = flush(u_cmd);
-
         Tel& t = tel_;
         t.e = e_m(0);
         t.v_rm = v_rm;
@@ -377,7 +423,6 @@ private:
             t.eps = eps;
         }
         t.status = guards | extra;
-        return true;
     }
 
     // The safe state holds the measurements: only when they are within the state bounds.
