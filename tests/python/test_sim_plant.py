@@ -189,8 +189,8 @@ def test_the_design_names_its_default_plant_and_command():
 
 def test_nothing_outside_r50_imports_r50():
     root = pathlib.Path(aofc_rt.__file__).parent
-    # The two entry points kept for `python -m aofc_rt.paper` / `aofc_rt.demo` forward to r50.
-    forwarders = {root / "paper.py", root / "demo.py"}
+    # The demo (`python -m aofc_rt.demo`) flies the paper's design on the R-50 plant.
+    forwarders = {root / "demo.py"}
     # The studies on top: r50 itself, campaign (Monte Carlo campaigns of the R-50 loop) and studies.
     studies = {root / "r50", root / "campaign", root / "studies"}
     checked = 0

@@ -1,6 +1,6 @@
 """``python -m aofc_rt.studies.r50.paper [OUT]``: the paper's Figures 5-7 again, every claim measured, ablations, maps.
 
-(``python -m aofc_rt.paper`` forwards here.) Writes into OUT (default ``out/paper/``): ``fig5.png`` and ``fig6.png``
+Writes into OUT (default ``out/paper/``): ``fig5.png`` and ``fig6.png``
 (pitch tracking without and with the NN), ``fig7.png`` (W, V, Δ against v_ad), the same for the tuned design
 (``fig6_tuned.png``, ``fig7_tuned.png``), ``robustness.png`` (maps), ``metrics.json`` and
 ``metrics.md``. All runs go to every core; a progress bar shows on stderr.
