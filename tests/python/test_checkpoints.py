@@ -8,6 +8,7 @@ import pickle
 
 import numpy as np
 import pytest
+from both_backends import BACKENDS, STATE_FIELDS, outcome, pair, same, warm
 from conftest import bits
 
 import aofc_rt
@@ -15,40 +16,12 @@ from aofc_rt import Controller, _core, r50
 from aofc_rt.reference import RECOVER_AFTER, TINY, Status
 from aofc_rt.reference import Controller as ReferenceController
 
-BACKENDS = [Controller, ReferenceController]
-STATE_FIELDS = ("x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist", "u_hat", "u_last", "nn_gain")
-
-
-def _warm(c, n=300, seed=0):
-    rng = np.random.default_rng(seed)
-    for k in range(n):
-        c.step(0.1 * np.sign(np.sin(0.01 * k)), rng.normal(0, 0.02), list(rng.normal(0, 0.1, c.design.n_ybar)))
-
-
-def _same(a: dict, b: dict) -> bool:
-    return a.keys() == b.keys() and all(np.array_equal(bits(a[k]), bits(b[k])) for k in a)
-
-
-def _pair(design, warm=300):
-    cs = [cls(design) for cls in BACKENDS]
-    for c in cs:
-        _warm(c, warm)
-    return cs
-
-
-def _outcome(fn):
-    try:
-        return fn(), None
-    except Exception as exc:  # noqa: BLE001 - the type and message are compared
-        return None, (type(exc), str(exc))
-
-
 
 # ---- 1. set_state converts every value and reads it while it is alive -----------------------------
 @pytest.mark.parametrize("cls", BACKENDS)
 def test_set_state_reads_converted_values(cls, design):
     c = cls(design)
-    _warm(c)
+    warm(c)
     st = c.state()
     st["x_rm"] = [0.125, 0.25, 0.5]                                  # a list
     st["E_hat"] = np.array([0.5, -0.25, 2.0], dtype=np.float32)      # float32
@@ -85,7 +58,7 @@ def _fly_both(cs, samples):
         assert math.isfinite(u[0])
         run = run + 1 if tel[0]["status"] & Status.REJECTED else 0
         worst = max(worst, run)
-    assert _same(cs[0].state(), cs[1].state())
+    assert same(cs[0].state(), cs[1].state())
     return worst
 
 
@@ -97,11 +70,11 @@ def test_huge_finite_checkpoints_are_refused_or_recovered(which, design, wide):
     for field in STATE_FIELDS + ("nn_on",):
         for big in (1e304, 1e306, 1e308):
             for index in range(len(Controller(g).state()[field])):
-                cs = _pair(g, 50)
+                cs = pair(g, 50)
                 st = cs[0].state()
                 st[field] = st[field].copy()
                 st[field][index] = big
-                results = [_outcome(lambda c=c: c.set_state(st)) for c in cs]
+                results = [outcome(lambda c=c: c.set_state(st)) for c in cs]
                 assert results[0][1] == results[1][1], (field, big)
                 if results[0][1] is not None:
                     assert results[0][1][0] is ValueError and results[0][1][1].startswith(field + ":")
@@ -122,13 +95,13 @@ def test_random_checkpoints_near_the_bounds(which, design, wide):
     samples = _valid_samples(g, 40, 5)
     accepted = refused = 0
     for trial in range(40):
-        cs = _pair(g, 20)
+        cs = pair(g, 20)
         st = cs[0].state()
         for field in ("x_rm", "eta", "E_hat", "v_hist", "y_hist", "u_hist", "u_last"):
             if st[field].size and rng.random() < 0.5:
                 factor = rng.choice([1.0, 1.0 - 1e-16, 1.0 + 2.3e-16, 0.5, 1e-3], st[field].shape)
                 st[field] = rng.choice([-1.0, 1.0], st[field].shape) * bounds[field] * factor
-        results = [_outcome(lambda c=c: c.set_state(st)) for c in cs]
+        results = [outcome(lambda c=c: c.set_state(st)) for c in cs]
         assert results[0][1] == results[1][1], trial
         if results[0][1] is not None:
             refused += 1
@@ -180,7 +153,7 @@ def test_recovery_to_the_safe_state_bit_for_bit():
         assert s["nn_on"][0] == 0.0 and s["nn_gain"][0] == 0.0
         assert np.array_equal(s["W"], g.params["W0"]) and np.array_equal(s["V"], g.params["V0"])
         assert s["y_hist"][0] == 0.01 and np.all(s["y_hist"][1:] == 0.01)
-    assert _same(cs[0].state(), cs[1].state())
+    assert same(cs[0].state(), cs[1].state())
     # Ordinary samples are used from there, the NN out until engaged again.
     assert _fly_both(cs, _valid_samples(g, 50, 1)) == 0
     for c in cs:
@@ -200,7 +173,7 @@ def test_status_flags_are_the_cores():
 @pytest.mark.parametrize("which", ["r50", "wide"])
 def test_tiny_values_in_a_checkpoint_are_flushed_alike(which, design, wide):
     g = design if which == "r50" else wide
-    cs = _pair(g, 100)
+    cs = pair(g, 100)
     st = cs[0].state()
     for k, tiny in zip(("x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist"),
                        (5e-324, -1e-101, 2e-308, 1e-200, -5e-324, 9e-101, -1e-300, 1e-150)):
@@ -211,7 +184,7 @@ def test_tiny_values_in_a_checkpoint_are_flushed_alike(which, design, wide):
     for c in cs:
         c.set_state(st)
     restored = cs[0].state()
-    assert _same(restored, cs[1].state())
+    assert same(restored, cs[1].state())
     for k in ("x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist"):
         if st[k].size:
             assert bits(restored[k].reshape(-1)[-1]) == 0, k
@@ -224,11 +197,11 @@ def test_tiny_values_in_a_checkpoint_are_flushed_alike(which, design, wide):
 def test_tiny_measurements_are_flushed_alike(which, tiny, design, wide):
     """A measurement below TINY enters the step and the histories as +0.0 in both implementations."""
     g = design if which == "r50" else wide
-    cs = _pair(g, 50)
+    cs = pair(g, 50)
     for c in cs:
         c.step(0.1, tiny, [tiny] * g.n_ybar)
     st = cs[0].state()
-    assert _same(st, cs[1].state())
+    assert same(st, cs[1].state())
     if st["y_hist"].size:                          # newest first
         assert bits(st["y_hist"].reshape(-1)[0]) == 0
     assert _fly_both(cs, _valid_samples(g, 50, 4)) == 0
@@ -239,7 +212,7 @@ def test_states_decaying_through_tiny_are_flushed_alike(design):
     samples here, the commands themselves pass below TINY around 7,850). At every step no stored
     value is below TINY but non-zero (u_last aside: returned as is, it never enters arithmetic),
     and the two implementations hold the same bits."""
-    cs = _pair(design, 400)
+    cs = pair(design, 400)
     n_tiny_u = 0
     for k in range(8100):
         u = [c.step(0.0, 0.0, [0.0]) for c in cs]
@@ -248,7 +221,7 @@ def test_states_decaying_through_tiny_are_flushed_alike(design):
         if k < 700:                                   # nothing near TINY yet (measured: from ~830)
             continue
         st = [c.state() for c in cs]
-        assert _same(st[0], st[1]), k
+        assert same(st[0], st[1]), k
         for key, a in st[0].items():
             if key == "u_last":
                 continue
@@ -262,16 +235,16 @@ def test_states_decaying_through_tiny_are_flushed_alike(design):
 @pytest.mark.parametrize("cls", BACKENDS)
 def test_controllers_pickle_and_copy_bit_identical(cls, how, design):
     c = cls(design)
-    _warm(c, 400, seed=6)
+    warm(c, 400, seed=6)
     c.engage(False)
     c.step(0.1, 0.0, [0.0])
     twin = {"pickle": lambda x: pickle.loads(pickle.dumps(x)), "copy": copy.copy, "deepcopy": copy.deepcopy}[how](c)
     assert type(twin) is cls and twin is not c
-    assert _same(c.state(), twin.state())
+    assert same(c.state(), twin.state())
     samples = _valid_samples(design, 300, 9)
     for args in samples:
         assert bits(c.step(*args)) == bits(twin.step(*args))
-    assert _same(c.state(), twin.state())
+    assert same(c.state(), twin.state())
 
 
 def test_design_pickles(design):
@@ -305,7 +278,7 @@ def test_no_safe_state_for_an_output_beyond_the_model_bound():
         assert bits(u[0]) == bits(u[1])
         tel = [c.telemetry()["status"] for c in cs]
         assert tel[0] == tel[1] and tel[0] & Status.NONFINITE_INTERNAL and not tel[0] & Status.RECOVERED
-    assert _same(cs[0].state(), cs[1].state())
+    assert same(cs[0].state(), cs[1].state())
 
 
 @pytest.mark.parametrize("which", ["W0", "V0"])
@@ -321,7 +294,7 @@ def test_reset_flushes_tiny_initial_weights(which):
     key = "W" if which == "W0" else "V"
     for c in cs:
         assert bits(c.state()[key].reshape(-1)[-1]) == 0
-    assert _same(cs[0].state(), cs[1].state())
+    assert same(cs[0].state(), cs[1].state())
 
 
 def test_subnormal_anchors_change_no_committed_value():
@@ -345,7 +318,7 @@ def test_subnormal_anchors_change_no_committed_value():
     core, ref = Controller(g), ReferenceController(g)
     assert np.all(ref.p["W0"] == 0) and np.all(ref.p["V0"] == 0)
     ref.p["W0"], ref.p["V0"] = raw["W0"].copy(), raw["V0"].copy()  # the laws on the raw anchors
-    assert _same(core.state(), ref.state())
+    assert same(core.state(), ref.state())
     taught, zero_from = 0.0, None
     for k in range(600 + 8000):
         y_com = 0.1 * np.sign(np.sin(0.02 * k)) if k < 600 else 0.0
@@ -353,7 +326,7 @@ def test_subnormal_anchors_change_no_committed_value():
         u = [c.step(y_com, y, [0.0]) for c in (core, ref)]
         assert bits(u[0]) == bits(u[1]), k
         if k % 50 == 0 or k == 599:
-            assert _same(core.state(), ref.state()) and _same(core.telemetry(), ref.telemetry()), k
+            assert same(core.state(), ref.state()) and same(core.telemetry(), ref.telemetry()), k
         if k == 599:
             st = core.state()
             taught = max(np.max(np.abs(st["W"])), np.max(np.abs(st["V"])))
@@ -361,7 +334,7 @@ def test_subnormal_anchors_change_no_committed_value():
             st = core.state()
             if not np.any(st["W"]) and not np.any(st["V"]):
                 zero_from = k
-    assert _same(core.state(), ref.state())
+    assert same(core.state(), ref.state())
     assert taught > 1e-3 and zero_from is not None  # both regimes were there
 
 

@@ -9,23 +9,11 @@ import math
 
 import numpy as np
 import pytest
+from both_backends import BACKENDS, same, warm
 from conftest import bits
 
 from aofc_rt import Controller, r50
-from aofc_rt.reference import Controller as ReferenceController
 from aofc_rt.reference import Status
-
-BACKENDS = [Controller, ReferenceController]
-
-
-def _warm(c, n=300, seed=0):
-    rng = np.random.default_rng(seed)
-    for k in range(n):
-        c.step(0.1 * np.sign(np.sin(0.01 * k)), rng.normal(0, 0.02), list(rng.normal(0, 0.1, c.design.n_ybar)))
-
-
-def _same(a: dict, b: dict) -> bool:
-    return a.keys() == b.keys() and all(np.array_equal(bits(a[k]), bits(b[k])) for k in a)
 
 
 # ---- 3. ȳ items that run Python code ----------------------------------------------------------------
@@ -85,13 +73,13 @@ REAL = [True, 3, np.int64(-2), np.uint8(7), np.float32(0.1), np.float16(0.5), fr
 def test_what_is_not_a_real_number_raises_type_error_in_both(design, value, where):
     for cls in BACKENDS:
         c = cls(design)
-        _warm(c, 20)
+        warm(c, 20)
         before = c.state()
         args = {"y_com": 0.1, "y": 0.0, "ybar": [0.0]}
         args[where] = [value] if where == "ybar" else value
         with pytest.raises(TypeError, match="real number"):
             c.step(args["y_com"], args["y"], args["ybar"])
-        assert _same(before, c.state())
+        assert same(before, c.state())
 
 
 @pytest.mark.parametrize("value", REAL, ids=repr)
@@ -117,13 +105,13 @@ def test_numbers_beyond_the_double_range_are_rejected_samples(design, value, fla
     expected = getattr(Status, f"{flag}_{where.upper()}")
     for cls in BACKENDS:
         c = cls(design)
-        _warm(c, 50)
+        warm(c, 50)
         before, last = c.state(), c.telemetry()["u_cmd"]
         args = {"y_com": 0.1, "y": 0.0, "ybar": [0.0]}
         args[where] = [value] if where == "ybar" else value
         assert bits(c.step(args["y_com"], args["y"], args["ybar"])) == bits(last)
         assert c.telemetry()["status"] == expected
-        assert _same(before, c.state())
+        assert same(before, c.state())
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
@@ -187,13 +175,13 @@ class _ArrayRaises:
 @pytest.mark.parametrize("cls", BACKENDS)
 def test_interrupt_during_set_state_propagates(cls, design):
     c = cls(design)
-    _warm(c, 30)
+    warm(c, 30)
     good = c.state()
     with pytest.raises(KeyboardInterrupt):
         c.set_state(dict(good, W=_ArrayRaises(KeyboardInterrupt)))
     with pytest.raises(ValueError, match="^W: must be real numbers"):
         c.set_state(dict(good, W=_ArrayRaises(TypeError("no"))))
-    assert _same(c.state(), good)
+    assert same(c.state(), good)
 
 
 @pytest.mark.parametrize("kw, field", [({"rate_hz": math.inf}, "rate_hz"), ({"rate_hz": 0.0}, "rate_hz"),

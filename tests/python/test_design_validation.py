@@ -4,29 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import bits
-
-from aofc_rt import Controller
-from aofc_rt.reference import Controller as ReferenceController
-
-BACKENDS = [Controller, ReferenceController]
-
-
-def _warm(c, n=300, seed=0):
-    rng = np.random.default_rng(seed)
-    for k in range(n):
-        c.step(0.1 * np.sign(np.sin(0.01 * k)), rng.normal(0, 0.02), list(rng.normal(0, 0.1, c.design.n_ybar)))
-
-
-def _same(a: dict, b: dict) -> bool:
-    return a.keys() == b.keys() and all(np.array_equal(bits(a[k]), bits(b[k])) for k in a)
-
-
-def _outcome(fn):
-    try:
-        return fn(), None
-    except Exception as exc:  # noqa: BLE001 - the type and message are compared
-        return None, (type(exc), str(exc))
+from both_backends import BACKENDS, outcome
 
 
 # ---- 6. one source of truth for a design ---------------------------------------------------------------
@@ -109,7 +87,7 @@ def test_same_bad_designs_refused_by_both(which, design, wide):
             assert isinstance(bad, ValueError), what
             by_design += 1
             continue
-        results = [_outcome(lambda cls=cls: cls(bad)) for cls in BACKENDS]
+        results = [outcome(lambda cls=cls: cls(bad)) for cls in BACKENDS]
         assert results[0][1] is not None and results[0][1] == results[1][1], (what, results)
         assert results[0][1][0] is ValueError
         by_controllers += 1

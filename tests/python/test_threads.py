@@ -5,24 +5,11 @@ import time
 
 import numpy as np
 import pytest
+from both_backends import BACKENDS, STATE_FIELDS, same, warm
 from conftest import bits
 
 from aofc_rt import Controller
-from aofc_rt.reference import Controller as ReferenceController
 from aofc_rt.reference import Status
-
-BACKENDS = [Controller, ReferenceController]
-STATE_FIELDS = ("x_rm", "eta", "E_hat", "W", "V", "v_hist", "y_hist", "u_hist", "u_hat", "u_last", "nn_gain")
-
-
-def _warm(c, n=300, seed=0):
-    rng = np.random.default_rng(seed)
-    for k in range(n):
-        c.step(0.1 * np.sign(np.sin(0.01 * k)), rng.normal(0, 0.02), list(rng.normal(0, 0.1, c.design.n_ybar)))
-
-
-def _same(a: dict, b: dict) -> bool:
-    return a.keys() == b.keys() and all(np.array_equal(bits(a[k]), bits(b[k])) for k in a)
 
 
 # ---- 2. no state shared between controllers ---------------------------------------------------------
@@ -40,14 +27,14 @@ class _RestoresOther:
 @pytest.mark.parametrize("cls", BACKENDS)
 def test_reentrant_restore_keeps_checkpoints_apart(cls, design):
     a, b = cls(design), cls(design)
-    _warm(a, 200, seed=1)
-    _warm(b, 300, seed=2)
+    warm(a, 200, seed=1)
+    warm(b, 300, seed=2)
     sa, sb = a.state(), b.state()
     tampered = dict(sa)
     for key in STATE_FIELDS + ("nn_on",):
         tampered[key] = _RestoresOther(sa[key], b, sb)
     a.set_state(tampered)
-    assert _same(a.state(), sa) and _same(b.state(), sb)
+    assert same(a.state(), sa) and same(b.state(), sb)
 
 
 class _Yields:
@@ -66,7 +53,7 @@ def test_threads_restoring_two_controllers(cls, design):
     cs = [cls(design) for _ in range(2)]
     checkpoints = []
     for i, c in enumerate(cs):
-        _warm(c, 100 + 100 * i, seed=i)
+        warm(c, 100 + 100 * i, seed=i)
         checkpoints.append(c.state())
     bad = []
 
@@ -74,7 +61,7 @@ def test_threads_restoring_two_controllers(cls, design):
         yielding = {k: _Yields(v) for k, v in checkpoints[i].items()}
         for _ in range(200):
             cs[i].set_state(yielding)
-            if not _same(cs[i].state(), checkpoints[i]):
+            if not same(cs[i].state(), checkpoints[i]):
                 bad.append(i)
 
     threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
@@ -107,7 +94,7 @@ def test_step_many_is_step(which, design, wide):
         u1 = [one.step(float(a), float(b), list(row)) for a, b, row in zip(y_com, y, ybar)]
         assert np.array_equal(bits(u), bits(np.array(u1)))
         assert status[2000 // 3] == Status.BAD_Y and np.count_nonzero(status & Status.REJECTED) == 1
-        assert _same(c.state(), one.state())
+        assert same(c.state(), one.state())
         outs.append(u)
     assert np.array_equal(bits(outs[0]), bits(outs[1]))
     c = Controller(design)
