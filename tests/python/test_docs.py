@@ -13,9 +13,9 @@ A page's fenced blocks are read by their info string:
 - ``cmake``: every ``aofc_*`` function it calls must be defined in ``cmake/``;
 - ``text``, ``toml``, ``json``: output or data, never run.
 
-A block that cannot run (a run of minutes, a site-specific address, an artefact of another target)
-says so in its fence, ``bash no-run reason="..."``; the fast tests fail on a fence without a known
-language and on a ``no-run`` without a reason, and count the ``no-run`` blocks. Running the pages
+Every command shown runs: a run of minutes is shown with small arguments and a site's address with a
+local stand-in, the full form named in the prose; the fast tests fail on a fence without a known
+language and on a ``no-run`` fence. Running the pages
 takes minutes (a C compile, a few short studies), so it is marked slow: ``make test`` runs it,
 ``make check`` runs only the fast structural tests (the fences, ``make -n``, the extras, links and
 anchors, the front page's length, no history in the pages).
@@ -135,20 +135,19 @@ def _ids(pages):
 
 # ---- fast: structure -------------------------------------------------------------------------
 
-def test_every_fence_is_known_and_every_no_run_says_why():
+def test_every_fence_is_known_and_every_command_runs():
     bad = [f"{b.where}: fence language {b.lang!r} (one of {sorted(KNOWN)})" for b in ALL_BLOCKS
            if b.lang not in KNOWN]
-    bad += [f"{b.where}: no-run without reason=\"...\"" for b in ALL_BLOCKS
-            if b.no_run and not b.attrs.get("reason", "").strip()]
-    bad += [f"{b.where}: a {b.lang} block needs file=NAME (or no-run with a reason)" for b in ALL_BLOCKS
-            if b.lang in FILE_LANGS and not b.no_run and not b.attrs.get("file")]
+    # Every command a page shows runs in make test: a run too long or an address of one site is
+    # shown with small arguments or a local stand-in, and the full form is named in the prose.
+    bad += [f"{b.where}: no-run block ({b.attrs.get('reason', 'no reason')}): show a runnable form"
+            for b in ALL_BLOCKS if b.no_run]
+    bad += [f"{b.where}: a {b.lang} block needs file=NAME" for b in ALL_BLOCKS
+            if b.lang in FILE_LANGS and not b.attrs.get("file")]
     assert not bad, "\n".join(bad)
-    no_run = [b for b in ALL_BLOCKS if b.no_run]
-    runnable = [b for b in ALL_BLOCKS if b.lang in RUN_LANGS and not b.no_run]
-    # The count is part of the output, so a page that turns every block into no-run shows.
-    print(f"\ndocs: {len(runnable)} runnable blocks, {len(no_run)} no-run: "
-          + "; ".join(f"{b.where} ({b.attrs['reason']})" for b in no_run))
-    assert len(runnable) > 3 * len(no_run), "most blocks must run"
+    runnable = [b for b in ALL_BLOCKS if b.lang in RUN_LANGS]
+    print(f"\ndocs: {len(runnable)} runnable blocks")
+    assert len(runnable) >= len(PAGES), "most pages show a command"
 
 
 def test_make_lines_resolve():
