@@ -84,9 +84,11 @@ test-sanitize: $(BUILD)/asan/build.ninja $(BUILD)/asan/r50_200hz.design
 	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan
 	cd $(BUILD)/asan && PATH=$(CURDIR)/$(VENV)/bin:$$PATH ctest --output-on-failure
 
-# PYTEST_JOBS: pytest-xdist workers for the plain runs (make check, test-python); the allocator
-# runs below stay in one process.
+# PYTEST_JOBS: pytest-xdist workers for the plain runs (make check, test-python); MEMCHECK_JOBS for
+# the allocator and sanitizer runs below (each worker inherits their environment and preloads, and
+# a sanitizer report reaches the log through the worker's inherited stderr).
 PYTEST_JOBS ?= 2
+MEMCHECK_JOBS ?= 2
 test-python: setup
 	$(VPY) -m pytest -n $(PYTEST_JOBS)
 
@@ -112,7 +114,7 @@ MEMCHECK_PYTEST_ARGS ?=
 test-python-debug: setup $(BUILD)/asan/build.ninja
 	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan --target aofc_poison
 	PYTHONMALLOC=debug AOFC_POISON=1 AOFC_POISON_PATH=$(POISON_DIR) AOFC_EXPECT_CORE=$(CURDIR)/$(VENV)/ \
-	  $(VPY) -m pytest $(MEMCHECK_PYTEST_ARGS)
+	  $(VPY) -m pytest -n $(MEMCHECK_JOBS) $(MEMCHECK_PYTEST_ARGS)
 
 # The pytest suite and the atheris target against _core built with ASan + UBSan, preloaded into the
 # unsanitized interpreter, every Python object (PYTHONMALLOC=malloc) and NumPy buffer (the poison
@@ -152,7 +154,7 @@ test-python-sanitize: $(BUILD)/asan/build.ninja $(BUILD)/asan-fuzz/build.ninja |
 	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan-fuzz --target _core _r50_loop
 	$(call san_pkg,$(BUILD)/asan)
 	cd $(BUILD)/asan/pkg && $(call san_env,$(BUILD)/asan,$(GCC_ASAN)) $(CURDIR)/$(VPY) -m pytest \
-	  -c $(CURDIR)/pyproject.toml --rootdir=$(CURDIR) --capture=sys $(MEMCHECK_PYTEST_ARGS) $(CURDIR)/tests/python 2>&1 \
+	  -c $(CURDIR)/pyproject.toml --rootdir=$(CURDIR) --capture=sys -n $(MEMCHECK_JOBS) $(MEMCHECK_PYTEST_ARGS) $(CURDIR)/tests/python 2>&1 \
 	  | tee $(CURDIR)/$(BUILD)/asan/pytest.log
 	! grep -E "$(SAN_REPORT)" $(BUILD)/asan/pytest.log
 	$(call san_pkg,$(BUILD)/asan-fuzz)
