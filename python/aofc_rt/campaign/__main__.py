@@ -11,8 +11,6 @@ import math
 import pathlib
 import sys
 
-import numpy as np
-
 
 def _run(args) -> int:
     from . import cluster
@@ -35,7 +33,7 @@ def _report(args) -> int:
 
 
 def _rerun(args) -> int:
-    from .. import _plot
+    from .. import plot
     from ..studies.r50 import loop
     from . import engine, results
     spec = results.load_spec(args.results)
@@ -53,28 +51,9 @@ def _rerun(args) -> int:
     folder.mkdir(parents=True, exist_ok=True)
     keep = {k: v for k, v in row.items() if not (isinstance(v, float) and not math.isfinite(v))}
     (folder / "case.json").write_text(json.dumps(keep, indent=1) + "\n", encoding="utf-8")
-    plt = _plot.pyplot()
-    deg = 180 / math.pi
-    fig, ax = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
-    t = out["t"]
-    ax[0].plot(t, out["y_com"] * deg, "k:", label="command")
-    ax[0].plot(t, out["y_rm"] * deg, label="hedged reference model")
-    ax[0].plot(t, out["y"] * deg, label="θ measured")
-    ax[0].set_ylabel("deg")
-    ax[0].legend(fontsize=8)
-    ax[1].plot(t, out["delta_cmd"] * deg, label="δ_cmd")
-    ax[1].plot(t, out["delta"] * deg, label="δ")
-    ax[1].set_ylabel("deg")
-    ax[1].legend(fontsize=8)
-    ax[2].plot(t, out["v_ad"], label="v_ad")
-    ax[2].plot(t, out["Delta"], label="Δ")
-    ax[2].plot(t, np.linalg.norm(out["W"], axis=1), label="‖W‖")
-    ax[2].set_xlabel("t [s]")
-    ax[2].legend(fontsize=8)
-    fig.suptitle(f"case {args.case} ({case['design']}, sample {case['sample']}, seed {case['seed']}): {row['state']}")
-    fig.tight_layout()
+    fig = plot.run(out, b.design, title=f"case {args.case} ({case['design']}, sample {case['sample']}, "
+                                          f"seed {case['seed']}): {row['state']}")
     fig.savefig(folder / "case.png", dpi=90)
-    plt.close(fig)
     print(json.dumps(keep, indent=1))
     print(f"wrote {folder}/case.json, case.png")
     return 0

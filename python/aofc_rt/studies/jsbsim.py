@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import _plot, metrics, sim
+from .. import _plot, metrics, sim, spec
 from .. import design as _design
 from ..jsbsim import DEG, METHODS, Model, Plant, design, identify, steps
 
@@ -172,7 +172,7 @@ def figure_nn(runs: dict, dname: str, path, title: str, dpi: int = 90) -> None:
         a[2].set_xlabel("time [s]")
     ax[0, 0].set_ylabel("W")
     ax[1, 0].set_ylabel("V")
-    ax[2, 0].set_ylabel("[rad/s³]")
+    ax[2, 0].set_ylabel(f"[{spec.UNITS['v_ad']}]")
     ax[2, 0].legend(fontsize=7, loc="upper right")
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
