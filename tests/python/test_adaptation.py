@@ -136,6 +136,7 @@ def _run(c, n=300, seed=5):
 
 
 @pytest.mark.parametrize("law", ["composite", "observer"])
+@pytest.mark.req("CKPT-FILES", "CKPT-ROUNDTRIP")
 def test_checkpoint_round_trip_files_and_resume(law, tmp_path):
     """state() -> checkpoint file -> set_state on a fresh controller: it resumes with the same bits."""
     d = r50.paper_design(adaptation=law)

@@ -54,6 +54,7 @@ def test_state_and_telemetry_keys(cls, design):
     ],
 )
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("GUARD-INPUT-TYPES")
 def test_bad_arguments_raise_and_change_nothing(cls, design, args, exc):
     c = cls(design)
     _run(c)
@@ -75,6 +76,7 @@ def test_accepts_lists_tuples_arrays_and_numpy_scalars(cls, design):
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("GUARD-OBJECTS")
 def test_reset_restores_initial_state(cls, design):
     fresh = _snapshot(cls(design))
     c = cls(design)
@@ -113,6 +115,7 @@ def test_status_values_match_reference():
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("GUARD-FINITE-COMMAND")
 def test_nonfinite_and_overflowing_samples_are_rejected(cls, design):
     c = cls(design)
     _run(c)

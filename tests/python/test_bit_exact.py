@@ -10,6 +10,8 @@ from aofc_rt.design import random_design
 from aofc_rt.reference import Controller as ReferenceController
 from aofc_rt.reference import Status
 
+pytestmark = pytest.mark.req("BITEXACT-REF")
+
 
 def _both_backends(design):
     """The 13 s closed loop through the C++ core and the reference: every column equal in raw bits;

@@ -70,6 +70,7 @@ def design_file(tmp_path_factory):
 
 
 @pytest.mark.parametrize("name,why", REFUSED, ids=[n for n, _ in REFUSED])
+@pytest.mark.req("CAPI-REFUSE-NAME")
 def test_colliding_name_is_refused_saying_why(design_file, tmp_path, name, why):
     with pytest.raises(ValueError, match=rf"^name: {re.escape(repr(name))} .*{re.escape(why)}"):
         export.generate(r50.paper_design(), name)
@@ -130,6 +131,7 @@ def _library_names(tmp_path: Path, std: str, posix: bool) -> dict[str, set[str]]
 
 @pytest.mark.skipif(not _have("gcc"), reason="needs gcc")
 @pytest.mark.parametrize("std,posix", [("c11", False), ("gnu11", True)], ids=["C11", "GNU+POSIX"])
+@pytest.mark.req("CAPI-REFUSE-NAME")
 def test_every_c_library_name_is_refused(tmp_path, std, posix):
     """Every macro, function, tag, enumerator and typedef of the headers is refused as NAME, and so
     is X where the headers have X_t (NAME_t would be it)."""
@@ -146,6 +148,7 @@ def test_every_c_library_name_is_refused(tmp_path, std, posix):
 
 @pytest.mark.parametrize("cc", ["gcc", "g++", "clang-14", "arm-none-eabi-gcc", "aarch64-linux-gnu-gcc",
                                 "arm-linux-gnueabihf-gcc"])
+@pytest.mark.req("CAPI-REFUSE-NAME")
 def test_predefined_macros_are_refused(tmp_path, cc):
     if not _have(cc):
         pytest.skip(f"{cc} not installed")

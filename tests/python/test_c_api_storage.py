@@ -43,12 +43,15 @@ def edges(request, tmp_path_factory) -> Path:
     return work / "edges"
 
 
+@pytest.mark.req("CAPI-REFUSE-MISALIGNED", "CAPI-REFUSE-NO-MAGIC", "CAPI-REFUSE-NULL", "GUARD-NOT-INITIALISED",
+                 "NOEXCEPT")
 def test_storage_edges_are_refused_and_left_alone(edges):
     p = subprocess.run([str(edges)], capture_output=True, text=True)
     assert p.returncode == 0, f"exit {p.returncode}\n{p.stdout}\n{p.stderr}"
     assert p.stdout == "c_api_edges: ok\n" and p.stderr == ""
 
 
+@pytest.mark.req("CAPI-REFUSE-MISALIGNED", "CAPI-REFUSE-NO-MAGIC")
 def test_header_documents_the_alignment_and_what_is_detected():
     h = export.generate(r50.paper_design(), "r50")["r50.h"]
     assert "#define r50_STORAGE_ALIGN 16" in h

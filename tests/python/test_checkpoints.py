@@ -63,6 +63,7 @@ def _fly_both(cs, samples):
 
 
 @pytest.mark.parametrize("which", ["r50", "wide"])
+@pytest.mark.req("CKPT-REFUSE", "CKPT-BOUNDS")
 def test_huge_finite_checkpoints_are_refused_or_recovered(which, design, wide):
     g = design if which == "r50" else wide
     samples = _valid_samples(g, 60, 4)
@@ -85,6 +86,7 @@ def test_huge_finite_checkpoints_are_refused_or_recovered(which, design, wide):
 
 
 @pytest.mark.parametrize("which", ["r50", "wide"])
+@pytest.mark.req("CKPT-BOUNDS")
 def test_random_checkpoints_near_the_bounds(which, design, wide):
     """Every field near its acceptance bound, in random combinations: both implementations accept
     or refuse alike (naming the same field), and an accepted one never rejects more than
@@ -112,6 +114,7 @@ def test_random_checkpoints_near_the_bounds(which, design, wide):
 
 
 @pytest.mark.parametrize("field", ["x_rm", "E_hat", "v_hist", "u_hist"])
+@pytest.mark.req("CKPT-BOUNDS")
 def test_bound_is_exact(field, design):
     """Exactly at a bound accepted, the next double beyond refused, in both."""
     bound = ReferenceController(design).bounds[field]
@@ -130,6 +133,7 @@ def test_bound_is_exact(field, design):
                     c.set_state(st)
 
 
+@pytest.mark.req("GUARD-RECOVERED")
 def test_recovery_to_the_safe_state_bit_for_bit():
     """A checkpoint at the bound of x_rm: its next state would leave the bounds, so the sample is
     rejected; after RECOVER_AFTER - 1 of them, the sample is computed from the safe state (NN out,
@@ -171,6 +175,7 @@ def test_status_flags_are_the_cores():
 
 # ---- 8. flushing after set_state -------------------------------------------------------------------
 @pytest.mark.parametrize("which", ["r50", "wide"])
+@pytest.mark.req("CKPT-FLUSH")
 def test_tiny_values_in_a_checkpoint_are_flushed_alike(which, design, wide):
     g = design if which == "r50" else wide
     cs = pair(g, 100)
@@ -194,6 +199,7 @@ def test_tiny_values_in_a_checkpoint_are_flushed_alike(which, design, wide):
 
 @pytest.mark.parametrize("which", ["r50", "wide"])
 @pytest.mark.parametrize("tiny", [5e-324, -1e-310, 1e-200])
+@pytest.mark.req("CKPT-FLUSH")
 def test_tiny_measurements_are_flushed_alike(which, tiny, design, wide):
     """A measurement below TINY enters the step and the histories as +0.0 in both implementations."""
     g = design if which == "r50" else wide
@@ -207,6 +213,7 @@ def test_tiny_measurements_are_flushed_alike(which, tiny, design, wide):
     assert _fly_both(cs, _valid_samples(g, 50, 4)) == 0
 
 
+@pytest.mark.req("CKPT-FLUSH")
 def test_states_decaying_through_tiny_are_flushed_alike(design):
     """After a run, zero input: every state decays geometrically through TINY to 0 (by about 8,000
     samples here, the commands themselves pass below TINY around 7,850). At every step no stored
@@ -233,6 +240,7 @@ def test_states_decaying_through_tiny_are_flushed_alike(design):
 # ---- 11. pickle, copy, deepcopy ---------------------------------------------------------------------------
 @pytest.mark.parametrize("how", ["pickle", "copy", "deepcopy"])
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("CKPT-PICKLE")
 def test_controllers_pickle_and_copy_bit_identical(cls, how, design):
     c = cls(design)
     warm(c, 400, seed=6)
@@ -255,12 +263,33 @@ def test_design_pickles(design):
 
 
 # ---- the catalogue's last survivors: safe state, reset, bounds -------------------------------------------
+@pytest.mark.req("CKPT-COUNT-RESET")
+def test_set_state_clears_the_count_of_internal_rejections():
+    """docs/contract.md, checkpoints: the count of internal rejections is not part of a checkpoint and
+    set_state sets it to zero. RECOVER_AFTER - 1 rejections, a restore, RECOVER_AFTER - 1 more: still
+    rejections, not the safe state (a count carried over would take it at the first of them)."""
+    g = r50.paper_design()
+    for cls in BACKENDS:
+        c = cls(g)
+        st = c.state()
+        st["x_rm"] = np.full(3, -ReferenceController(g).bounds["x_rm"])
+        for _ in range(2):
+            c.set_state(st)
+            for _ in range(RECOVER_AFTER - 1):
+                c.step(0.1, 0.01, [0.02])
+                assert c.telemetry()["status"] == Status.NONFINITE_INTERNAL, cls
+        c.step(0.1, 0.01, [0.02])                     # the count runs on without a restore
+        assert c.telemetry()["status"] == Status.RECOVERED, cls
+
+
+@pytest.mark.req("GUARD-RECOVERED")
 def test_recover_after_is_the_documented_three():
     """docs/contract.md, status RECOVERED: the safe state after RECOVER_AFTER = 3 internal rejections in a row
     (the reference reads the constant from the core, so only the documented value can tell)."""
     assert RECOVER_AFTER == 3
 
 
+@pytest.mark.req("GUARD-RECOVERED", "GUARD-NONFINITE-INTERNAL")
 def test_no_safe_state_for_an_output_beyond_the_model_bound():
     """With y_max = +Inf an output may be valid yet beyond the bound of x_rm (here 1e147 > 4e146,
     and within the history bound 6e147): the safe state, which puts x_rm at y, is then impossible,
@@ -353,6 +382,7 @@ def test_history_bound_is_its_closed_form_with_a_small_V_max():
     assert b["v_hist"] == pytest.approx(expected, rel=1e-15) and b["y_hist"] == b["v_hist"]
 
 
+@pytest.mark.req("GUARD-RANGE-YBAR")
 def test_each_ybar_has_its_own_bound(wide):
     """ybar_max[i] bounds ȳ_i: with ybar_max = [0.5, 2], ȳ = [0.1, 1.5] is valid and [0.6, 0.1] is not."""
     new = dict(wide.params)

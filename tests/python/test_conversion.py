@@ -48,6 +48,7 @@ def test_ybar_item_that_clears_its_list(wide):
 
 # ---- 4. an instance without __init__, and a second __init__ -----------------------------------------
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("GUARD-OBJECTS")
 def test_methods_without_init_raise(cls, design):
     c = cls.__new__(cls)
     calls = [lambda: c.step(0, 0, [0]), c.state, c.reset, lambda: c.engage(True), c.telemetry,
@@ -70,6 +71,7 @@ REAL = [True, 3, np.int64(-2), np.uint8(7), np.float32(0.1), np.float16(0.5), fr
 
 @pytest.mark.parametrize("value", NOT_REAL, ids=repr)
 @pytest.mark.parametrize("where", ["y_com", "y", "ybar"])
+@pytest.mark.req("GUARD-INPUT-TYPES")
 def test_what_is_not_a_real_number_raises_type_error_in_both(design, value, where):
     for cls in BACKENDS:
         c = cls(design)
@@ -101,6 +103,7 @@ def test_real_numbers_of_any_type_give_the_same_bits(design, value, where):
     (10 ** 400, "BAD"), (-10 ** 400, "BAD"), (fractions.Fraction(10 ** 400, 3), "BAD"), (10 ** 300, "RANGE"),
 ])
 @pytest.mark.parametrize("where", ["y_com", "y", "ybar"])
+@pytest.mark.req("GUARD-INPUT-TYPES", "GUARD-BAD-Y-COM", "GUARD-BAD-Y", "GUARD-BAD-YBAR")
 def test_numbers_beyond_the_double_range_are_rejected_samples(design, value, flag, where):
     expected = getattr(Status, f"{flag}_{where.upper()}")
     for cls in BACKENDS:
@@ -115,6 +118,7 @@ def test_numbers_beyond_the_double_range_are_rejected_samples(design, value, fla
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("GUARD-NN-FADE")
 def test_engage_takes_bools_only(cls, design):
     c = cls(design)
     for bad in ("no", None, math.nan, 1, 0, 1.0, np.array(True), [True]):

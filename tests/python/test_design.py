@@ -22,6 +22,7 @@ def test_paper_gains(design):
     np.testing.assert_allclose(np.sort_complex(design.info["eig_Abar"]), np.sort_complex([-20, -8 - 6j, -8 + 6j]))
 
 
+@pytest.mark.req("EQ-51")
 def test_reference_model_is_eq_80(design):
     # 2ω³ / ((s + 2ω)(s² + 2ζωs + ω²)) with ω = 10, ζ = 0.8, discretised by ZOH.
     num, den = [2000.0], np.polymul([1, 20], [1, 16, 100])
@@ -32,6 +33,7 @@ def test_reference_model_is_eq_80(design):
                                np.sort_complex(np.roots(sysd[1])), rtol=1e-12)
 
 
+@pytest.mark.req("EQ-33")
 def test_observer_four_times_faster(design):
     eig = np.sort_complex(design.info["eig_Atil"])
     np.testing.assert_allclose(eig, np.sort_complex(4 * design.info["eig_Abar"]), rtol=1e-8)
@@ -45,12 +47,14 @@ def test_lyapunov_and_PB(design):
     np.testing.assert_allclose(Bbar, [0, 0, design.info["p"]])  # B̄ = b̄ b0
 
 
+@pytest.mark.req("EQ-33")
 def test_observer_is_exact_zoh(design):
     Atil = design.info["Abar"] - design.info["K"] @ design.info["Cbar"]
     np.testing.assert_allclose(design.params["Phi_o"], scipy.linalg.expm(Atil * design.dt), rtol=1e-12)
 
 
 @pytest.mark.parametrize("rate_hz", [100.0, 200.0])
+@pytest.mark.req("EQ-66")
 def test_weight_law_discretisation_is_stable(rate_hz):
     # Forward Euler multiplies the leakage by 1 - T Γ_W k = -1.5 at 100 Hz (docs/notes.md); the exact
     # leakage factor is exp(-T Γ k), in (0, 1) at any rate.
@@ -60,6 +64,7 @@ def test_weight_law_discretisation_is_stable(rate_hz):
     assert d.params["g_W"][0] == pytest.approx((1 - lam) / 5)
 
 
+@pytest.mark.req("EQ-13")
 def test_inversion_is_eq_77(design):
     # u = (τ/M̂δ)[p v - M̂q (M̂q + p) q]: the generic eq. 13 reduces to it.
     tau, md, mq, p = r50.TAU, 0.7 * r50.Md, 2.0 * r50.Mq, 36.0

@@ -104,6 +104,7 @@ def test_inv_cbar_as_a_flat_sequence():
     assert _double_pole(inv_cbar=[]).n_ybar == 0 and _double_pole(inv_cbar=np.zeros((3, 0))).n_ybar == 0
 
 
+@pytest.mark.req("EQ-13")
 def test_inversion_model_conventions_of_eq_13_are_enforced():
     with pytest.raises(ValueError, match=r"^inv_cbar: c̄_0 must be 0"):
         make(**{**_generic(), "inv_cbar": [[1e-300], [1], [1], [1]]})
@@ -118,6 +119,7 @@ def test_bbar_without_b0():
     np.testing.assert_allclose(d0.params["PB"] * 36.0, d1.params["PB"], rtol=1e-15)
 
 
+@pytest.mark.req("EQ-27")
 def test_error_dynamics_with_a_compensator_are_eq_28_30():
     # r = 2, e_m = [e, ė], v_dc = c_c η + d_c e_m, e'' = -a e - b0 v_dc, η' = A_c η + B_c e_m,
     # written out for b0 = 1, a = 0, d_c = [25, 8], c_c = [-2], A_c = [[-1]], B_c = [[1, 0]].

@@ -16,6 +16,7 @@ from both_backends import BACKENDS, outcome
     ({"dt": 0.0}, "dt: must be positive"),
     ({"n1": 3}, r"n1: must be >= r \+ 1"),
 ])
+@pytest.mark.req("GUARD-DESIGN-REFUSE")
 def test_design_fields_and_params_cannot_disagree(design, change, message):
     with pytest.raises(ValueError, match=message):
         dataclasses.replace(design, **change)
@@ -79,6 +80,7 @@ def _bad_designs(g):
 
 
 @pytest.mark.parametrize("which", ["r50", "wide"])
+@pytest.mark.req("GUARD-DESIGN-REFUSE")
 def test_same_bad_designs_refused_by_both(which, design, wide):
     g = design if which == "r50" else wide
     by_design = by_controllers = 0

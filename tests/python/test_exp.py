@@ -3,6 +3,7 @@ Its accuracy and its bits against the C++ are the ctest exp (tests/cpp/exp_data.
 import math
 
 import numpy as np
+import pytest
 from conftest import bits
 from hypothesis import given
 from hypothesis import strategies as st
@@ -14,18 +15,21 @@ clipped = st.floats(-40.0, 40.0, allow_nan=False)
 
 
 @given(clipped, clipped)
+@pytest.mark.req("EQ-79")
 def test_monotone(a, b):
     lo, hi = min(a, b), max(a, b)
     assert det_exp(lo) <= det_exp(hi)
 
 
 @given(clipped)
+@pytest.mark.req("EQ-79")
 def test_within_two_ulps_of_libm(x):
     """libm is within 0.5 ulp and det_exp within 1 (ctest exp), so they are never 2 ulps apart."""
     y, m = det_exp(x), math.exp(x)
     assert abs(y - m) <= 2 * math.ulp(m)
 
 
+@pytest.mark.req("EQ-79", "BITEXACT-EXP")
 def test_exact_points_and_special_values():
     assert det_exp(0.0) == 1.0 and det_exp(-0.0) == 1.0
     assert det_exp(math.log(2.0) * 0) == 1.0
@@ -35,6 +39,7 @@ def test_exact_points_and_special_values():
     assert det_exp(-1e6) == det_exp(-708.0) > 0 and det_exp(1e6) == det_exp(709.0) < math.inf
 
 
+@pytest.mark.req("BITEXACT-EXP")
 def test_the_step_calls_no_libm_exp(monkeypatch):
     """With math.exp gone, the reference runs, and equals the C++ core bit for bit."""
     def refused(x):

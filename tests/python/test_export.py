@@ -315,6 +315,7 @@ FAST_CASES = ("r50", "r50_composite")
 @pytest.mark.parametrize("name,dims", [c if c[0] in FAST_CASES else pytest.param(*c, marks=pytest.mark.slow)
                                        for c in CASES],
                          ids=[c[0] for c in CASES])
+@pytest.mark.req("BITEXACT-CAPI", "CAPI-REFUSE-CHECKPOINT", "CAPI-REFUSE-NULL", "GUARD-NOT-INITIALISED")
 def test_c_api_replays_bit_for_bit(built, name, dims):
     exe, _, design, work = built((name, "double"))
     data, ops = _record(design, np.random.default_rng(7))
@@ -371,6 +372,7 @@ def _unpack(design: Design, rec) -> dict:
 
 
 @pytest.mark.slow
+@pytest.mark.req("BITEXACT-CAPI")
 def test_float_equals_a_direct_cpp_build(built):
     """float: the generated literals (doubles rounded to nearest float) against the design file
     read by design_file.hpp (strtod, static_cast<float>) into aofc::Controller<Traits<..., float>>."""
@@ -573,6 +575,7 @@ def test_bad_design_file_names_file_line_field_and_writes_nothing(design_file, t
 
 @pytest.mark.parametrize("name", ["9lives", "has-dash", "", "int", "class", "namespace", "_Bool", "std", "aofc",
                                   "__x", "_Upper", "a b", "ü"])
+@pytest.mark.req("CAPI-REFUSE-NAME")
 def test_name_must_be_a_c_identifier(design_file, tmp_path, name):
     with pytest.raises(ValueError, match="^name: "):
         export.write(r50.paper_design(), name, tmp_path / "out")

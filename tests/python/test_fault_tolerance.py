@@ -40,6 +40,8 @@ def _expected(kinds):
 
 @pytest.mark.parametrize("cls", BACKENDS)
 @pytest.mark.parametrize("which", ["r50", "r4_nyb3"])
+@pytest.mark.req("GUARD-BAD-Y-COM", "GUARD-BAD-Y", "GUARD-BAD-YBAR", "GUARD-RANGE-Y-COM", "GUARD-RANGE-Y",
+                 "GUARD-RANGE-YBAR", "GUARD-FINITE-COMMAND")
 def test_every_combination_of_bad_inputs(cls, which):
     """Each input finite, NaN, +Inf, -Inf or absurd, in every combination (5^(2+n_ybar) samples)."""
     design = r50.paper_design() if which == "r50" else random_design(np.random.default_rng(5), 4, 0, 3, 5, 4)
@@ -72,6 +74,7 @@ def test_every_combination_of_bad_inputs(cls, which):
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("GUARD-NONFINITE-INTERNAL", "GUARD-FINITE-COMMAND")
 def test_internal_overflow_is_rejected(cls):
     design = r50.paper_design(y_max=np.inf)
     c = cls(design)
@@ -118,6 +121,7 @@ def test_V_law_near_overflow_decided_as_the_reference():
     assert max(accepted) > min(rejected) / 2, (max(accepted), min(rejected))
 
 
+@pytest.mark.req("GUARD-W-PROJECTED", "GUARD-V-PROJECTED")
 def test_weight_projection_bounds_weights_bit_exact():
     design = r50.paper_design(W_max=0.3, V_max=0.05)
     a = sim.run(design, backend="cpp", duration=6.0)
@@ -153,6 +157,7 @@ def _fly(cls, design, switches, duration=8.0):
     return np.arange(n) * design.dt, u, g
 
 
+@pytest.mark.req("GUARD-NN-FADE")
 def test_engage_disengage_without_a_jump():
     switches = [(2.0, False), (5.0, True)]
     ramped = r50.paper_design()
@@ -173,6 +178,7 @@ def test_engage_disengage_without_a_jump():
 
 
 @pytest.mark.parametrize("src, dst", [(a, b) for a in BACKENDS for b in BACKENDS])
+@pytest.mark.req("CKPT-ROUNDTRIP")
 def test_checkpoint_restores_bit_for_bit(src, dst):
     design = r50.paper_design()
     original = src(design)
@@ -203,6 +209,7 @@ def _malformed(st):
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("CKPT-REFUSE")
 def test_malformed_checkpoints_are_refused_and_change_nothing(cls):
     design = r50.paper_design()
     c = cls(design)

@@ -260,6 +260,7 @@ def _assert_same(got, want, where):
 
 
 @pytest.mark.parametrize("key", KEYS)
+@pytest.mark.req("BITEXACT-FMU")
 def test_recorded_stream_equals_controller_bit_for_bit(fmus, key):
     b = fmus(key)
     rows = _stream(b.design, seed=0xF00 + len(b.name))  # the same stream for either FMI version
@@ -277,6 +278,7 @@ def test_recorded_stream_equals_controller_bit_for_bit(fmus, key):
 
 
 # ---- the R-50 closed loop ---------------------------------------------------------------------
+@pytest.mark.req("BITEXACT-FMU")
 def test_closed_loop_reproduces_sim_run(built):
     """sim.run's loop with the FMU as the controller: at t_k the plant's measurements go in, one doStep,
     u_cmd to the plant (plant.step holds it over [t_k, t_k+1]). Every column of sim.run's output that
@@ -359,6 +361,7 @@ def test_restored_state_continues_identically(built):
     other.free()
 
 
+@pytest.mark.req("FMU-REFUSE-STATE")
 def test_state_is_checked_by_the_core(built):
     """A serialized state with x_rm[0] = NaN (the checkpoint's first entry, after the 24-byte header)
     deserializes but fmiSetFMUState refuses it with the core's code (1, not finite) and changes nothing;
@@ -388,6 +391,7 @@ def test_state_is_checked_by_the_core(built):
 
 
 @pytest.mark.parametrize("factor", [2.0, 0.5, 1 + 1e-6])
+@pytest.mark.req("FMU-REFUSE-STEP-SIZE")
 def test_wrong_step_size_is_refused_and_logged(built, factor):
     b = built
     s, ctrl = Slave(b), Controller(b.design)
@@ -401,6 +405,7 @@ def test_wrong_step_size_is_refused_and_logged(built, factor):
     s.free()
 
 
+@pytest.mark.req("FMU-HEAP")
 def test_memory_only_through_the_callbacks_and_none_in_do_step(fmus, capfd):
     """FMI 2: one allocateMemory at instantiation, none in 500 doSteps (debug logging on, rejected
     samples logged), one per FMU state; all freed; the library itself writes nothing to stdout or stderr."""
@@ -438,6 +443,7 @@ def _callers(so: Path, targets: set[str]) -> dict[str, set[str]]:
     return found
 
 
+@pytest.mark.req("FMU-HEAP")
 def test_fmi3_heap_only_at_instantiation_and_states_and_nothing_on_stdout(fmus, capfd):
     """FMI 3 has no memory callbacks: calloc is called only by fmi3InstantiateCoSimulation,
     fmi3GetFMUState and fmi3DeserializeFMUState, free only on their failure paths, by fmi3FreeInstance
@@ -470,6 +476,7 @@ def _standard_functions(fmi: int) -> set[str]:
     return set(re.findall(rf"^\s*FMI{fmi}_Export\s+\w+TYPE\s+(fmi{fmi}\w+);", header.read_text(), re.M))
 
 
+@pytest.mark.req("FMU-HEAP", "NOEXCEPT")
 def test_shared_object_exports_the_standards_functions_and_imports_no_heap_or_stdio(built):
     defined = subprocess.run(["nm", "-D", "--defined-only", str(built.so)], capture_output=True, text=True,
                              check=True)
@@ -490,6 +497,7 @@ def test_shared_object_exports_the_standards_functions_and_imports_no_heap_or_st
     assert not imported & forbidden, imported & forbidden
 
 
+@pytest.mark.req("FMU-REFUSE-UNSUPPORTED")
 def test_fmi3_functions_that_do_not_apply_refuse_and_log(fmus):
     """Event mode, clocks, derivatives, configuration, model exchange and scheduled execution:
     fmi3Error and a logged "not supported"; the instance carries on. Step mode is entered by
@@ -599,6 +607,7 @@ def test_validates_and_describes_the_design(fmus, key):
         assert "measured output y (theta of the design's plant)" in xml and "dy/dt (q of the design's plant)" in xml
 
 
+@pytest.mark.req("FMU-REFUSE-PATH")
 def test_bad_arguments_are_refused(tmp_path, capsys):
     d = r50.paper_design()
     for fmi in (1, 4, True, "3"):
@@ -624,6 +633,7 @@ def test_fmu_file_follows_the_umask_and_leaves_nothing_else(built):
     assert not [p.name for p in built.path.parent.iterdir() if p.name.startswith(".")]
 
 
+@pytest.mark.req("FMU-REFUSE-PATH")
 def test_fmu_path_that_cannot_be_written_is_refused_before_building(tmp_path, capsys, monkeypatch):
     """An existing folder as the FMU's path, or a path in a folder that does not exist, is refused
     (ValueError "path: ..."; the command line exits 1) before anything is built or written; a failed
@@ -722,6 +732,7 @@ _OUT_EDITS = [("u_cmd", v) for v in (np.nan, np.inf, -np.inf, 1e300)] + [
     ("time", np.nan), ("time", np.inf), ("nn_engaged", 2), ("nn_applied", 2), ("nn_engaged", 255)]
 
 
+@pytest.mark.req("FMU-REFUSE-STATE")
 def test_state_with_an_edited_held_output_is_refused(built):
     """u_cmd, each telemetry output, status, time and the NN switch edited to what no step holds
     (NaN, ±Inf, 1e300, unknown status bits, a Boolean byte of 2 or 255): fmiDeserializeFMUState
@@ -808,6 +819,7 @@ N_CORRUPTED = 2000  # per FMI version
 
 
 @pytest.mark.parametrize("key", KEYS)
+@pytest.mark.req("FMU-REFUSE-STATE")
 def test_randomly_corrupted_states_either_refused_or_consistent(fmus, key):
     """N_CORRUPTED random edits of a serialized state (a double of the held outputs set to a bad or
     plausible value, a double anywhere after the header, or 1-3 random bytes anywhere): each is refused
@@ -1009,6 +1021,7 @@ def _refusals3(s: Slave, b: Built):
     return calls, lambda: f.freeFMUState(st)
 
 
+@pytest.mark.req("FMU-REFUSE-ARGS", "FMU-REFUSE-STATE")
 def test_every_documented_refusal_is_logged_and_changes_nothing(built):
     """Each refusal of the wrapper (a value reference the model lacks or of the wrong type or
     causality, NULL arrays, nValues, calls in the wrong phase, the state functions' NULL, size and
@@ -1059,6 +1072,7 @@ def _refuse_message(s: Slave, call, message: str):
     assert s.log[n:] and s.log[-1][0] == 3 and message in s.log[-1][2], (message, s.log[n:])
 
 
+@pytest.mark.req("FMU-REFUSE-INSTANTIATE")
 def test_fmi2_instantiation_refusals_are_logged(fmus):
     """fmi2Instantiate refuses (NULL, and a logged reason) an empty instance name, model exchange,
     another GUID and an allocateMemory that returns NULL; without callbacks it returns NULL."""

@@ -73,10 +73,12 @@ def _rejected_unchanged(c, args, flag):
 # ---- input bounds: |x| > bound rejects, a sample exactly at the bound is accepted ----------------
 @pytest.mark.parametrize("cls", BACKENDS)
 @pytest.mark.parametrize("which", ["paper", "compensated"])
+@pytest.mark.req("GUARD-RANGE-Y-COM", "GUARD-RANGE-Y", "GUARD-RANGE-YBAR")
 def test_input_bounds_at_one_ulp(cls, which, paper, compensated):
     """y_com_max, y_max, each ybar_max: ±bound and one ulp inside accepted, one ulp beyond rejected
     with exactly RANGE_* (and nothing changed). Catches >= for >, a bound on the wrong input,
-    a check of x instead of |x|, the ȳ bounds applied to the wrong item."""
+    a check of x instead of |x|, the ȳ bounds applied to the wrong item; and >= for > in the flags
+    that name the inputs when another input is out of range."""
     g = paper if which == "paper" else compensated
     p = g.params
     slots = [(0, float(p["y_com_max"]), Status.RANGE_Y_COM), (1, float(p["y_max"]), Status.RANGE_Y)]
@@ -94,6 +96,14 @@ def test_input_bounds_at_one_ulp(cls, which, paper, compensated):
                 if ok:
                     c.step(*args)
                     assert not c.telemetry()["status"] & Status.REJECTED, (slot, sign, value)
+                    # Beside another input one ulp beyond its own bound: the flags, which name each
+                    # input (the slow path behind the common case's single test), name only that one.
+                    o_slot, o_bound, o_flag = slots[(slots.index((slot, bound, flag)) + 1) % len(slots)]
+                    both = list(vals)
+                    both[o_slot] = float(np.nextafter(o_bound, UP))
+                    c = cls(g)
+                    c.step(*base[:2], base[2:])
+                    _rejected_unchanged(c, (both[0], both[1], both[2:]), o_flag)
                 else:
                     _rejected_unchanged(c, args, flag)
 
@@ -117,6 +127,7 @@ def _V_probe(paper, V_max):
 
 @pytest.mark.parametrize("cls", BACKENDS)
 @pytest.mark.parametrize("which", ["W", "V"])
+@pytest.mark.req("GUARD-W-PROJECTED", "GUARD-V-PROJECTED")
 def test_weight_projection_at_one_ulp(cls, which, paper):
     """Projection onto ‖X‖_F <= X_max: not at the bound or below, at one ulp above. Catches >= for
     >, projecting the old weights, the flag on the wrong weights, the margin applied inside."""
@@ -156,6 +167,7 @@ def test_weight_projection_at_one_ulp(cls, which, paper):
 
 
 # ---- the NN fade ramp ---------------------------------------------------------------------------
+@pytest.mark.req("GUARD-NN-FADE")
 def test_fade_step_is_dt_over_fade_time():
     # nn_fade_step = T / nn_fade_s, at most 1 (a fade shorter than a sample is a switch).
     assert float(r50.paper_design().params["nn_fade_step"]) == pytest.approx(0.005 / 0.5, rel=1e-15)
@@ -163,6 +175,7 @@ def test_fade_step_is_dt_over_fade_time():
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("GUARD-NN-FADE")
 def test_fade_ramp_at_its_ends(cls, paper):
     """The NN's share ramps by nn_fade_step per sample, clamped to [0, 1]; at 0 with the NN off it is
     out (v_ad = 0, weights frozen), one ulp above 0 it still acts. Catches a ramp that skips its
@@ -349,6 +362,7 @@ def _case(name, paper, compensated):
 
 
 @pytest.mark.parametrize("name", ["x_rm", "eta", "E_hat", "W", "V", "v", "u_cmd", "u_cmd beyond", "y"])
+@pytest.mark.req("GUARD-NONFINITE-INTERNAL", "CKPT-BOUNDS")
 def test_commit_rejects_one_state_alone_out_of_range(name, paper, compensated):
     """Exactly one new state (or output) would be non-finite or beyond its bound: both controllers
     reject the sample with NONFINITE_INTERNAL, return the last command, change nothing; the
@@ -424,6 +438,7 @@ def _contraction(d_r_true, d_r):
 
 
 @pytest.mark.parametrize("d_r_true", [-1200.0, 1200.0, -965.6675])
+@pytest.mark.req("EQ-20", "EQ-21", "EQ-22", "EQ-23")
 def test_effectiveness_estimate_at_half_the_true_value(d_r_true):
     """Eq. 22-23: |d_r| > |d_r_true| / 2 with the same sign (eq. 21). Exactly half refused, one ulp
     more accepted; the opposite sign refused; any overestimate accepted; each as eq. 20 says.
@@ -445,6 +460,7 @@ def test_effectiveness_estimate_at_half_the_true_value(d_r_true):
             make(**_generic(d_r=bad, d_r_true=d_r_true))
 
 
+@pytest.mark.req("EQ-22", "EQ-23")
 def test_paper_estimate_at_half():
     # M̂δ = Mδ/2 exactly is the boundary of eq. 22 (refused); one ulp more of the ratio is accepted.
     with pytest.raises(ValueError, match="must exceed half"):
@@ -463,6 +479,7 @@ def _poly_coeffs(pole):
 
 
 @pytest.mark.parametrize("pole, ok", [(0.0, False), (EPS, False), (-EPS, True)])
+@pytest.mark.req("EQ-51")
 def test_reference_model_hurwitz_margin(pole, ok):
     """rm_den: a pole at 0 or +ε refused, -ε accepted (eq. 51: A_RM Hurwitz). Catches <= 0 allowed."""
     kw = _generic(rm_den=_poly_coeffs(pole), rm_num=100.0)
@@ -488,6 +505,7 @@ def test_error_dynamics_hurwitz_margin(pole, ok):
 
 
 @pytest.mark.parametrize("pole, ok", [(0.0, False), (EPS, False), (-EPS, True)])
+@pytest.mark.req("EQ-27")
 def test_compensator_pole_hurwitz_margin(pole, ok):
     """Ā with a compensator state (n_c = 1, B_c = 0 so its pole is A_c itself): 0 and +ε refused."""
     kw = _generic(A_c=[[pole]], B_c=[[0.0, 0.0]], c_c=[1.0])
@@ -500,6 +518,7 @@ def test_compensator_pole_hurwitz_margin(pole, ok):
 
 
 @pytest.mark.parametrize("pole, ok", [(0.0, False), (5e-324, False), (-5e-324, True), (EPS, False), (-EPS, True)])
+@pytest.mark.req("EQ-33")
 def test_observer_hurwitz_margin(pole, ok):
     """Ā - K C̄ (eq. 33-34) with K chosen so that it is triangular, diag(pole, -40, -36): its
     eigenvalues are exact, so the margin is tested to the smallest double. Catches <= 0 allowed."""

@@ -120,6 +120,7 @@ def _v_ad(W, V, a, mu, gain):
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("EQ-36", "EQ-38", "EQ-39")
 def test_mu_holds_the_samples_of_eq_38(cls, design):
     """μ = scale ⊙ [1, v(k-1), v(k-1-d), …, y(k), y(k-d), …] exactly, from a known sequence of y.
 
@@ -153,6 +154,7 @@ def test_mu_holds_the_samples_of_eq_38(cls, design):
     assert bug_seen  # the check can fail: the catalogue's bug gives another v_ad
 
 
+@pytest.mark.req("EQ-38")
 def test_nn_input_count_is_remark_4(paper):
     # The paper's R-50 choice: n1 = 5, r = 3, so 2 n1 - r + 1 = 8 inputs; d = 10 ms = 2 samples at 200 Hz.
     assert (paper.n1, paper.r, paper.n_mu, paper.nn_spacing) == (5, 3, 8, 2)
@@ -160,6 +162,7 @@ def test_nn_input_count_is_remark_4(paper):
 
 
 # ---- eq. 66: one step of the weight laws ---------------------------------------------------------
+@pytest.mark.req("EQ-66")
 def test_leakage_factors_are_their_closed_forms(design):
     """λ_W = exp(-Γ_W k T), λ_V = exp(-Γ_V k T), g = (1 - λ)/k from design.info and dt.
 
@@ -181,6 +184,7 @@ def test_paper_adaptation_gains(paper):
     assert not np.any(paper.params["W0"]) and not np.any(paper.params["V0"])
 
 
+@pytest.mark.req("EQ-79")
 def test_sigmoid_derivative_is_a_sigma_one_minus_sigma():
     """σ'(z) = d/dz σ(a z) = a σ (1 - σ), against a central difference (the form nn_update uses)."""
     z = np.linspace(-6, 6, 49)
@@ -206,6 +210,7 @@ def _rk4_leaky(X, X0, grad, gamma, k, T, n=200):
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("EQ-66")
 def test_one_step_of_the_weight_laws_is_eq_66(cls, design):
     """Ŵ̇ = -Γ_W[(σ̄ - σ̄'V̄ᵀμ) ÊᵀPB̄ + k(Ŵ - Ŵ0)], V̇ = -Γ_V[μ ÊᵀPB̄ Ŵᵀσ̄' + k(V̂ - V̂0)] over one sample.
 
@@ -270,6 +275,7 @@ def test_one_step_of_the_weight_laws_is_eq_66(cls, design):
     assert np.abs(V_swapped - new["V"]).max() > 1e3 * REL * V_scale.max()
 
 
+@pytest.mark.req("EQ-66", "GUARD-NN-FADE")
 def test_weights_freeze_while_the_nn_is_out(paper):
     # With the NN out (gain 0) eq. 66 is not integrated: W, V keep their bits (docs/contract.md: "the weights freeze").
     for cls in BACKENDS:
@@ -307,6 +313,7 @@ def test_actuator_model_constants_are_the_papers(paper):
     assert float(p["act_alpha"]) == pytest.approx(1 - math.exp(-T / 0.04), rel=1e-14)
 
 
+@pytest.mark.req("EQ-49")
 def test_actuator_model_step_response(design):
     """Dead time of exactly act_delay samples, then 1 - exp(-nT/τ) below the rate limit; rate·T per
     sample when a big step saturates the rate; exactly ±act_pos at the position limit.
@@ -345,6 +352,7 @@ def test_actuator_model_step_response(design):
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("EQ-49")
 def test_controller_u_hat_is_the_actuator_model(cls, paper):
     """The controller's telemetry u_hat under a constant u_cmd: the same closed forms.
 
@@ -438,6 +446,7 @@ def test_r50_actuator_constants_and_step():
                 assert big.delta == r50.POS_LIMIT, k                          # held exactly at 7.8°
 
 
+@pytest.mark.req("EQ-13")
 def test_paper_inversion_from_the_printed_numbers(paper):
     # Eq. 77 with eq. 69's M_δ, M_q typed in, M̂δ = 0.7 Mδ, M̂q = 2 Mq, p = 36 (eq. 72), τ = 0.04:
     # δ_cmd = (τ/M̂δ)[p v - M̂q (M̂q + p) q]; eq. 81: v_h = (M̂δ/τp)(δ_cmd - δ̂).
@@ -458,6 +467,7 @@ finite = st.floats(-1e150, 1e150, allow_nan=False, allow_infinity=False)
 @example(u_hat_frac=1.0, u_del=1e150, which="paper")
 @example(u_hat_frac=-1.0, u_del=-1.0, which="spaced3")
 @example(u_hat_frac=0.0, u_del=1.0, which="paper")
+@pytest.mark.req("EQ-49")
 def test_actuator_model_never_leaves_its_limits(u_hat_frac, u_del, which, paper, spaced3):
     """From any û within ±act_pos and any delayed command: û+ within ±act_pos, |û+ - û| <= act_rate_step."""
     p = (paper if which == "paper" else spaced3).params
@@ -493,6 +503,7 @@ def test_controllers_actuator_model_within_limits(seed, amp, paper):
 
 @SETTINGS
 @given(z=st.lists(st.floats(-1e300, 1e300, allow_nan=False), min_size=5, max_size=5))
+@pytest.mark.req("EQ-79")
 def test_sigma_is_in_the_unit_interval(z, paper):
     """σ(a z) = 1/(1 + exp(-a z)) (eq. 79) for any finite potential: 0 < σ <= 1, σ < 1 while
     a z < 36 (beyond 53 ln 2 = 36.7, 1 + exp(-a z) rounds to 1 and σ is exactly 1), σ' = a σ(1 - σ)
@@ -520,6 +531,7 @@ def test_sigma_is_in_the_unit_interval(z, paper):
 @SETTINGS
 @given(x=st.lists(st.floats(-1e6, 1e6, allow_nan=False), min_size=6, max_size=6),
        bound=st.floats(1e-3, 1e3))
+@pytest.mark.req("GUARD-W-PROJECTED", "GUARD-V-PROJECTED")
 def test_projection_never_leaves_the_ball(x, bound):
     """reference.project: the result's norm (np.linalg.norm, another summation) <= bound; inside
     the ball x comes back with its bits; outside, the direction is kept."""
@@ -542,6 +554,7 @@ def small_ball():
 
 @settings(max_examples=10, deadline=None, derandomize=True, database=None)
 @given(seed=st.integers(0, 2**32 - 1), big=st.floats(100.0, 1e6))
+@pytest.mark.req("GUARD-W-PROJECTED", "GUARD-V-PROJECTED")
 def test_controllers_project_the_weights_into_the_ball(seed, big, small_ball):
     """Both controllers: a large learning signal (Ê) pushes W, V out; after the step ‖W‖ <= W_max and
     ‖V‖ <= V_max (np.linalg.norm, another summation than the core's), and a flagged projection
@@ -567,6 +580,7 @@ def test_controllers_project_the_weights_into_the_ball(seed, big, small_ball):
 
 @SETTINGS
 @given(u=finite, hedge_gain=st.floats(-100, 100))
+@pytest.mark.req("EQ-49")
 def test_hedge_is_zero_when_the_command_is_achieved(u, hedge_gain, paper):
     """Eq. 49: v_h = (ĥ_r(u_cmd) - ĥ_r(û))/b0 is 0 when u_cmd = û, for any gain d_r/b0 and any finite u."""
     p = dict(paper.params)
@@ -575,6 +589,7 @@ def test_hedge_is_zero_when_the_command_is_achieved(u, hedge_gain, paper):
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("EQ-49")
 def test_controller_hedge_is_zero_when_u_hat_equals_u_cmd(cls, paper):
     """Through the controller: û does not enter u_cmd, so a checkpoint whose û is the coming u_cmd
     gives v_h = 0 exactly; one ulp away gives hedge_gain · ulp (eq. 49). Catches v_h from the
@@ -602,6 +617,7 @@ def test_controller_hedge_is_zero_when_u_hat_equals_u_cmd(cls, paper):
 
 # ---- observer.hpp: eq. 32-33 ----------------------------------------------------------------------------
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("EQ-33", "EQ-27")
 def test_one_step_of_the_observer_is_eq_33_on_z_of_eq_32(cls, spaced3):
     """Ê+ = Φ_o Ê + Γ_o z with z = [e_m, η(k)] (eq. 32): the compensator state of this sample, before
     its own update (eq. 27), all of it. Written out here from the design's matrices; with n_c = 2

@@ -89,12 +89,14 @@ def test_weights_return_toward_zero_after_each_step(runs, design, amp):
 
 
 @pytest.mark.parametrize("design", ["paper", "tuned"])
+@pytest.mark.req("EQ-50")
 def test_airframe_lags_unhedged_and_leads_hedged_command(runs, design):
     """Fig. 6 text: θ reaches 50 % of each ±10° step after the unhedged and before the hedged model."""
     for s in runs[(design, True, 10.0)][0]["steps"]:
         assert s["t50_unhedged_s"] < s["t50_theta_s"] < s["t50_hedged_s"], s
 
 
+@pytest.mark.req("EQ-50", "EQ-24")
 def test_unhedged_reference_identical_without_and_with_nn(runs):
     """Fig. 5 and 6 text: the unhedged reference model outputs are identical."""
     a, b = runs[("paper", False, 10.0)][1], runs[("paper", True, 10.0)][1]
@@ -114,6 +116,7 @@ def _approximates(r, which):
                    "under a third of Δ's RMS: corr ≤ 0.8, nRMS ≥ 0.7 (test_fig7c_why, docs/paper.md)")
 @pytest.mark.parametrize("which", ["v_ad_vs_Delta", "v_ad_vs_Delta_h"])
 @pytest.mark.parametrize("design", ["paper", "tuned"])
+@pytest.mark.req("EQ-37")
 def test_v_ad_approximates_Delta_away_from_onsets(runs, design, which):
     """Fig. 7c: v_ad approximates Δ except when the command is initiated."""
     _approximates(runs[(design, True, 10.0)][0], which)

@@ -40,6 +40,7 @@ def test_contract_shapes():
     assert len(plant.step(0.0)) == 2 and plant.x.shape == (5,) and isinstance(plant.delta, float)
 
 
+@pytest.mark.req("EQ-78", "EQ-10")
 def test_inversion_error_satisfies_eq_73():
     # p (v + Δ) = θ''' + p θ'': the harness's Δ and the controller's v and inversion are consistent.
     design = r50.paper_design()

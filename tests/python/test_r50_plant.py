@@ -97,6 +97,7 @@ def test_delayed_command_is_the_command_T_D_ago():
     assert one.delayed_command(99.0) == commands[5]
 
 
+@pytest.mark.req("EQ-78")
 def test_inversion_error_without_delay_is_eq_78():
     d = r50.paper_design()
     p = r50.Plant(d.dt, T_D=0.0)
@@ -274,6 +275,7 @@ def test_dispersed_plant_flies_its_own_airframe():
     np.testing.assert_allclose(np.append(plant.x, plant.delta), z, rtol=2e-5, atol=1e-12)
 
 
+@pytest.mark.req("EQ-78")
 def test_inversion_error_uses_the_plants_own_airframe():
     d = r50.paper_design()
     for plant in (r50.Plant(d.dt, T_D=0.0, coefficients={"Mq": -5.0, "Md": -30.0}), r50.Plant(d.dt, T_D=0.0)):

@@ -105,6 +105,7 @@ def test_it_tracks(runs):
     assert metrics.limit_fraction(o, d) < 0.1                         # limits from the design (act_pos)
 
 
+@pytest.mark.req("EQ-10")
 def test_columns_are_aligned(runs):
     # b0 (v + Δ) = y'' (eq. 10) with v, Δ, δ_cmd and ẏ of the same row: the harness records
     # each sample's signals together.
@@ -209,6 +210,7 @@ def test_nothing_outside_r50_imports_r50():
     assert checked >= 5                                             # __init__, design, reference, sim, metrics
 
 
+@pytest.mark.req("EQ-51")
 def test_unhedged_reference_model_is_the_transfer_function_sampled_before_the_step():
     """y_rm_unhedged[k] is the unhedged model y_RM^(r) = -Σ α_i y_RM^(i) + rm_num y_com (ZOH, from
     zero) at sample k, before that sample's command acts: written here from rm_den/rm_num, not Phi_rm."""

@@ -89,6 +89,7 @@ def test_fast_path_is_the_general_path_bit_for_bit(which, kind, design, wide):
     assert all(np.array_equal(bits(sf[k]), bits(sg[k])) for k in sf)
 
 
+@pytest.mark.req("GUARD-INPUT-TYPES")
 def test_huge_ints_are_infinite_and_rejected(design):
     c = Controller(design)
     c.step(0.0, 0.0, [0.0])
@@ -148,6 +149,7 @@ def test_unbound_step_and_subclasses(design):
 
 
 @pytest.mark.parametrize("which", ["r50", "wide"])
+@pytest.mark.req("THREAD-STEP-MANY")
 def test_step_many_is_repeated_step_with_bad_samples(which, design, wide):
     """Every output, status and the final state of step_many equal repeated step bit for bit,
     bad samples of every kind included; and a second call carries the state over."""

@@ -102,6 +102,7 @@ def test_values_with_underscores_are_refused_in_checkpoints_too(files, design):
 
 
 @pytest.mark.parametrize("text", ["", "\n"])
+@pytest.mark.req("CKPT-FILES")
 def test_empty_checkpoint_file_is_a_clear_error(tmp_path, text):
     p = tmp_path / "empty.ckpt"
     p.write_text(text)
@@ -115,6 +116,7 @@ def test_missing_checkpoint_file_is_file_not_found(tmp_path):
 
 
 @pytest.mark.parametrize("size", ["40 1", "1 40", "5 8", "08 5", "-8 -5", "8 5 extra"])
+@pytest.mark.req("CKPT-FILES")
 def test_checkpoint_rows_and_columns_are_checked_exactly(files, design, size):
     c = files[1]
     line = [e.name for e in spec.STATE].index("V") + 2

@@ -25,6 +25,7 @@ class _RestoresOther:
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("THREAD-INDEPENDENT")
 def test_reentrant_restore_keeps_checkpoints_apart(cls, design):
     a, b = cls(design), cls(design)
     warm(a, 200, seed=1)
@@ -49,6 +50,7 @@ class _Yields:
 
 
 @pytest.mark.parametrize("cls", BACKENDS)
+@pytest.mark.req("THREAD-INDEPENDENT")
 def test_threads_restoring_two_controllers(cls, design):
     cs = [cls(design) for _ in range(2)]
     checkpoints = []
@@ -83,6 +85,7 @@ def _recorded(design, n, seed):
 
 
 @pytest.mark.parametrize("which", ["r50", "wide"])
+@pytest.mark.req("THREAD-STEP-MANY")
 def test_step_many_is_step(which, design, wide):
     design = design if which == "r50" else wide   # wide: two ȳ per row, so the row stride matters
     y_com, y, ybar = _recorded(design, 2000, 1)
@@ -104,6 +107,7 @@ def test_step_many_is_step(which, design, wide):
         c.step_many(list(y_com), y, ybar)
 
 
+@pytest.mark.req("THREAD-INDEPENDENT")
 def test_many_controllers_in_many_threads_bit_identical_to_serial(design):
     n_ctrl, n = 8, 20000
     streams = [_recorded(design, n, s) for s in range(n_ctrl)]
@@ -126,6 +130,7 @@ def test_many_controllers_in_many_threads_bit_identical_to_serial(design):
         assert np.array_equal(bits(results[i]), bits(serial[i])), i
 
 
+@pytest.mark.req("THREAD-BUSY-REFUSE")
 def test_a_controller_busy_in_another_thread_refuses_calls(design):
     c = Controller(design)
     y_com, y, ybar = _recorded(design, 400000, 2)

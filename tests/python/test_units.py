@@ -75,6 +75,7 @@ def test_the_units_of_pitch_attitude(runs):
         assert {k: spec.unit(k, r=d.r) for k in u} == dict(u), label
 
 
+@pytest.mark.req("EQ-10", "EQ-24")
 def test_pseudo_controls_are_in_y_to_the_r_minus_1(runs):
     # The units rest on b0 = a[r-1] = p (so b0 (v + Δ) = y⁽ʳ⁾ + p y⁽ʳ⁻¹⁾): measured on both designs.
     for label, (d, _) in runs.items():
