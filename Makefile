@@ -1,6 +1,7 @@
 # make demo: only what the demo needs (a C++ compiler, Eigen, a venv with NumPy, SciPy and the
-# package). make test | make check | make bench: everything first (make deb: also valgrind and
-# clang; the dev tools in .venv). make lint: ruff, mypy, import-linter. CONTRIBUTING.md: every target.
+# package). make test | make check | make bench: everything first (make deb: also valgrind,
+# clang, cppcheck and clang-tidy; the dev tools in .venv). make lint: ruff, mypy, import-linter and
+# the generated C API's static checks (docs/deviations.md). CONTRIBUTING.md: every target.
 SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -c
 PYTHON ?= python3
@@ -9,7 +10,9 @@ VPY := $(VENV)/bin/python
 BUILD := build
 # What building _core needs (cmake and ninja come from pip), and what the tests add to it.
 BUILD_DEB_PACKAGES := g++ libeigen3-dev
-DEB_PACKAGES := $(BUILD_DEB_PACKAGES) valgrind clang-14 libclang-rt-14-dev
+# make lint's static checks of the generated C API (tests/lint/static_checks.sh): not in make demo.
+LINT_DEB_PACKAGES := cppcheck clang-tidy-19
+DEB_PACKAGES := $(BUILD_DEB_PACKAGES) valgrind clang-14 libclang-rt-14-dev $(LINT_DEB_PACKAGES)
 SOURCES := $(shell find cpp python cmake -type f -not -name '*.pyc' -not -path '*/__pycache__/*') CMakeLists.txt pyproject.toml
 
 .PHONY: setup deb deb-build demo test check lint test-cpp test-sanitize test-python test-python-debug \
@@ -94,10 +97,13 @@ test-python: setup
 
 # ruff, mypy and import-linter, configured in pyproject.toml (mypy reads _core's types from
 # python/aofc_rt/_core.pyi; lint-imports reads python/, the source tree, not the installed copy).
-lint: $(VENV)/.deps
+# Then MISRA C:2012 on the generated C API, cppcheck and clang-tidy-19 on its C++ and the core,
+# zero findings (tests/lint/static_checks.sh, generating into build/lint; docs/deviations.md).
+lint: $(VENV)/.deps $(VENV)/.installed $(BUILD)/.debian
 	$(VPY) -m ruff check .
 	$(VPY) -m mypy
 	PYTHONPATH=$(CURDIR)/python $(VENV)/bin/lint-imports
+	tests/lint/static_checks.sh $(CURDIR)/$(VPY) $(CURDIR)/$(BUILD)/lint
 
 # The quick loop while working (under 2 minutes): the plain C++ tests in build/cpp less those labelled
 # slow (the soak, valgrind), no sanitizers, then pytest less the tests marked slow.

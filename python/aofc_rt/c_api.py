@@ -439,7 +439,7 @@ def _h(design: Design, name: str, scalar: str, source: str) -> str:
         rate_hz=f"{1.0 / design.dt:.6g}", design_id=design_id(design),
         storage_bytes_lanes=storage_bytes(design, scalar),
         storage_bytes_scalar=storage_bytes(design, scalar, lanes=False),
-        status_bits="\n".join(status), telemetry_fields=", ".join(spec.TELEMETRY),
+        status_bits="\n".join(status), telemetry_fields="\n".join(f"    {P}_real {t};" for t in spec.TELEMETRY),
         checkpoint_entries="\n".join(entries), frame_bytes=telemetry.FRAME_BYTES, frame_version=telemetry.VERSION)
 
 

@@ -56,11 +56,13 @@ template <class T>
 constexpr std::size_t storage_bytes() noexcept { return kOffset + sizeof(Controller<T>); }
 
 // Whether p may hold a controller: tested on the address alone, before anything is read through it.
+// NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): an address's value (docs/deviations.md)
 inline bool aligned(const void* p) noexcept { return reinterpret_cast<std::uintptr_t>(p) % kStorageAlign == 0; }
 
 // storage: non-null and aligned(storage) (the caller refuses anything else with its own code).
 template <class T>
 inline Controller<T>* construct(unsigned char* storage) noexcept {
+    // NOLINTNEXTLINE(cppcoreguidelines-owning-memory): placement new into the caller's storage, no heap
     Controller<T>* c = ::new (static_cast<void*>(storage + kOffset)) Controller<T>();
     std::memcpy(storage, &kMagic, sizeof kMagic);
     return c;
@@ -71,12 +73,13 @@ inline Controller<T>* get(unsigned char* storage) noexcept {
     if (storage == nullptr || !aligned(storage)) return nullptr;
     std::uint32_t m = 0;
     std::memcpy(&m, storage, sizeof m);
+    // NOLINTNEXTLINE(cppcoreguidelines-pro-type-reinterpret-cast): the object construct placed there
     return m == kMagic ? std::launder(reinterpret_cast<Controller<T>*>(storage + kOffset)) : nullptr;
 }
 
 template <class T>
 inline const Controller<T>* get(const unsigned char* storage) noexcept {
-    return get<T>(const_cast<unsigned char*>(storage));
+    return get<T>(const_cast<unsigned char*>(storage));  // NOLINT(cppcoreguidelines-pro-type-const-cast): reads only
 }
 
 // ---- checkpoints <-> the C struct NAME_checkpoint_t

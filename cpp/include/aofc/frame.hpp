@@ -44,6 +44,7 @@ constexpr std::size_t kHeaderBytes = 8;
 
 namespace detail {
 constexpr std::size_t bytes_u32 = 4, bytes_f64 = 8;
+// NOLINTNEXTLINE(bugprone-macro-parentheses): a term of a sum over the X-macro list
 #define AOFC_FRAME_BYTES(name, type, doc) +detail::bytes_##type
 }  // namespace detail
 

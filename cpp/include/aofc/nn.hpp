@@ -376,6 +376,8 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, const VRows
         const S* c0 = p.V0.data() + L::last;
         const P s_last = lanes::splat(s(L::last));
         P l1_last = lanes::splat(S(0));
+        // i * n2 < n_mu * n2, fixed at compile time: an int offset (docs/deviations.md).
+        // NOLINTBEGIN(bugprone-implicit-widening-of-multiplication-result)
         for (int i = 0; i + 1 < T::n_mu; i += 2) {
             const P xi{c[i * n2], c[(i + 1) * n2]}, lam = lanes::load(p.lambda_V.data() + i),
                     grad = lanes::load(mu.data() + i) * s_last;
@@ -401,6 +403,7 @@ AOFC_INLINE VUpdate<typename T::Scalar> update_V(const Params<T>& p, const VRows
             maybe_tiny = maybe_tiny || std::abs(x) < linalg::tiny<S>();
             c[i * n2] = x;
         }
+        // NOLINTEND(bugprone-implicit-widening-of-multiplication-result)
     }
     maybe_tiny = maybe_tiny || smallest[0] < linalg::tiny<S>() || smallest[1] < linalg::tiny<S>();
     return {est, maybe_tiny, S(0)};

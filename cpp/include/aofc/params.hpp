@@ -109,6 +109,7 @@ constexpr bool filter_sized(const char* s) noexcept {
 // and code that names p.Phi_h still compiles; the step never reaches it).
 template <class T, bool kFilter = (T::fcap > 0)>
 struct FilterParams {
+// NOLINTNEXTLINE(bugprone-macro-parentheses): name is a member's name
 #define AOFC_PARAM_DECLARE(name, kind, type, shape, doc) AOFC_PARAM_TYPE_##kind(type) name{};
     AOFC_PARAMS_FILTER(AOFC_PARAM_DECLARE)
 #undef AOFC_PARAM_DECLARE
@@ -123,6 +124,7 @@ struct FilterParams<T, false> {
 template <class T>
 struct Params : FilterParams<T> {
     using S = typename T::Scalar;
+// NOLINTNEXTLINE(bugprone-macro-parentheses): name is a member's name
 #define AOFC_PARAM_DECLARE(name, kind, type, shape, doc) AOFC_PARAM_TYPE_##kind(type) name{};
     AOFC_PARAMS_CORE(AOFC_PARAM_DECLARE)
 #undef AOFC_PARAM_DECLARE

@@ -25,6 +25,7 @@ namespace aofc {
 
 enum Status : std::uint32_t {
     kOk = 0,
+// NOLINTNEXTLINE(bugprone-macro-parentheses): name is an enumerator's name
 #define AOFC_STATUS_ENUM(name, py, bit, doc) name = bit,
     AOFC_STATUS(AOFC_STATUS_ENUM)
 #undef AOFC_STATUS_ENUM
