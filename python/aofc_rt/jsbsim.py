@@ -27,7 +27,8 @@ import scipy.signal
 from . import design as _design
 from . import sim
 
-__all__ = ["Plant", "Airframe", "AIRFRAMES", "Model", "METHODS", "identify", "input_3211", "design", "actuator",
+__all__ = ["Plant", "Airframe", "AIRFRAMES", "register", "unregister", "airframe", "from_xml", "AirframeError",
+           "TrimError", "Model", "METHODS", "identify", "input_3211", "design", "actuator",
            "OMEGA_PER_ACTUATOR", "DEG", "doublet", "steps"]
 
 DEG = math.pi / 180.0
@@ -91,6 +92,256 @@ AIRFRAMES: dict[str, Airframe] = {
 }
 
 
+#: Airframes given by :func:`register`: looked up before :data:`AIRFRAMES` and the aircraft's XML.
+_REGISTERED: dict[str, Airframe] = {}
+
+
+class AirframeError(ValueError):
+    """No pitch channel the plant can drive: what is missing, and how to add it (:func:`register`)."""
+
+
+class TrimError(ValueError):
+    """``do_simple_trim`` failed: the aircraft, the condition and JSBSim's reason (``reason``)."""
+
+    def __init__(self, message: str, reason: str = ""):
+        super().__init__(message)
+        self.reason = reason
+
+
+def _check_airframe(name: str, af: Airframe) -> None:
+    """Refuse an airframe the plant cannot drive, naming the field."""
+    if not isinstance(af, Airframe):
+        raise TypeError(f"airframe: must be an aofc_rt.jsbsim.Airframe, got {type(af).__name__}")
+    def num(v) -> float:
+        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
+
+    for field in ("k_pos", "k_neg"):
+        val = getattr(af, field)
+        if not (math.isfinite(num(val)) and val > 0):
+            raise ValueError(f"{name}: Airframe.{field}: must be positive and finite [rad per unit of the channel "
+                             f"input], got {val!r}")
+    nr = tuple(af.norm_range) if isinstance(af.norm_range, (tuple, list)) else ()
+    if not (len(nr) == 2 and all(math.isfinite(num(v)) for v in nr) and nr[0] < 0 < nr[1]):
+        raise ValueError(f"{name}: Airframe.norm_range: must be (min, max), finite, min < 0 < max, "
+                         f"got {af.norm_range!r}")
+    for field in ("tau", "rate", "ident_deg", "ident_width"):
+        val = getattr(af, field)
+        if not (math.isfinite(num(val)) and val > 0):
+            raise ValueError(f"{name}: Airframe.{field}: must be positive and finite, got {val!r}")
+    if not (math.isfinite(num(af.delay)) and af.delay >= 0):
+        raise ValueError(f"{name}: Airframe.delay: must be finite and >= 0, got {af.delay!r}")
+    for field in ("cmd_prop", "trim_prop", "pos_prop"):
+        val = getattr(af, field)
+        if not (isinstance(val, str) and val.strip()):
+            raise ValueError(f"{name}: Airframe.{field}: must be a JSBSim property name, got {val!r}")
+    for prop, val in af.setup.items():
+        if not (isinstance(prop, str) and prop.strip() and math.isfinite(num(val))):
+            raise ValueError(f"{name}: Airframe.setup: must map property names to finite values, got {prop!r}: {val!r}")
+    if af.model not in METHODS:
+        raise ValueError(f"{name}: Airframe.model: must be one of {METHODS}, got {af.model!r}")
+
+
+def register(name: str, airframe: Airframe) -> None:
+    """Drive the pitch channel of JSBSim aircraft ``name`` as ``airframe`` says.
+
+    A registered airframe is looked up before :data:`AIRFRAMES` and the aircraft's own XML
+    (:func:`from_xml`), so it adds an aircraft whose channel cannot be read, or overrides one;
+    :func:`unregister` takes it back. ``airframe`` is checked (positive travel, a norm range about 0,
+    a positive actuator); a bad field raises ``ValueError`` naming it.
+
+    >>> register("myjet", Airframe(k_pos=0.30, k_neg=0.35))
+    >>> airframe("myjet").k_neg
+    0.35
+    >>> unregister("myjet")
+    """
+    if not (isinstance(name, str) and name.strip() and name == name.strip()):
+        raise ValueError(f"name: must be a JSBSim aircraft name (its folder under aircraft/), got {name!r}")
+    _check_airframe(name, airframe)
+    _REGISTERED[name] = airframe
+
+
+def unregister(name: str) -> None:
+    """Forget what :func:`register` gave for ``name`` (nothing if nothing was)."""
+    _REGISTERED.pop(name, None)
+
+
+def airframe(name: str, *, root: str | None = None) -> Airframe:
+    """The airframe :class:`Plant` drives for ``name``: registered, else :data:`AIRFRAMES`, else the XML."""
+    return _lookup(name, root)[0]
+
+
+def _lookup(name: str, root: str | None = None) -> tuple[Airframe, str]:
+    """(airframe, where it came from: ``"registered"``, ``"AIRFRAMES"`` or the XML file read)."""
+    if name in _REGISTERED:
+        return _REGISTERED[name], "registered"
+    if name in AIRFRAMES:
+        return AIRFRAMES[name], "AIRFRAMES"
+    return _from_xml(name, root)
+
+
+def from_xml(name: str, *, root: str | None = None) -> Airframe:
+    """The pitch channel of aircraft ``name``, read from its flight-control XML.
+
+    ``root`` is JSBSim's data folder (the wheel's when None): the aircraft is
+    ``root/aircraft/NAME/NAME.xml``, with the ``<system>``, ``<autopilot>`` and ``<flight_control>``
+    files it names (searched in ``aircraft/NAME/Systems``, ``aircraft/NAME`` and ``root/systems``,
+    as JSBSim does). The channel it can read is the common one: one ``aerosurface_scale`` writing
+    ``fcs/elevator-pos-rad`` from a ``summer`` of ``fcs/elevator-cmd-norm`` and
+    ``fcs/pitch-trim-cmd-norm`` (and an autopilot's ``ap/...`` input, zero while it is off), clipped to
+    ``norm_range``. The travel is the scale's: ``k_pos = gain · range.max / domain.max`` for a
+    positive input, ``k_neg = gain · range.min / domain.min`` below; the sign is that of the gain
+    and of the input (``-prop`` negates), and must put a positive command at a positive
+    (trailing-edge-down) surface. Anything else raises :class:`AirframeError` naming what is missing
+    and how to :func:`register` the aircraft by hand. The actuator defaults are :class:`Airframe`'s.
+
+    >>> af = from_xml("c310")
+    >>> round(af.k_pos / DEG, 2), round(af.k_neg / DEG, 2)    # the c310's elevator: +4° … −14°
+    (4.0, 14.0)
+    """
+    return _from_xml(name, root)[0]
+
+
+def _how_to_register(name: str) -> str:
+    return (f"register it: aofc_rt.jsbsim.register({name!r}, Airframe(k_pos=..., k_neg=...)) with the surface's "
+            "travel [rad per unit of fcs/elevator-cmd-norm] (docs/jsbsim.md, 'Your aircraft')")
+
+
+def _prop(text: str | None) -> str:
+    return (text or "").strip()
+
+
+def _comp_props(el) -> set[str]:
+    """The properties a flight-control component writes: ``fcs/NAME`` (or NAME with a '/') and its outputs."""
+    import re
+    props = {_prop(o.text) for o in el.findall("output")}
+    nm = el.get("name", "").strip()
+    if nm:
+        props.add(nm if "/" in nm else "fcs/" + re.sub(r"[^a-z0-9_./-]", "", nm.lower().replace(" ", "-")))
+    return props
+
+
+def _from_xml(name: str, root: str | None) -> tuple[Airframe, str]:
+    import os
+    import xml.etree.ElementTree as ET
+    if root is None:
+        root = _root_dir(_jsbsim())
+    if not (isinstance(name, str) and name and "/" not in name and name not in (".", "..")):
+        raise AirframeError(f"aircraft: must be the name of a folder under {os.path.join(root, 'aircraft')}, "
+                            f"got {name!r}")
+    ac_dir = os.path.join(root, "aircraft", name)
+    main = os.path.join(ac_dir, name + ".xml")
+    if not os.path.isfile(main):
+        raise AirframeError(f"aircraft: no JSBSim aircraft {name!r} (no {main}); the aircraft shipped are the "
+                            f"folders of {os.path.join(root, 'aircraft')}")
+    reg = _how_to_register(name)
+    af = Airframe(1.0, 1.0)
+    cmd, trim, pos = af.cmd_prop, af.trim_prop, af.pos_prop
+
+    def parse(path):
+        try:
+            return ET.parse(path).getroot()
+        except (ET.ParseError, OSError) as exc:
+            raise AirframeError(f"{name}: cannot read {path} ({exc}); {reg}") from None
+
+    def find(file):
+        file = file if file.endswith(".xml") else file + ".xml"
+        for d in (os.path.join(ac_dir, "Systems"), ac_dir, os.path.join(root, "systems")):
+            if os.path.isfile(os.path.join(d, file)):
+                return os.path.join(d, file)
+        raise AirframeError(f"{name}: {main} names the system file {file!r}, found in neither "
+                            f"aircraft/{name}/Systems, aircraft/{name} nor systems/; {reg}")
+
+    top = parse(main)
+    read = [main]
+    writers: list[tuple[Any, str]] = []      # (component, file) writing pos
+    comps: dict[str, tuple[Any, str]] = {}   # property -> (component, file)
+    for sec in top:
+        if sec.tag not in ("flight_control", "autopilot", "system"):
+            continue
+        if sec.get("file"):
+            path = find(sec.get("file"))
+            read.append(path)
+            body = parse(path)
+        else:
+            path, body = main, sec
+        for ch in body.iter("channel"):
+            for comp in ch:
+                if not isinstance(comp.tag, str) or comp.tag in ("sensor",):
+                    continue
+                props = _comp_props(comp)
+                for p in props:
+                    comps[p] = (comp, path)
+                if pos in props:
+                    writers.append((comp, path))
+    rel = ", ".join(os.path.relpath(p, root) for p in read)
+    if not writers:
+        raise AirframeError(f"{name}: no flight-control component writes {pos} in {rel}; {reg}")
+    if len(writers) > 1:
+        raise AirframeError(f"{name}: {len(writers)} components write {pos} ("
+                            + ", ".join(f"{c.tag} {c.get('name')!r}" for c, _ in writers) + f"); {reg}")
+    comp, path = writers[0]
+    where = f"{comp.tag} {comp.get('name')!r} in {os.path.relpath(path, root)}"
+    if comp.tag != "aerosurface_scale":
+        raise AirframeError(f"{name}: {pos} is written by the {where}, not by an aerosurface_scale of the "
+                            f"pitch command (a static map the plant can invert); {reg}")
+
+    def num(el, tag, sub, default):
+        node = el.find(f"{tag}/{sub}") if sub else el.find(tag)
+        if node is None:
+            return default
+        try:
+            return float(_prop(node.text))
+        except ValueError:
+            raise AirframeError(f"{name}: <{tag}>{'/' + sub if sub else ''} of the {where} is not a number "
+                                f"({node.text!r}); {reg}") from None
+
+    inputs = [_prop(i.text) for i in comp.findall("input")]
+    if len(inputs) != 1:
+        raise AirframeError(f"{name}: the {where} has {len(inputs)} inputs, expected one; {reg}")
+    src, sgn = (inputs[0][1:], -1.0) if inputs[0].startswith("-") else (inputs[0], 1.0)
+    gain = num(comp, "gain", None, 1.0)
+    in_lo, in_hi = num(comp, "domain", "min", -1.0), num(comp, "domain", "max", 1.0)
+    out_lo, out_hi = num(comp, "range", "min", -1.0), num(comp, "range", "max", 1.0)
+    zc = comp.find("zero_centered")
+    if zc is not None and _prop(zc.text).lower() in ("0", "false"):
+        raise AirframeError(f"{name}: the {where} is not zero-centered; {reg}")
+    if not (in_lo < 0 < in_hi and out_lo < 0 < out_hi):
+        raise AirframeError(f"{name}: the {where} maps domain [{in_lo:g}, {in_hi:g}] to range [{out_lo:g}, "
+                            f"{out_hi:g}]: both must straddle 0; {reg}")
+    # aerosurface_scale, zero-centered: out = gain · x · range.max / domain.max for x > 0, range.min / domain.min below.
+    up, down = gain * (out_hi / in_hi), gain * (out_lo / in_lo)
+    k_pos, k_neg = (up, down) if sgn > 0 else (-down, -up)
+    if not (k_pos > 0 and k_neg > 0):
+        raise AirframeError(f"{name}: the {where} is reversed (gain {gain:g}, input {inputs[0]}): a positive "
+                            f"{cmd} would move the surface trailing edge up; {reg}")
+    if src == cmd:
+        norm_range = (in_lo, in_hi)
+    else:
+        if src not in comps:
+            raise AirframeError(f"{name}: the input {src} of the {where} is written by no component in {rel}; {reg}")
+        summer, spath = comps[src]
+        swhere = f"{summer.tag} {summer.get('name')!r} in {os.path.relpath(spath, root)}"
+        if summer.tag != "summer":
+            raise AirframeError(f"{name}: the input {src} of the {where} comes from the {swhere}, not a summer of "
+                                f"{cmd} and {trim}; {reg}")
+        s_in = [_prop(i.text) for i in summer.findall("input")]
+        if cmd not in s_in:
+            raise AirframeError(f"{name}: the {swhere} (the input of the {where}) does not sum {cmd}; {reg}")
+        others = [i for i in s_in if i not in (cmd, trim) and not i.startswith("ap/")]
+        if others or summer.find("bias") is not None or summer.find("gain") is not None:
+            raise AirframeError(f"{name}: the {swhere} also sums {', '.join(others) or 'a bias or gain'}: not a "
+                                f"static map of {cmd}; {reg}")
+        if trim not in s_in:
+            raise AirframeError(f"{name}: the {swhere} does not sum {trim}; {reg}")
+        lo, hi = num(summer, "clipto", "min", in_lo), num(summer, "clipto", "max", in_hi)
+        norm_range = (max(lo, in_lo), min(hi, in_hi))
+        if not norm_range[0] < 0 < norm_range[1]:
+            raise AirframeError(f"{name}: the {swhere} clips to [{lo:g}, {hi:g}], which does not straddle 0; {reg}")
+    if norm_range == (-1.0, 1.0):
+        return Airframe(k_pos=k_pos, k_neg=k_neg), os.path.relpath(path, root)
+    return Airframe(k_pos=k_pos, k_neg=k_neg, norm_range=norm_range), os.path.relpath(path, root)
+
+
 def _jsbsim():
     try:
         import jsbsim
@@ -112,8 +363,19 @@ def _root_dir(jsb) -> str:
         return os.path.dirname(jsb.__file__)
 
 
+def _trim_reason(exc: Exception) -> str:
+    """JSBSim's reason for a failed trim: its last "... trimmable" message, else the exception's text."""
+    text = "".join(getattr(_silence, "messages", ()))
+    lines = [ln.strip() for ln in text.splitlines() if "trimmable" in ln or "Trim Failed" in ln]
+    reason = next((ln for ln in reversed(lines) if "trimmable" in ln), None) or str(exc) or "Trim Failed"
+    return reason.removeprefix("Sorry, ").strip()
+
+
 def _silence(jsb) -> None:
-    """JSBSim writes its banner and trim diagnostics to stdout; the trim's outcome is ours to report."""
+    """JSBSim writes its banner and trim diagnostics to stdout; the trim's outcome is ours to report.
+
+    The messages are kept (the last few hundred, in ``_silence.messages``): a failed trim's reason is among them.
+    """
     if getattr(_silence, "done", False):
         return
 
@@ -125,7 +387,7 @@ def _silence(jsb) -> None:
             pass
 
         def message(self, message):
-            pass
+            _silence.messages.append(message)  # type: ignore[attr-defined]  # the trim's reasons
 
         def format(self, format):
             pass
@@ -140,17 +402,23 @@ def _silence(jsb) -> None:
     _silence.done = True  # type: ignore[attr-defined]  # once per process
 
 
+_silence.messages = collections.deque(maxlen=400)  # type: ignore[attr-defined]
+
+
 class Plant:
     """A JSBSim aircraft trimmed in level flight, flown in pitch: an :class:`aofc_rt.sim.Plant`.
 
     Parameters
     ----------
     aircraft : str
-        A name of :data:`AIRFRAMES` (an aircraft of the JSBSim wheel whose pitch channel is known).
+        An aircraft of the JSBSim wheel: its pitch channel is the one :func:`register` gave, else
+        :data:`AIRFRAMES`'s, else read from its XML (:func:`from_xml`; ``airframe_source`` says which).
+        One the plant cannot drive raises :class:`AirframeError`, naming what is missing.
     rate_hz : float
         The controller's rate; ``dt = 1 / rate_hz``.
     airspeed_kt, altitude_ft : float
-        The trim condition (calibrated airspeed, altitude above sea level), level flight.
+        The trim condition (calibrated airspeed, altitude above sea level), level flight. A failed
+        trim raises :class:`TrimError` with the condition and JSBSim's reason.
     fdm_rate_hz : float
         The FDM's rate, rounded to a whole number ``substeps`` of FDM steps per controller sample.
     tau, delay, rate : float, optional
@@ -194,9 +462,7 @@ class Plant:
                  delay: float | None = None, rate: float | None = None, pos_min: float | None = None,
                  pos_max: float | None = None, effectiveness: float = 1.0, cg_shift_in: float = 0.0,
                  delay_factor: float = 1.0):
-        if aircraft not in AIRFRAMES:
-            raise ValueError(f"aircraft: must be one of {sorted(AIRFRAMES)}, got {aircraft!r}")
-        af = AIRFRAMES[aircraft]
+        af, self.airframe_source = _lookup(aircraft)
         tau = af.tau if tau is None else tau
         delay = af.delay if delay is None else delay
         rate = af.rate if rate is None else rate
@@ -250,7 +516,11 @@ class Plant:
         f = jsb.FGFDMExec(_root_dir(jsb))
         f.set_debug_level(0)
         f.disable_output()
-        if not f.load_model(self.aircraft):
+        try:
+            loaded = f.load_model(self.aircraft)
+        except jsb.BaseError as exc:   # e.g. a property its systems read that nothing defines
+            raise ValueError(f"aircraft: JSBSim could not load {self.aircraft!r}: {str(exc).strip()}") from None
+        if not loaded:
             raise ValueError(f"aircraft: JSBSim could not load {self.aircraft!r}")
         f.set_dt(self.h)
         for prop, val in self.airframe.setup.items():
@@ -272,13 +542,20 @@ class Plant:
         f["ic/vc-kts"] = self.airspeed_kt
         f["ic/gamma-deg"] = 0.0
         f["ic/psi-true-deg"] = 0.0
-        f.run_ic()
+        try:
+            f.run_ic()
+        except jsb.BaseError as exc:   # e.g. a property its systems read that nothing defines
+            raise ValueError(f"aircraft: JSBSim could not initialise {self.aircraft!r}: {str(exc).strip()}") from None
         f["propulsion/set-running"] = -1
+        _silence.messages.clear()  # type: ignore[attr-defined]
         try:
             f["simulation/do_simple_trim"] = 1
         except jsb.TrimFailureError as exc:
-            raise ValueError(f"airspeed_kt, altitude_ft: {self.aircraft} cannot be trimmed in level flight at "
-                             f"{self.airspeed_kt:g} kt, {self.altitude_ft:g} ft ({exc})") from None
+            reason = _trim_reason(exc)
+            raise TrimError(f"airspeed_kt, altitude_ft: {self.aircraft} cannot be trimmed in level flight at "
+                            f"{self.airspeed_kt:g} kt, {self.altitude_ft:g} ft: JSBSim says {reason!r}. "
+                            "Try another airspeed or altitude (docs/jsbsim.md, 'The shipped aircraft', gives "
+                            "the conditions measured to trim)", reason) from None
         if not all(math.isfinite(f[p]) for p in ("attitude/theta-rad", "velocities/q-rad_sec")):
             raise ValueError(f"airspeed_kt, altitude_ft: the trim of {self.aircraft} is not finite")
         return f

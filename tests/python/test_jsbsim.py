@@ -250,3 +250,173 @@ def test_from_state_space_takes_any_state_space_object_and_refuses_bad_ones():
         _design.from_state_space(scipy.signal.StateSpace(A, B, C2, np.zeros((2, 1))))
     with pytest.raises(ValueError, match="sys.D"):
         _design.from_state_space(scipy.signal.StateSpace(A, B, C, np.ones((2, 1))))
+
+
+# ---- your aircraft: the pitch channel from the XML, register, refusals, trim failures
+
+
+@pytest.mark.parametrize("name", ["c172p", "c182", "global5000"])
+def test_the_xml_gives_the_hand_entries(name):
+    # The hand entries stay authoritative (looked up first); the XML reading must agree with them exactly.
+    assert jsbsim.from_xml(name) == jsbsim.AIRFRAMES[name]
+    assert jsbsim.airframe(name) is jsbsim.AIRFRAMES[name]
+
+
+def test_the_f16s_channel_is_not_read_and_its_hand_entry_stays():
+    # Its surface comes through a 0.3 s kinematic after the FBW law: not a static map; the hand entry bypasses it.
+    with pytest.raises(jsbsim.AirframeError, match=r"f16: .*kinematic 'fcs/elevator-position-normalized'.*"
+                                                   r"register it: aofc_rt\.jsbsim\.register\('f16'"):
+        jsbsim.from_xml("f16")
+    assert jsbsim.airframe("f16") is jsbsim.AIRFRAMES["f16"]
+
+
+@pytest.mark.parametrize("name, k_pos, k_neg, source", [
+    ("c310", 4.0 * 0.01745, 14.0 * 0.01745, "aircraft/c310/c310.xml"),          # range -14 … 4, gain 0.01745
+    ("pc7", 0.35, 0.35, "aircraft/pc7/Systems/Conventional Controls.xml"),     # in a <system> file
+    ("737", 0.3, 0.3, "aircraft/737/737.xml")])
+def test_an_aircraft_not_in_airframes_is_read_from_its_xml(name, k_pos, k_neg, source):
+    assert name not in jsbsim.AIRFRAMES
+    af = jsbsim.airframe(name)
+    assert (af.k_pos, af.k_neg, af.norm_range) == (k_pos, k_neg, (-1.0, 1.0))
+    assert jsbsim._lookup(name)[1] == source
+
+
+def test_a_plant_of_an_aircraft_read_from_xml_trims_and_its_surface_follows():
+    # The c310's travel is asymmetric (+4°, −14°) and it trims at about −0.9°: a +2° command crosses zero, so both
+    # slopes read from the XML must be right for the surface to be where the actuator is.
+    p = jsbsim.Plant("c310", rate_hz=100, airspeed_kt=100, altitude_ft=5000)
+    assert p.airframe_source == "aircraft/c310/c310.xml"
+    assert abs(p.fdm["velocities/vc-kts"] - 100) < 0.5 and p.y == (0.0, [0.0])
+    assert p.delta_trim < 0
+    crossed = False
+    for _ in range(40):
+        p.step(2 * DEG)
+        assert abs(p.surface() - p.delta) < 1e-12
+        crossed |= p.delta + p.delta_trim > 0
+    assert crossed and p.delta > 1.5 * DEG
+
+
+@pytest.fixture
+def registry():
+    yield jsbsim.register
+    for name in ("c172p", "T38", "myjet"):
+        jsbsim.unregister(name)
+
+
+def test_register_overrides_and_validates(registry):
+    mine = jsbsim.Airframe(k_pos=0.3, k_neg=0.3, tau=0.08)
+    registry("c172p", mine)
+    assert jsbsim.airframe("c172p") is mine
+    p = jsbsim.Plant("c172p")
+    assert p.airframe_source == "registered" and p.tau == 0.08 and p.pos_limits[1] == pytest.approx(0.3 - p.delta_trim)
+    jsbsim.unregister("c172p")
+    assert jsbsim.airframe("c172p") is jsbsim.AIRFRAMES["c172p"]
+    registry("T38", mine)                                      # an aircraft whose channel cannot be read
+    assert jsbsim.airframe("T38") is mine
+    for bad, field in ((dict(k_pos=-0.3, k_neg=0.3), "Airframe.k_pos"),
+                       (dict(k_pos=0.3, k_neg=math.nan), "Airframe.k_neg"),
+                       (dict(k_pos="0.3", k_neg=0.3), "Airframe.k_pos"),
+                       (dict(k_pos=0.3, k_neg=0.3, norm_range=(0.0, 1.0)), "Airframe.norm_range"),
+                       (dict(k_pos=0.3, k_neg=0.3, norm_range=(-1.0,)), "Airframe.norm_range"),
+                       (dict(k_pos=0.3, k_neg=0.3, tau=0.0), "Airframe.tau"),
+                       (dict(k_pos=0.3, k_neg=0.3, delay=-0.01), "Airframe.delay"),
+                       (dict(k_pos=0.3, k_neg=0.3, cmd_prop=""), "Airframe.cmd_prop"),
+                       (dict(k_pos=0.3, k_neg=0.3, model="guess"), "Airframe.model")):
+        with pytest.raises(ValueError, match=f"myjet: {field}"):
+            registry("myjet", jsbsim.Airframe(**bad))
+    with pytest.raises(ValueError, match="name: must be"):
+        registry(" ", mine)
+    with pytest.raises(TypeError, match="airframe: must be an aofc_rt.jsbsim.Airframe"):
+        registry("myjet", {"k_pos": 0.3})
+    with pytest.raises(jsbsim.AirframeError):
+        jsbsim.airframe("myjet")                               # nothing registered by the refusals
+
+
+@pytest.mark.parametrize("name, what", [
+    ("T38", r"no flight-control component writes fcs/elevator-pos-rad in aircraft/T38/T38\.xml"),
+    ("c172x", r"fcs/elevator-pos-rad is written by the actuator 'fcs/elevator-actuator' in aircraft/c172x/c172x\.xml"),
+    ("L410", r"the summer 'Pitch Trim Sum' in aircraft/L410/L410\.xml also sums fcs/pitch-trim-uprava-nase"),
+    ("no-such-aircraft", r"aircraft: no JSBSim aircraft 'no-such-aircraft'")])
+def test_a_plant_the_adapter_cannot_drive_is_refused_naming_what_is_missing(name, what):
+    with pytest.raises(jsbsim.AirframeError, match=what) as info:
+        jsbsim.Plant(name)
+    if name != "no-such-aircraft":
+        assert f"register it: aofc_rt.jsbsim.register({name!r}, Airframe(k_pos=..., k_neg=...))" in str(info.value)
+
+
+def test_an_aircraft_jsbsim_cannot_initialise_is_refused_with_jsbsims_reason():
+    # The f104's channel is read, but its systems read a property nothing defines: JSBSim's run_ic raises.
+    assert jsbsim.airframe("f104").k_pos == 0.3
+    with pytest.raises(ValueError, match=r"aircraft: JSBSim could not initialise 'f104': .*systems/radar/range"):
+        jsbsim.Plant("f104")
+
+
+_FAKE = """<?xml version="1.0"?>
+<fdm_config name="{name}">
+ <system file="Pitch"/>
+ <flight_control name="fcs">
+  <channel name="Roll"><summer name="Roll Sum"><input>fcs/aileron-cmd-norm</input></summer></channel>
+ </flight_control>
+</fdm_config>
+"""
+_PITCH = """<?xml version="1.0"?>
+<system name="Pitch">
+ <channel name="Pitch">
+  <summer name="Pitch Trim Sum">
+   <input>fcs/elevator-cmd-norm</input>{trim}
+   <input>ap/elevator_cmd</input>
+   <clipto><min>-0.8</min><max>1</max></clipto>
+  </summer>
+  <aerosurface_scale name="Elevator Control">
+   <input>{sign}fcs/pitch-trim-sum</input>
+   <domain><min>-2</min><max>2</max></domain>
+   <range><min>-30</min><max>20</max></range>
+   <gain>{gain}</gain>
+   <output>fcs/elevator-pos-rad</output>
+  </aerosurface_scale>
+ </channel>
+</system>
+"""
+
+
+def _fake(tmp_path, name="fake", trim="\n   <input>fcs/pitch-trim-cmd-norm</input>", sign="", gain="0.01745"):
+    d = tmp_path / "aircraft" / name
+    (d / "Systems").mkdir(parents=True)
+    (d / f"{name}.xml").write_text(_FAKE.format(name=name))
+    (d / "Systems" / "Pitch.xml").write_text(_PITCH.format(trim=trim, sign=sign, gain=gain))
+    return str(tmp_path)
+
+
+def test_the_xml_reader_on_a_fake_aircraft(tmp_path):
+    # domain ±2, range −30 … 20, gain 0.01745, input clipped to [−0.8, 1]: out = gain · x · 20/2 above 0, 30/2 below.
+    root = _fake(tmp_path)
+    af = jsbsim.from_xml("fake", root=root)
+    assert (af.k_pos, af.k_neg, af.norm_range) == (0.01745 * 10.0, 0.01745 * 15.0, (-0.8, 1.0))
+    assert jsbsim._from_xml("fake", root)[1] == "aircraft/fake/Systems/Pitch.xml"
+    # A negated input swaps the sides: still trailing edge down for a positive command when the gain is negative.
+    af = jsbsim.from_xml("fake", root=_fake(tmp_path / "neg", sign="-", gain="-0.01745"))
+    assert (af.k_pos, af.k_neg) == (0.01745 * 15.0, 0.01745 * 10.0)
+
+
+@pytest.mark.parametrize("kw, what", [
+    (dict(trim=""), r"fake: the summer 'Pitch Trim Sum' in aircraft/fake/Systems/Pitch\.xml does not sum "
+                    r"fcs/pitch-trim-cmd-norm"),
+    (dict(sign="-"), r"fake: the aerosurface_scale 'Elevator Control' in aircraft/fake/Systems/Pitch\.xml is reversed"),
+    (dict(gain="x"), r"fake: <gain> of the aerosurface_scale 'Elevator Control' .* is not a number")])
+def test_the_xml_reader_refuses_naming_what_is_missing(tmp_path, kw, what):
+    with pytest.raises(jsbsim.AirframeError, match=what) as info:
+        jsbsim.from_xml("fake", root=_fake(tmp_path, **kw))
+    assert "register it: aofc_rt.jsbsim.register('fake'" in str(info.value)
+    (tmp_path / "aircraft" / "fake" / "Systems" / "Pitch.xml").unlink()
+    with pytest.raises(jsbsim.AirframeError, match=r"fake: .* names the system file 'Pitch\.xml', found in neither"):
+        jsbsim.from_xml("fake", root=str(tmp_path))
+
+
+@pytest.mark.parametrize("name, kt", [("pc7", 150), ("c310", 150)])
+def test_a_trim_failure_names_the_condition_and_jsbsims_reason(name, kt):
+    with pytest.raises(jsbsim.TrimError) as info:
+        jsbsim.Plant(name, airspeed_kt=kt, altitude_ft=5000)
+    msg = str(info.value)
+    assert info.value.reason == "udot doesn't appear to be trimmable"
+    assert msg.startswith(f"airspeed_kt, altitude_ft: {name} cannot be trimmed in level flight at {kt} kt, 5000 ft: "
+                          "JSBSim says \"udot doesn't appear to be trimmable\". Try another airspeed or altitude")
