@@ -1,6 +1,7 @@
 # Cross targets (docs/deploy.md): the generated C API of the R-50 paper design
 # built for x86-64 (the golden), aarch64 and armhf Linux (qemu-user) and Cortex-M7/M4F bare metal
-# (qemu-system-arm), every output record compared bit for bit, then the footprint table.
+# (qemu-system-arm), every output record compared bit for bit, then the footprint tables and the
+# worst case per step over the stress streams (cross/footprint.py: fails on an unmet goal).
 # Run from the repository root: make cross (the Makefile sets up the packages and .venv first).
 SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -c
@@ -34,6 +35,23 @@ $(B)/gen/%/$(NAME).cpp: $(B)/$(NAME).design python/aofc_rt/export.py python/aofc
 $(B)/traces/.done: cross/traces.py $(B)/$(NAME).design
 	cd /tmp && $(VPY) $(CURDIR)/cross/traces.py write $(CURDIR)/$(B)/traces
 	touch $@
+
+# The stress streams' variants of the design (cross/traces.py STREAMS), exported under their own
+# names into the same folders: W_max = V_max = 0.02 (r50p), subnormal W0 and V0 (r50a, per scalar).
+VARIANTS := r50p r50a
+DESIGN_r50p = $(B)/traces/stress/projection.design
+DESIGN_r50a = $(B)/traces/stress/anchors_$(1).design
+define variant_rules
+$(B)/gen/$(2)/$(1).cpp: $(B)/traces/.done python/aofc_rt/export.py python/aofc_rt/c_api.py \
+  $(wildcard python/aofc_rt/c_api_template/*)
+	$(VPY) -m aofc_rt.export $(call DESIGN_$(1),$(2)) --name $(1) --out $$(@D) --scalar $(2) >/dev/null
+	touch $$@
+endef
+$(foreach v,$(VARIANTS),$(foreach s,$(SCALARS),$(eval $(call variant_rules,$(v),$(s)))))
+
+# The stress inputs and the streams' X-macro, per scalar, for the firmware.
+$(B)/traces/stress_%.h: $(B)/traces/.done
+	$(VPY) cross/traces.py stress-header $@ $(B)/traces/stress $*
 
 CORE := $(wildcard cpp/include/aofc/*.hpp)
 API_SRC := cross/replay.c cross/replay.h
@@ -92,16 +110,27 @@ FW_SRC := cross/fw/startup.c cross/fw/semihost.h cross/fw/link.ld
 $(B)/x86_%/golden.h: $(B)/x86_%/.ran cross/traces.py
 	$(VPY) cross/traces.py header $@ $(foreach t,$(TRACES),$(t)=$(B)/traces/$(t)_$*.trc:$(B)/x86_$*/$(t).out)
 
-# $(call fw_rules,CPU,SCALAR)
-define fw_rules
-$(B)/fw_$(1)_$(2)/$(NAME).o: $(B)/gen/$(2)/$(NAME).cpp $(CORE)
+# $(call fw_api_rules,CPU,SCALAR,API): the generated code of one design (NAME or a variant), and
+# cross/fw/timing.c on it.
+define fw_api_rules
+$(B)/fw_$(1)_$(2)/$(3).o: $(B)/gen/$(2)/$(3).cpp $(CORE)
 	mkdir -p $$(@D)
 	cd $$(@D) && arm-none-eabi-g++ $(FW_CXX) $(ARCH_$(1)) $(FW_FLAGS) -I$(CURDIR)/$(B)/gen/$(2) -I$(CURDIR)/cpp/include \
-	  -isystem $(EIGEN) -c $(CURDIR)/$(B)/gen/$(2)/$(NAME).cpp -o $(NAME).o
-$(B)/fw_$(1)_$(2)/%.o: cross/%.c $(API_SRC) $(FW_SRC) $(B)/gen/$(2)/$(NAME).cpp $(B)/x86_$(2)/golden.h
+	  -isystem $(EIGEN) -c $(CURDIR)/$(B)/gen/$(2)/$(3).cpp -o $(3).o
+$(B)/fw_$(1)_$(2)/fw/timing_$(3).o: cross/fw/timing.c cross/fw/measure.h $(API_SRC) $(B)/gen/$(2)/$(3).cpp
 	mkdir -p $$(@D)
-	arm-none-eabi-gcc -std=c11 $(ARCH_$(1)) $(FW_FLAGS) $(call api_flags,$(2)) -Icross/fw -I$(B)/x86_$(2) \
-	  -DCROSS_GOLDEN='"golden.h"' -c $$< -o $$@
+	arm-none-eabi-gcc -std=c11 $(ARCH_$(1)) $(FW_FLAGS) -I$(B)/gen/$(2) -Icross -Icross/fw -DCROSS_HEADER='"$(3).h"' \
+	  -DCROSS_NAME=$(3) -c $$< -o $$@
+endef
+STRESS_OBJ := $(foreach a,$(NAME) $(VARIANTS),fw/timing_$(a).o) $(addsuffix .o,$(VARIANTS))
+
+# $(call fw_rules,CPU,SCALAR)
+define fw_rules
+$(B)/fw_$(1)_$(2)/%.o: cross/%.c $(API_SRC) $(FW_SRC) cross/fw/measure.h $(B)/gen/$(2)/$(NAME).cpp $(B)/x86_$(2)/golden.h \
+  $(B)/traces/stress_$(2).h
+	mkdir -p $$(@D)
+	arm-none-eabi-gcc -std=c11 $(ARCH_$(1)) $(FW_FLAGS) $(call api_flags,$(2)) -Icross/fw -I$(B)/x86_$(2) -I$(B)/traces \
+	  -DCROSS_GOLDEN='"golden.h"' -DCROSS_STRESS='"stress_$(2).h"' -c $$< -o $$@
 $(B)/fw_$(1)_$(2)/fw/sizes.o: cross/fw/sizes.cpp $(B)/gen/$(2)/$(NAME).cpp $(CORE)
 	mkdir -p $$(@D)
 	arm-none-eabi-g++ $(FW_CXX) $(ARCH_$(1)) $(FW_FLAGS) -I$(B)/gen/$(2) -Icpp/include -isystem $(EIGEN) \
@@ -109,7 +138,7 @@ $(B)/fw_$(1)_$(2)/fw/sizes.o: cross/fw/sizes.cpp $(B)/gen/$(2)/$(NAME).cpp $(COR
 $(B)/fw_$(1)_$(2)/fp%.o: cross/fw/fp_main.c $(API_SRC) $(B)/gen/$(2)/$(NAME).cpp
 	mkdir -p $$(@D)
 	arm-none-eabi-gcc -std=c11 $(ARCH_$(1)) $(FW_FLAGS) $(call api_flags,$(2)) -DFP_VARIANT=$$* -c $$< -o $$@
-$(B)/fw_$(1)_$(2)/fw.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o fw/fw_main.o fw/sizes.o replay.o $(NAME).o)
+$(B)/fw_$(1)_$(2)/fw.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o fw/fw_main.o fw/sizes.o replay.o $(NAME).o $(STRESS_OBJ))
 	arm-none-eabi-g++ $(ARCH_$(1)) $(FW_LINK) -Wl,-Map=$$(@D)/fw.map $$^ -o $$@
 $(B)/fw_$(1)_$(2)/fp0.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o fp0.o)
 	arm-none-eabi-g++ $(ARCH_$(1)) $(FW_LINK) -Wl,-Map=$$(@D)/fp0.map $$^ -o $$@
@@ -132,6 +161,7 @@ endef
 $(eval $(call fw_rules,m7,double))
 $(eval $(call fw_rules,m7,float))
 $(eval $(call fw_rules,m4,float))
+$(foreach f,$(FIRMWARE),$(foreach a,$(NAME) $(VARIANTS),$(eval $(call fw_api_rules,$(firstword $(subst _, ,$(f))),$(lastword $(subst _, ,$(f))),$(a)))))
 
 # The heap guard itself: an image that calls malloc must not link.
 $(B)/heap_guard.ok: cross/fw/heap_guard.c $(FW_SRC)

@@ -10,6 +10,9 @@ call graph with stack sizes that -fcallgraph-info=su wrote (NAME.ci, the static 
 Also fw_<cpu>_<scalar>/assert/fp1.elf and fp2.elf: the same images with the generated NAME.o built
 without -DNDEBUG; their sections must equal fp1's and fp2's (exit status 1 if not: the generated
 code's footprint would depend on the user's NDEBUG).
+fw.log also holds each stress stream's steps, ticks, largest single step and painted stack
+(cross/traces.py STREAMS): the worst case bounds the step. Exit status 1 also when a goal of the
+tables is not met (unmet): flash, RAM, stack, the mean and the worst-case bound of instructions.
 Prints the markdown tables, writes BUILD_DIR/footprint.md and .json, and with --update replaces
 the text between "<!-- cross-footprint:begin -->" and "<!-- cross-footprint:end -->" in each FILE.
 Measured figures live in the docs pages only (README.md links them), so FILE must be under docs/.
@@ -24,7 +27,13 @@ from pathlib import Path
 
 FIRMWARE = (("m7", "double"), ("m7", "float"), ("m4", "float"))
 CPU = {"m7": ("Cortex-M7", "mps2-an500", 216e6), "m4": ("Cortex-M4F", "mps2-an386", 168e6)}
-GOALS = {"flash": 16 * 1024, "ram": {"double": 2048, "float": 1024}, "stack": 512, "insn_m7": 2500}
+GOALS = {"flash": 16 * 1024, "ram": {"double": 2048, "float": 1024}, "stack": 512, "insn_m7": 2500,
+         "insn_bound": 4000}
+# Cycles per instruction assumed for the time bound: not measured (qemu counts instructions); a
+# margin for flash wait states, FP latencies (a double divide or square root takes tens of cycles
+# on an M7) and pipeline stalls over the 1 instruction per cycle of the estimate.
+CPI_BOUND = 3
+RATES = (200, 1000, 2000)
 BEGIN, END = "<!-- cross-footprint:begin -->", "<!-- cross-footprint:end -->"
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 
@@ -45,6 +54,19 @@ def log_values(log: Path) -> dict[str, int]:
         if m:
             v[m.group(1)] = int(m.group(2))
     return v
+
+
+STREAM_KEYS = ("steps", "ticks", "max ticks", "max at record", "max stack")
+
+
+def streams(v: dict[str, int]) -> dict[str, dict[str, int]]:
+    """The firmware's figures per stress stream (cross/fw/fw_main.c time_streams), in its order."""
+    out: dict[str, dict[str, int]] = {}
+    for key, value in v.items():
+        m = re.match(r"stream (\w+) (" + "|".join(STREAM_KEYS) + ")$", key)
+        if m:
+            out.setdefault(m.group(1), {})[m.group(2)] = value
+    return out
 
 
 def static_stack(ci: Path, root: str) -> tuple[int, list[str]]:
@@ -68,6 +90,9 @@ def static_stack(ci: Path, root: str) -> tuple[int, list[str]]:
     return depth(root, frozenset()), sorted(unknown)
 
 
+VARIANTS = ("r50p", "r50a")  # cross/traces.py STREAMS: the designs the stress streams run on besides NAME
+
+
 def measure(build: Path, name: str = "r50") -> list[dict]:
     rows = []
     for cpu, scalar in FIRMWARE:
@@ -79,7 +104,17 @@ def measure(build: Path, name: str = "r50") -> list[dict]:
         insn = (v["ticks of the steps"] - v["ticks of the empty calls"]) * per_tick / v["timed steps"]
         insn_max = v["max ticks of one step"] * per_tick
         st, unknown = static_stack(d / f"{name}.ci", f"{name}_step")
+        # The variants' step is the same code compiled again: its bound too.
+        for variant in VARIANTS:
+            st_v, unknown_v = static_stack(d / f"{variant}.ci", f"{variant}_step")
+            st, unknown = max(st, st_v), sorted(set(unknown) | set(unknown_v))
         hz = CPU[cpu][2]
+        per_stream = {k: {"steps": x["steps"], "insn_mean": x["ticks"] * per_tick / x["steps"],
+                          "insn_max": x["max ticks"] * per_tick, "max_at_record": x["max at record"],
+                          "stack": x["max stack"]} for k, x in streams(v).items()}
+        worst = max(per_stream, key=lambda k: per_stream[k]["insn_max"])
+        # A step timed at n ticks took fewer than (n + 1) ticks of instructions.
+        bound = per_stream[worst]["insn_max"] + per_tick
         rows.append({
             "cpu": cpu, "scalar": scalar, "flash_step": f1[0] - f0[0], "flash_api": f2[0] - f0[0],
             "ram_step": f1[1] - f0[1], "ram_api": f2[1] - f0[1],
@@ -91,6 +126,8 @@ def measure(build: Path, name: str = "r50") -> list[dict]:
             "stack_restore": v["stack bytes restore"], "insn": insn, "insn_max": insn_max,
             "insn_per_tick": per_tick, "steps": v["timed steps"], "clock_hz": hz,
             "us": insn / hz * 1e6, "load_200": insn * 200 / hz, "load_1k": insn * 1000 / hz,
+            "streams": per_stream, "worst_stream": worst, "insn_bound": bound,
+            "stack_streams": max(x["stack"] for x in per_stream.values()),
         })
     return rows
 
@@ -133,11 +170,59 @@ def tables(rows: list[dict]) -> str:
         out.append(f"| {CPU[r['cpu']][0]} | {r['scalar']} | {r['flash_step']:,} / {r['flash_api']:,} B, "
                    f"{r['ram_api']:,} B | {r['assert_flash_step']:,} / {r['assert_flash_api']:,} B, "
                    f"{r['assert_ram_api']:,} B | {'yes' if not ndebug_differs(r) else 'NO'} |")
+    names = list(rows[0]["streams"])
+    out += ["", "Worst case per step over the stress streams (instructions through the C API, call included: "
+            "the largest single step, to a tick; mean in brackets):", "",
+            "| stream | steps | " + " | ".join(f"{CPU[r['cpu']][0]} {r['scalar']}" for r in rows) + " |",
+            "|---|--:|" + "--:|" * len(rows)]
+    for k in names:
+        out.append(f"| {k} | {rows[0]['streams'][k]['steps']:,} | " + " | ".join(
+            f"{r['streams'][k]['insn_max']:,.0f} ({r['streams'][k]['insn_mean']:,.0f})" for r in rows) + " |")
+    out += ["", f"| target | scalar | worst stream | bound (worst + 1 tick) | step stack: static bound / painted, "
+            f"every stream | time bound at 1 / {CPI_BOUND} cycles per instruction | share of the period at "
+            + " / ".join(_hz(f) for f in RATES) + f", {CPI_BOUND} cycles per instruction |",
+            "|---|---|---|--:|---|---|---|"]
+    for r in rows:
+        t1 = r["insn_bound"] / r["clock_hz"]
+        out.append(f"| {CPU[r['cpu']][0]} at {r['clock_hz'] / 1e6:.0f} MHz | {r['scalar']} | {r['worst_stream']} "
+                   f"| {r['insn_bound']:,.0f} | {r['stack_static']} B / {r['stack_streams']} B "
+                   f"| {1e6 * t1:.1f} / {1e6 * t1 * CPI_BOUND:.1f} µs | "
+                   + " / ".join(f"{100 * t1 * CPI_BOUND * f:.2f} %" for f in RATES) + " |")
+    out += ["", "| goal (every target) | met |", "|---|---|"]
+    out.append(f"| worst-case bound ≤ {GOALS['insn_bound']:,} instructions per step | "
+               + ", ".join(f"{CPU[r['cpu']][0]} {r['scalar']} {r['insn_bound']:,.0f}: "
+                           f"{'yes' if r['insn_bound'] <= GOALS['insn_bound'] else 'no'}" for r in rows) + " |")
+    out.append(f"| painted step stack ≤ the static bound ≤ {GOALS['stack']} B, every stream | "
+               + ", ".join(f"{CPU[r['cpu']][0]} {r['scalar']}: "
+                           f"{'yes' if r['stack_streams'] <= r['stack_static'] <= GOALS['stack'] else 'no'}"
+                           for r in rows) + " |")
     unknown = sorted({u for r in rows for u in r["stack_static_unknown"]})
     if unknown:
         out += ["", f"Static stack: the call graph's deepest path from NAME_step; library callees not counted: "
                 f"{', '.join(unknown)}."]
     return "\n".join(out) + "\n"
+
+
+def _hz(f: int) -> str:
+    return f"{f // 1000} kHz" if f >= 1000 else f"{f} Hz"
+
+
+def unmet(rows: list[dict]) -> list[str]:
+    """Every goal of the tables not met, named with its figure: make cross fails on any."""
+    bad = []
+    for r in rows:
+        t = f"{CPU[r['cpu']][0]} {r['scalar']}"
+        checks = [("flash of init + step", r["flash_step"], GOALS["flash"]),
+                  ("flash of the whole C API", r["flash_api"], GOALS["flash"]),
+                  ("RAM of one controller", r["sizeof_t"], GOALS["ram"][r["scalar"]]),
+                  ("static step stack", r["stack_static"], GOALS["stack"]),
+                  ("painted step stack (every stream) over the static bound", r["stack_streams"], r["stack_static"]),
+                  ("painted step stack (traces) over the static bound", r["stack_painted"], r["stack_static"]),
+                  ("worst-case instructions per step (bound)", r["insn_bound"], GOALS["insn_bound"])]
+        if r["cpu"] == "m7":
+            checks.append(("mean instructions per step", r["insn"], GOALS["insn_m7"]))
+        bad += [f"{t}: {what} {value:,.0f} > {goal:,.0f}" for what, value, goal in checks if value > goal]
+    return bad
 
 
 def ndebug_differs(r: dict) -> list[str]:
@@ -169,11 +254,15 @@ def main(argv: list[str]) -> int:
             head, rest = text.split(BEGIN, 1)
             p.write_text(head + BEGIN + "\n" + md + END + rest.split(END, 1)[1])
             print(f"footprint: tables written into {f}")
+    rc = 0
     bad = [f"{r['cpu']} {r['scalar']}: {', '.join(ndebug_differs(r))}" for r in rows if ndebug_differs(r)]
     if bad:
         print(f"footprint: the generated code's footprint depends on NDEBUG ({'; '.join(bad)})", file=sys.stderr)
-        return 1
-    return 0
+        rc = 1
+    for b in unmet(rows):
+        print(f"footprint: goal not met: {b}", file=sys.stderr)
+        rc = 1
+    return rc
 
 
 if __name__ == "__main__":

@@ -15,13 +15,37 @@ scalar, 8 or 4 bytes):
           order (histories at the lengths in use, an empty entry a placeholder 0), i32 nn_spacing
           i32 act_delay
 
+Stress streams (docs/deploy.md, "Worst case per step"): the firmware times every step of each,
+its worst case bounding the step's instructions. A STEP record with arg 1 is a lead-in, run but
+not timed. Two streams run on a variant of the design, exported under its own name (STREAMS):
+
+  realistic          the paper trace
+  saturated          y_com held at 0.5 rad, theta = q = 0: the actuator model saturated
+  hedges             y_com +-0.5 rad every 0.25 s, theta = q = 0: delay, lag, rate and position
+                     limits all engaged, v_h never zero
+  large_errors       y_com +-1 rad every 1 s against theta = sin(2 pi 1.1 t + 1): |e| up to 2 rad
+  projection         large_errors with W_max = V_max = 0.02 (variant r50p): W and V projected
+  tiny_weights       the paper run as lead-in, then 40 s of zeros: the weights decay through the
+                     flush of tiny values to 0
+  subnormal_anchors  tiny_weights with W0, V0 = +-(a subnormal of the scalar) (variant r50a)
+  bad_samples        the paper inputs with one input bad (NaN, inf, beyond its bound, ...) on
+                     every other step
+  recovery           a checkpoint at the edge of the state bounds restored every 20 steps: the
+                     steps reject it until the safe state is taken, then recover
+  random             the random trace
+
 Usage:
   traces.py write OUT_DIR          the traces (paper, random; double and float) and, for double,
-                                   the NumPy reference's outputs (OUT_DIR/python/*.out)
+                                   the NumPy reference's outputs (OUT_DIR/python/*.out); the stress
+                                   inputs OUT_DIR/stress/INPUT_SCALAR.trc and the variants' designs
+                                   OUT_DIR/stress/VARIANT[_SCALAR].design
   traces.py compare A B            bit for bit; prints the first differing record and field
-  traces.py header OUT NAME=TRACE:GOLDEN ...
+  traces.py header OUT NAME=TRACE[:GOLDEN] ...
                                    a C header with each trace and each golden record's FNV-1a 64
-                                   digest, for the firmware
+                                   digest (a trace alone without GOLDEN), for the firmware
+  traces.py stress-header OUT STRESS_DIR SCALAR
+                                   the stress inputs as C arrays and CROSS_STREAMS, the X-macro
+                                   of STREAMS, for the firmware
 """
 from __future__ import annotations
 
@@ -97,6 +121,63 @@ def random_records(d, n=2000):
                 row[i] = float(rng.choice([-1.0, 1.0])) * (ycm, ym, ybm)[i] * float(np.nextafter(1.0, 2.0))
         recs.append(_record(STEP, 0, row[0], row[1], (row[2],)))
     return recs
+
+
+# ---- stress streams: the worst case per step on the targets ----------------------------------------
+# (stream, its input trace, the C API it runs on): r50 the paper design, r50p and r50a its variants.
+STREAMS = (("realistic", "paper", "r50"), ("saturated", "saturated", "r50"), ("hedges", "hedges", "r50"),
+           ("large_errors", "large_errors", "r50"), ("projection", "large_errors", "r50p"),
+           ("tiny_weights", "tiny_weights", "r50"), ("subnormal_anchors", "tiny_weights", "r50a"),
+           ("bad_samples", "bad_samples", "r50"), ("recovery", "recovery", "r50"), ("random", "random", "r50"))
+PROJECTION_BOUND = 0.02  # W_max = V_max: W and V leave their balls on every step of large errors
+
+
+def variant_designs(d):
+    """The variants' designs: {file stem: Design}. The anchors are a subnormal of each scalar
+    (double's would be 0 in float), alternating in sign as in the bench."""
+    import dataclasses
+
+    from aofc_rt import r50
+    out = {"projection": r50.paper_design(W_max=PROJECTION_BOUND, V_max=PROJECTION_BOUND)}
+    n_w, (rows, cols) = d.params["W0"].size, d.params["V0"].shape
+    for tag, a in (("double", 1e-310), ("float", 2.0 ** -140)):
+        W0 = np.array([(-a if i % 2 else a) for i in range(n_w)])
+        V0 = np.array([[(-a if (i + j) % 2 else a) for j in range(cols)] for i in range(rows)])
+        out[f"anchors_{tag}"] = dataclasses.replace(d, params={**d.params, "W0": W0, "V0": V0})
+    return out
+
+
+def stress_records(d, paper):
+    """{input trace: records} of the streams (module docstring) other than paper and random, given
+    those traces' records."""
+    p = d.params
+    n = len(paper)
+    k = np.arange(n)
+    steps = lambda y_com, y, q, arg=0: [_record(STEP, arg, c, a, (b,)) for c, a, b in zip(y_com, y, q)]  # noqa: E731
+    zero = np.zeros(n)
+    phase = 2 * np.pi * 1.1 * k * d.dt + 1.0
+    grid = lambda x: np.ldexp(np.rint(np.ldexp(x, 24)), -24)  # noqa: E731  (the bench's grid)
+    large = steps(np.where((k // 200) % 2 == 0, 1.0, -1.0), grid(np.sin(phase)), grid(2 * np.pi * 1.1 * np.cos(phase)))
+    lead_in = [(STEP, 1, *r[2:]) for r in paper]
+    tiny = lead_in + steps(np.zeros(8000), np.zeros(8000), np.zeros(8000))
+    bounds = (float(p["y_com_max"]), float(p["y_max"]), float(p["ybar_max"][0]))
+    bad_values = [math.nan, -math.nan, math.inf, -math.inf, 5e-324, -0.0, 1e300, None, None]
+    bad = []
+    for j, (op, arg, y_com, y, ybar) in enumerate(paper):
+        row = [y_com, y, ybar[0]]
+        if j % 2:
+            i, v = (j // 2) % 3, bad_values[(j // 6) % len(bad_values)]
+            # None: just beyond the input's bound, the sign alternating
+            row[i] = v if v is not None else (-1.0) ** (j // 6) * bounds[i] * float(np.nextafter(1.0, 2.0))
+        bad.append(_record(op, arg, row[0], row[1], (row[2],)))
+    edge = 0.9 * validation.state_bounds(validation.validate(d), d.n_c)["x_rm"]
+    recovery = lead_in[:400] + [_record(SAVE, 0)]
+    for j in range(20):
+        recovery.append(_record(RESTORE_MOD, 0 | MOD_X_RM0 << 8, edge))
+        recovery += paper[400 + 20 * j: 420 + 20 * j]
+    return {"saturated": steps(np.full(n, 0.5), zero, zero),
+            "hedges": steps(np.where((k // 50) % 2 == 0, 0.5, -0.5), zero, zero), "large_errors": large,
+            "tiny_weights": tiny, "bad_samples": bad, "recovery": recovery}
 
 
 def _as(dtype, x):
@@ -185,6 +266,13 @@ def write(out_dir: Path) -> None:
                           for k in range(len(recs))])
             if u.view(np.uint64).tolist() != np.asarray(closed_loop_u, np.float64).view(np.uint64).tolist():
                 raise SystemExit("traces: the replayed paper scenario differs from the closed-loop run")
+    stress = out_dir / "stress"
+    stress.mkdir(exist_ok=True)
+    for name, recs in stress_records(d, sets["paper"]).items():
+        for dtype, tag in ((np.float64, "double"), (np.float32, "float")):
+            write_trace(stress / f"{name}_{tag}.trc", recs, dtype, d.n_ybar)
+    for stem, dv in variant_designs(d).items():
+        dv.save_text(stress / f"{stem}.design")
     print(f"traces: {', '.join(f'{k} ({len(v)} records)' for k, v in sets.items())} -> {out_dir}")
 
 
@@ -235,21 +323,34 @@ def fnv1a64(records: np.ndarray) -> np.ndarray:
 
 
 def header(out: Path, parts) -> None:
-    """C arrays, for each (name, trace, golden): the trace bytes and one FNV-1a 64 digest per golden
-    output record."""
+    """C arrays, for each (name, trace, golden): the trace bytes and, unless golden is None, one
+    FNV-1a 64 digest per golden output record."""
     lines = ["/* Generated by cross/traces.py header. */", "#include <stdint.h>"]
     for name, trace, golden in parts:
-        tb, gb = Path(trace).read_bytes(), Path(golden).read_bytes()
-        _, n, rsize, _ = struct.unpack_from("<4I", gb, 8)
-        digests = fnv1a64(np.frombuffer(gb, np.uint8, n * rsize, 24).reshape(n, rsize)).tolist()
+        tb = Path(trace).read_bytes()
         words = np.frombuffer(tb + b"\0" * (-len(tb) % 4), "<u4")
-        lines += [f"/* {Path(trace).name}, {Path(golden).name} */",
+        lines += [f"/* {Path(trace).name}{', ' + Path(golden).name if golden else ''} */",
                   f"static const uint32_t {name}_trace[{len(words)}] = {{"]
         lines += ["  " + ", ".join(f"0x{w:08x}u" for w in words[i:i + 8]) + "," for i in range(0, len(words), 8)]
-        lines += ["};", f"static const uint64_t {name}_golden[{n}] = {{"]
-        lines += ["  " + ", ".join(f"0x{v:016x}ull" for v in digests[i:i + 4]) + "," for i in range(0, n, 4)]
         lines.append("};")
+        if golden:
+            gb = Path(golden).read_bytes()
+            _, n, rsize, _ = struct.unpack_from("<4I", gb, 8)
+            digests = fnv1a64(np.frombuffer(gb, np.uint8, n * rsize, 24).reshape(n, rsize)).tolist()
+            lines.append(f"static const uint64_t {name}_golden[{n}] = {{")
+            lines += ["  " + ", ".join(f"0x{v:016x}ull" for v in digests[i:i + 4]) + "," for i in range(0, n, 4)]
+            lines.append("};")
     Path(out).write_text("\n".join(lines) + "\n")
+
+
+def stress_header(out: Path, stress_dir: Path, scalar: str) -> None:
+    """The stress inputs other than paper and random (golden.h has those) as C arrays, and the
+    streams as an X-macro, CROSS_STREAMS(X): X(stream, input, C API name) for each of STREAMS."""
+    inputs = sorted({i for _, i, _ in STREAMS} - {"paper", "random"})
+    header(out, [(i, stress_dir / f"{i}_{scalar}.trc", None) for i in inputs])
+    rows = " \\\n".join(f"    X({name}, {inp}, {api})" for name, inp, api in STREAMS)
+    with open(out, "a") as f:
+        f.write(f"#define CROSS_STREAMS(X) \\\n{rows}\n")
 
 
 def main(argv):
@@ -258,8 +359,12 @@ def main(argv):
         return 0
     if len(argv) == 3 and argv[0] == "compare":
         return compare(Path(argv[1]), Path(argv[2]))
-    if len(argv) >= 3 and argv[0] == "header":  # header OUT NAME=TRACE:GOLDEN ...
-        header(Path(argv[1]), [(a.split("=")[0], *a.split("=")[1].split(":")) for a in argv[2:]])
+    if len(argv) >= 3 and argv[0] == "header":  # header OUT NAME=TRACE[:GOLDEN] ...
+        parts = [(a.split("=", 1)[0], *a.split("=", 1)[1].split(":")) for a in argv[2:]]
+        header(Path(argv[1]), [(n, t, g[0] if g else None) for n, t, *g in parts])
+        return 0
+    if len(argv) == 4 and argv[0] == "stress-header":  # stress-header OUT STRESS_DIR SCALAR
+        stress_header(Path(argv[1]), Path(argv[2]), argv[3])
         return 0
     print(__doc__, file=sys.stderr)
     return 2

@@ -2,14 +2,20 @@
  * cross/replay.c; each output record's FNV-1a 64 digest checked against x86's, and every record
  * also written to the host over semihosting (compared byte for byte by cross/cross.mk). Then the
  * measurements for docs/deploy.md: instructions per step (SysTick under qemu -icount shift=0,
- * calibrated on a loop of known length) and the stack of each call (painted). Exit status: 0 all
- * equal, 1 a mismatch, 2 a replay error, 3 a fault. */
+ * calibrated on a loop of known length) and the stack of each call (painted), on the paper trace
+ * and on every stress stream. Exit status: 0 all equal, 1 a mismatch, 2 a replay error, 3 a fault. */
 #include <stdint.h>
 #include <string.h>
 
 #include "replay.h"
+#include "measure.h"
 #include "semihost.h"
 #include CROSS_GOLDEN /* paper_trace, paper_golden, random_trace, random_golden */
+#include CROSS_STRESS /* the other stress inputs, CROSS_STREAMS (cross/traces.py stress-header) */
+
+/* cross/fw/timing.c, compiled once per design the streams run on. */
+#define DECLARE_TIMING(stream, input, api) void cross_time_##api(const uint8_t *trace, size_t len, cross_timing *out);
+CROSS_STREAMS(DECLARE_TIMING)
 
 extern const uint32_t cross_sizeof_controller; /* fw/sizes.cpp */
 static API(t) controller; /* caller-owned, in .bss as a flight program would hold it */
@@ -76,14 +82,6 @@ static int replay(const char *name, const uint32_t *trace, uint32_t trace_words,
     return 0;
 }
 
-/* ---- instructions: SysTick on the processor clock; under -icount shift=0 every instruction is
- * 1 ns of virtual time, so ticks x (instructions per tick, from the calibration loop) counts them. */
-#define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
-#define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
-#define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
-
-static uint32_t ticks_since(uint32_t start) { return (start - SYST_CVR) & 0xFFFFFFu; }
-
 /* 2 n + 2 instructions (mov, then subs/bne n times, the last bne not taken, then the loop exit). */
 __attribute__((noinline)) static uint32_t calibration_ticks(uint32_t n) {
     const uint32_t t0 = SYST_CVR;
@@ -96,24 +94,7 @@ __attribute__((noinline)) static uint32_t calibration_ticks(uint32_t n) {
     return ticks_since(t0);
 }
 
-/* ---- stack: the words below the caller's SP painted, the call made, the lowest word changed found. */
-extern uint32_t _stack_limit[];
-#define PAINT 0xA5C3E10Fu
-__attribute__((always_inline)) static inline volatile uint32_t *paint(void) {
-    uint32_t sp;
-    __asm__ volatile("mov %0, sp" : "=r"(sp));
-    volatile uint32_t *p = _stack_limit;
-    while ((uintptr_t)p < sp) *p++ = PAINT;
-    return (volatile uint32_t *)(uintptr_t)sp;
-}
-__attribute__((always_inline)) static inline uint32_t used(volatile uint32_t *sp) {
-    volatile uint32_t *p = _stack_limit;
-    while (p < sp && *p == PAINT) ++p;
-    return (uint32_t)((uintptr_t)sp - (uintptr_t)p);
-}
-
-/* Per call kind: the deepest stack seen. paint() runs in this frame so that its SP is the callee's
- * entry SP (nothing pushed between the read and the call but the arguments, in registers). */
+/* Per call kind: the deepest stack seen (paint() runs in this frame). */
 static uint32_t stack_init, stack_step, stack_save, stack_restore, stack_other;
 static API(checkpoint_t) ck;
 
@@ -175,6 +156,41 @@ __attribute__((noinline)) static uint32_t time_steps(step_fn f, const uint32_t *
     return total;
 }
 
+/* Every stress stream, each step timed and its stack painted: the worst cases bound the step. */
+typedef struct {
+    const char *name;
+    const uint32_t *trace;
+    uint32_t bytes;
+    void (*run)(const uint8_t *, size_t, cross_timing *);
+} stream_t;
+#define STREAM(stream, input, api) {#stream, input##_trace, (uint32_t)sizeof input##_trace, cross_time_##api},
+static const stream_t streams[] = {CROSS_STREAMS(STREAM)};
+
+static int time_streams(void) {
+    int rc = 0;
+    for (uint32_t i = 0; i < sizeof streams / sizeof streams[0]; ++i) {
+        cross_timing r;
+        streams[i].run((const uint8_t *)streams[i].trace, streams[i].bytes, &r);
+        sh_puts("aofc-fw: stream ");
+        sh_puts(streams[i].name);
+        if (r.error != 0 || r.steps == 0) {
+            sh_puts(" ERROR the trace does not fit this build\n");
+            rc = 2;
+            continue;
+        }
+        static const char *const keys[] = {" steps", " ticks", " max ticks", " max at record", " max stack"};
+        const uint32_t values[] = {r.steps, r.ticks, r.max_ticks, r.max_index, r.max_stack};
+        for (uint32_t k = 0; k < 5u; ++k) {
+            if (k) {
+                sh_puts("aofc-fw: stream ");
+                sh_puts(streams[i].name);
+            }
+            sh_kv(keys[k], values[k]);
+        }
+    }
+    return rc;
+}
+
 int main(void) {
     int rc = replay("paper", paper_trace, sizeof paper_trace / 4u, paper_golden,
                     sizeof paper_golden / sizeof paper_golden[0], "paper.out");
@@ -208,6 +224,8 @@ int main(void) {
     sh_kv("aofc-fw: ticks of the empty calls", ticks0);
     sh_kv("aofc-fw: max ticks of one step", max_ticks);
     sh_kv("aofc-fw: max ticks of one empty call", max0);
+    const int rc3 = time_streams();
+    if (rc3 > rc) rc = rc3;
     sh_kv("aofc-fw: status", (uint32_t)rc);
     return rc;
 }
