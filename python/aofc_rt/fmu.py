@@ -122,7 +122,8 @@ def _signal_names(design: Design) -> tuple[str, ...]:
 
 
 def _unit_of_derivative(y_unit: str, j: int) -> str:
-    return y_unit if j == 0 else f"{y_unit}/s" if j == 1 else f"{y_unit}/s{j}"
+    # spec.unit's spelling: y, y/s, y/s^j
+    return y_unit if j == 0 else f"{y_unit}/s" if j == 1 else f"{y_unit}/s^{j}"
 
 
 def _unit_xml(name: str) -> str:
@@ -184,14 +185,15 @@ def model_description(design: Design, name: str, fmi: int = 2) -> str:
                  "NN adaptation engaged: a change engages/disengages the NN at the next step (its share ramps, "
                  "no jump); held values re-engage nothing, so the core's safe state (which disengages the NN) "
                  "stands until the input goes false and true again", "true" if nn_default else "false"))
-    units_of = {"e": y_unit, "y_rm": y_unit, "u_cmd": u_unit, "u_hat": u_unit, "nn_gain": "1"}
-    rows.append(("u_cmd", "Real", "output", "discrete", u_unit,
+    # Every output's unit from the one table (spec.unit): the pseudo-controls in y/s^(r-1).
+    units_of = {t: spec.unit(t, r=r, y=y_unit, u=u_unit) for t in spec.TELEMETRY}
+    rows.append(("u_cmd", "Real", "output", "discrete", units_of["u_cmd"],
                  "actuator command of the last step (eq. 13), held over the step; on a rejected sample the "
                  "last valid command", repr(float(start["u_cmd"]))))
     for t in spec.TELEMETRY:
         if t == "u_cmd":
             continue
-        rows.append((t, "Real", "output", "discrete", units_of.get(t),
+        rows.append((t, "Real", "output", "discrete", units_of[t],
                      _TELEMETRY_DOC[t] + "; of the last step, held over it", repr(float(start[t]))))
     bits = ", ".join(f"{k}={int(v)}" for k, v in spec.Status.__members__.items())
     rows.append(("status", "Integer", "output", "discrete", None,

@@ -112,11 +112,12 @@ def _row(**over):
 @pytest.mark.req("TIMING-BOUND")
 def test_footprint_fails_on_each_goal():
     assert footprint.unmet([_row()]) == []
-    for key, value, words in (("insn_bound", 4040, "worst-case instructions per step (bound) 4,040 > 4,000"),
-                              ("stack_static", 520, "static step stack 520 > 512"),
-                              ("stack_streams", 508, "painted step stack (every stream) over the static bound 508 > 504"),
-                              ("flash_api", 16 * 1024 + 4, "flash of the whole C API 16,388 > 16,384"),
-                              ("insn", 2501, "mean instructions per step 2,501 > 2,500")):
+    for key, value, words in (
+            ("insn_bound", 4040, "worst-case instructions per step (bound) 4,040 > 4,000"),
+            ("stack_static", 520, "static step stack 520 > 512"),
+            ("stack_streams", 508, "painted step stack (every stream) over the static bound 508 > 504"),
+            ("flash_api", 16 * 1024 + 4, "flash of the whole C API 16,388 > 16,384"),
+            ("insn", 2501, "mean instructions per step 2,501 > 2,500")):
         assert footprint.unmet([_row(**{key: value})]) == [f"Cortex-M7 double: {words}"], key
     # The M4F has no mean goal; its bound has.
     assert footprint.unmet([_row(cpu="m4", scalar="float", sizeof_t=1000, insn=9999)]) == []

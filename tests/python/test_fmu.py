@@ -593,7 +593,15 @@ def test_validates_and_describes_the_design(fmus, key):
     assert v["y"].unit == v["y_com"].unit == v["u_cmd"].unit == v["e"].unit == "rad"
     for i in range(d.n_ybar):  # ȳ_i = c y^(j): rad/s^j
         j = int(np.flatnonzero(d.params["C_e"][1 + i])[0])
-        assert v[f"ybar_{i + 1}"].unit == ("rad" if j == 0 else "rad/s" if j == 1 else f"rad/s{j}")
+        assert v[f"ybar_{i + 1}"].unit == ("rad" if j == 0 else "rad/s" if j == 1 else f"rad/s^{j}")
+    # Every output's unit is spec's: the pseudo-controls in rad/s^(r-1), dimensionless ones "1".
+    assert {n: v[n].unit for n in OUT_REAL} == {n: spec.unit(n, r=d.r) for n in OUT_REAL}
+    assert v["v_ad"].unit == f"rad/s^{d.r - 1}" and v["nn_gain"].unit == "1"
+    units = {u.name: u for u in md.unitDefinitions}
+    assert set(units) >= {spec.unit(n, r=d.r) for n in OUT_REAL}
+    if d.r == 3:  # rad/s^2 declared in base units
+        base = units["rad/s^2"].baseUnit
+        assert (base.rad, base.s) == (1, -2)
     with zipfile.ZipFile(b.path) as z:
         text = z.read(f"resources/{b.name}.design")
         assert sorted(z.namelist()) == sorted(["modelDescription.xml", f"resources/{b.name}.design",
