@@ -40,6 +40,16 @@ if(AOFC_SANITIZE)
   add_link_options(${AOFC_SANITIZE_FLAGS})
 endif()
 
+# Source-based coverage (make coverage, clang 19: docs/coverage.md): line, branch and MC/DC counters
+# in every target, the C++ tests and the Python modules alike. Atomic counters: the tests step
+# controllers on several threads at once, and a lost increment would show a branch side as taken.
+option(AOFC_COVERAGE "Build everything with clang's source-based coverage and MC/DC (clang >= 19)" OFF)
+if(AOFC_COVERAGE)
+  set(AOFC_COVERAGE_FLAGS -fprofile-instr-generate -fcoverage-mapping -fcoverage-mcdc -fprofile-update=atomic)
+  add_compile_options(${AOFC_COVERAGE_FLAGS})
+  add_link_options(${AOFC_COVERAGE_FLAGS})
+endif()
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 include(GNUInstallDirs)
 # Where an install puts the headers and the CMake package: the system's folders, or inside the wheel

@@ -1,7 +1,8 @@
 # make demo: only what the demo needs (a C++ compiler, Eigen, a venv with NumPy, SciPy and the
 # package). make test | make check | make bench: everything first (make deb: also valgrind,
-# clang, cppcheck and clang-tidy; the dev tools in .venv). make lint: ruff, mypy, import-linter and
-# the generated C API's static checks (docs/deviations.md). CONTRIBUTING.md: every target.
+# clang, llvm-19 for make coverage, cppcheck and clang-tidy; the dev tools in .venv). make lint:
+# ruff, mypy, import-linter and the generated C API's static checks (docs/deviations.md).
+# CONTRIBUTING.md: every target.
 SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -c
 PYTHON ?= python3
@@ -12,7 +13,9 @@ BUILD := build
 BUILD_DEB_PACKAGES := g++ libeigen3-dev
 # make lint's static checks of the generated C API (tests/lint/static_checks.sh): not in make demo.
 LINT_DEB_PACKAGES := cppcheck clang-tidy-19
-DEB_PACKAGES := $(BUILD_DEB_PACKAGES) valgrind clang-14 libclang-rt-14-dev $(LINT_DEB_PACKAGES)
+# make coverage: clang 19, its profile runtime, llvm-profdata-19 and llvm-cov-19 (docs/coverage.md).
+COVERAGE_DEB_PACKAGES := clang-19 libclang-rt-19-dev llvm-19
+DEB_PACKAGES := $(BUILD_DEB_PACKAGES) valgrind clang-14 libclang-rt-14-dev $(LINT_DEB_PACKAGES) $(COVERAGE_DEB_PACKAGES)
 SOURCES := $(shell find cpp python cmake -type f -not -name '*.pyc' -not -path '*/__pycache__/*') CMakeLists.txt pyproject.toml
 
 .PHONY: setup deb deb-build demo test check lint test-cpp test-sanitize test-python test-python-debug \
@@ -205,7 +208,9 @@ fuzz: setup fuzz-build $(BUILD)/fuzz/r50_200hz.design
 test-fuzz: setup fuzz-build $(BUILD)/fuzz/r50_200hz.design
 	$(call run_fuzzers,$(FUZZ_TEST_SECONDS))
 
-test: deb setup lint test-cpp test-sanitize test-python test-python-debug test-python-sanitize test-fuzz check-api cross examples
+# make coverage runs the pytest suite under the debug allocator hooks as test-python-debug does, on
+# the coverage build of the same sources (clang 19 instead of gcc): make test runs it in its place.
+test: deb setup lint test-cpp test-sanitize test-python coverage test-python-sanitize test-fuzz check-api cross examples
 
 clean:
 	rm -rf $(BUILD) $(VENV)
@@ -243,8 +248,9 @@ mutmut: setup
 
 # ---- cross targets (docs/deploy.md): the generated C API of the R-50 design on
 # x86-64 (golden), aarch64 and armhf Linux (qemu-user), Cortex-M7 and M4F bare metal (qemu-system-arm),
-# every output record compared bit for bit; then the footprint table (printed; fails only on a
-# mismatch). The rules are in cross/cross.mk. make cross-deb: only its Debian packages.
+# every output record compared bit for bit; then the footprint tables and the worst case per step
+# over the stress streams (fails on a mismatch or an unmet goal: docs/deploy.md). The rules are in
+# cross/cross.mk. make cross-deb: only its Debian packages.
 CROSS_DEB_PACKAGES := gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-aarch64-linux-gnu g++-arm-linux-gnueabihf \
   qemu-user qemu-system-arm
 define install_debian_cross
@@ -286,3 +292,50 @@ examples: $(EX)/flight_c $(EX)/flight_cpp
 	cmp $(EX)/flight_c.txt $(EX)/flight_cpp.txt
 	$(VPY) -c "from aofc_rt import telemetry; f = telemetry.decode(open('$(EX)/telemetry.bin', 'rb').read()); \
 	  print(f'telemetry: {len(f)} frames, max |e| {abs(f[\"e\"]).max():.3g} rad, final ‖W‖ {f[\"W_norm\"][-1]:.6g}')"
+
+# ---- make coverage (docs/coverage.md): line, branch and MC/DC coverage of the core's headers and
+# the generated C API. clang-19's source-based coverage in build/coverage (optimised: the counters
+# are placed before optimisation), then ctest (less the valgrind runs), the pytest suite under the
+# debug allocator hooks and the poison allocator (as test-python-debug, against build/coverage's
+# _core and _r50_loop), the generated C API replaying cross/traces.py's traces, merged by
+# llvm-profdata-19, reported by llvm-cov-19: HTML in build/coverage/html, the figures in
+# build/coverage/coverage.json, and tests/coverage/report.py --check docs/coverage.md (a figure
+# below the page's fails). make coverage-update: the page's table rewritten from the measurement.
+COV := $(BUILD)/coverage
+COV_PROFILE := $(CURDIR)/$(COV)/prof/%p-%m.profraw
+COV_IGNORE := ^/usr/|/pybind11/|/\.venv/|/tests/|/studies/|/cpp/src/|/cpp/tools/|/cross/
+COV_LLVM_COV := llvm-cov-19
+.PHONY: coverage coverage-run coverage-update
+$(COV)/build.ninja: CMakeLists.txt tests/cpp/CMakeLists.txt tests/python/poison/CMakeLists.txt \
+  | $(VENV)/.deps $(BUILD)/.debian
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake -S . -B $(COV) -G Ninja -DCMAKE_C_COMPILER=clang-19 \
+	  -DCMAKE_CXX_COMPILER=clang++-19 -DAOFC_COVERAGE=ON -DAOFC_BUILD_TESTS=ON -DAOFC_PYTHON_MODULE=ON \
+	  -DCMAKE_BUILD_TYPE=Release -DAOFC_SOAK_STEPS=1000000 -DPython_EXECUTABLE=$(CURDIR)/$(VPY) \
+	  -Dpybind11_DIR="$$($(VPY) -m pybind11 --cmakedir)"
+
+coverage-run: setup $(COV)/build.ninja $(COV)/r50_200hz.design
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(COV) -j2
+	rm -rf $(COV)/prof $(COV)/html && mkdir -p $(COV)/prof
+	cd $(COV) && LLVM_PROFILE_FILE=$(COV_PROFILE) PATH=$(CURDIR)/$(VENV)/bin:$$PATH ctest --output-on-failure -E '^memcheck_'
+	$(call san_pkg,$(COV))
+	cd $(COV)/pkg && LLVM_PROFILE_FILE=$(COV_PROFILE) PYTHONMALLOC=debug AOFC_POISON=1 AOFC_POISON_PATH=$(CURDIR)/$(COV)/poison \
+	  AOFC_EXPECT_CORE=$(CURDIR)/$(COV)/ PYTHONPATH=$(CURDIR)/$(COV)/pkg $(CURDIR)/$(VPY) -m pytest \
+	  -c $(CURDIR)/pyproject.toml --rootdir=$(CURDIR) -n $(MEMCHECK_JOBS) $(MEMCHECK_PYTEST_ARGS) $(CURDIR)/tests/python
+	LLVM_PROFILE_FILE=$(COV_PROFILE) $(VPY) tests/coverage/replay_capi.py $(COV)/capi
+	$(VPY) tests/coverage/callgraph.py --gen $(COV)/capi/gen/r50 --out $(COV)/paths.json
+	llvm-profdata-19 merge -o $(COV)/coverage.profdata $(COV)/prof/*.profraw
+	objs=$$(ls $(COV)/_core.*.so $(COV)/_r50_loop.*.so $(COV)/capi/bin/*/replay $(COV)/capi/bin/r50/flight; \
+	  find $(COV)/tests/cpp -maxdepth 1 -type f -perm -u+x | sort); \
+	  args="-instr-profile=$(COV)/coverage.profdata -ignore-filename-regex=$(COV_IGNORE) $$(printf -- '-object=%s ' $$objs)"; \
+	  $(COV_LLVM_COV) export -format=text $$args > $(COV)/coverage.json && \
+	  $(COV_LLVM_COV) show -format=html -show-branches=count -show-mcdc -show-line-counts-or-regions \
+	    -output-dir=$(COV)/html $$args && \
+	  $(COV_LLVM_COV) report -show-mcdc-summary $$args | tee $(COV)/report.txt
+
+coverage: coverage-run
+	$(VPY) tests/coverage/report.py $(COV)/coverage.json --paths $(COV)/paths.json \
+	  --uncovered $(COV)/uncovered.txt --check docs/coverage.md --check docs/safety.md
+
+coverage-update: coverage-run
+	$(VPY) tests/coverage/report.py $(COV)/coverage.json --paths $(COV)/paths.json \
+	  --uncovered $(COV)/uncovered.txt --update docs/coverage.md --update docs/safety.md

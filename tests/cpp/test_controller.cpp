@@ -33,6 +33,9 @@ bool same_bits(const aofc::State<T>& a, const aofc::State<T>& b) {
     return std::memcmp(&a, &b, sizeof(a)) == 0;
 }
 
+// Where the positive control's vector escapes to: an allocation whose address escapes is kept.
+static std::vector<double>* volatile g_escape = nullptr;
+
 static void test_no_heap_in_step(const aofc::Params<R50>& p) {
     static aofc::Controller<R50> c;  // static: the test's own stack and heap stay out of it
     CHECK(c.init(p).result == aofc::Result::kOk);
@@ -40,6 +43,7 @@ static void test_no_heap_in_step(const aofc::Params<R50>& p) {
     {
         std::vector<double> control(16);  // positive control: the hook sees this
         control[0] = 1.0;
+        g_escape = &control;  // else clang -O2 may elide the new/delete pair (and the count)
         CHECK(control[0] == 1.0);
     }
     CHECK(aofc_test::allocations() == before_control + 1);

@@ -6,6 +6,8 @@ the Fig. 5-7 claims the paper's law fails (acceptable tracking, Fig. 7c) are ass
 composite law with the same numbers, and the comparisons with the observer use the study's
 "oscillating" criterion (some hold's residual p2p > ``CLAIMS["sustained_p2p"]`` of the step).
 """
+import os
+
 import numpy as np
 import pytest
 from conftest import bits
@@ -214,7 +216,15 @@ def test_laws_are_designs_of_the_study():
 
 # ---- the maps (slow) ----------------------------------------------------------------------------
 
+# Minutes of closed loop through the same step as the fast tests above: the plain pytest run of
+# make test judges them; the allocator, sanitizer and coverage reruns (AOFC_POISON=1) would only
+# take several times as long to call the same code again.
+STUDY_RUN_ONLY = pytest.mark.skipif(os.environ.get("AOFC_POISON") == "1",
+                                    reason="a closed-loop study: the plain pytest run covers it")
+
+
 @pytest.mark.slow
+@STUDY_RUN_ONLY
 def test_robustness_maps_of_the_laws():
     """Over the M̂δ × M̂q grid no cell of a new law oscillates or diverges; the paper law's has some that do;
     along T_D the composite law and observer_f40 stay stable furthest, then the observer, then the paper law."""
@@ -232,6 +242,7 @@ def test_robustness_maps_of_the_laws():
 
 
 @pytest.mark.slow
+@STUDY_RUN_ONLY
 def test_laws_on_the_jsbsim_aircraft():
     """c172p and c182: no law diverges; the new laws' RMS(y_rm − θ) away from onsets below the paper law's."""
     pytest.importorskip("jsbsim")
