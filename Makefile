@@ -324,7 +324,8 @@ coverage-run: setup $(COV)/build.ninja $(COV)/r50_200hz.design
 	LLVM_PROFILE_FILE=$(COV_PROFILE) $(VPY) tests/coverage/replay_capi.py $(COV)/capi
 	$(VPY) tests/coverage/callgraph.py --gen $(COV)/capi/gen/r50 --out $(COV)/paths.json
 	llvm-profdata-19 merge -o $(COV)/coverage.profdata $(COV)/prof/*.profraw
-	objs=$$(ls $(COV)/_core.*.so $(COV)/_r50_loop.*.so $(COV)/capi/bin/*/replay $(COV)/capi/bin/r50/flight; \
+	objs=$$(ls $(COV)/_core.*.so $(COV)/_r50_loop.*.so $(COV)/capi/bin/*/replay $(COV)/capi/bin/r50/flight \
+	  $(COV)/capi/bin/r50c_novec/no_vector_laws; \
 	  find $(COV)/tests/cpp -maxdepth 1 -type f -perm -u+x | sort); \
 	  args="-instr-profile=$(COV)/coverage.profdata -ignore-filename-regex=$(COV_IGNORE) $$(printf -- '-object=%s ' $$objs)"; \
 	  $(COV_LLVM_COV) export -format=text $$args > $(COV)/coverage.json && \

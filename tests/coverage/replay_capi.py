@@ -10,8 +10,10 @@ stress streams that run on a variant of the design (``traces.STREAMS``: ``r50p``
 bounds; ``r50a``, subnormal anchors) are exported under those names and replay their inputs. Each
 generated ``NAME.cpp`` is built a second time with ``__SSE2__`` undefined: the code a core without
 vector registers runs (no lanes; forward and update_W fused), which no other build here compiles;
-it replays the same traces, against the same references. examples/flight/flight.c runs
-on the instrumented ``r50.o`` too: it writes the telemetry frames, which no trace does.
+it replays the same traces, against the same references. tests/coverage/no_vector_laws.cpp
+runs on ``r50c``'s header without vector registers: the paper's and the composite law under one
+instantiation, and V's scalar law. examples/flight/flight.c runs on the instrumented ``r50.o``
+too: it writes the telemetry frames, which no trace does.
 cross/ is only read. The profile goes where ``LLVM_PROFILE_FILE`` says (set by make coverage).
 
 Usage::
@@ -155,6 +157,14 @@ def main(argv: list[str] | None = None) -> int:
                 if subprocess.run([sys.executable, CROSS / "traces.py", "compare", golden, result]).returncode:
                     rc = 1
         print(f"replay_capi: {label}: {len(files)} traces replayed")
+    # tests/coverage/no_vector_laws.cpp on r50c's header, without vector registers: the paper's and
+    # the composite law in one instantiation, V's scalar law with mixed anchors.
+    laws_exe = out / "bin" / "r50c_novec" / "no_vector_laws"
+    _run([a.cxx, "-std=c++17", *FLAGS, *COVERAGE_FLAGS, *NO_VECTOR_FLAGS, f"-I{out / 'gen' / 'r50c'}",
+          f"-I{ROOT / 'cpp/include'}", "-isystem", "/usr/include/eigen3", '-DCOV_HPP="r50c.hpp"', "-DCOV_NAME=r50c",
+          ROOT / "tests/coverage/no_vector_laws.cpp", "-o", laws_exe])
+    if subprocess.run([laws_exe]).returncode:
+        rc = 1
     # examples/flight/flight.c on the instrumented r50.o: the telemetry frames (frame.hpp), which
     # no trace writes; its log decoded by aofc_rt.telemetry.
     bindir = out / "bin" / "r50"

@@ -13,6 +13,7 @@ from conftest import bits
 
 import aofc_rt
 from aofc_rt import Controller, _core, r50
+from aofc_rt.design import random_design
 from aofc_rt.reference import RECOVER_AFTER, TINY, Status
 from aofc_rt.reference import Controller as ReferenceController
 
@@ -235,6 +236,34 @@ def test_states_decaying_through_tiny_are_flushed_alike(design):
             a = np.abs(np.asarray(a, dtype=np.float64))
             assert not np.any((a > 0) & (a < TINY)), (k, key)
     assert n_tiny_u > 0                               # the commands did pass through the tiny range
+
+
+@pytest.mark.req("CKPT-FLUSH")
+@pytest.mark.parametrize("which", ["r50", "odd_n_mu"])
+def test_decay_through_tiny_under_mixed_anchors_is_flushed_alike(which):
+    """The same decay with V0 = 0.01 in one entry and 0 in the others: V's general law (not the
+    zero-anchor one, which every zero-anchor design runs), on the R-50 design and on one whose
+    n_mu and n2 are odd (V's last row and column outside the lanes' pairs). Nothing below TINY but non-zero is
+    stored, and the two implementations hold the same bits; on the R-50 design every entry
+    anchored at 0 ends flushed to +0 while the anchored one settles on its anchor."""
+    d = r50.paper_design() if which == "r50" else random_design(np.random.default_rng(7), 4, 1, 2, 6, 3)
+    assert d.n_mu % 2 == (0 if which == "r50" else 1) and d.n2 % 2 == 1
+    V0 = np.zeros(d.params["V0"].shape)
+    V0[0, 0] = 0.01
+    cs = pair(dataclasses.replace(d, params={**d.params, "V0": V0}), 400)
+    for k in range(8100):
+        u = [c.step(0.0, 0.0, np.zeros(d.n_ybar)) for c in cs]
+        assert bits(u[0]) == bits(u[1]), k
+        if k % 100 == 0:
+            st = [c.state() for c in cs]
+            assert same(st[0], st[1]), k
+            V = np.abs(np.asarray(st[0]["V"]))
+            assert not np.any((V > 0) & (V < TINY)), k
+    V = np.asarray(cs[0].state()["V"])
+    if which == "r50":
+        assert V[0, 0] != 0.0 and abs(V[0, 0] - 0.01) < 1e-6
+        rest = np.delete(V.reshape(-1), 0)
+        assert not np.any(rest) and not np.any(np.signbit(rest)), "every entry anchored at 0 flushed to +0"
 
 
 # ---- 11. pickle, copy, deepcopy ---------------------------------------------------------------------------
