@@ -97,7 +97,9 @@ ARCH_m7 := -mthumb -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard
 ARCH_m4 := -mthumb -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 MACHINE_m7 := mps2-an500
 MACHINE_m4 := mps2-an386
-FW_FLAGS := $(FLAGS) -ffunction-sections -fdata-sections -DNDEBUG -fstack-usage \
+# -fno-math-errno: sqrt is the FPU's instruction alone; otherwise GCC calls libm's sqrt (and its
+# errno) on a NaN result, a callee the static stack bound cannot see into.
+FW_FLAGS := $(FLAGS) -fno-math-errno -ffunction-sections -fdata-sections -DNDEBUG -fstack-usage \
   -fcallgraph-info=su
 # The generated code again without -DNDEBUG: it must build to the same image (footprint.py compares).
 FW_FLAGS_ASSERT := $(filter-out -DNDEBUG,$(FW_FLAGS))

@@ -218,7 +218,9 @@ def unmet(rows: list[dict]) -> list[str]:
                   ("static step stack", r["stack_static"], GOALS["stack"]),
                   ("painted step stack (every stream) over the static bound", r["stack_streams"], r["stack_static"]),
                   ("painted step stack (traces) over the static bound", r["stack_painted"], r["stack_static"]),
-                  ("worst-case instructions per step (bound)", r["insn_bound"], GOALS["insn_bound"])]
+                  ("worst-case instructions per step (bound)", r["insn_bound"], GOALS["insn_bound"]),
+                  # a callee without a frame size in the call graph: the static figure would not bound
+                  ("callees the static stack bound cannot size", len(r["stack_static_unknown"]), 0)]
         if r["cpu"] == "m7":
             checks.append(("mean instructions per step", r["insn"], GOALS["insn_m7"]))
         bad += [f"{t}: {what} {value:,.0f} > {goal:,.0f}" for what, value, goal in checks if value > goal]

@@ -104,7 +104,8 @@ def test_each_stream_drives_its_path(streams):
 
 def _row(**over):
     r = {"cpu": "m7", "scalar": "double", "flash_step": 12000, "flash_api": 16000, "sizeof_t": 2000,
-         "stack_static": 504, "stack_streams": 504, "stack_painted": 504, "insn_bound": 3000, "insn": 2400}
+         "stack_static": 504, "stack_streams": 504, "stack_painted": 504, "insn_bound": 3000, "insn": 2400,
+         "stack_static_unknown": []}
     r.update(over)
     return r
 
@@ -117,7 +118,8 @@ def test_footprint_fails_on_each_goal():
             ("stack_static", 520, "static step stack 520 > 512"),
             ("stack_streams", 508, "painted step stack (every stream) over the static bound 508 > 504"),
             ("flash_api", 16 * 1024 + 4, "flash of the whole C API 16,388 > 16,384"),
-            ("insn", 2501, "mean instructions per step 2,501 > 2,500")):
+            ("insn", 2501, "mean instructions per step 2,501 > 2,500"),
+            ("stack_static_unknown", ["sqrt"], "callees the static stack bound cannot size 1 > 0")):
         assert footprint.unmet([_row(**{key: value})]) == [f"Cortex-M7 double: {words}"], key
     # The M4F has no mean goal; its bound has.
     assert footprint.unmet([_row(cpu="m4", scalar="float", sizeof_t=1000, insn=9999)]) == []
