@@ -78,8 +78,9 @@ add_library(aofc_warnings INTERFACE)
 target_compile_options(aofc_warnings INTERFACE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror>)
 
-# The Python modules: aofc_rt._core (cpp/src) and aofc_rt.studies._r50_loop (cpp/studies/r50, the
-# R-50 closed loop of the studies: not part of the library, its headers not installed). As
+# The Python modules: aofc_rt._core (cpp/src), aofc_rt.studies._r50_loop (cpp/studies/r50, the
+# R-50 closed loop of the studies) and aofc_rt.studies._linear_loop (cpp/studies/linear, the closed
+# loop on sim.LinearPlant): the studies' are not part of the library, their headers not installed. As
 # pybind11_add_module: each exports only its PyInit_, so its calls into the core are direct (not
 # through the PLT) and its symbols cannot clash with another module's.
 set(AOFC_BINDING_SOURCES cpp/src/conversion.cpp)
@@ -93,6 +94,7 @@ macro(aofc_python_modules)
   aofc_python_module(_core cpp/src/module.cpp cpp/src/controller.cpp cpp/src/fast_path.cpp)
   aofc_python_module(_r50_loop cpp/studies/r50/r50_loop.cpp)
   target_include_directories(_r50_loop PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/cpp/studies/r50)
+  aofc_python_module(_linear_loop cpp/studies/linear/linear_loop.cpp)
 endmacro()
 
 if(SKBUILD)
@@ -100,7 +102,7 @@ if(SKBUILD)
   find_package(pybind11 CONFIG REQUIRED)
   aofc_python_modules()
   install(TARGETS _core DESTINATION aofc_rt)
-  install(TARGETS _r50_loop DESTINATION aofc_rt/studies)
+  install(TARGETS _r50_loop _linear_loop DESTINATION aofc_rt/studies)
 endif()
 # The headers and the CMake package (find_package(aofc), aofc_generate), on the system or in the
 # wheel, where aofc_rt.fmu also compiles an FMU against the headers at export time.
