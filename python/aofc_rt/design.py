@@ -30,8 +30,8 @@ import scipy.signal
 
 from . import design_text, spec, validation
 
-__all__ = ["Design", "make", "from_state_space", "for_plant", "Actuator", "DesignWarning", "BANDWIDTH_PER_ACTUATOR",
-           "PARAM_NAMES", "param_shapes"]
+__all__ = ["Design", "make", "from_state_space", "for_plant", "noise_index", "Actuator", "DesignWarning",
+           "BANDWIDTH_PER_ACTUATOR", "PARAM_NAMES", "param_shapes"]
 
 # Order and names of the discrete parameters: the core's list (aofc_rt.spec, AOFC_PARAMS).
 PARAM_NAMES = spec.PARAM_NAMES
@@ -992,7 +992,7 @@ def for_plant(model, actuator: Actuator, rate_hz: float, *, adaptive: bool = Tru
               k_sigma: float = 5.0, q_lyap: float = 1.0, observer_speed: float = 4.0, horizon_s: float = 2.0,
               mu_ref: float | None = None, y_com_max: float = math.inf, y_max: float = math.inf, ybar_max=None,
               W_max: float = 20.0, V_max: float = 20.0, info: Mapping[str, object] | None = None,
-              **overrides) -> Design:
+              noise=None, noise_index_max: float = 1.5, **overrides) -> Design:
     """A design for one axis of an aircraft from its linear model and its actuator, by documented rules.
 
     ``model``: a continuous-time ``scipy.signal.StateSpace`` (or anything with ``A``, ``B``, ``C``,
@@ -1017,6 +1017,11 @@ def for_plant(model, actuator: Actuator, rate_hz: float, *, adaptive: bool = Tru
       order 3 at 4ω (``filter_bandwidths`` = (4ω, 4ω, 4ω)), the same filter for ``"composite"``;
       measured on the project's aircraft set against the linear design it does no harm
       (docs/design-recipe.md, "The default law"); ``"paper"`` is eq. 66 as the paper gives it;
+    - ``noise``: the sensors' white noise, a standard deviation per measurement (y, then each ȳ) or
+      one for all; when given, ``info["noise_index"]`` is :func:`noise_index` of the design built, and
+      a ``filter_bandwidths`` given in ``overrides`` whose index exceeds ``noise_index_max`` (1.5, the
+      recipe's hold-rate criterion) draws a :class:`DesignWarning` naming both (a warning, not a
+      refusal: the design is returned). Without ``noise`` nothing is computed and the design is the same;
     - ``overrides`` go to :func:`make` last.
 
     It refuses (``ValueError`` naming the field) a model it cannot invert or whose measured
@@ -1145,6 +1150,9 @@ def for_plant(model, actuator: Actuator, rate_hz: float, *, adaptive: bool = Tru
         mu_ref = _pos("mu_ref", mu_ref)
         n_v = n1 - r
         overrides.setdefault("mu_scale", [1.0] + [1.0 / (w ** r * mu_ref)] * n_v + [1.0 / mu_ref] * n1)
+    filter_requested = "filter_bandwidths" in overrides
+    if noise is not None:
+        noise_index_max = _pos("noise_index_max", noise_index_max)
     if adaptation != "paper":
         overrides.setdefault("filter_bandwidths", (4.0 * w,) * 3)
     args: dict[str, Any] = dict(
@@ -1166,4 +1174,218 @@ def for_plant(model, actuator: Actuator, rate_hz: float, *, adaptive: bool = Tru
         meta["K_I"] = K_I
     meta.update(args.pop("info", None) or {})
     meta.update(info or {})
-    return make(**args, info=meta)
+    built = make(**args, info=meta)
+    if noise is None:
+        return built
+    index = noise_index(built, noise)
+    extra: dict[str, Any] = {"noise_index": index}
+    if filter_requested and index > noise_index_max:
+        msg = (f"filter_bandwidths {tuple(round(x, 4) for x in built.info['filter_bandwidths'])} rad/s drive "
+               f"{index:.3g} times the linear law's noise-driven surface rate (noise index), above "
+               f"noise_index_max {noise_index_max:.3g}")
+        warnings.warn(msg, DesignWarning, stacklevel=2)
+        extra["recipe_notes"] = (*built.info["recipe_notes"], msg)
+    return dataclasses.replace(built, info={**built.info, **extra})
+
+
+# ---- the noise index: how much declared sensor noise the estimate passes to the surface
+
+
+def _law_map(g: Design, with_estimate: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The law of ``g`` with y_com = 0 as one discrete linear map from the measurements m = [y, ȳ] to
+    u_cmd: (A, B, C, D) with X+ = A X + B m, u_cmd = C X + D m, X = [x_RM, η, û, u_hist, x_h]. Linear:
+    the actuator model's rate and position limits are not reached (noise about a hold). With
+    ``with_estimate`` v_ad = Δ̂_h (what the observer law flies; the composite law's NN once it fits
+    Δ̂_h); without, v_ad = 0 (the linear law of the same design)."""
+    p = g.params
+    r, n_c, n_m, n_f, n_d = g.r, g.n_c, g.n_m, g.filter_order, g.act_delay
+    i_rm, i_c, i_u, i_d, i_h = 0, r, r + n_c, r + n_c + 1, r + n_c + 1 + n_d
+    n = i_h + n_f
+    C_e = np.asarray(p["C_e"])
+    # e_m = E_x X + E_m m;  v = V_x X + V_m m;  u_cmd = U_x X + U_m m.
+    E_x, E_m = np.zeros((n_m, n)), -np.eye(n_m)
+    E_x[:, i_rm:i_c] = C_e
+    V_x, V_m = np.zeros(n), np.zeros(n_m)
+    V_x[i_rm:i_c] = (np.asarray(p["a"]) - np.asarray(p["rm_a"])) / float(p["b0"])    # v_RM
+    V_x[i_c:i_u] = p["c_c"]                                                            # v_dc
+    V_x += np.asarray(p["d_c"]) @ E_x
+    V_m += np.asarray(p["d_c"]) @ E_m
+    if with_estimate and n_f:                                                          # - Δ̂_h, ζ = [m, û]
+        d_h = np.asarray(p["d_h"])
+        V_x[i_h:] -= p["c_h"]
+        V_m -= d_h[:n_m]
+        V_x[i_u] -= d_h[n_m]
+    inv_m = np.concatenate(([float(p["inv_y"])], np.asarray(p["inv_ybar"])))
+    U_x, U_m = float(p["inv_v"]) * V_x, float(p["inv_v"]) * V_m - inv_m
+    A, B = np.zeros((n, n)), np.zeros((n, n_m))
+    hedge = float(p["hedge_gain"]) if p["hedge"] != 0.0 else 0.0
+    H_x, H_m = hedge * U_x, hedge * U_m                                                # v_h
+    H_x[i_u] -= hedge
+    G_rm = np.asarray(p["Gamma_rm"])[:, 1]
+    A[i_rm:i_c, i_rm:i_c] = p["Phi_rm"]
+    A[i_rm:i_c] += np.outer(G_rm, H_x)
+    B[i_rm:i_c] = np.outer(G_rm, H_m)
+    A[i_c:i_u, i_c:i_u] = p["Phi_c"]
+    A[i_c:i_u] += np.asarray(p["Gamma_c"]) @ E_x
+    B[i_c:i_u] = np.asarray(p["Gamma_c"]) @ E_m
+    alpha = float(p["act_alpha"])                                                      # û+ = û + α (u_del - û)
+    A[i_u, i_u] = 1.0 - alpha
+    if n_d:
+        A[i_u, i_d + n_d - 1] += alpha
+        A[i_d] = U_x
+        B[i_d] = U_m
+        A[i_d + 1:i_h, i_d:i_h - 1] = np.eye(n_d - 1)
+    else:
+        A[i_u] += alpha * U_x
+        B[i_u] = alpha * U_m
+    if n_f:
+        Gamma_h = np.asarray(p["Gamma_h"])
+        A[i_h:, i_h:] = p["Phi_h"]
+        A[i_h:, i_u] += Gamma_h[:, n_m]
+        B[i_h:] = Gamma_h[:, :n_m]
+    return A, B, U_x[None, :], U_m[None, :]
+
+
+def _closed_loop(g: Design, law: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The law closed on the design's own model (``info["model"]`` behind ``info["actuator"]``'s lag and
+    delay, ZOH at the design's rate, the delay in whole samples): (A, B, C, D) from the measurement
+    noise n (m = the model's outputs + n) to the surface δ, the actuator's state."""
+    Ac, Bc, Cc, Dc = law
+    act = g.info["actuator"]
+    A0, B0, C0, _ = _state_space("model", act.with_lag(g.info["model"]))
+    Phi, Gam = zoh(A0, B0, g.dt)
+    n_p, n_c, n_m = Phi.shape[0], Ac.shape[0], Bc.shape[1]
+    n_d = int(round(act.delay / g.dt))
+    n = n_c + n_p + n_d
+    A, B = np.zeros((n, n)), np.zeros((n, n_m))
+    # m = C0 x_p + n;  u_cmd = Cc X + Dc m.
+    A[:n_c, :n_c], A[:n_c, n_c:n_c + n_p], B[:n_c] = Ac, Bc @ C0, Bc
+    U_x = np.zeros((1, n))
+    U_x[:, :n_c], U_x[:, n_c:n_c + n_p] = Cc, Dc @ C0
+    A[n_c:n_c + n_p, n_c:n_c + n_p] = Phi
+    if n_d:
+        i_d = n_c + n_p
+        A[n_c:n_c + n_p, i_d + n_d - 1:i_d + n_d] = Gam
+        A[i_d:i_d + 1], B[i_d] = U_x, Dc[0]
+        A[i_d + 1:, i_d:n - 1] = np.eye(n_d - 1)
+    else:
+        A[n_c:n_c + n_p] += Gam @ U_x
+        B[n_c:n_c + n_p] = Gam @ Dc
+    C = np.zeros((1, n))
+    C[0, n_c + n_p - 1] = 1.0                                  # δ: the lag's state, last in with_lag
+    return A, B, C, np.zeros((1, n_m))
+
+
+def _rms_rate(sys: tuple, sd: np.ndarray, dt: float, horizon_s: float = 60.0) -> float:
+    """RMS of (w[k+1] − w[k])/dt for the output w of ``sys`` = (A, B, C, D) driven by independent white
+    inputs of standard deviations ``sd``. A stable A: from the discrete Lyapunov equation of X's
+    covariance. Otherwise (the open loop holds the compensator's integrator and the estimate's û-loop,
+    whose modes the difference removes): the square root of the sum over the impulse responses of the
+    differenced output, each input weighed by its variance, up to ``horizon_s`` or until the last
+    second adds less than 1e-14 of the sum."""
+    A, B, C, D = sys
+    if A.size and np.max(np.abs(np.linalg.eigvals(A))) < 1.0 - 1e-6:
+        # Stable: rate[k] T = C (A − I) X[k] + (C B − D) n[k] + D n[k+1], X's covariance P = A P Aᵀ + B Σ Bᵀ.
+        S = np.diag(sd ** 2)
+        P = scipy.linalg.solve_discrete_lyapunov(A, B @ S @ B.T)
+        M, N = C @ (A - np.eye(A.shape[0])), C @ B - D
+        var = float((M @ P @ M.T + N @ S @ N.T + D @ S @ D.T)[0, 0])
+        return math.sqrt(max(var, 0.0)) / dt
+    X = B * sd[None, :]
+    h_prev = np.zeros(B.shape[1])
+    h = D[0] * sd
+    total = float(np.sum(h ** 2))
+    h_prev = h
+    block = max(1, int(round(1.0 / dt)))
+    for k in range(int(math.ceil(horizon_s / dt))):
+        h = C[0] @ X
+        X = A @ X
+        total, last = total + float(np.sum((h - h_prev) ** 2)), float(np.sum((h - h_prev) ** 2))
+        h_prev = h
+        if k % block == block - 1:
+            if not np.all(np.isfinite(X)):
+                return math.inf
+            if last * block < 1e-14 * total and np.max(np.abs(X)) * np.max(np.abs(C)) < 1e-9 * math.sqrt(total):
+                break
+    return math.sqrt(total) / dt
+
+
+def noise_index(design: Design, noise) -> float:
+    """How much declared sensor noise the estimate passes to the surface, relative to the linear law.
+
+    ``noise``: the standard deviation of independent white noise on each measurement (y, then each
+    ȳ), one number for all or one per measurement. The index is the ratio
+
+        ρ = RMS(δ̇ | v_ad = Δ̂_h) / RMS(δ̇ | v_ad = 0)
+
+    of the surface rate that this noise alone drives through two discrete linear maps of the same
+    design: with the estimate's path (v_ad = Δ̂_h, what the observer law flies) and without it (the
+    linear law: the same inversion, reference model with its hedge, compensator and actuator model).
+    With y_com = 0 each law is X+ = A X + B m, u_cmd = C X + D m from the measurements m to the
+    command, X = [x_RM, η, û, u_hist, x_h], the actuator model's rate and position limits not reached
+    (noise about a hold). For a map with state covariance P = A_cl P A_clᵀ + B_cl Σ B_clᵀ (discrete
+    Lyapunov, Σ = diag(noise²)) and surface δ = C_δ X_cl, δ̇[k] = (δ[k+1] − δ[k])/T, so
+    RMS(δ̇)² = [C_δ (A_cl − I) P (A_cl − I)ᵀ C_δᵀ + C_δ B_cl Σ B_clᵀ C_δᵀ] / T², T the sample time
+    (a map that is not stable: the sum of its differenced impulse responses over 60 s).
+
+    - With ``design.info["model"]`` and ``info["actuator"]`` (:func:`for_plant` records them), each
+      law is closed on that model behind the actuator's lag and delay (ZOH, the delay in whole
+      samples), m = the model's outputs + noise, and δ is the actuator's output: the figure flights
+      measure (docs/design-recipe.md, "The noise index"). Closed, because in flight the plant's
+      response cancels the estimate's own loop through û at low frequency; the surface, not u_cmd,
+      because the lag removes the white part of u_cmd that both laws share.
+    - Otherwise the plant output is held (m = noise alone) and δ is the law's own actuator model û:
+      an open-loop figure, lower than the closed one on the project's airframes.
+    - It is exactly 1.0 for a design whose NN is not engaged from the start (``adaptive`` false: it
+      flies the linear law), for ``adaptation="paper"`` (no estimate enters v_ad; its NN, a nonlinear
+      map of the histories, is not bounded here) and for a design without a filter. ``"composite"``
+      gets the observer's figure: the bound its NN reaches when it fits Δ̂_h.
+
+    A ratio: scaling ``noise`` by a constant leaves it unchanged (up to rounding). ``noise`` that is
+    negative, not finite, all zero or of the wrong length raises ``ValueError`` naming ``noise``.
+
+    Examples
+    --------
+    >>> import scipy.signal
+    >>> from aofc_rt.design import Actuator, for_plant, noise_index
+    >>> model = scipy.signal.StateSpace([[-1.2, 1.0, 0.0], [-6.0, -1.8, 0.0], [0.0, 1.0, 0.0]],
+    ...                                 [[0.0], [-9.0], [0.0]], [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0]],
+    ...                                 [[0.0], [0.0]])
+    >>> servo = Actuator(tau=0.05, delay=0.01, rate=1.0, pos_min=-0.4, pos_max=0.3)
+    >>> noise = [8.7e-4, 3.5e-3]                    # θ 0.05°, q 0.2°/s
+    >>> round(noise_index(for_plant(model, servo, 100), noise), 2)       # F: order 3 at 4ω
+    1.14
+    >>> round(noise_index(for_plant(model, servo, 100, filter_bandwidths=(53.3,) * 3), noise), 2)  # at 8ω
+    2.82
+    >>> noise_index(for_plant(model, servo, 100, adaptive=False), noise)
+    1.0
+    >>> noise_index(for_plant(model, servo, 100), [-1.0, 0.0])
+    Traceback (most recent call last):
+        ...
+    ValueError: noise: must be >= 0 and finite, not all zero, one number or one per measurement (2), got [-1.0, 0.0]
+    """
+    if not isinstance(design, Design):
+        raise TypeError(f"design: must be an aofc_rt.design.Design, got {type(design).__name__}")
+    n_m = design.n_m
+    try:
+        given = np.array(noise, dtype=np.float64)
+    except (TypeError, ValueError):
+        given = np.full(1 + n_m, np.nan)
+    sd = np.broadcast_to(given, (n_m,)).copy() if given.ndim == 0 or given.shape == (n_m,) else np.full(n_m, np.nan)
+    if not np.all(np.isfinite(sd)) or np.any(sd < 0) or not np.any(sd > 0):
+        _fail("noise", f"must be >= 0 and finite, not all zero, one number or one per measurement ({n_m}), "
+              f"got {noise!r}")
+    if float(design.params["adaptive"]) == 0.0 or design.adaptation == "paper" or design.filter_order == 0:
+        return 1.0
+    closed = isinstance(design.info.get("actuator"), Actuator) and design.info.get("model") is not None
+    rates = []
+    for with_estimate in (True, False):
+        A, B, C, D = _law_map(design, with_estimate)
+        if closed:
+            sys = _closed_loop(design, (A, B, C, D))
+        else:
+            C_hat = np.zeros_like(C)
+            C_hat[0, design.r + design.n_c] = 1.0                 # û, the law's model of the surface
+            sys = (A, B, C_hat, np.zeros_like(D))
+        rates.append(_rms_rate(sys, sd, design.dt))
+    return float(rates[0] / rates[1])
