@@ -99,7 +99,7 @@ def test_every_campaign_and_design_key_is_read():
                        'adaptive = false\nhedge = false\n', "k.toml")
     assert (s.name, s.seed, s.duration, s.rate_hz, s.substeps, s.cases_per_task, s.limits_max) == \
         ("n", 5, 4.5, 100.0, 4, 9, 0.25)
-    assert s.designs == (cspec.Design("x", "tuned", False, False),)
+    assert s.designs == (cspec.Design("x", (("base", "tuned"), ("adaptive", False), ("hedge", False))),)
     assert set(cspec._CAMPAIGN_KEYS) == {"name", "seed", "duration", "rate_hz", "substeps", "cases_per_task",
                                          "limits_max"}
     c = s.case(0)
@@ -107,7 +107,7 @@ def test_every_campaign_and_design_key_is_read():
     d = campaign.loads("", "d.toml")
     assert (d.name, d.seed, d.duration, d.rate_hz, d.substeps, d.cases_per_task, d.limits_max) == \
         ("d.toml", 0, 13.0, 200.0, 10, 50, 0.5)
-    assert d.designs == (cspec.Design("paper", "paper", True, True),)
+    assert d.designs == (cspec.Design("paper", (("base", "paper"), ("adaptive", True), ("hedge", True))),)
     for base in cspec.BASES:
         assert campaign.loads(f'[[designs]]\nname = "x"\nbase = "{base}"\n').designs[0].base == base
 

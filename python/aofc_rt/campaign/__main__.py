@@ -34,7 +34,6 @@ def _report(args) -> int:
 
 def _rerun(args) -> int:
     from .. import plot
-    from ..studies.r50 import loop
     from . import engine, results
     spec = results.load_spec(args.results)
     if not any(a <= args.case < b for a, b in results.done(args.results)):
@@ -45,7 +44,7 @@ def _rerun(args) -> int:
     if b.error:
         print(f"case {args.case}: infeasible: {b.error}")
         return 0
-    out = loop.simulate(b)                      # the Python path: sim.run on r50.Plant
+    out = engine.simulate(spec, b)              # the Python path: sim.run on the scenario's plant
     row = engine.row(spec, b, out)
     folder = pathlib.Path(args.out or pathlib.Path(args.results) / f"case-{args.case}")
     folder.mkdir(parents=True, exist_ok=True)

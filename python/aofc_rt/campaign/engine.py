@@ -1,14 +1,12 @@
-"""One campaign case end to end: its design, plant and inputs, the compiled run, the metrics row.
+"""One campaign case end to end: the scenario's flight, the run, the metrics row.
 
-A case is built (:class:`Built`, what :mod:`aofc_rt.studies.r50.loop` flies) and flown in batches
-through the compiled closed loop (:func:`aofc_rt.studies.r50.loop.fly`); ``loop.simulate`` flies
-one through ``aofc_rt.sim.run`` on the Python ``r50.Plant`` (the reference path, the same bits).
-Both give a ``sim.run``-style output, so :func:`row` measures either with
-``studies.r50.evaluation.evaluate``. Nothing here imports Dask or pyarrow.
+A case is built by the spec's scenario (:mod:`.scenario`), flown in batches through the scenario's
+compiled loop where it has one (``r50``, ``linear``), else one by one through
+:func:`aofc_rt.sim.run` (:func:`simulate`, also the path ``rerun`` takes), and scored by the
+scenario into a flat row. Nothing here imports Dask or pyarrow.
 """
 from __future__ import annotations
 
-import functools
 import itertools
 import math
 from collections.abc import Iterable
@@ -16,120 +14,75 @@ from typing import Any
 
 import numpy as np
 
-from .. import metrics as _metrics
-from .. import r50 as _r50
-from ..studies.r50 import cases as _cases
-from ..studies.r50 import evaluation as _evaluation
-from ..studies.r50 import loop as _loop
+from .. import sim as _sim
 from . import spec as _spec
+from .scenario import STATES
+from .scenarios.r50 import METRICS, Built
 from .spec import Spec
 
-__all__ = ["Built", "build", "row", "run_cases", "run_task", "METRICS", "BATCH", "FLY_BYTES", "batch_size"]
+__all__ = ["Built", "Infeasible", "build", "row", "simulate", "run_cases", "run_task", "METRICS", "BATCH",
+           "FLY_BYTES", "batch_size"]
 
 #: Cases per call of the compiled loop at most, and the memory a batch may hold (each case at most
 #: ``spec.BYTES_PER_SAMPLE`` a sample): they bound the memory of one call's arrays.
 BATCH = 16
 FLY_BYTES = 256 * 2 ** 20
 
-#: The metric columns of a row (floats; NaN where a run has none) and ``state``, ``error``.
-METRICS = ("rms_e_hedged_deg", "rms_e_unhedged_deg", "rms_e_hedged_away_deg", "max_residual_p2p_deg",
-           "max_overshoot", "max_settling_s", "limits_position", "limits_rate", "limits_either",
-           "projected_fraction", "max_W", "max_V", "corr_v_ad_Delta_away", "nrms_v_ad_Delta_away")
+
+class Infeasible:
+    """A case its scenario cannot build: ``error`` says why."""
+
+    def __init__(self, case: dict, error: str):
+        self.case, self.error = case, error
 
 
-@functools.lru_cache(maxsize=64)
-def _design(base: str, md: float, mq: float, adaptive: bool, hedge: bool, rate_hz: float):
-    return _cases.DESIGNS[base](md_hat_ratio=md, mq_hat_ratio=mq, adaptive=adaptive, hedge=hedge, rate_hz=rate_hz)
+def build(spec: Spec, case: dict) -> Any:
+    """The scenario's flight of ``case`` (with ``case`` and ``error`` set), or :class:`Infeasible`."""
+    try:
+        b = spec.scenario.build(case)
+    except ValueError as exc:
+        return Infeasible(case, str(exc) or type(exc).__name__)
+    if getattr(b, "error", None):
+        return b
+    if not hasattr(b, "case"):
+        b.case = case
+    if not hasattr(b, "error"):
+        b.error = None
+    return b
 
 
-class Built:
-    """A case made ready to fly: design, plant, command samples and sensor noise (or None).
-
-    It has what :func:`aofc_rt.studies.r50.loop.fly` and ``loop.simulate`` read.
-    """
-
-    def __init__(self, spec: Spec, case: dict):
-        self.case = case
-        self.error: str | None = None
-        self.design: Any = None
-        self.plant: Any = None
-        try:
-            self.design = _design(case["base"], case["design.md_hat_ratio"], case["design.mq_hat_ratio"],
-                                  case["adaptive"], case["hedge"], spec.rate_hz)
-            coef = {k.split(".", 1)[1]: case[k] for k in case if k.startswith("plant.") and
-                    k.split(".", 1)[1] in _r50.COEFFICIENTS}
-            self.plant_kwargs = {"dt": self.design.dt, "substeps": spec.substeps, "tau": case["plant.tau"],
-                                 "T_D": case["plant.T_D"], "pos_limit": case["plant.pos_limit"],
-                                 "rate_limit": case["plant.rate_limit"], "coefficients": coef}
-            self.plant = _r50.Plant(**self.plant_kwargs)     # its numbers: never stepped here
-        except ValueError as exc:            # e.g. M̂δ below the contraction bound (eq. 22)
-            self.error = str(exc)
-            return
-        self.n = int(round(spec.duration / self.design.dt))
-        if case["command.amplitude_deg"] * _r50.DEG == 0.0:     # no step: nothing to measure
-            self.error = f"command.amplitude_deg: gives no step, got {case['command.amplitude_deg']!r}"
-            return
-        self.command = _r50.paper_command(case["command.amplitude_deg"] * _r50.DEG, case["command.t_on"],
-                                          case["command.hold"])
-        dt = self.design.dt
-        self.y_com = self.command.samples(np.arange(self.n) * dt)    # sim.run's command(k * dt)
-        self.sensors: tuple | None = None
-        self.noise: Any = None
-        self.bias: Any = None
-        if spec.noisy:
-            std = (case["sensors.theta_noise"], case["sensors.q_noise"])
-            bias = (case["sensors.theta_bias"], case["sensors.q_bias"])
-            self.sensors = (std, bias, spec.noise_seed(case["sample"]))
-            self.noise = _loop.noise(std, self.sensors[2], self.n)
-            self.bias = np.array(bias)
-
-    def r50_case(self) -> _cases.Case:
-        """The case as a ``studies.r50.cases.Case`` (what ``evaluate`` reads: labels and the amplitude)."""
-        c = self.case
-        return _cases.Case(f"case {c['case']}", c["base"],
-                           {"md_hat_ratio": c["design.md_hat_ratio"], "mq_hat_ratio": c["design.mq_hat_ratio"],
-                            "adaptive": c["adaptive"], "hedge": c["hedge"]},
-                           {}, c["command.amplitude_deg"], self.n * self.design.dt if self.design else math.nan)
+def simulate(spec: Spec, b) -> dict:
+    """Fly a built case through ``sim.run`` (the scenario's ``simulate`` where it has one): the plant
+    is consumed. Adds ``y_true`` when the plant keeps its true output (``truth``)."""
+    own = getattr(spec.scenario, "simulate", None)
+    if own is not None:
+        return own(b)
+    design, plant, command, duration = b
+    out = _sim.run(design, plant=plant, command=command, duration=duration)
+    truth = getattr(plant, "truth", None)
+    if truth is not None:
+        out["y_true"] = np.asarray(truth[:len(out["t"])], dtype=float)
+    return out
 
 
-def build(spec: Spec, case: dict) -> Built:
-    return Built(spec, case)
-
-
-def _f(x) -> float:
-    return math.nan if x is None else float(x)
-
-
-def row(spec: Spec, b: Built, out: dict | None) -> dict:
-    """The case's inputs and metrics (``studies.r50.evaluation.evaluate`` of ``out``), flat."""
+def row(spec: Spec, b, out: dict | None) -> dict:
+    """The case's inputs and the scenario's score of ``out``, flat (``state``, ``error`` and every metric)."""
     r = dict(b.case)
-    r.update({k: math.nan for k in METRICS})
+    r.update({k: math.nan for k in spec.scenario.metrics})
     r["error"] = b.error or ""
     if out is None:
         r["state"] = "infeasible"
         return r
-    if not _metrics.residual_oscillation(out)[1:]:
-        # A hold of 1 s that rounds to fewer samples, or a run that ends a second after t_on, leaves
-        # no hold after the first step to measure: the case cannot be evaluated (not a crash of the run).
-        r["state"] = "infeasible"
-        r["error"] = "command: no hold after the first step lasts the 1 s its residual oscillation is measured over"
-        return r
-    ev = _evaluation.evaluate(b.r50_case(), b.design, out)
-    r["state"] = ev["state"]
-    r["projected_fraction"] = ev["projected_fraction"]
-    if ev["state"] == "diverged":
-        return r
-    for k in ("rms_e_hedged_deg", "rms_e_unhedged_deg", "rms_e_hedged_away_deg", "max_residual_p2p_deg",
-              "max_overshoot"):
-        r[k] = _f(ev[k])
-    settle = [s["theta"]["settling_s"] for s in ev["steps"]]
-    r["max_settling_s"] = math.inf if any(s is None for s in settle) else max(settle, default=math.nan)
-    for k in ("position", "rate", "either"):
-        r[f"limits_{k}"] = ev["limits"][k]
-    r["max_W"] = max((w["W_max"] for w in ev["weights"]), default=math.nan)
-    r["max_V"] = max((w["V_max"] for w in ev["weights"]), default=math.nan)
-    r["corr_v_ad_Delta_away"] = _f(ev["v_ad_vs_Delta"]["corr_away"])
-    r["nrms_v_ad_Delta_away"] = _f(ev["v_ad_vs_Delta"]["nrms_away"])
+    scored = dict(spec.scenario.score({**out, "flight": b}))
+    state = scored.pop("state", None)
+    if state not in STATES:
+        raise ValueError(f"scenario {spec.scenario_name!r}: score gave state {state!r}, not one of {', '.join(STATES)}")
+    r["state"] = state
+    r["error"] = str(scored.pop("error", r["error"]))
+    for k, v in scored.items():
+        if k not in spec.scenario.metrics:
+            raise ValueError(f"scenario {spec.scenario_name!r}: score gave {k!r}, not one of its metrics")
+        r[k] = math.nan if v is None else float(v)
     return r
 
 
@@ -141,10 +94,10 @@ def batch_size(spec: Spec) -> int:
 
 
 def run_cases(spec: Spec, cases: Iterable[dict], *, keep: bool = False):
-    """Rows (and, with ``keep``, outputs) of ``cases`` through the compiled loop, in order.
+    """Rows (and, with ``keep``, outputs) of ``cases``, in order.
 
-    The cases are built and flown :func:`batch_size` at a time (each batch grouped by design
-    dimensions), so without ``keep`` a task's memory is one batch's and its rows.
+    The cases are built and flown :func:`batch_size` at a time, so without ``keep`` a task's memory
+    is one batch's and its rows.
 
     Examples
     --------
@@ -169,13 +122,14 @@ def run_cases(spec: Spec, cases: Iterable[dict], *, keep: bool = False):
 def _run_batch(spec: Spec, cases: list[dict]) -> tuple[list[dict], list[dict | None]]:
     built = [build(spec, c) for c in cases]
     outs: list[dict | None] = [None] * len(built)
-    groups: dict[tuple, list[int]] = {}
-    for i, b in enumerate(built):
-        if b.error is None:
-            groups.setdefault((b.n, b.design.dims), []).append(i)
-    for idx in groups.values():
-        for i, o in zip(idx, _loop.fly([built[i] for i in idx])):
+    ok = [i for i, b in enumerate(built) if not b.error]
+    fly = getattr(spec.scenario, "fly", None)
+    if fly is not None and ok:
+        for i, o in zip(ok, fly([built[i] for i in ok])):
             outs[i] = o
+    else:
+        for i in ok:
+            outs[i] = simulate(spec, built[i])
     return [row(spec, b, o) for b, o in zip(built, outs)], outs
 
 

@@ -12,13 +12,11 @@ import numpy as np
 import scipy.stats
 
 from . import results
-from .engine import METRICS
-from .spec import NOMINAL
 
 __all__ = ["summarise", "write", "FAILURES", "rerun_command"]
 
 #: Failure modes: (name, test on a row's columns). ``limits``: the actuator on a limit more than
-#: the spec's ``limits_max`` of the run.
+#: the spec's ``limits_max`` of the run (a scenario's ``limits_either`` metric).
 FAILURES = ("oscillating", "diverged", "limits", "infeasible")
 
 
@@ -33,7 +31,8 @@ def rerun_command(out, case: int) -> str:
 
 def _failures(cols, limits_max: float) -> dict[str, np.ndarray]:
     st = cols["state"]
-    lim = np.nan_to_num(cols["limits_either"].astype(float), nan=0.0)
+    # A scenario without the metric has no such failure.
+    lim = np.nan_to_num(cols.get("limits_either", np.zeros(len(st))).astype(float), nan=0.0)
     return {"oscillating": st == "oscillating", "diverged": st == "diverged",
             "limits": lim > limits_max, "infeasible": st == "infeasible"}
 
@@ -56,8 +55,10 @@ def summarise(out, *, worst: int = 5, confidence: float = 0.95) -> dict:
     anyf = np.zeros(len(cols["case"]), dtype=bool)
     for f in fails.values():
         anyf |= f
-    res: dict = {"spec": spec.name, "cases": int(len(cols["case"])), "dispersed": list(spec.dispersed),
-                 "limits_max": spec.limits_max, "designs": {}}
+    res: dict = {"spec": spec.name, "scenario": spec.scenario_name, "cases": int(len(cols["case"])),
+                 "dispersed": list(spec.dispersed), "nominal": spec.nominal, "worst_by": spec.scenario.worst,
+                 "metrics": list(spec.scenario.metrics), "limits_max": spec.limits_max, "designs": {}}
+    metrics, worst_key = spec.scenario.metrics, spec.scenario.worst
     for d in spec.designs:
         m = cols["design"] == d.name
         n = int(m.sum())
@@ -70,20 +71,20 @@ def summarise(out, *, worst: int = 5, confidence: float = 0.95) -> dict:
             k = int(f[m].sum())
             ci = scipy.stats.binomtest(k, n).proportion_ci(confidence_level=confidence)
             entry["failures"][name] = {"count": k, "p": k / n, "low": float(ci.low), "high": float(ci.high)}
-        for key in METRICS:
+        for key in metrics:
             v = cols[key][m].astype(float)
             v = v[np.isfinite(v)]
             entry["metrics"][key] = ({"n": int(v.size), "mean": float(v.mean()),
                                       **{f"p{q}": float(np.percentile(v, q)) for q in (5, 50, 95)},
                                       "max": float(v.max())} if v.size else {"n": 0})
         idx = np.flatnonzero(m)
-        p2p = np.nan_to_num(cols["max_residual_p2p_deg"][idx].astype(float), nan=-1.0)
+        p2p = np.nan_to_num(cols[worst_key][idx].astype(float), nan=-1.0)
         badness = np.where(cols["state"][idx] == "diverged", np.inf, p2p)
         order = idx[np.lexsort((cols["case"][idx], -badness))][:worst]
         for i in order:
             entry["worst"].append({"case": int(cols["case"][i]), "sample": int(cols["sample"][i]),
                                    "seed": int(cols["seed"][i]), "state": str(cols["state"][i]),
-                                   "max_residual_p2p_deg": float(cols["max_residual_p2p_deg"][i]),
+                                   worst_key: float(cols[worst_key][i]),
                                    "params": {p: float(cols[p][i]) for p in spec.dispersed},
                                    "rerun": rerun_command(out, int(cols["case"][i]))})
         y = anyf[m].astype(float)
@@ -101,7 +102,7 @@ def summarise(out, *, worst: int = 5, confidence: float = 0.95) -> dict:
 
 
 def _markdown(s: dict, out) -> str:
-    lines = [f"# Campaign {s['spec']}: {s['cases']} cases", "",
+    lines = [f"# Campaign {s['spec']} (scenario {s['scenario']}): {s['cases']} cases", "",
              f"Dispersed: {', '.join(s['dispersed']) or 'nothing'}. Failure modes: oscillating (some hold's "
              f"residual p2p above 20 % of the step), diverged, limits (actuator on a limit over "
              f"{100 * s['limits_max']:g} % of the run), infeasible (the design refuses the case's numbers). "
@@ -118,15 +119,16 @@ def _markdown(s: dict, out) -> str:
                 lines.append(f"| {name} | {k} | {v['n']} | {v['mean']:.4g} | {v['p5']:.4g} | {v['p50']:.4g} | "
                              f"{v['p95']:.4g} | {v['max']:.4g} |")
     for name, e in s["designs"].items():
-        lines += ["", f"## {name}: worst cases", "", "| case | sample | seed | state | max p2p [deg] | re-run |",
+        lines += ["", f"## {name}: worst cases", "", f"| case | sample | seed | state | {s['worst_by']} | re-run |",
                   "|--:|--:|--:|---|--:|---|"]
         for w in e["worst"]:
             lines.append(f"| {w['case']} | {w['sample']} | {w['seed']} | {w['state']} | "
-                         f"{w['max_residual_p2p_deg']:.3g} | `{w['rerun']}` |")
+                         f"{w[s['worst_by']]:.3g} | `{w['rerun']}` |")
         lines += ["", f"## {name}: what drives the failures (Spearman ρ with any failure)", "",
                   "| parameter | nominal | ρ | p |", "|---|--:|--:|--:|"]
         for dr in e["drivers"]:
-            lines.append(f"| {dr['parameter']} | {NOMINAL[dr['parameter']]:.4g} | {dr['rho']:.3f} | {dr['p']:.2g} |")
+            nominal = s["nominal"][dr["parameter"]]
+            lines.append(f"| {dr['parameter']} | {nominal:.4g} | {dr['rho']:.3f} | {dr['p']:.2g} |")
     return "\n".join(lines) + "\n"
 
 
@@ -148,7 +150,7 @@ def write(out, *, figures: bool = True) -> pathlib.Path:
         plt = _plot.pyplot()
         cols = _columns(out)
         per_metric = {}
-        for key in METRICS:
+        for key in s["metrics"]:
             per = {name: cols[key][cols["design"] == name].astype(float) for name in s["designs"]}
             per = {name: v[np.isfinite(v)] for name, v in per.items()}
             if any(v.size for v in per.values()):     # none, e.g., when no run settles within the band

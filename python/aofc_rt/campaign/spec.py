@@ -1,6 +1,9 @@
 """A campaign's dispersion spec (a TOML file) and the cases it defines.
 
-A spec names the designs flown and a distribution for each dispersed parameter::
+A spec names its scenario (:mod:`.scenario`: what a case flies and how it is scored), the designs
+flown and a distribution for each dispersed parameter::
+
+    scenario = "r50"         # the default; "linear", "jsbsim", or "module:object" (your own)
 
     [campaign]
     seed = 20261213          # the root of every case's random numbers
@@ -20,7 +23,7 @@ A spec names the designs flown and a distribution for each dispersed parameter::
     dist = "normal"
     rel_std = 0.1
 
-Parameters (:data:`PARAMETERS`, nominal value, units): ``plant.<c>`` for each of eq. 69's
+The ``r50`` scenario's parameters (:data:`PARAMETERS`, nominal value, units): ``plant.<c>`` for each of eq. 69's
 coefficients (``r50.COEFFICIENTS``), ``plant.tau``, ``plant.T_D`` [s], ``plant.pos_limit`` [rad],
 ``plant.rate_limit`` [rad/s]; ``sensors.theta_bias`` [rad], ``sensors.q_bias`` [rad/s],
 ``sensors.theta_noise`` [rad], ``sensors.q_noise`` [rad/s] (standard deviations of white noise per
@@ -30,10 +33,13 @@ nominal; ``std`` or ``rel_std`` of the nominal's magnitude; optional ``low``, ``
 ``uniform`` (``low``, ``high``, or ``rel``: nominal ± rel |nominal|), ``fixed`` (``value``) and
 ``choice`` (``values``).
 
+Other scenarios list theirs in ``scenario.parameters`` (``Spec.nominal``) and the keys of their
+``[[designs]]`` tables in ``scenario.design_keys``; docs/campaigns.md gives each.
+
 Case ``i`` is sample ``i // D`` flown by design ``i % D`` (D designs). Sample ``j``'s draw of the
-parameter at position ``k`` of :data:`PARAMETERS` comes from
+parameter at position ``k`` of the scenario's parameters (:data:`PARAMETERS` for ``r50``) comes from
 ``np.random.default_rng(SeedSequence(seed, spawn_key=(j, k)))`` and its sensor noise from spawn
-key ``(j, len(PARAMETERS))``: the same numbers on any machine, whatever else the spec disperses.
+key ``(j, len(parameters))``: the same numbers on any machine, whatever else the spec disperses.
 
 What cannot run is refused here, before anything runs: ``rate_hz`` outside [:data:`RATE_HZ_MIN`,
 :data:`RATE_HZ_MAX`], a ``duration`` of more than :data:`MAX_SAMPLES` samples per case (memory per
@@ -52,6 +58,7 @@ from typing import Any
 import numpy as np
 
 from .. import r50
+from .scenario import Parameter
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -59,7 +66,8 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 __all__ = ["Spec", "SpecError", "load", "loads", "PARAMETERS", "DISTRIBUTIONS", "BASES", "NOMINAL", "RATE_HZ_MIN",
-           "RATE_HZ_MAX", "MAX_SAMPLES", "BYTES_PER_SAMPLE", "MAX_CASES_PER_TASK", "samples", "check_cases_per_task"]
+           "RATE_HZ_MAX", "MAX_SAMPLES", "BYTES_PER_SAMPLE", "MAX_CASES_PER_TASK", "samples", "check_cases_per_task",
+           "DESIGN_KEYS", "R50_PARAMETERS", "HOLD_WHY"]
 
 #: Every dispersable parameter with its nominal value, in the fixed order of the seeds' spawn keys.
 NOMINAL: dict[str, float] = {
@@ -90,12 +98,28 @@ MAX_CASES_PER_TASK = 100_000
 BASES = ("paper", "tuned", "composite", "observer", "observer_f40")   # keys of studies.r50.cases.DESIGNS
 _CAMPAIGN_KEYS = {"name": str, "seed": int, "duration": float, "rate_hz": float, "substeps": int,
                   "cases_per_task": int, "limits_max": float}
-_DESIGN_KEYS = {"name": str, "base": str, "adaptive": bool, "hedge": bool}
+#: The keys of an ``r50`` [[designs]] table other than ``name``, with their defaults.
+DESIGN_KEYS: dict[str, Any] = {"base": "paper", "adaptive": True, "hedge": True}
 # Parameters that must stay positive (the plant refuses others), or non-negative.
 _POSITIVE = {"plant.tau", "plant.pos_limit", "plant.rate_limit"}
 _NONNEGATIVE = {"plant.T_D", "sensors.theta_noise", "sensors.q_noise"}
 # The study's residual oscillation is the last second of each hold, the first (before t_on) included.
 _AT_LEAST_1S = {"command.t_on", "command.hold"}
+HOLD_WHY = " s (the residual oscillation is a hold's last second)"
+
+
+def _r50_parameter(name: str) -> Parameter:
+    if name in _POSITIVE:
+        return Parameter(NOMINAL[name], low=0.0, strict=True)
+    if name in _NONNEGATIVE:
+        return Parameter(NOMINAL[name], low=0.0)
+    if name in _AT_LEAST_1S:
+        return Parameter(NOMINAL[name], "s", low=1.0, why=HOLD_WHY)
+    return Parameter(NOMINAL[name])
+
+
+#: The ``r50`` scenario's parameters with their bounds.
+R50_PARAMETERS: dict[str, Parameter] = {name: _r50_parameter(name) for name in PARAMETERS}
 
 
 class SpecError(ValueError):
@@ -110,9 +134,10 @@ class Dispersion:
     dist: str
     args: Mapping[str, Any]
     support: tuple[float, float]
+    nominal: float
 
     def draw(self, rng: np.random.Generator):
-        a, nom = self.args, NOMINAL[self.name]
+        a, nom = self.args, self.nominal
         if self.dist == "fixed":
             return float(a["value"])
         if self.dist == "choice":
@@ -134,12 +159,20 @@ def _uniform_bounds(a, nom):
 
 @dataclasses.dataclass(frozen=True)
 class Design:
-    """One design of the campaign: ``base`` with the NN (``adaptive``) and the hedge on or off."""
+    """One design of the campaign: its name and the values of the scenario's design keys.
+
+    For ``r50``: ``base`` with the NN (``adaptive``) and the hedge on or off. The keys read as
+    attributes (``d.base``).
+    """
 
     name: str
-    base: str = "paper"
-    adaptive: bool = True
-    hedge: bool = True
+    options: tuple[tuple[str, Any], ...] = (("base", "paper"), ("adaptive", True), ("hedge", True))
+
+    def __getattr__(self, key: str):
+        for k, v in self.__dict__.get("options", ()):
+            if k == key:
+                return v
+        raise AttributeError(key)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -157,6 +190,18 @@ class Spec:
     limits_max: float
     designs: tuple[Design, ...]
     dispersions: tuple[Dispersion, ...]
+    scenario_name: str = "r50"
+    scenario: Any = None
+
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        """The scenario's dispersable parameters, in the order of the seeds' spawn keys."""
+        return tuple(self.scenario.parameters)
+
+    @property
+    def nominal(self) -> dict[str, float]:
+        """Each of the scenario's parameters at its nominal value."""
+        return {k: float(p.nominal) for k, p in self.scenario.parameters.items()}
 
     @property
     def digest(self) -> str:
@@ -188,18 +233,18 @@ class Spec:
         D = len(self.designs)
         j, d = divmod(int(i), D)
         des = self.designs[d]
-        row: dict[str, Any] = {"case": int(i), "sample": j, "seed": self.seed, "design": des.name, "base": des.base,
-                               "adaptive": des.adaptive, "hedge": des.hedge}
-        values = dict(NOMINAL)
+        row: dict[str, Any] = {"case": int(i), "sample": j, "seed": self.seed, "design": des.name, **dict(des.options)}
+        values = self.nominal
+        order = self.parameters
         for disp in self.dispersions:
-            k = PARAMETERS.index(disp.name)
+            k = order.index(disp.name)
             values[disp.name] = disp.draw(np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(j, k))))
         row.update(values)
         return row
 
     def noise_seed(self, sample: int) -> np.random.SeedSequence:
         """The seed of sample ``sample``'s sensor noise (each generator made from it draws the same numbers)."""
-        return np.random.SeedSequence(self.seed, spawn_key=(sample, len(PARAMETERS)))
+        return np.random.SeedSequence(self.seed, spawn_key=(sample, len(self.parameters)))
 
     def noise_rng(self, sample: int) -> np.random.Generator:
         """The sensor-noise generator of sample ``sample``."""
@@ -242,15 +287,25 @@ def loads(text: str, source: str = "<spec>") -> Spec:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{source}: not valid TOML: {exc}") from None
-    sections = {"campaign", "designs", "plant", "sensors", "command", "design"}
+    from . import scenario as _scenario
+    name = doc.pop("scenario", "r50")
+    try:
+        scen = _scenario.resolve(name)
+    except ValueError as exc:
+        raise SpecError(f"{source}: {exc}") from None
+    params = scen.parameters
+    dispersion_sections = tuple(dict.fromkeys(p.split(".", 1)[0] for p in params))
+    sections = {"campaign", "designs", *dispersion_sections, *scen.tables}
     for key in doc:
         if key not in sections:
-            fail(key, f"unknown table; known: {', '.join(sorted(sections))}")
+            fail(key, f"unknown table; known{' for scenario ' + repr(name) if name != 'r50' else ''}: "
+                      f"{', '.join(sorted(sections))}")
     camp = doc.get("campaign", {})
     if not isinstance(camp, dict):
         fail("campaign", "must be a table")
     settings: dict[str, Any] = {"name": source, "seed": 0, "duration": 13.0, "rate_hz": 200.0, "substeps": 10,
                                 "cases_per_task": 50, "limits_max": 0.5}
+    settings.update(scen.defaults)
     for key, val in camp.items():
         typ = _CAMPAIGN_KEYS.get(key)
         if typ is None:
@@ -275,7 +330,8 @@ def loads(text: str, source: str = "<spec>") -> Spec:
     if not 0 <= settings["limits_max"] <= 1:
         fail("campaign", f"limits_max: must be in [0, 1], got {settings['limits_max']}")
 
-    raw_designs = doc.get("designs", [{"name": "paper"}])
+    keys = dict(scen.design_keys)
+    raw_designs = doc.get("designs", [{"name": "paper" if name == "r50" else "default"}])
     if not isinstance(raw_designs, list) or not raw_designs:
         fail("designs", "must be one or more [[designs]] tables")
     designs = []
@@ -283,40 +339,54 @@ def loads(text: str, source: str = "<spec>") -> Spec:
         where = f"designs.{n}"
         if not isinstance(raw, dict):
             fail(where, "must be a table")
-        fields: dict[str, Any] = {}
+        fields: dict[str, Any] = dict(keys)
         for key, val in raw.items():
-            typ = _DESIGN_KEYS.get(key)
-            if typ is None:
-                fail(where, f"{key}: unknown key; known: {', '.join(_DESIGN_KEYS)}")
-            fields[key] = _typed(val, typ, lambda m, k=key, w=where: fail(w, f"{k}: {m}"))
+            if key == "name":
+                fields["name"] = _typed(val, str, lambda m, w=where: fail(w, f"name: {m}"))
+                continue
+            if key not in keys:
+                fail(where, f"{key}: unknown key; known: {', '.join(['name', *keys])}")
+            fields[key] = _typed(val, type(keys[key]), lambda m, k=key, w=where: fail(w, f"{k}: {m}"))
         if "name" not in fields:
             fail(where, "name: missing")
-        if fields.get("base", "paper") not in BASES:
+        if name == "r50" and fields["base"] not in BASES:
             fail(where, f"base: must be one of {', '.join(BASES)}, got {fields['base']!r}")
-        designs.append(Design(**fields))
+        dname = fields.pop("name")
+        designs.append(Design(dname, tuple(fields.items())))
     names = [d.name for d in designs]
     if len(set(names)) != len(names):
         fail("designs", f"name: each design needs its own name, got {names}")
 
+    dispersed = tuple(f"{section}.{k}" for section in dispersion_sections
+                      if isinstance(doc.get(section, {}), dict) for k in doc.get(section, {}))
+    try:
+        configured = scen.configure({t: doc[t] for t in scen.tables if t in doc},
+                                    {**settings, "dispersed": dispersed,
+                                     "designs": tuple(dict(d.options) for d in designs)})
+    except ValueError as exc:
+        raise SpecError(f"{source}: {exc}") from None
+    params = configured.parameters
     dispersions = []
-    for section in ("plant", "sensors", "command", "design"):
+    for section in dispersion_sections:
         table = doc.get(section, {})
         if not isinstance(table, dict):
             fail(section, "must be a table of parameters")
         for pname, raw in table.items():
             key = f"{section}.{pname}"
-            if key not in NOMINAL:
-                known = ", ".join(p.split(".", 1)[1] for p in PARAMETERS if p.startswith(section + "."))
+            if key not in params:
+                known = ", ".join(p.split(".", 1)[1] for p in params if p.startswith(section + "."))
                 fail(key, f"unknown parameter; known in [{section}]: {known}")
             if not isinstance(raw, dict):
                 fail(key, "must be a table with dist = ...")
-            dispersions.append(_dispersion(key, raw, lambda m, k=key: fail(k, m)))
-    span = {n: NOMINAL[n] for n in ("command.t_on", "command.hold")}
-    span.update({d.name: d.support[1] for d in dispersions if d.name in span})
-    if settings["duration"] < span["command.t_on"] + span["command.hold"]:
-        fail("campaign", f"duration: must cover t_on + hold (the first step's hold), "
-                         f"{span['command.t_on']} + {span['command.hold']} s, got {settings['duration']}")
-    return Spec(text=text, source=source, designs=tuple(designs), dispersions=tuple(dispersions), **settings)
+            dispersions.append(_dispersion(key, params[key], raw, lambda m, k=key: fail(k, m)))
+    supports = {d.name: d.support for d in dispersions}
+    check = getattr(configured, "check", None)
+    if check is not None:
+        why = check(settings, supports)
+        if why:
+            fail("campaign", why)
+    return Spec(text=text, source=source, designs=tuple(designs), dispersions=tuple(dispersions),
+                scenario_name=name, scenario=configured, **settings)
 
 
 def samples(duration: float, rate_hz: float) -> int:
@@ -358,7 +428,7 @@ def _number(a, key, fail):
     return float(v)
 
 
-def _dispersion(name, raw, fail) -> Dispersion:
+def _dispersion(name, param, raw, fail) -> Dispersion:
     if "dist" not in raw:
         fail("dist: missing; one of " + ", ".join(DISTRIBUTIONS))
     dist = raw["dist"]
@@ -382,7 +452,7 @@ def _dispersion(name, raw, fail) -> Dispersion:
         for key in raw:
             if key != "dist":
                 a[key] = _number(raw, key, fail)
-        nom = NOMINAL[name]
+        nom = float(param.nominal)
         if dist == "fixed":
             support = (a["value"], a["value"])
         elif dist == "uniform":
@@ -407,12 +477,7 @@ def _dispersion(name, raw, fail) -> Dispersion:
             std = a.get("std", a.get("rel_std", 0.0) * abs(nom))
             mean = a.get("mean", nom)
             support = (a.get("low", -math.inf if std > 0 else mean), a.get("high", math.inf if std > 0 else mean))
-    lo, hi = support
-    if name in _POSITIVE and not lo > 0:
-        fail(f"{name.split('.', 1)[1]} must stay > 0: the distribution reaches {lo} (give low > 0)")
-    if name in _AT_LEAST_1S and not lo >= 1.0:
-        fail(f"{name.split('.', 1)[1]} must stay >= 1 s (the residual oscillation is a hold's last second): "
-             f"the distribution reaches {lo}")
-    if name in _NONNEGATIVE and not lo >= 0:
-        fail(f"{name.split('.', 1)[1]} must stay >= 0: the distribution reaches {lo} (give low >= 0)")
-    return Dispersion(name, dist, a, (lo, hi))
+    why = param.refuses(name.split(".", 1)[1], support[0])
+    if why:
+        fail(why)
+    return Dispersion(name, dist, a, support, float(param.nominal))
