@@ -28,7 +28,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Scenario", "Parameter", "Flight", "BUILT_IN", "resolve", "STATES"]
+__all__ = ["Scenario", "Parameter", "Flight", "BUILT_IN", "resolve", "STATES", "noise_seed"]
 
 #: What :meth:`Scenario.score` may call a case (the report's failure modes build on them).
 STATES = ("stable", "oscillating", "diverged", "infeasible")
@@ -171,6 +171,12 @@ def resolve(name: str) -> Scenario:
     if missing:
         raise ValueError(f"scenario: {name!r} lacks {', '.join(missing)} (aofc_rt.campaign.scenario.Scenario)")
     return obj
+
+
+def noise_seed(seed: int, sample: int, parameters) -> np.random.SeedSequence:
+    """Sample ``sample``'s sensor-noise seed: spawn key ``(sample, len(parameters))``, after every
+    parameter's own (each generator made from it draws the same numbers)."""
+    return np.random.SeedSequence(seed, spawn_key=(sample, len(parameters)))
 
 
 def step_duration_check(settings: Mapping[str, Any], span: Mapping[str, float]) -> str:

@@ -58,7 +58,7 @@ from typing import Any
 import numpy as np
 
 from .. import r50
-from .scenario import Parameter
+from .scenario import Parameter, noise_seed
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -244,7 +244,7 @@ class Spec:
 
     def noise_seed(self, sample: int) -> np.random.SeedSequence:
         """The seed of sample ``sample``'s sensor noise (each generator made from it draws the same numbers)."""
-        return np.random.SeedSequence(self.seed, spawn_key=(sample, len(self.parameters)))
+        return noise_seed(self.seed, sample, self.parameters)
 
     def noise_rng(self, sample: int) -> np.random.Generator:
         """The sensor-noise generator of sample ``sample``."""

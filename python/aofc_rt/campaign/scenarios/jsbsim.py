@@ -29,14 +29,12 @@ import math
 import warnings
 from typing import Any
 
-import numpy as np
-
 from ... import design as _design
 from ... import jsbsim as _jsbsim
 from ... import r50 as _r50
 from ... import sim as _sim
 from .. import spec as _spec
-from ..scenario import Flight, Parameter, numbers
+from ..scenario import Flight, Parameter, noise_seed, numbers
 from .linear import RecipeScenario
 
 __all__ = ["JSBSim"]
@@ -114,7 +112,7 @@ class JSBSim(RecipeScenario):
                                    **self.trim)
         limits = plant.pos_limits
         if any(n.startswith("sensors.") for n in self.settings.get("dispersed", ())):
-            seed = np.random.SeedSequence(self.settings["seed"], spawn_key=(case["sample"], len(self.parameters)))
+            seed = noise_seed(self.settings["seed"], case["sample"], self.parameters)
             plant = _sim.Sensors(plant, (case["sensors.theta_noise"], case["sensors.q_noise"]),
                                  (case["sensors.theta_bias"], case["sensors.q_bias"]), seed)
         amp = case["command.amplitude"]

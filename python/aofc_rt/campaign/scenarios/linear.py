@@ -46,7 +46,7 @@ from ... import r50 as _r50
 from ... import sim as _sim
 from ...spec import Status
 from .. import spec as _spec
-from ..scenario import Flight, Parameter, numbers, step_check
+from ..scenario import Flight, Parameter, noise_seed, numbers, step_check
 
 __all__ = ["Linear", "RecipeScenario", "score_tracking", "METRICS", "DESIGN_KEYS"]
 
@@ -255,7 +255,7 @@ class Linear(RecipeScenario):
         noisy = any(n.startswith("sensors.") for n in self.settings.get("dispersed", ()))
         noise = [case[f"sensors.{o}_noise"] for o in self.outputs]
         bias = [case[f"sensors.{o}_bias"] for o in self.outputs]
-        seed = np.random.SeedSequence(self.settings["seed"], spawn_key=(case["sample"], len(self.parameters)))
+        seed = noise_seed(self.settings["seed"], case["sample"], self.parameters)
         plant = _sim.LinearPlant(model, act, dsg.dt, substeps=int(self.settings["substeps"]),
                                  effectiveness=case["plant.effectiveness"], noise=noise if noisy else None,
                                  bias=bias, seed=seed)

@@ -20,7 +20,7 @@ from ...studies.r50 import cases as _cases
 from ...studies.r50 import evaluation as _evaluation
 from ...studies.r50 import loop as _loop
 from .. import spec as _spec
-from ..scenario import step_check
+from ..scenario import noise_seed, step_check
 
 __all__ = ["R50", "Built", "METRICS"]
 
@@ -117,7 +117,7 @@ class R50:
         return any(n.startswith("sensors.") for n in self.settings.get("dispersed", ()))
 
     def noise_seed(self, sample: int) -> np.random.SeedSequence:
-        return np.random.SeedSequence(self.settings["seed"], spawn_key=(sample, len(self.parameters)))
+        return noise_seed(self.settings["seed"], sample, self.parameters)
 
     def check(self, settings, supports) -> str:
         return step_check(self.parameters, settings, supports)
