@@ -19,7 +19,8 @@ from .design import Actuator, Design, _state_space
 if TYPE_CHECKING:
     from . import _core, reference
 
-__all__ = ["run", "make_controller", "Plant", "LinearPlant", "Sensors", "Measurement", "KEYS", "OPTIONAL_KEYS"]
+__all__ = ["run", "run_channels", "make_controller", "Plant", "Channels", "LinearPlant", "Sensors", "Measurement",
+           "KEYS", "OPTIONAL_KEYS"]
 
 #: What a plant measures: ``(y, ybar)``, ``ybar`` a sequence of ``design.n_ybar`` numbers, or one
 #: number when ``n_ybar`` is 1.
@@ -119,10 +120,13 @@ def _output_names(plant, n_ybar: int):
     return names
 
 
-def run(design: Design, backend: str = "cpp", duration: float = 13.0,
-        command: Callable[[float], float] | None = None, plant: Plant | None = None,
+def run(design: Design | Sequence[Design], backend: str = "cpp", duration: float = 13.0,
+        command: Callable[[float], Any] | None = None, plant: Any = None,
         **plant_kwargs) -> dict:
     """Fly ``duration`` seconds; one row per controller sample, taken before the sample's step.
+
+    ``design`` a sequence of designs: the channels fly an :class:`aofc_rt.MultiController` on a
+    plant of as many channels (see :func:`run_channels`).
 
     ``command(t)`` gives y_com; ``plant`` is any :class:`Plant` at the design's ``dt``. Without
     them, the design's own: ``design.info["command"]`` and ``design.info["plant"](dt=design.dt,
@@ -147,6 +151,10 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
     >>> bool((ref["y"] == out["y"][:300]).all())
     True
     """
+    if not isinstance(design, Design) and isinstance(design, Sequence):
+        if plant_kwargs:
+            raise TypeError(f"{', '.join(plant_kwargs)}: several designs fly the plant given, no default plant")
+        return run_channels(design, backend, duration, command, plant)
     if not duration > 0:
         raise ValueError(f"duration: must be positive, got {duration}")
     ctrl = make_controller(design, backend)
@@ -208,7 +216,7 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
         col["y_rm_unhedged"][k] = x_u[0]
         col["delta_cmd"][k] = u
         if delta is not None:
-            delta[k] = plant.delta  # type: ignore[union-attr]  # has_delta: the plant has it
+            delta[k] = plant.delta  # has_delta: the plant has it
         if Delta is not None:
             Delta[k] = inversion_error(u, design)
         for key in _TELEMETRY:
@@ -222,6 +230,120 @@ def run(design: Design, backend: str = "cpp", duration: float = 13.0,
         for i, name in enumerate(names[1:]):
             out[name] = np.ascontiguousarray(Ybar[:, i])
     return out
+
+
+def run_channels(designs: Sequence[Design], backend: str = "cpp", duration: float = 13.0,
+                 command: Callable[[float], Sequence[float]] | None = None, plant: Any = None) -> dict:
+    """Fly several channels together: an :class:`aofc_rt.MultiController` of ``designs`` on ``plant``.
+
+    ``plant`` has ``dt``, ``y`` and ``step(u)`` as a :class:`Plant` has, for N channels: ``y`` and
+    ``step`` give ``(y, ybar)`` with ``y`` N numbers and ``ybar`` one entry per channel (its ȳ, as
+    :meth:`aofc_rt.MultiController.step` takes it), and ``step`` takes N commands; an optional
+    ``delta`` gives the N actuator positions. ``command(t)`` gives the N values of y_com. The plant's
+    ``y`` is read once, before the first step.
+
+    Returns what :func:`run` returns with a channel axis: ``t`` (n,); ``y``, ``y_com``, ``y_rm``,
+    ``y_rm_unhedged``, ``delta_cmd``, every telemetry column and ``delta`` (n, N); ``ybar``, ``W``
+    and ``V`` one array per channel (their shapes differ). Channel i's columns are the bits
+    :func:`run` gives for ``designs[i]`` on the same inputs.
+    """
+    from .multi import MultiController
+    if not duration > 0:
+        raise ValueError(f"duration: must be positive, got {duration}")
+    if command is None or plant is None:
+        raise ValueError("command and plant: required when several designs fly together")
+    mc = MultiController(designs, backend)
+    N = mc.n
+    if not _is_plant(plant):
+        raise TypeError(f"plant: must have dt, y and step(u) (aofc_rt.sim.Plant), got {type(plant).__name__}")
+    if not math.isclose(float(plant.dt), mc.dt, rel_tol=1e-9, abs_tol=0.0):
+        raise ValueError(f"plant.dt: is {plant.dt}, the designs' dt is {mc.dt}")
+    has_delta = hasattr(plant, "delta")        # read: an N-channel plant may compute it
+    n = int(round(duration / mc.dt))
+    models = [(tuple(tuple(float(v) for v in row) for row in d.params["Phi_rm"]),
+               tuple(float(v) for v in d.params["Gamma_rm"][:, 0])) for d in designs]
+    x_u = [[0.0] * d.r for d in designs]
+    col = {k: np.empty((n, N)) for k in ("y", "y_com", "y_rm_unhedged", "delta_cmd", *_TELEMETRY)}
+    if has_delta:
+        col["delta"] = np.empty((n, N))
+    Ybar = [np.empty((n, d.n_ybar)) for d in designs]
+    W = [np.empty((n, d.n2 + 1)) for d in designs]
+    V = [np.empty((n, d.n_mu, d.n2)) for d in designs]
+    t_col = np.empty(n)
+
+    def measure(m):
+        try:
+            y, ybar = m
+        except (TypeError, ValueError):
+            raise TypeError(f"plant: y and step(u) must give (y, ybar), got {m!r}") from None
+        return list(y), mc._ybar(ybar)
+
+    y, ybar = measure(plant.y)
+    for k in range(n):
+        t = k * mc.dt
+        y_com = [float(v) for v in mc._vector("command(t)", command(t))]
+        for i, c in enumerate(mc.channels):
+            st = c.state()
+            W[i][k], V[i][k] = st["W"], st["V"]
+        u = mc.step(y_com, y, ybar)
+        t_col[k] = t
+        col["y"][k], col["y_com"][k], col["delta_cmd"][k] = y, y_com, u
+        for i, (tel, yb) in enumerate(zip(mc.telemetry(), ybar)):
+            Ybar[i][k] = yb
+            for key in _TELEMETRY:
+                col[key][k, i] = tel[key]
+            col["y_rm_unhedged"][k, i] = x_u[i][0]
+            Phi, Gam = models[i]
+            x_u[i] = [_row_dot(row, x_u[i]) + g * y_com[i] for row, g in zip(Phi, Gam)]
+        if has_delta:
+            col["delta"][k] = plant.delta
+        y, ybar = measure(plant.step(u))
+    out: dict[str, Any] = {"t": t_col, **col, "ybar": Ybar, "W": W, "V": V}
+    return out
+
+
+class Channels:
+    """Single-channel plants side by side as one plant of N channels (for :func:`run_channels`).
+
+    Uncoupled: channel i is ``plants[i]``, which each step advances with its own command, in channel
+    order. ``delta`` is there when every plant has one; ``truth`` (each plant's, where it keeps one)
+    is the list of them.
+    """
+
+    def __init__(self, plants) -> None:
+        self.plants = list(plants)
+        if not self.plants:
+            raise ValueError("plants: must hold at least one plant")
+        for i, p in enumerate(self.plants):
+            if not _is_plant(p):
+                raise TypeError(f"plants[{i}]: must have dt, y and step(u) (aofc_rt.sim.Plant), got "
+                                f"{type(p).__name__}")
+            if p.dt != self.plants[0].dt:
+                raise ValueError(f"plants[{i}].dt: is {p.dt}, plants[0]'s is {self.plants[0].dt}")
+        self.dt = self.plants[0].dt
+
+    @staticmethod
+    def _join(ms):
+        return [m[0] for m in ms], [m[1] for m in ms]
+
+    @property
+    def y(self):
+        return self._join([p.y for p in self.plants])
+
+    def step(self, u):
+        if len(u) != len(self.plants):
+            raise ValueError(f"u: must have one command per channel ({len(self.plants)}), got {len(u)}")
+        return self._join([p.step(float(v)) for p, v in zip(self.plants, u)])
+
+    @property
+    def delta(self) -> list[float]:
+        """Each plant's actuator position (AttributeError when one has none)."""
+        return [p.delta for p in self.plants]
+
+    @property
+    def truth(self) -> list:
+        """Each plant's true outputs so far (None for one that keeps none)."""
+        return [getattr(p, "truth", None) for p in self.plants]
 
 
 class LinearPlant:

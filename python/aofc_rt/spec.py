@@ -11,13 +11,14 @@ import types
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, NamedTuple
 
-from . import _core
+from ._core import dims as _core_dims
+from ._core import spec as _core_spec
 
 __all__ = ["PARAMS", "PARAM_NAMES", "STATE", "STATE_KEYS", "TELEMETRY", "Status", "sizes", "shape",
            "TINY", "SIGMOID_CLIP", "PROJECT_MARGIN", "STATE_LIMIT", "RECOVER_AFTER", "HCAP", "DCAP", "FCAP",
            "ADAPTATIONS", "UNITS", "unit"]
 
-_SPEC = _core.spec()
+_SPEC = _core_spec()
 
 
 class Param(NamedTuple):
@@ -76,7 +77,7 @@ def sizes(r: int, n_c: int, n_ybar: int, n1: int, n2: int, nn_spacing: int = 1, 
           filter_order: int = 0) -> dict[str, int]:
     """Every dimension that follows from (r, n_c, n_ybar, n1, n2) (aofc::dims), the history
     lengths for ``nn_spacing`` and ``act_delay``, and the filter's ``n_f`` (``filter_order``)."""
-    return _core.dims(r, n_c, n_ybar, n1, n2, nn_spacing, act_delay, filter_order)
+    return _core_dims(r, n_c, n_ybar, n1, n2, nn_spacing, act_delay, filter_order)
 
 
 def shape(names: tuple[str, ...], sz: Mapping[str, int]) -> tuple[int, ...]:
