@@ -29,6 +29,10 @@ set_property(TEST controller APPEND PROPERTY LABELS REQ:HEAP-0 REQ:GUARD-NOT-INI
              REQ:GUARD-BAD-Y REQ:GUARD-BAD-YBAR REQ:GUARD-FINITE-COMMAND REQ:GUARD-DESIGN-REFUSE
              REQ:GUARD-RECOVERED REQ:CKPT-ROUNDTRIP REQ:CKPT-REFUSE REQ:CKPT-MISMATCH REQ:CKPT-COUNT-RESET)
 
+# N channels in one object: the bits of N independent controllers, per-channel guards and restore.
+aofc_test(test_multi_controller)
+add_test(NAME multi_controller COMMAND test_multi_controller ${AOFC_TEST_DESIGN})
+
 # cpp/studies/r50 (not installed): the R-50 plant and closed loop of aofc_rt.studies._r50_loop.
 aofc_test(test_freestanding)
 target_compile_options(test_freestanding PRIVATE -fno-exceptions -fno-rtti)

@@ -2,6 +2,7 @@
 // double, with no design file: parameters filled by hand. cpp/studies/r50 (the R-50 plant and closed loop of
 // aofc_rt.campaign) builds with them too.
 #include <aofc/aofc.hpp>
+#include <aofc/multi_controller.hpp>
 #include "closed_loop.hpp"  // cpp/studies/r50
 
 #include "check.hpp"
