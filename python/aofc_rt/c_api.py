@@ -12,6 +12,11 @@ core's lists); :mod:`aofc_rt.export` writes the files and runs the command line,
 - ``NAME.h``: the C API (C99, usable from C++), caller-owned storage ``NAME_t``, no heap.
 - ``NAME.cpp``: its implementation (C++17, ``extern "C"``, nothing thrown across it).
 
+:func:`generate_channels` composes N of them into one C API of N channels at one rate (the Python
+side is :class:`aofc_rt.MultiController`): channel i is :func:`generate` of ``designs[i]`` under the
+name ``NAME_chI``, and ``NAME.h``/``NAME.c`` (C99, templates ``MULTI.h.in``/``MULTI.c.in``) step
+them in channel order, ``NAME_step(ctl, y_com[N], y[N], ybar, u[N])``.
+
 The parameter, checkpoint and telemetry entries come from the core's lists (``aofc_rt.spec``); the
 generated code also names them through the core's macros, so a core with a new entry does not
 compile against stale generated files.
@@ -32,7 +37,8 @@ from . import __version__, spec, telemetry
 from .design import Design
 from .validation import validate
 
-__all__ = ["generate", "design_id", "storage_bytes", "capacities", "check_name", "C_KEYWORDS", "SCALARS"]
+__all__ = ["generate", "generate_channels", "design_id", "storage_bytes", "capacities", "check_name", "C_KEYWORDS",
+           "SCALARS"]
 
 _TEMPLATES = Path(__file__).resolve().parent / "c_api_template"
 
@@ -470,3 +476,120 @@ def generate(design: Design, name: str, scalar: str = "double") -> dict[str, str
             f"{name}.cpp": _cpp(design, name, scalar, source)}
 
 
+
+
+# What NAME.h and NAME.c of several channels append to NAME beyond the single API's names
+# (NAME_N_YBAR_I and NAME_YBAR_OFFSET_I per channel I, NAME_chI the channels' own prefixes).
+_MULTI_SUFFIXES = ("N_CHANNELS", "N_YBAR_EACH", "YBAR_OFFSET_EACH", "usable_", "real_check_")
+
+
+def _channel_name(name: str, i: int) -> str:
+    ch = f"{name}_ch{i}"
+    try:
+        return check_name(ch)
+    except ValueError as exc:
+        raise ValueError(f"name: {name!r} leaves no room for the channel suffix _ch{i}: {exc}") from None
+
+
+def generate_channels(designs: Sequence[Design], name: str, scalar: str = "double") -> dict[str, str]:
+    """The text of one C API of N channels (N designs at one ``dt``), without writing anything:
+    ``NAME_chI.hpp``, ``NAME_chI.h`` and ``NAME_chI.cpp`` for each channel I (:func:`generate` of
+    ``designs[I]`` under the name ``NAME_chI``), then ``NAME.h`` and ``NAME.c`` (C99) over them:
+    ``NAME_step(ctl, y_com[N], y[N], ybar, u[N])`` as :class:`aofc_rt.MultiController` steps them.
+
+    Refused (ValueError naming the channel, ``designs[I].field: ...``): no design, designs of
+    different ``dt``, a design ``Controller`` refuses; a bad name, or one that leaves no room for the
+    suffix ``_chI`` (each ``NAME_chI`` is checked as :func:`check_name` checks a name)."""
+    if isinstance(designs, Design) or not isinstance(designs, Sequence):
+        raise TypeError(f"designs: must be a sequence of aofc_rt.design.Design, got {type(designs).__name__}")
+    designs = tuple(designs)
+    if not designs:
+        raise ValueError("designs: must hold at least one design")
+    for i, d in enumerate(designs):
+        if not isinstance(d, Design):
+            raise TypeError(f"designs[{i}]: must be an aofc_rt.design.Design, got {type(d).__name__}")
+        if d.dt != designs[0].dt:
+            raise ValueError(f"designs[{i}].dt: is {d.dt}, designs[0]'s is {designs[0].dt}: the channels "
+                             "step together at one rate")
+    check_name(name)
+    clash = [g for g in (f"{name}_{s}" for s in _MULTI_SUFFIXES) if g in _C_LIBRARY]
+    if clash:
+        raise ValueError(f"name: {name!r} makes {clash[0]}, a name of the C library")
+    names = [_channel_name(name, i) for i in range(len(designs))]
+    if scalar not in SCALARS:
+        raise ValueError(f"scalar: must be 'double' or 'float', got {scalar!r}")
+    files: dict[str, str] = {}
+    for i, (d, ch) in enumerate(zip(designs, names)):
+        try:
+            files.update(generate(d, ch, scalar))
+        except ValueError as exc:
+            raise ValueError(f"designs[{i}].{exc}") from None
+    files[f"{name}.h"] = _multi_h(designs, name, names, scalar)
+    files[f"{name}.c"] = _multi_c(designs, name, names)
+    return files
+
+
+def _multi_h(designs: Sequence[Design], name: str, names: Sequence[str], scalar: str) -> str:
+    P = name
+    offsets = np.concatenate([[0], np.cumsum([d.n_ybar for d in designs])]).astype(int)
+    ybar = []
+    for i, d in enumerate(designs):
+        ybar += [f"#define {P}_N_YBAR_{i} {d.n_ybar}", f"#define {P}_YBAR_OFFSET_{i} {offsets[i]}"]
+    ybar += [f"#define {P}_N_YBAR_EACH {{{', '.join(str(d.n_ybar) for d in designs)}}}",
+             f"#define {P}_YBAR_OFFSET_EACH {{{', '.join(str(o) for o in offsets[:-1])}}}"]
+    listing = "\n".join(f"     channel {i}: {ch}.h, design {design_id(d)} ((r, n_c, n_ybar, n1, n2) = {d.dims})"
+                        for i, (d, ch) in enumerate(zip(designs, names)))
+    status = [f"#define {P}_STATUS_{st_name} 0x{int(st):X}u" for st_name, st in spec.Status.__members__.items()]
+    return _fill(
+        "MULTI.h.in", name=name, P=P, version=__version__, n=len(designs), scalar=scalar, channel_list=listing,
+        align=_ALIGN,
+        includes="\n".join(f'#include "{ch}.h"' for ch in names), n_ybar=int(offsets[-1]),
+        ybar_macros="\n".join(ybar), dt=float(designs[0].dt).hex(), rate_hz=f"{1.0 / designs[0].dt:.6g}",
+        storage_members="\n".join(f"    {ch}_t ch{i};" for i, ch in enumerate(names)),
+        checkpoint_members="\n".join(f"    {ch}_checkpoint_t ch{i};" for i, ch in enumerate(names)),
+        telemetry_fields="\n".join(f"    {P}_real {t};" for t in spec.TELEMETRY),
+        status_bits="\n".join(status), frame_bytes=telemetry.FRAME_BYTES, frame_version=telemetry.VERSION)
+
+
+def _multi_c(designs: Sequence[Design], name: str, names: Sequence[str]) -> str:
+    P = name
+    ch = list(enumerate(names))
+
+    def lines(fmt: str) -> str:
+        return "\n".join(fmt.format(i=i, ch=c, P=P) for i, c in ch)
+
+    checks = []
+    for i, c in ch:
+        checks += [f"#if {c}_N_YBAR != {P}_N_YBAR_{i} || {c}_FRAME_BYTES != {P}_FRAME_BYTES || "
+                   f"{c}_STORAGE_ALIGN != {P}_ch0_STORAGE_ALIGN",
+                   f'#error "{name}.c: {c}.h does not match {name}.h: regenerate them together"', "#endif",
+                   f"typedef char {P}_real_check_{i}_[sizeof({c}_real) == sizeof({P}_real) ? 1 : -1];"]
+    copy = "".join(f"        out->{t} = t.{t};\n" for t in [*spec.TELEMETRY, "status"])
+    return _fill(
+        "MULTI.c.in", name=name, P=P, version=__version__, layout_checks="\n".join(checks),
+        init_channels=lines("        rc = {ch}_init(&c->ch{i});\n"
+                            "        if (rc != {P}_OK && failed < 0) {{\n"
+                            "            code = rc;\n"
+                            "            failed = {i};\n"
+                            "        }}"),
+        step_channels=lines("    u[{i}] = {ch}_step(&c->ch{i}, y_com != NULL ? y_com[{i}] : missing,\n"
+                            "           y != NULL ? y[{i}] : missing,\n"
+                            "           ybar != NULL ? ybar + {P}_YBAR_OFFSET_{i} : NULL);"),
+        status_cases=lines("    case {i}: return {ch}_status(&c->ch{i});"),
+        telemetry_cases=lines("    case {i}: {{\n"
+                              "        {ch}_telemetry_t t;\n"
+                              "        {ch}_telemetry(&c->ch{i}, &t);\n"
+                              + copy.replace("{", "{{").replace("}", "}}") +
+                              "        return;\n"
+                              "    }}"),
+        telemetry_none="\n".join(f"        out->{t} = ({P}_real)0;" for t in spec.TELEMETRY),
+        engage_channels=lines("    if (channel == -1 || channel == {i}) {ch}_engage(&c->ch{i}, on);"),
+        reset_channels=lines("    {ch}_reset(&c->ch{i});"),
+        save_channels=lines("    if ((rc = {ch}_save(&c->ch{i}, &out->ch{i})) != {P}_OK) return rc;"),
+        spare_members=lines("        {ch}_t ch{i};"),
+        now_members=lines("        {ch}_checkpoint_t ch{i};"),
+        restore_checks=lines("    if ((rc = {ch}_save(&c->ch{i}, &now.ch{i})) != {P}_OK) return rc;\n"
+                             "    if ((rc = {ch}_init(&spare.ch{i})) != {P}_OK) return rc;\n"
+                             "    if ((rc = {ch}_restore(&spare.ch{i}, &in->ch{i})) != {P}_OK) return rc;"),
+        restore_takes=lines("    if ((rc = {ch}_restore(&c->ch{i}, &in->ch{i})) != {P}_OK) return rc;"),
+        frame_cases=lines("    case {i}: return {ch}_frame(&c->ch{i}, seq, buf, cap);"))

@@ -16,6 +16,11 @@ too. The parameter, checkpoint and telemetry entries come from the core's lists 
 the generated code also names them through the core's macros, so a core with a new entry does not
 compile against stale generated files.
 
+Several design files (``python -m aofc_rt.export D1 D2 D3 --name NAME --out DIR``), or
+:func:`write_channels`: one C API of N channels at one rate (:func:`aofc_rt.c_api.generate_channels`,
+the Python side :class:`aofc_rt.MultiController`): each channel's files under the name ``NAME_chI``, and
+``DIR/NAME.h``/``DIR/NAME.c`` (C99) with ``NAME_step(ctl, y_com[N], y[N], ybar, u[N])``.
+
 ``--fmu OUT.fmu [--fmi 2|3]`` instead of ``--out``, or :func:`fmu`: an FMI co-simulation FMU (:mod:`aofc_rt.fmu`).
 This module sits above both: it writes what :mod:`aofc_rt.c_api` generates and calls
 :mod:`aofc_rt.fmu`, and neither imports it.
@@ -29,10 +34,11 @@ import sys
 from collections.abc import Sequence
 
 from . import fmu as _fmu
-from .c_api import C_KEYWORDS, SCALARS, capacities, check_name, design_id, generate, storage_bytes
+from .c_api import C_KEYWORDS, SCALARS, capacities, check_name, design_id, generate, generate_channels, storage_bytes
 from .design import Design
 
-__all__ = ["write", "generate", "fmu", "design_id", "storage_bytes", "capacities", "C_KEYWORDS", "main"]
+__all__ = ["write", "write_channels", "generate", "generate_channels", "fmu", "design_id", "storage_bytes",
+           "capacities", "C_KEYWORDS", "main"]
 
 
 def write(design, name, out_dir, scalar="double"):
@@ -66,6 +72,25 @@ def write(design, name, out_dir, scalar="double"):
     ['r50.hpp', 'r50.h', 'r50.cpp']
     """
     files = generate(design, name, scalar)
+    return _write_files(files, out_dir)
+
+
+def write_channels(designs, name, out_dir, scalar="double"):
+    """Write one C API of N channels for ``designs`` (one per channel, all of one ``dt``) into
+    ``out_dir``: ``NAME_chI.hpp``, ``NAME_chI.h``, ``NAME_chI.cpp`` per channel I, then ``NAME.h`` and
+    ``NAME.c``; see :func:`aofc_rt.c_api.generate_channels` for what is refused (nothing is written
+    then) and :func:`write` for how the files are written. Returns their paths.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> from aofc_rt import export, r50
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     paths = export.write_channels([r50.paper_design()] * 2, "pair", out)
+    ...     [os.path.basename(p) for p in paths][-3:]
+    ['pair_ch1.cpp', 'pair.h', 'pair.c']
+    """
+    files = generate_channels(designs, name, scalar)
     return _write_files(files, out_dir)
 
 
@@ -112,7 +137,8 @@ def fmu(design, name, path, fmi=2):
 def main(argv: Sequence[str] | None = None) -> int:
     """The command line; returns the exit status (0, or 1 with a one-line message on stderr)."""
     ap = argparse.ArgumentParser(prog="python -m aofc_rt.export", description=__doc__.split("\n")[0])
-    ap.add_argument("design_file", help="a design file, as Design.save_text writes it")
+    ap.add_argument("design_file", nargs="+",
+                    help="a design file, as Design.save_text writes it; several: one C API of that many channels")
     ap.add_argument("--name", required=True, help="C identifier: namespace, file names and C prefix")
     dest = ap.add_mutually_exclusive_group(required=True)
     dest.add_argument("--out", help="output directory (created if missing)")
@@ -122,8 +148,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         check_name(args.name)
-        design = Design.load_text(args.design_file)
-        if args.fmu is not None:
+        if len(args.design_file) > 1 and args.fmu is not None:
+            raise ValueError("--fmu: one design; an FMU of several channels is not offered yet")
+        designs = [Design.load_text(f) for f in args.design_file]
+        design = designs[0]
+        if len(designs) > 1:  # channel I is designs[I], the I-th design file
+            paths = _write_files(generate_channels(designs, args.name, args.scalar), args.out)
+        elif args.fmu is not None:
             if args.scalar != "double":
                 raise ValueError("--scalar: an FMU is built in double (FMI Reals are double)")
             paths = [fmu(design, args.name, args.fmu, fmi=args.fmi)]

@@ -423,10 +423,12 @@ def test_capacities_are_the_smallest_the_core_accepts():
 
 
 def test_templates_take_exactly_the_fields_the_generator_gives():
-    """NAME.h, NAME.hpp and NAME.cpp come from c_api_template/ (shipped in the package); a field the
-    template lacks, or one it uses that is not given, is refused rather than left in the output."""
+    """NAME.h, NAME.hpp and NAME.cpp (and MULTI.h, MULTI.c of several channels) come from
+    c_api_template/ (shipped in the package); a field the template lacks, or one it uses that is not
+    given, is refused rather than left in the output."""
     folder = Path(c_api.__file__).parent / "c_api_template"
-    assert sorted(p.name for p in folder.iterdir()) == ["NAME.cpp.in", "NAME.h.in", "NAME.hpp.in"]
+    assert sorted(p.name for p in folder.iterdir()) == ["MULTI.c.in", "MULTI.h.in", "NAME.cpp.in", "NAME.h.in",
+                                                         "NAME.hpp.in"]
     text = export.generate(r50.paper_design(), "g")
     assert not any("${" in t for t in text.values())
     fields = {"name": "g", "P": "g", "source": "s", "version": "v"}
