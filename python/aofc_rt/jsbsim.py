@@ -9,6 +9,8 @@ through the aircraft's own control-system input; the controller measures y = θ 
 (``jsbsim.FGLinearization``) and checks it against the nonlinear FDM on a small doublet;
 :func:`design` turns it, with the actuator, into a :class:`~aofc_rt.design.Design` through
 :func:`aofc_rt.design.from_state_space` and :func:`aofc_rt.design.make`.
+``Plant(aircraft, axes=("pitch", "roll", "yaw"))`` (an :class:`AxesPlant`) flies pitch, roll and
+sideslip at once, one channel per surface; :func:`design` then gives one design per axis.
 
 The adapter only: the comparison study on these aircraft (scenarios, tables, figures, ``python -m
 aofc_rt.studies.jsbsim``) is :mod:`aofc_rt.studies.jsbsim`.
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import inspect
 import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -27,11 +30,32 @@ import scipy.signal
 from . import design as _design
 from . import sim
 
-__all__ = ["Plant", "Airframe", "AIRFRAMES", "register", "unregister", "airframe", "from_xml", "AirframeError",
-           "TrimError", "Model", "METHODS", "identify", "input_3211", "design", "actuator",
-           "OMEGA_PER_ACTUATOR", "DEG", "doublet", "steps"]
+__all__ = ["Plant", "AxesPlant", "AXES", "Airframe", "AIRFRAMES", "register", "unregister", "airframe", "from_xml",
+           "AirframeError", "TrimError", "Model", "METHODS", "identify", "identify_axes", "input_3211", "design",
+           "actuator", "AXIS_DEFAULTS", "axes_command", "coordinated_turn", "OMEGA_PER_ACTUATOR", "DEG", "doublet",
+           "steps"]
 
 DEG = math.pi / 180.0
+
+#: The axes a :class:`Plant` can fly, each by one surface: pitch (elevator; y = θ, ȳ = [q]), roll
+#: (aileron; y = φ, ȳ = [p]) and yaw (rudder; y = β, ȳ = [β']).
+AXES = ("pitch", "roll", "yaw")
+# Each axis's channel in the common JSBSim layout: the command, the trim input it is summed with, the
+# surface position the aero tables read (the roll axis: the left aileron, which the c172p's rolling
+# moment reads; the right one moves opposite through its own scale).
+_AXIS_PROPS = {
+    "pitch": ("fcs/elevator-cmd-norm", "fcs/pitch-trim-cmd-norm", "fcs/elevator-pos-rad"),
+    "roll": ("fcs/aileron-cmd-norm", "fcs/roll-trim-cmd-norm", "fcs/left-aileron-pos-rad"),
+    "yaw": ("fcs/rudder-cmd-norm", "fcs/yaw-trim-cmd-norm", "fcs/rudder-pos-rad"),
+}
+# What a positive command must not do to the surface (the axis's sign convention).
+_NEGATIVE = {"pitch": "trailing edge up", "roll": "(the left aileron) trailing edge up",
+             "yaw": "trailing edge right"}
+# The measurements per axis: the (y, ȳ_1) properties, and their names.
+_AXIS_OUTPUTS = {"pitch": ("attitude/theta-rad", "velocities/q-rad_sec"),
+                 "roll": ("attitude/phi-rad", "velocities/p-rad_sec"),
+                 "yaw": ("aero/beta-rad", "aero/betadot-rad_sec")}
+_AXIS_NAMES = {"pitch": ("theta", "q"), "roll": ("phi", "p"), "yaw": ("beta", "betadot")}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -94,6 +118,8 @@ AIRFRAMES: dict[str, Airframe] = {
 
 #: Airframes given by :func:`register`: looked up before :data:`AIRFRAMES` and the aircraft's XML.
 _REGISTERED: dict[str, Airframe] = {}
+#: The same for the roll and yaw axes, by (aircraft, axis).
+_REGISTERED_AXES: dict[tuple[str, str], Airframe] = {}
 
 
 class AirframeError(ValueError):
@@ -141,8 +167,9 @@ def _check_airframe(name: str, af: Airframe) -> None:
         raise ValueError(f"{name}: Airframe.model: must be one of {METHODS}, got {af.model!r}")
 
 
-def register(name: str, airframe: Airframe) -> None:
-    """Drive the pitch channel of JSBSim aircraft ``name`` as ``airframe`` says.
+def register(name: str, airframe: Airframe, *, axis: str = "pitch") -> None:
+    """Drive the pitch channel (or ``axis``'s, one of :data:`AXES`) of JSBSim aircraft ``name`` as
+    ``airframe`` says.
 
     A registered airframe is looked up before :data:`AIRFRAMES` and the aircraft's own XML
     (:func:`from_xml`), so it adds an aircraft whose channel cannot be read, or overrides one;
@@ -153,25 +180,50 @@ def register(name: str, airframe: Airframe) -> None:
     >>> airframe("myjet").k_neg
     0.35
     >>> unregister("myjet")
+
+    For the roll or yaw axis, an airframe left with the pitch channel's properties gets the axis's
+    (``fcs/aileron-cmd-norm``, ``fcs/roll-trim-cmd-norm``, ``fcs/left-aileron-pos-rad``; the rudder's).
     """
     if not (isinstance(name, str) and name.strip() and name == name.strip()):
         raise ValueError(f"name: must be a JSBSim aircraft name (its folder under aircraft/), got {name!r}")
+    _check_axis(axis, "axis")
     _check_airframe(name, airframe)
-    _REGISTERED[name] = airframe
+    if axis == "pitch":
+        _REGISTERED[name] = airframe
+        return
+    pitch = _AXIS_PROPS["pitch"]
+    if (airframe.cmd_prop, airframe.trim_prop, airframe.pos_prop) == pitch:
+        cmd, trim, pos = _AXIS_PROPS[axis]
+        airframe = dataclasses.replace(airframe, cmd_prop=cmd, trim_prop=trim, pos_prop=pos)
+    _REGISTERED_AXES[(name, axis)] = airframe
 
 
-def unregister(name: str) -> None:
-    """Forget what :func:`register` gave for ``name`` (nothing if nothing was)."""
-    _REGISTERED.pop(name, None)
+def _check_axis(axis, field: str) -> None:
+    if not (isinstance(axis, str) and axis in AXES):
+        raise ValueError(f"{field}: must be one of {AXES}, got {axis!r}")
 
 
-def airframe(name: str, *, root: str | None = None) -> Airframe:
-    """The airframe :class:`Plant` drives for ``name``: registered, else :data:`AIRFRAMES`, else the XML."""
-    return _lookup(name, root)[0]
+def unregister(name: str, *, axis: str = "pitch") -> None:
+    """Forget what :func:`register` gave for ``name`` and ``axis`` (nothing if nothing was)."""
+    if axis == "pitch":
+        _REGISTERED.pop(name, None)
+    else:
+        _REGISTERED_AXES.pop((name, axis), None)
 
 
-def _lookup(name: str, root: str | None = None) -> tuple[Airframe, str]:
+def airframe(name: str, *, root: str | None = None, axis: str = "pitch") -> Airframe:
+    """The airframe :class:`Plant` drives for ``name`` (and ``axis``): registered, else
+    :data:`AIRFRAMES` (pitch only), else the XML."""
+    _check_axis(axis, "axis")
+    return _lookup(name, root, axis)[0]
+
+
+def _lookup(name: str, root: str | None = None, axis: str = "pitch") -> tuple[Airframe, str]:
     """(airframe, where it came from: ``"registered"``, ``"AIRFRAMES"`` or the XML file read)."""
+    if axis != "pitch":
+        if (name, axis) in _REGISTERED_AXES:
+            return _REGISTERED_AXES[(name, axis)], "registered"
+        return _from_xml(name, root, axis)
     if name in _REGISTERED:
         return _REGISTERED[name], "registered"
     if name in AIRFRAMES:
@@ -201,9 +253,12 @@ def from_xml(name: str, *, root: str | None = None) -> Airframe:
     return _from_xml(name, root)[0]
 
 
-def _how_to_register(name: str) -> str:
-    return (f"register it: aofc_rt.jsbsim.register({name!r}, Airframe(k_pos=..., k_neg=...)) with the surface's "
-            "travel [rad per unit of fcs/elevator-cmd-norm] (docs/jsbsim.md, 'Your aircraft')")
+def _how_to_register(name: str, axis: str = "pitch") -> str:
+    if axis == "pitch":
+        return (f"register it: aofc_rt.jsbsim.register({name!r}, Airframe(k_pos=..., k_neg=...)) with the surface's "
+                "travel [rad per unit of fcs/elevator-cmd-norm] (docs/jsbsim.md, 'Your aircraft')")
+    return (f"register it: aofc_rt.jsbsim.register({name!r}, Airframe(k_pos=..., k_neg=...), axis={axis!r}) with "
+            f"the surface's travel [rad per unit of {_AXIS_PROPS[axis][0]}] (docs/jsbsim.md, 'Three axes')")
 
 
 def _prop(text: str | None) -> str:
@@ -220,7 +275,7 @@ def _comp_props(el) -> set[str]:
     return props
 
 
-def _from_xml(name: str, root: str | None) -> tuple[Airframe, str]:
+def _from_xml(name: str, root: str | None, axis: str = "pitch") -> tuple[Airframe, str]:
     import os
     import xml.etree.ElementTree as ET
     if root is None:
@@ -233,9 +288,8 @@ def _from_xml(name: str, root: str | None) -> tuple[Airframe, str]:
     if not os.path.isfile(main):
         raise AirframeError(f"aircraft: no JSBSim aircraft {name!r} (no {main}); the aircraft shipped are the "
                             f"folders of {os.path.join(root, 'aircraft')}")
-    reg = _how_to_register(name)
-    af = Airframe(1.0, 1.0)
-    cmd, trim, pos = af.cmd_prop, af.trim_prop, af.pos_prop
+    reg = _how_to_register(name, axis)
+    cmd, trim, pos = _AXIS_PROPS[axis]
 
     def parse(path):
         try:
@@ -283,7 +337,7 @@ def _from_xml(name: str, root: str | None) -> tuple[Airframe, str]:
     where = f"{comp.tag} {comp.get('name')!r} in {os.path.relpath(path, root)}"
     if comp.tag != "aerosurface_scale":
         raise AirframeError(f"{name}: {pos} is written by the {where}, not by an aerosurface_scale of the "
-                            f"pitch command (a static map the plant can invert); {reg}")
+                            f"{axis} command (a static map the plant can invert); {reg}")
 
     def num(el, tag, sub, default):
         node = el.find(f"{tag}/{sub}") if sub else el.find(tag)
@@ -313,7 +367,7 @@ def _from_xml(name: str, root: str | None) -> tuple[Airframe, str]:
     k_pos, k_neg = (up, down) if sgn > 0 else (-down, -up)
     if not (k_pos > 0 and k_neg > 0):
         raise AirframeError(f"{name}: the {where} is reversed (gain {gain:g}, input {inputs[0]}): a positive "
-                            f"{cmd} would move the surface trailing edge up; {reg}")
+                            f"{cmd} would move the surface {_NEGATIVE[axis]}; {reg}")
     if src == cmd:
         norm_range = (in_lo, in_hi)
     else:
@@ -337,9 +391,12 @@ def _from_xml(name: str, root: str | None) -> tuple[Airframe, str]:
         norm_range = (max(lo, in_lo), min(hi, in_hi))
         if not norm_range[0] < 0 < norm_range[1]:
             raise AirframeError(f"{name}: the {swhere} clips to [{lo:g}, {hi:g}], which does not straddle 0; {reg}")
-    if norm_range == (-1.0, 1.0):
+    if axis == "pitch" and norm_range == (-1.0, 1.0):
         return Airframe(k_pos=k_pos, k_neg=k_neg), os.path.relpath(path, root)
-    return Airframe(k_pos=k_pos, k_neg=k_neg, norm_range=norm_range), os.path.relpath(path, root)
+    if axis == "pitch":
+        return Airframe(k_pos=k_pos, k_neg=k_neg, norm_range=norm_range), os.path.relpath(path, root)
+    return Airframe(k_pos=k_pos, k_neg=k_neg, norm_range=norm_range, cmd_prop=cmd, trim_prop=trim,
+                    pos_prop=pos), os.path.relpath(path, root)
 
 
 def _jsbsim():
@@ -433,6 +490,9 @@ class Plant:
         mass (JSBSim's structural x points aft).
     delay_factor : float
         Multiplies the actuator delay.
+    axes : sequence of str, optional
+        Some of :data:`AXES`, ``("pitch", "roll", "yaw")`` say: the plant flies those axes at once
+        and is an :class:`AxesPlant` (N channels). None: the pitch channel alone, as described here.
 
     Notes
     -----
@@ -457,11 +517,15 @@ class Plant:
 
     output_names = ("theta", "q")
 
+    def __new__(cls, *args, axes: Sequence[str] | None = None, **kwargs):
+        # Plant(aircraft, axes=(...)) is the N-channel plant; without axes, the pitch channel as ever.
+        return super().__new__(AxesPlant if cls is Plant and axes is not None else cls)
+
     def __init__(self, aircraft: str = "c172p", *, rate_hz: float = 100.0, airspeed_kt: float = 100.0,
                  altitude_ft: float = 5000.0, fdm_rate_hz: float = 500.0, tau: float | None = None,
                  delay: float | None = None, rate: float | None = None, pos_min: float | None = None,
                  pos_max: float | None = None, effectiveness: float = 1.0, cg_shift_in: float = 0.0,
-                 delay_factor: float = 1.0):
+                 delay_factor: float = 1.0, axes: Any = None):
         af, self.airframe_source = _lookup(aircraft)
         tau = af.tau if tau is None else tau
         delay = af.delay if delay is None else delay
@@ -490,7 +554,7 @@ class Plant:
         #: The delay without ``delay_factor`` [s], whole FDM steps: what a design is told.
         self.nominal_delay = int(round(delay / self.h)) * self.h
         self._alpha = -math.expm1(-self.h / self.tau)
-        self.fdm = self._trimmed_fdm()
+        self.fdm = self._trimmed_fdm(af.setup)
         f = self.fdm
         self.theta_trim = f["attitude/theta-rad"]
         self.trim_norm = f[af.cmd_prop] + f[af.trim_prop]
@@ -510,7 +574,7 @@ class Plant:
         self.t = 0.0
         self._write(0.0)
 
-    def _trimmed_fdm(self):
+    def _trimmed_fdm(self, setup: Mapping[str, float]):
         jsb = _jsbsim()
         _silence(jsb)
         f = jsb.FGFDMExec(_root_dir(jsb))
@@ -523,7 +587,7 @@ class Plant:
         if not loaded:
             raise ValueError(f"aircraft: JSBSim could not load {self.aircraft!r}")
         f.set_dt(self.h)
-        for prop, val in self.airframe.setup.items():
+        for prop, val in setup.items():
             f[prop] = val
         if self.cg_shift_in:
             # Move the heaviest point mass: the c.g. moves by its weight share of the shift.
@@ -599,6 +663,220 @@ class Plant:
         """The surface position the FDM flies now, from trim [rad] (``pos_prop`` − trim)."""
         return self.fdm[self.airframe.pos_prop] - self.delta_trim
 
+
+@dataclasses.dataclass
+class _Surface:
+    """One axis of an :class:`AxesPlant`: its channel, actuator and trim (the plant fills these)."""
+
+    axis: str
+    airframe: Airframe
+    source: str
+    tau: float
+    rate: float
+    n_delay: int
+    delay: float
+    nominal_delay: float
+    alpha: float
+    effectiveness: float
+    trim_norm: float = 0.0
+    delta_trim: float = 0.0
+    y_trim: float = 0.0
+    pos_limits: tuple[float, float] = (0.0, 0.0)
+    pos_limit: float = 0.0
+    delta: float = 0.0
+    queue: collections.deque = dataclasses.field(default_factory=collections.deque)
+
+
+def _per_axis(value, axes: Sequence[str], field: str, default: Callable[[str], float | None]) -> list:
+    """``value`` for each axis: one value for all, or a mapping axis -> value (the others: ``default``)."""
+    if isinstance(value, Mapping):
+        for k in value:
+            if k not in axes:
+                raise ValueError(f"{field}[{k!r}]: not one of the plant's axes {tuple(axes)}")
+        return [value[a] if a in value and value[a] is not None else default(a) for a in axes]
+    return [default(a) if value is None else value for a in axes]
+
+
+class AxesPlant(Plant):
+    """A JSBSim aircraft trimmed in level flight, flown in several axes at once: what
+    ``Plant(aircraft, axes=(...))`` gives, a plant of N channels for :func:`aofc_rt.sim.run` with a
+    sequence of designs (:func:`aofc_rt.sim.run_channels`).
+
+    ``axes``: some of :data:`AXES` in the order of the channels, each once. Channel i drives its
+    axis's surface (pitch: the elevator; roll: the left aileron's deflection, the right one following
+    through the aircraft's own scale; yaw: the rudder) through its own actuator, as :class:`Plant`
+    drives the elevator, and measures, relative to trim, pitch θ with ȳ = [q], bank φ with ȳ = [p],
+    sideslip β with ȳ = [β'] (JSBSim's ``aero/betadot-rad_sec``; a flight computer forms it from the IMU as
+    a_y / V + p sin α − r cos α + g cos θ sin φ / V). β' rather than the yaw rate r: the recipe's ȳ are
+    derivatives of y, and r is far from β' in a turn (β' = 0 while r = g tan φ / V).
+    u[i] is channel i's deflection from trim [rad]. The trim is JSBSim's ``do_simple_trim``, which also
+    trims the aileron and rudder (against the propeller's torque on a single-engine aircraft).
+
+    ``tau``, ``delay``, ``rate``, ``pos_min``, ``pos_max``, ``effectiveness``: one value for every
+    surface, or a mapping axis -> value (the others keep their default), so ``effectiveness={"roll": 0.6}``
+    is 40 % less aileron. The other parameters are :class:`Plant`'s. ``y`` is ``([y_i], [[ȳ_i]])``,
+    :meth:`step` takes N commands, ``delta`` and :meth:`surface` give N positions, and ``surfaces``
+    holds each axis's channel, actuator and trim.
+
+    Examples
+    --------
+    >>> p = Plant("c172p", axes=("pitch", "roll", "yaw"))
+    >>> p.output_names
+    (('theta', 'q'), ('phi', 'p'), ('beta', 'betadot'))
+    >>> y, ybar = p.step([0.0, 0.0, 0.0])                # the trim holds the trim
+    >>> max(abs(v) for v in y) < 1e-5
+    True
+    """
+
+    def __init__(self, aircraft: str = "c172p", *, axes: Sequence[str] = AXES, rate_hz: float = 100.0,
+                 airspeed_kt: float = 100.0, altitude_ft: float = 5000.0, fdm_rate_hz: float = 500.0,
+                 tau=None, delay=None, rate=None, pos_min=None, pos_max=None, effectiveness=1.0,
+                 cg_shift_in: float = 0.0, delay_factor: float = 1.0):
+        if isinstance(axes, str) or not isinstance(axes, Sequence) or not axes:
+            raise ValueError(f"axes: must be a sequence of some of {AXES}, got {axes!r}")
+        axes = tuple(axes)
+        for i, a in enumerate(axes):
+            _check_axis(a, f"axes[{i}]")
+            if a in axes[:i]:
+                raise ValueError(f"axes[{i}]: {a!r} appears twice")
+        found = []
+        for i, a in enumerate(axes):
+            try:
+                found.append(_lookup(aircraft, None, a))
+            except AirframeError as exc:
+                raise AirframeError(f"axes[{i}] ({a}): {exc}") from None
+        afs = [af for af, _ in found]
+        taus = _per_axis(tau, axes, "tau", lambda a: afs[axes.index(a)].tau)
+        delays = _per_axis(delay, axes, "delay", lambda a: afs[axes.index(a)].delay)
+        rates = _per_axis(rate, axes, "rate", lambda a: afs[axes.index(a)].rate)
+        mins = _per_axis(pos_min, axes, "pos_min", lambda a: None)
+        maxs = _per_axis(pos_max, axes, "pos_max", lambda a: None)
+        effs = _per_axis(effectiveness, axes, "effectiveness", lambda a: 1.0)
+        for name, val in (("rate_hz", rate_hz), ("fdm_rate_hz", fdm_rate_hz), ("airspeed_kt", airspeed_kt),
+                          ("delay_factor", delay_factor)):
+            if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
+                raise ValueError(f"{name}: must be positive and finite, got {val!r}")
+        for name, val in (("altitude_ft", altitude_ft), ("cg_shift_in", cg_shift_in)):
+            if not (isinstance(val, (int, float)) and math.isfinite(val)):
+                raise ValueError(f"{name}: must be finite, got {val!r}")
+        for i, a in enumerate(axes):
+            for name, vals in (("tau", taus), ("rate", rates), ("effectiveness", effs)):
+                v = vals[i]
+                if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                    raise ValueError(f"{name} ({a}): must be positive and finite, got {v!r}")
+            if not (isinstance(delays[i], (int, float)) and math.isfinite(delays[i]) and delays[i] >= 0):
+                raise ValueError(f"delay ({a}): must be finite and >= 0, got {delays[i]!r}")
+        self.aircraft, self.axes = aircraft, axes
+        self._args = dict(aircraft=aircraft, axes=axes, rate_hz=rate_hz, airspeed_kt=airspeed_kt,
+                          altitude_ft=altitude_ft, fdm_rate_hz=fdm_rate_hz, tau=dict(zip(axes, taus)),
+                          delay=dict(zip(axes, delays)), rate=dict(zip(axes, rates)),
+                          pos_min=dict(zip(axes, mins)), pos_max=dict(zip(axes, maxs)))
+        self.dt = 1.0 / rate_hz
+        self.substeps = max(1, int(round(fdm_rate_hz / rate_hz)))
+        self.h = self.dt / self.substeps
+        self.airspeed_kt, self.altitude_ft = float(airspeed_kt), float(altitude_ft)
+        self.cg_shift_in, self.delay_factor = float(cg_shift_in), float(delay_factor)
+        self.output_names = tuple(_AXIS_NAMES[a] for a in axes)  # type: ignore[assignment]  # one pair per axis
+        self.surfaces = [
+            _Surface(axis=a, airframe=af, source=src, tau=float(taus[i]), rate=float(rates[i]),
+                     n_delay=int(round(delays[i] * delay_factor / self.h)),
+                     delay=int(round(delays[i] * delay_factor / self.h)) * self.h,
+                     nominal_delay=int(round(delays[i] / self.h)) * self.h,
+                     alpha=-math.expm1(-self.h / float(taus[i])), effectiveness=float(effs[i]))
+            for i, (a, (af, src)) in enumerate(zip(axes, found))]
+        setup: dict[str, float] = {}
+        for af in afs:
+            setup.update(af.setup)
+        self.fdm = f = self._trimmed_fdm(setup)
+        for i, s in enumerate(self.surfaces):
+            af = s.airframe
+            s.y_trim = f[_AXIS_OUTPUTS[s.axis][0]]
+            s.trim_norm = f[af.cmd_prop] + f[af.trim_prop]
+            s.delta_trim = af.position(s.trim_norm)
+            travel = (af.position(af.norm_range[0]), af.position(af.norm_range[1]))
+            lo = travel[0] if mins[i] is None else float(mins[i])
+            hi = travel[1] if maxs[i] is None else float(maxs[i])
+            if not (travel[0] <= lo < s.delta_trim < hi <= travel[1]):
+                raise ValueError(f"pos_min, pos_max ({s.axis}): must bracket the trim deflection {s.delta_trim:.4g} "
+                                 f"rad within the surface's travel, got {lo:.4g}, {hi:.4g}")
+            s.pos_limits = (lo - s.delta_trim, hi - s.delta_trim)
+            s.pos_limit = min(-s.pos_limits[0], s.pos_limits[1])
+            f[af.trim_prop] = 0.0  # the plant writes the whole channel input from here on
+            s.queue = collections.deque([0.0] * s.n_delay)
+        #: The pitch attitude at trim (every axis's y is relative to its trim value).
+        self.theta_trim = f["attitude/theta-rad"]
+        self.t = 0.0
+        for s in self.surfaces:
+            self._write_axis(s, 0.0)
+
+    def nominal(self) -> AxesPlant:
+        """A fresh plant of the same aircraft, axes, condition and actuators, without the degradations."""
+        return AxesPlant(**self._args)  # type: ignore[arg-type]  # the arguments this plant was made with
+
+    @property
+    def n(self) -> int:
+        """The number of channels (axes)."""
+        return len(self.axes)
+
+    @property
+    def y(self) -> tuple[list[float], list[list[float]]]:  # type: ignore[override]  # N channels
+        """([y_i − y_i,trim], [[ȳ_i]]) now, in the order of ``axes``."""
+        f = self.fdm
+        ys, ybars = [], []
+        for s in self.surfaces:
+            y_prop, ybar_prop = _AXIS_OUTPUTS[s.axis]
+            ys.append(f[y_prop] - s.y_trim)
+            ybars.append([f[ybar_prop]])
+        return ys, ybars
+
+    def _write_axis(self, s: _Surface, delta: float) -> None:
+        af = s.airframe
+        self.fdm[af.cmd_prop] = af.normalised(s.delta_trim + s.effectiveness * delta)
+
+    def step(self, u) -> tuple[list[float], list[list[float]]]:  # type: ignore[override]  # N channels
+        """Hold the commands u[i] (channel i's deflection from trim [rad]) over dt; ``y`` at the end."""
+        try:
+            u = [float(v) for v in u]
+        except TypeError:
+            raise ValueError(f"u: must be {self.n} numbers, one per axis {self.axes}, got {u!r}") from None
+        if len(u) != self.n:
+            raise ValueError(f"u: must have one command per axis {self.axes}, got {len(u)}")
+        for i, v in enumerate(u):
+            if not math.isfinite(v):
+                raise ValueError(f"u[{i}] ({self.axes[i]}): must be finite, got {v}")
+        for _ in range(self.substeps):
+            for s, ui in zip(self.surfaces, u):
+                if s.n_delay:
+                    s.queue.append(ui)
+                    dc = s.queue.popleft()
+                else:
+                    dc = ui
+                lo, hi = s.pos_limits
+                s.delta = sim.actuator_substep(s.delta, dc, s.alpha, s.rate * self.h, lo, hi)
+                self._write_axis(s, s.delta)
+            self.fdm.run()
+        self.t += self.dt
+        return self.y
+
+    @property
+    def delta(self) -> list[float]:  # type: ignore[override]  # N channels
+        """Each channel's actuator position (deflection from trim, before ``effectiveness``) [rad]."""
+        return [s.delta for s in self.surfaces]
+
+    def surface(self) -> list[float]:  # type: ignore[override]  # N channels
+        """Each surface position the FDM flies now, from trim [rad]."""
+        return [self.fdm[s.airframe.pos_prop] - s.delta_trim for s in self.surfaces]
+
+
+
+def _own_signature(cls) -> inspect.Signature:
+    params = list(inspect.signature(cls.__init__).parameters.values())[1:]
+    return inspect.Signature(params)
+
+
+# Plant.__new__ takes (*args, axes, **kwargs) to pick the class: show each class's own parameters.
+Plant.__signature__ = _own_signature(Plant)          # type: ignore[attr-defined]
+AxesPlant.__signature__ = _own_signature(AxesPlant)  # type: ignore[attr-defined]
 
 # ---- identification
 
@@ -833,6 +1111,20 @@ def design(plant: Plant, adaptive: bool = True, hedge: bool = True, *, model: Mo
     ``aofc_rt.studies.r50.laws.jsbsim_runs`` flies them). ``info`` records the model, ``"plant"`` (a factory
     for a nominal twin) and the identified numbers.
     """
+    if isinstance(plant, AxesPlant):
+        for name, val, default in (("zeta", zeta, 0.8), ("pole_ratio", pole_ratio, 2.0), ("n1", n1, 5),
+                                   ("nn_spacing_s", nn_spacing_s, 0.02), ("n2", n2, 5), ("gamma_W", gamma_W, 50.0),
+                                   ("gamma_V", gamma_V, 10.0), ("k_sigma", k_sigma, 5.0), ("q_lyap", q_lyap, 1.0),
+                                   ("observer_speed", observer_speed, 4.0), ("horizon_s", horizon_s, 2.0),
+                                   ("integral", integral, True), ("mu_ref", mu_ref, None), ("W_max", W_max, 20.0),
+                                   ("V_max", V_max, 20.0)):
+            if val != default:
+                overrides[name] = val
+        if tuple(a_sigma) != (2.0, 1.6, 1.2, 0.8, 0.2):
+            overrides["a_sigma"] = a_sigma
+        # An AxesPlant's designs: one per axis, a list (documented above).
+        return _axes_design(plant, adaptive, hedge, model, omega,  # type: ignore[return-value]
+                            None if amplitude == 5 * DEG else amplitude, **overrides)
     model = identify(plant, model) if model is None or isinstance(model, str) else model
     info = dict(overrides.pop("info", None) or {})
     # The paper's law unless asked, and make's filters for the others (the recipe's defaults are the
@@ -862,3 +1154,138 @@ class _Twin:
         args = {**self.args, **kw}
         args["rate_hz"] = 1.0 / dt
         return Plant(**args)
+
+
+# ---- three axes
+
+_LAT = ("Beta", "Phi", "P", "R")
+_LAT_INPUT = {"roll": "DaCmd", "yaw": "DrCmd"}
+#: Per axis of an :class:`AxesPlant`, :func:`design`'s defaults: the command amplitude the bandwidth
+#: rule sizes the loop for [rad], the command's clamp [rad] and the guards on y [rad] and ȳ [rad/s].
+AXIS_DEFAULTS = {
+    "pitch": {"amplitude": 5 * DEG, "y_com_max": 30 * DEG, "y_max": math.pi / 2, "ybar_max": 5.0},
+    "roll": {"amplitude": 30 * DEG, "y_com_max": 60 * DEG, "y_max": math.pi / 2, "ybar_max": 5.0},
+    "yaw": {"amplitude": 1 * DEG, "y_com_max": 30 * DEG, "y_max": math.pi / 4, "ybar_max": 5.0},
+}
+
+
+def _linearise_lateral(plant: AxesPlant, axis: str) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of the lateral-directional block [β, φ, p, r] from JSBSim's linearisation, B per rad of
+    ``axis``'s surface. φ' = p as θ' = q for pitch: the kinematics' tan θ (q sin φ + r cos φ) goes to Δ,
+    with the surface's direct side force on β' (so β has relative degree 2 from the rudder)."""
+    jsb = _jsbsim()
+    lin = jsb.FGLinearization(plant.fdm)
+    names, unames = list(lin.x_names), list(lin.u_names)
+    ix = [names.index(n) for n in _LAT]
+    A = np.asarray(lin.system_matrix)[np.ix_(ix, ix)].copy()
+    A[1] = [0.0, 0.0, 1.0, 0.0]
+    s = plant.surfaces[plant.axes.index(axis)]
+    b = np.asarray(lin.input_matrix)[ix, unames.index(_LAT_INPUT[axis])] / s.airframe.slope(s.trim_norm)
+    b[0] = b[1] = 0.0
+    return A.copy(), b.copy()
+
+
+def _with_lag(A: np.ndarray, b: np.ndarray, C: np.ndarray, tau: float) -> scipy.signal.StateSpace:
+    n = A.shape[0]
+    Aa = np.zeros((n + 1, n + 1))
+    Aa[:n, :n], Aa[:n, n], Aa[n, n] = A, b, -1.0 / tau
+    Ba = np.zeros((n + 1, 1))
+    Ba[n, 0] = 1.0 / tau
+    Ca = np.zeros((C.shape[0], n + 1))
+    Ca[:, :n] = C
+    return scipy.signal.StateSpace(Aa, Ba, Ca, np.zeros((C.shape[0], 1)))
+
+
+def _pitch_twin(plant: AxesPlant) -> Plant:
+    """The pitch-only plant of ``plant``'s aircraft, condition and elevator actuator (nominal)."""
+    s = plant.surfaces[plant.axes.index("pitch")]
+    a: dict[str, Any] = dict(plant._args)
+    return Plant(plant.aircraft, rate_hz=a["rate_hz"], airspeed_kt=a["airspeed_kt"], altitude_ft=a["altitude_ft"],
+                 fdm_rate_hz=a["fdm_rate_hz"], tau=s.tau, delay=a["delay"]["pitch"], rate=s.rate,
+                 pos_min=a["pos_min"]["pitch"], pos_max=a["pos_max"]["pitch"])
+
+
+def identify_axes(plant: AxesPlant, method: str | None = None) -> list[Model]:
+    """Each axis's model of ``plant``'s nominal aircraft, in the plant's axis order.
+
+    Pitch: :func:`identify` on the pitch-only plant of the same aircraft, condition and elevator
+    actuator (``method`` is its), so the pitch model is the one the axis alone has. Roll and yaw:
+    JSBSim's linearisation of the trimmed aircraft, lateral-directional block [β, φ, p, r]
+    (:func:`_linearise_lateral`), outputs [φ, p] for roll and [β, β'] for yaw. Every other axis is
+    held at trim in each model: the coupling the channels leave to their adaptive elements.
+    """
+    twin = plant.nominal()
+    out = []
+    for s in twin.surfaces:
+        if s.axis == "pitch":
+            out.append(identify(_pitch_twin(twin), method))
+            continue
+        A, b = _linearise_lateral(twin, s.axis)
+        C = np.zeros((2, 4))
+        if s.axis == "roll":
+            C[0, 1] = C[1, 2] = 1.0
+        else:                        # [β, β'], β' = A[0] x exactly: the rudder's b[0] is left out
+            C[0, 0] = 1.0
+            C[1] = A[0]
+        airframe = scipy.signal.StateSpace(A, b[:, None], C, np.zeros((2, 1)))
+        fit = {"source": f"jsbsim.FGLinearization (Beta, Phi, P, R; per rad of {s.airframe.pos_prop})",
+               "method": "linearisation", "eig": np.linalg.eigvals(A), "axis": s.axis}
+        trim = {"y_rad": s.y_trim, "delta_rad": s.delta_trim, "theta_rad": twin.theta_trim}
+        out.append(Model(airframe=airframe, with_actuator=_with_lag(A, b, C, s.tau), fit=fit, trim=trim))
+    return out
+
+
+def _axes_design(plant: AxesPlant, adaptive: bool, hedge: bool, model, omega, amplitude, **overrides) -> list:
+    models = identify_axes(plant) if model is None or isinstance(model, str) else list(model)
+    if len(models) != plant.n:
+        raise ValueError(f"model: must give one model per axis {plant.axes}, got {len(models)}")
+    per = {"omega": _per_axis(omega, plant.axes, "omega", lambda a: None),
+           "amplitude": _per_axis(amplitude, plant.axes, "amplitude", lambda a: AXIS_DEFAULTS[a]["amplitude"])}
+    designs = []
+    for i, (s, m) in enumerate(zip(plant.surfaces, models)):
+        d = AXIS_DEFAULTS[s.axis]
+        act = _design.Actuator(tau=s.tau, delay=s.nominal_delay, rate=s.rate, pos_min=s.pos_limits[0],
+                               pos_max=s.pos_limits[1])
+        kw = {"y_com_max": d["y_com_max"], "y_max": d["y_max"], "ybar_max": [d["ybar_max"]], **overrides}
+        kw["info"] = {"model": m, "aircraft": plant.aircraft, "axis": s.axis, **dict(kw.get("info") or {})}
+        try:
+            dsg = _design.for_plant(m.airframe, act, 1.0 / plant.dt, adaptive=adaptive, hedge=hedge,
+                                    bandwidth=per["omega"][i], amplitude=per["amplitude"][i], **kw)
+        except ValueError as exc:
+            raise ValueError(f"channel {i} ({s.axis}): {exc}") from None
+        if dsg.r != 3:
+            raise ValueError(f"channel {i} ({s.axis}): relative degree {dsg.r}, the design expects 3 "
+                             "(surface, lag and two integrations)")
+        designs.append(dsg)
+    return designs
+
+
+def axes_command(plant: AxesPlant, **per_axis: Callable[[float], float]) -> Callable[[float], list[float]]:
+    """A command for ``plant``'s channels from one signal per axis (``pitch=``, ``roll=``, ``yaw=``;
+    an axis not given is held at 0): ``command(t)`` gives y_com in the plant's axis order."""
+    for k in per_axis:
+        _check_axis(k, k)
+        if k not in plant.axes:
+            raise ValueError(f"{k}: not one of the plant's axes {plant.axes}")
+    return _AxesCommand(tuple(per_axis.get(a) for a in plant.axes))
+
+
+@dataclasses.dataclass(frozen=True)
+class _AxesCommand:
+    signals: tuple
+
+    def __call__(self, t: float) -> list[float]:
+        return [0.0 if s is None else float(s(t)) for s in self.signals]
+
+
+def coordinated_turn(plant: AxesPlant, bank: float = 30 * DEG,
+                     pitch: float = 3 * DEG) -> Callable[[float], list[float]]:
+    """The turn of docs/jsbsim.md for a plant with roll (and yaw, pitch): bank to ``bank`` at 1 s and
+    back level at 16 s, β held at 0 throughout, pitch steps of +``pitch`` at 5 s and −``pitch`` at 9 s
+    (relative to trim), back to 0 at 13 s, during the turn; 20 s in all."""
+    sig: dict[str, Callable[[float], float]] = {"roll": steps([(1.0, bank), (16.0, 0.0)])}
+    if "pitch" in plant.axes:
+        sig["pitch"] = steps([(5.0, pitch), (9.0, -pitch), (13.0, 0.0)])
+    if "roll" not in plant.axes:
+        raise ValueError(f"plant: a turn needs the roll axis, the plant has {plant.axes}")
+    return axes_command(plant, **sig)

@@ -1,0 +1,156 @@
+"""A whole JSBSim aircraft in three axes: pitch, roll and sideslip flown at once (docs/jsbsim.md, "Three axes").
+
+For each aircraft, law and case, :func:`evaluate` flies the recipe's three designs
+(:func:`aofc_rt.jsbsim.design` on ``Plant(aircraft, axes=AXES)``, every channel's model the nominal
+aircraft's) through :func:`aofc_rt.jsbsim.coordinated_turn`: bank to 30° and back, β held at 0, pitch
+steps of ±3° during the turn. The cases (:data:`CASES`) are the nominal aircraft, 40 % less aileron
+effectiveness and the c.g. moved 3 in aft. The measures (:func:`measure`): RMS tracking error of each
+channel against its hedged reference model away from the command's onsets, the peak sideslip, the
+share of the time any surface sits on a position limit, and the RMS surface rates.
+
+``python -m aofc_rt.studies.jsbsim_axes [--only c172p] [--out DIR]`` prints the markdown table, and with
+``--out`` writes it and one figure per aircraft (the recipe's default law, nominal) into DIR.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import warnings
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .. import jsbsim as _jsb
+from .. import sim
+
+__all__ = ["AXES", "AIRCRAFT", "LAWS", "CASES", "DURATION_S", "ONSETS", "SETTLE_S", "evaluate", "measure",
+           "table", "figure", "main"]
+
+AXES = ("pitch", "roll", "yaw")
+#: (aircraft, trim airspeed [kt]), 5,000 ft: the c172p, the one the tests judge, and the c182, which
+#: no threshold was fitted to in three axes.
+AIRCRAFT: tuple[tuple[str, float], ...] = (("c172p", 100.0), ("c182", 100.0))
+#: The laws: the linear design of the same structure, then each adaptive law (the recipe's default,
+#: "observer", last).
+LAWS = ("linear", "paper", "composite", "observer")
+#: Plant keyword arguments per case.
+CASES: Mapping[str, Mapping[str, Any]] = {
+    "nominal": {},
+    "aileron x 0.6": {"effectiveness": {"roll": 0.6}},
+    "c.g. 3 in aft": {"cg_shift_in": 3.0},
+}
+DURATION_S = 20.0
+#: The command's onsets [s] (coordinated_turn's) and the time after each left out of the RMS [s].
+ONSETS = (1.0, 5.0, 9.0, 13.0, 16.0)
+SETTLE_S = 2.0
+
+
+def _designs(plant, law: str, models):
+    if law == "linear":
+        return _jsb.design(plant, adaptive=False, model=models)
+    return _jsb.design(plant, model=models, adaptation=law)
+
+
+def measure(out: Mapping[str, np.ndarray], plant) -> dict[str, Any]:
+    """The measures of one three-axis flight (see the module's docstring); angles in degrees."""
+    t = out["t"]
+    away = np.ones(len(t), bool)
+    for t0 in ONSETS:
+        away &= ~((t >= t0) & (t < t0 + SETTLE_S))
+    e = out["y_rm"] - out["y"]
+    rms = np.sqrt(np.mean(e[away] ** 2, axis=0)) / _jsb.DEG
+    yaw = plant.axes.index("yaw")
+    delta = out["delta"]
+    lo = np.array([s.pos_limits[0] for s in plant.surfaces])
+    hi = np.array([s.pos_limits[1] for s in plant.surfaces])
+    on_limit = np.any((delta <= lo + 1e-9) | (delta >= hi - 1e-9), axis=1)
+    rate = np.sqrt(np.mean(np.diff(delta, axis=0) ** 2, axis=0)) / plant.dt / _jsb.DEG
+    return {"rms_deg": {a: float(v) for a, v in zip(plant.axes, rms)},
+            "peak_beta_deg": float(np.max(np.abs(out["y"][:, yaw])) / _jsb.DEG),
+            "on_limit": float(np.mean(on_limit)),
+            "rate_deg_s": {a: float(v) for a, v in zip(plant.axes, rate)},
+            "finite": bool(np.all(np.isfinite(out["y"])))}
+
+
+def evaluate(aircraft: str = "c172p", airspeed_kt: float = 100.0, laws: Sequence[str] = LAWS,
+             cases: Mapping[str, Mapping[str, Any]] = CASES, keep: bool = False) -> list[dict[str, Any]]:
+    """One row per (case, law): the measures of the turn; with ``keep``, the run's output too."""
+    nominal = _jsb.AxesPlant(aircraft, axes=AXES, airspeed_kt=airspeed_kt)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")          # a lowered bandwidth is recorded in each design's info
+        models = _jsb.identify_axes(nominal)
+        designs = {law: _designs(nominal, law, models) for law in laws}
+    rows = []
+    for case, kw in cases.items():
+        for law in laws:
+            plant = _jsb.AxesPlant(aircraft, axes=AXES, airspeed_kt=airspeed_kt, **kw)
+            out = sim.run(designs[law], plant=plant, command=_jsb.coordinated_turn(plant), duration=DURATION_S)
+            row = {"aircraft": aircraft, "case": case, "law": law, **measure(out, plant)}
+            if keep:
+                row["out"], row["designs"] = out, designs[law]
+            rows.append(row)
+    return rows
+
+
+def table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The markdown table of :func:`evaluate`'s rows."""
+    lines = ["| aircraft | case | law | RMS e θ / φ / β [°] | peak β [°] | on a limit | RMS rate δe / δa / δr [°/s] |",
+             "|---|---|---|--:|--:|--:|--:|"]
+    for r in rows:
+        e, rt = r["rms_deg"], r["rate_deg_s"]
+        lines.append(f"| {r['aircraft']} | {r['case']} | {r['law']} | "
+                     + " / ".join(f"{e[a]:.3f}" for a in AXES) + f" | {r['peak_beta_deg']:.2f} | "
+                     + f"{100 * r['on_limit']:.1f} % | " + " / ".join(f"{rt[a]:.2f}" for a in AXES) + " |")
+    return "\n".join(lines)
+
+
+def figure(row: Mapping[str, Any], path: str) -> None:
+    """φ, θ and β with their commands and hedged references, and the three surfaces, of a kept row."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    out, t, d = row["out"], row["out"]["t"], _jsb.DEG
+    fig, axs = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    for ax, i, name in zip(axs[:3], (1, 0, 2), ("φ", "θ − θ_trim", "β")):
+        ax.plot(t, out["y_com"][:, i] / d, "k:", label="command")
+        ax.plot(t, out["y_rm"][:, i] / d, "C1--", label="reference (hedged)")
+        ax.plot(t, out["y"][:, i] / d, "C0", label="aircraft")
+        ax.set_ylabel(f"{name} [°]")
+    axs[0].legend(loc="upper right", fontsize=8)
+    for i, name in enumerate(("elevator", "aileron", "rudder")):
+        axs[3].plot(t, out["delta"][:, i] / d, label=name)
+    axs[3].set_ylabel("surface from trim [°]")
+    axs[3].set_xlabel("t [s]")
+    axs[3].legend(loc="upper right", fontsize=8)
+    axs[0].set_title(f"{row['aircraft']}, three axes, {row['law']} law, {row['case']}: the coordinated turn")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m aofc_rt.studies.jsbsim_axes", description=__doc__.split("\n")[0])
+    ap.add_argument("--only", help="comma-separated aircraft of AIRCRAFT")
+    ap.add_argument("--out", help="folder for table.md and the figures")
+    args = ap.parse_args(argv)
+    chosen = [a for a in AIRCRAFT if args.only is None or a[0] in args.only.split(",")]
+    rows: list[dict[str, Any]] = []
+    for name, kt in chosen:
+        got = evaluate(name, kt, keep=args.out is not None)
+        if args.out:
+            os.makedirs(args.out, exist_ok=True)
+            figure(next(r for r in got if r["case"] == "nominal" and r["law"] == "observer"),
+                   os.path.join(args.out, f"jsbsim_{name}_axes.png"))
+        rows += got
+    text = table(rows)
+    print(text)
+    if args.out:
+        with open(os.path.join(args.out, "table.md"), "w") as f:
+            f.write(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

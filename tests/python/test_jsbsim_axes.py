@@ -1,0 +1,146 @@
+"""aofc_rt.jsbsim in three axes: Plant(aircraft, axes=...), the per-axis models and designs, and the turn."""
+import math
+import warnings
+
+import numpy as np
+import pytest
+from conftest import bits
+
+from aofc_rt import sim
+
+pytest.importorskip("jsbsim")
+from aofc_rt import jsbsim  # noqa: E402  (after the skip: it needs the extra)
+from aofc_rt.studies import jsbsim_axes  # noqa: E402
+
+DEG = math.pi / 180
+AXES = ("pitch", "roll", "yaw")
+
+
+@pytest.fixture(scope="module")
+def c172():
+    plant = jsbsim.Plant("c172p", axes=AXES)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        models = jsbsim.identify_axes(plant)
+    return plant, models
+
+
+def test_a_plant_of_one_pitch_axis_gives_the_bits_of_the_pitch_plant():
+    u = 2 * DEG * np.sin(np.arange(200) * 0.05)
+    one, axes = jsbsim.Plant("c172p"), jsbsim.Plant("c172p", axes=("pitch",))
+    assert isinstance(axes, jsbsim.AxesPlant) and type(one) is jsbsim.Plant
+    a = np.array([[*one.step(x)[:1], one.y[1][0], one.delta] for x in u])
+    b = np.array([[axes.step([x])[0][0], axes.y[1][0][0], axes.delta[0]] for x in u])
+    assert np.array_equal(bits(a), bits(b))
+
+
+def test_the_trim_holds_every_axis_and_each_surface_moves_its_own_axis_first(c172):
+    plant, _ = c172
+    p = plant.nominal()
+    assert p.output_names == (("theta", "q"), ("phi", "p"), ("beta", "betadot"))
+    for _ in range(100):
+        y, ybar = p.step([0.0, 0.0, 0.0])
+    assert max(abs(v) for v in y) < 1e-4, y
+    # The left aileron trailing edge down rolls right (p > 0); JSBSim's positive rudder yaws the nose
+    # left, which puts the wind on the right (β' > 0).
+    for axis, i in (("roll", 1), ("yaw", 2)):
+        q = plant.nominal()
+        u = [0.0, 0.0, 0.0]
+        u[i] = 2 * DEG
+        for _ in range(10):
+            y, ybar = q.step(u)
+        moved = [abs(v) for v in (ybar[0][0], ybar[1][0], ybar[2][0])]
+        assert moved[i] == max(moved), (axis, moved)
+        assert q.delta[i] > 0 and all(q.delta[j] == 0.0 for j in range(3) if j != i)
+        assert ybar[i][0] > 0, (axis, ybar)
+
+
+def test_the_lateral_channels_are_read_from_the_xml():
+    roll, yaw = jsbsim.airframe("c172p", axis="roll"), jsbsim.airframe("c172p", axis="yaw")
+    assert (roll.cmd_prop, roll.trim_prop, roll.pos_prop) == (
+        "fcs/aileron-cmd-norm", "fcs/roll-trim-cmd-norm", "fcs/left-aileron-pos-rad")
+    assert roll.k_pos == pytest.approx(15 * 0.01745) and roll.k_neg == pytest.approx(20 * 0.01745)
+    assert yaw.pos_prop == "fcs/rudder-pos-rad" and yaw.k_pos == pytest.approx(16 * 0.01745)
+
+
+def test_register_and_unregister_an_axis():
+    jsbsim.register("c172p", jsbsim.Airframe(k_pos=0.2, k_neg=0.3), axis="roll")
+    try:
+        af = jsbsim.airframe("c172p", axis="roll")
+        assert (af.k_pos, af.cmd_prop, af.pos_prop) == (0.2, "fcs/aileron-cmd-norm", "fcs/left-aileron-pos-rad")
+        assert jsbsim.airframe("c172p").k_pos != 0.2          # the pitch axis is untouched
+    finally:
+        jsbsim.unregister("c172p", axis="roll")
+    assert jsbsim.airframe("c172p", axis="roll").k_pos == pytest.approx(15 * 0.01745)
+    with pytest.raises(ValueError, match="axis: must be one of"):
+        jsbsim.register("c172p", jsbsim.Airframe(k_pos=0.2, k_neg=0.3), axis="heave")
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"axes": ("pitch", "heave")}, r"axes\[1\]: must be one of"),
+    ({"axes": ("roll", "roll")}, r"axes\[1\]: 'roll' appears twice"),
+    ({"axes": ()}, r"axes: must be a sequence"),
+    ({"axes": "roll"}, r"axes: must be a sequence"),
+    ({"axes": AXES, "effectiveness": {"heave": 0.5}}, r"effectiveness\['heave'\]: not one of the plant's axes"),
+    ({"axes": AXES, "tau": {"roll": -1.0}}, r"tau \(roll\): must be positive"),
+    ({"axes": AXES, "delay": {"yaw": math.nan}}, r"delay \(yaw\): must be finite"),
+])
+def test_bad_axes_arguments_are_refused_naming_the_field(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        jsbsim.Plant("c172p", **kwargs)
+
+
+def test_an_aircraft_without_a_readable_surface_is_refused_naming_the_channel():
+    with pytest.raises(jsbsim.AirframeError, match=r"axes\[1\] \(roll\): f16: .*register it: .*axis='roll'"):
+        jsbsim.Plant("f16", axes=AXES)
+
+
+def test_bad_commands_are_refused_naming_the_channel(c172):
+    p = c172[0].nominal()
+    with pytest.raises(ValueError, match=r"u: must have one command per axis"):
+        p.step([0.0, 0.0])
+    with pytest.raises(ValueError, match=r"u\[2\] \(yaw\): must be finite"):
+        p.step([0.0, 0.0, math.inf])
+    with pytest.raises(ValueError, match=r"heave: must be one of"):
+        jsbsim.axes_command(p, heave=jsbsim.steps([(1.0, 0.1)]))
+    with pytest.raises(ValueError, match=r"a turn needs the roll axis"):
+        jsbsim.coordinated_turn(jsbsim.Plant("c172p", axes=("pitch",)))
+
+
+def test_each_axis_gets_a_design_of_relative_degree_3_in_the_plants_order(c172):
+    plant, models = c172
+    designs = jsbsim.design(plant, model=models)
+    assert [d.info["axis"] for d in designs] == list(AXES)
+    assert all(d.r == 3 and d.dt == plant.dt and d.adaptation == "observer" for d in designs)
+    # Another order: the same designs, reordered.
+    swapped = jsbsim.Plant("c172p", axes=("yaw", "pitch"))
+    again = jsbsim.design(swapped)
+    assert [d.info["axis"] for d in again] == ["yaw", "pitch"]
+    assert np.array_equal(bits(again[1].params["Phi_rm"]), bits(designs[0].params["Phi_rm"]))
+    with pytest.raises(ValueError, match=r"model: must give one model per axis"):
+        jsbsim.design(plant, model=models[:2])
+
+
+def test_the_coordinated_turn_of_the_recipes_law_is_no_worse_than_the_linear_design_and_better_degraded():
+    # Claims, fixed before the first run: nominal, the recipe's default law tracks every channel's
+    # hedged reference no worse than the linear design and lets no more sideslip through; with 40 %
+    # less aileron, it tracks bank better.
+    rows = jsbsim_axes.evaluate("c172p", 100.0, laws=("linear", "observer"),
+                                cases={k: jsbsim_axes.CASES[k] for k in ("nominal", "aileron x 0.6")})
+    got = {(r["case"], r["law"]): r for r in rows}
+    assert all(r["finite"] for r in rows)
+    lin, ada = got[("nominal", "linear")], got[("nominal", "observer")]
+    for a in AXES:
+        assert ada["rms_deg"][a] <= lin["rms_deg"][a], (a, ada["rms_deg"], lin["rms_deg"])
+    assert ada["peak_beta_deg"] <= lin["peak_beta_deg"]
+    deg_lin, deg_ada = got[("aileron x 0.6", "linear")], got[("aileron x 0.6", "observer")]
+    assert deg_ada["rms_deg"]["roll"] < deg_lin["rms_deg"]["roll"]
+
+
+def test_sim_run_flies_the_three_channels_with_a_channel_axis(c172):
+    plant, models = c172
+    designs = jsbsim.design(plant, model=models)
+    out = sim.run(designs, plant=plant.nominal(), command=jsbsim.coordinated_turn(plant), duration=2.0)
+    assert out["y"].shape == (200, 3) and out["delta"].shape == (200, 3) and len(out["ybar"]) == 3
+    assert out["y_com"][-1, 1] == 30 * DEG and out["y_com"][-1, 0] == 0.0
+    assert out["y"][-1, 1] > 5 * DEG               # banking right after the 1 s step
