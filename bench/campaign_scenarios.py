@@ -1,9 +1,12 @@
-"""Rates of the campaign scenarios beyond the R-50: ``linear`` (compiled loop) and ``jsbsim`` (sim.run).
+"""Rates of the campaign scenarios beyond the R-50: ``linear`` (compiled loop), ``jsbsim`` and
+``jsbsim_axes`` (sim.run).
 
-    .venv/bin/python bench/campaign_scenarios.py [--cases 4000] [--jsbsim-cases 40] [--json FILE]
+    .venv/bin/python bench/campaign_scenarios.py [--cases 4000] [--jsbsim-cases 40] [--axes-cases 200]
+        [--only NAME] [--json FILE]
 
-The specs are examples/campaigns/linear.toml (20 s at 100 Hz, 10 plant sub-steps, noisy sensors)
-and examples/campaigns/jsbsim.toml. "Excluding start-up": a throughput is the steady rate between
+The specs are examples/campaigns/linear.toml (20 s at 100 Hz, 10 plant sub-steps, noisy sensors),
+examples/campaigns/jsbsim.toml and examples/campaigns/jsbsim_axes.toml. ``--only``: measure one
+scenario and keep the others' numbers in FILE. "Excluding start-up": a throughput is the steady rate between
 the first finished part and the last (the first task's designs, the workers' imports and JSBSim's
 first trims are outside it); an in-process figure is timed after a first call. Prints a Markdown
 table (docs/campaigns.md) and writes the numbers as JSON. Wall-clock on whatever else the machine
@@ -46,13 +49,27 @@ def main() -> None:
     ap.add_argument("--cases", type=int, default=4000, help="linear cases per throughput run")
     ap.add_argument("--jsbsim-cases", type=int, default=40, help="jsbsim cases per throughput run")
     ap.add_argument("--json", default=str(ROOT / "bench" / "campaign_scenarios.json"))
+    ap.add_argument("--axes-cases", type=int, default=200, help="jsbsim_axes cases per throughput run (each "
+                    "worker's first task makes six designs: enough cases to see past it)")
+    ap.add_argument("--only", choices=("linear", "jsbsim", "jsbsim_axes"), help="one scenario")
     args = ap.parse_args()
+    path = pathlib.Path(args.json)
+    res: dict = json.loads(path.read_text()) if args.only and path.exists() else {}
+    res["cpus"] = os.cpu_count()
+    if args.only in (None, "linear"):
+        _linear(res, args.cases)
+    for name, n in (("jsbsim", args.jsbsim_cases), ("jsbsim_axes", args.axes_cases)):
+        if args.only in (None, name):
+            _jsbsim(res, name, n)
+    path.write_text(json.dumps(res, indent=1) + "\n")
+    print(table(res))
 
+
+def _linear(res: dict, n_cases: int) -> None:
     from aofc_rt import campaign
     from aofc_rt.campaign import engine
     from aofc_rt.studies import linear_loop
 
-    res: dict = {"cpus": os.cpu_count()}
     lin = campaign.load(ROOT / "examples" / "campaigns" / "linear.toml")
     b = engine.build(lin, lin.case(0))
     res["linear_samples"] = b.n
@@ -68,15 +85,17 @@ def main() -> None:
     engine.run_cases(lin, cases[:16])
     res["linear_case_in_process_ms"] = 1e3 * _time(lambda: engine.run_cases(lin, cases)) / len(cases)
     for workers in (1, 2):
-        res[f"linear_workers{workers}"] = _throughput(lin, args.cases, workers)
+        res[f"linear_workers{workers}"] = _throughput(lin, n_cases, workers)
 
-    jsb = campaign.load(ROOT / "examples" / "campaigns" / "jsbsim.toml")
+
+def _jsbsim(res: dict, name: str, n_cases: int) -> None:
+    from aofc_rt import campaign
+    from aofc_rt.campaign import engine
+    jsb = campaign.load(ROOT / "examples" / "campaigns" / f"{name}.toml")
     jcases = [jsb.case(i) for i in range(8)]
     engine.run_cases(jsb, jcases[:2])
-    res["jsbsim_case_in_process_s"] = _time(lambda: engine.run_cases(jsb, jcases[2:])) / 6
-    res["jsbsim_workers2"] = _throughput(jsb, args.jsbsim_cases, 2)
-    pathlib.Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
-    print(table(res))
+    res[f"{name}_case_in_process_s"] = _time(lambda: engine.run_cases(jsb, jcases[2:])) / 6
+    res[f"{name}_workers2"] = _throughput(jsb, n_cases, 2)
 
 
 def table(r: dict) -> str:
@@ -93,11 +112,14 @@ def table(r: dict) -> str:
         x = r[f"linear_workers{w}"]
         lines.append(f"| `linear`, {w} worker{'s' if w > 1 else ''}: {x['cases']} cases | {x['cases_per_s']:.0f} "
                      f"cases/s ({x['wall_s']:.1f} s wall) |")
-    j = r["jsbsim_workers2"]
-    lines += [f"| `jsbsim` (c172p, 18 s at 100 Hz, sim.run): one case in one process | "
-              f"{r['jsbsim_case_in_process_s']:.2f} s |",
-              f"| `jsbsim`, 2 workers: {j['cases']} cases | {j['cases_per_s']:.2f} cases/s "
-              f"({j['wall_s']:.1f} s wall) |"]
+    for name, what in (("jsbsim", "c172p, 18 s at 100 Hz"), ("jsbsim_axes", "c172p in three axes, 20 s at 100 Hz")):
+        if f"{name}_workers2" not in r:
+            continue
+        j = r[f"{name}_workers2"]
+        lines += [f"| `{name}` ({what}, sim.run): one case in one process | "
+                  f"{r[f'{name}_case_in_process_s']:.2f} s |",
+                  f"| `{name}`, 2 workers: {j['cases']} cases | {j['cases_per_s']:.2f} cases/s "
+                  f"({j['wall_s']:.1f} s wall) |"]
     return "\n".join(lines)
 
 

@@ -19,8 +19,8 @@ from .design import Actuator, Design, _state_space
 if TYPE_CHECKING:
     from . import _core, reference
 
-__all__ = ["run", "run_channels", "make_controller", "Plant", "Channels", "LinearPlant", "Sensors", "Measurement",
-           "KEYS", "OPTIONAL_KEYS"]
+__all__ = ["run", "run_channels", "channel", "make_controller", "Plant", "Channels", "LinearPlant", "Sensors",
+           "Measurement", "KEYS", "OPTIONAL_KEYS"]
 
 #: What a plant measures: ``(y, ybar)``, ``ybar`` a sequence of ``design.n_ybar`` numbers, or one
 #: number when ``n_ybar`` is 1.
@@ -300,6 +300,35 @@ def run_channels(designs: Sequence[Design], backend: str = "cpp", duration: floa
         y, ybar = measure(plant.step(u))
     out: dict[str, Any] = {"t": t_col, **col, "ybar": Ybar, "W": W, "V": V}
     return out
+
+
+def channel(out: dict, i: int) -> dict:
+    """Channel ``i`` of a :func:`run_channels` output as :func:`run` gives one design's: every
+    (n, N) column's ``[:, i]``, ``ybar``, ``W`` and ``V`` the i-th array, ``t`` as it is (views, no
+    copies). Other entries are left out. For the metrics and :func:`aofc_rt.plot.run` per channel.
+
+    Examples
+    --------
+    >>> from aofc_rt import r50
+    >>> d = r50.paper_design()
+    >>> out = run([d, d], plant=Channels([r50.Plant(d.dt), r50.Plant(d.dt)]),
+    ...           command=lambda t: [0.1, -0.1], duration=0.5)
+    >>> one = channel(out, 1)
+    >>> float(one["y_com"][0]), one["W"].shape == out["W"][1].shape
+    (-0.1, True)
+    """
+    ys = out["y"]
+    if not (isinstance(ys, np.ndarray) and ys.ndim == 2):
+        raise ValueError("out: must be a run_channels output (its y of shape (n, N))")
+    if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < ys.shape[1]:
+        raise ValueError(f"i: must be a channel, 0 <= i < {ys.shape[1]}, got {i!r}")
+    one: dict[str, Any] = {"t": out["t"]}
+    for k, v in out.items():
+        if k in ("ybar", "W", "V"):
+            one[k] = v[i]
+        elif isinstance(v, np.ndarray) and v.ndim == 2 and v.shape == ys.shape:
+            one[k] = v[:, i]
+    return one
 
 
 class Channels:

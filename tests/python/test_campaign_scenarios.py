@@ -1,4 +1,5 @@
-"""Campaign scenarios: the protocol, the built-in linear and jsbsim scenarios, a user's own by module:object."""
+"""Campaign scenarios: the protocol, the built-in linear, jsbsim and jsbsim_axes scenarios, a user's own by
+module:object."""
 import json
 import math
 import pathlib
@@ -120,7 +121,7 @@ def _same_rows(rows, table):
 # ---- the scenario key ---------------------------------------------------------------------------
 
 @pytest.mark.parametrize("name, message", [
-    ("nope", "unknown scenario 'nope'; built in: r50, linear, jsbsim, or give 'module:object'"),
+    ("nope", "unknown scenario 'nope'; built in: r50, linear, jsbsim, jsbsim_axes, or give 'module:object'"),
     ("no_such_module_here:X", "module 'no_such_module_here' does not import"),
     ("aofc_rt.campaign.scenario:Nothing", "module 'aofc_rt.campaign.scenario' has no 'Nothing'"),
     ("aofc_rt.campaign.scenario:STATES", "lacks parameters, design_keys, tables, metrics, worst, defaults, configure"),
@@ -387,3 +388,85 @@ def test_jsbsim_scenario_refuses_what_the_adapter_cannot_fly():
         campaign.loads(JSB.replace('"c172p"', '"no_such_plane"'), "j.toml")
     with pytest.raises(campaign.SpecError, match=r"\[designs.0\] .*trim"):
         campaign.loads(JSB.replace('aircraft = "c172p"', 'aircraft = "pc7"\nairspeed_kt = 150.0'), "j.toml")
+
+
+# ---- jsbsim_axes ---------------------------------------------------------------------------------
+
+AXES_SPEC = """
+scenario = "jsbsim_axes"
+[campaign]
+duration = 20.0
+[jsbsim]
+aircraft = "c172p"
+[turn]
+bank = 0.35
+[[designs]]
+name = "adaptive"
+[[designs]]
+name = "linear"
+adaptive = false
+[plant.effectiveness_roll]
+dist = "uniform"
+low = 0.5
+high = 1.0
+[plant.cg_shift_in]
+dist = "uniform"
+low = -2.0
+high = 2.0
+"""
+
+
+def test_jsbsim_axes_parameters_per_surface_in_the_documented_order():
+    pytest.importorskip("jsbsim")
+    s = campaign.loads(AXES_SPEC, "a.toml")
+    names = list(s.parameters)
+    assert names[:9] == [f"plant.{k}_{a}" for a in ("pitch", "roll", "yaw") for k in ("effectiveness", "tau", "rate")]
+    assert names[9:] == ["plant.delay_factor", "plant.cg_shift_in", "command.bank", "command.pitch"]
+    assert s.scenario.parameters["command.bank"].nominal == 0.35
+
+
+def test_jsbsim_axes_cases_fly_three_channels_and_give_the_same_row_again():
+    pytest.importorskip("jsbsim")
+    s = campaign.loads(AXES_SPEC, "a.toml")
+    b = engine.build(s, s.case(0))
+    assert [d.info["axis"] for d in b.design] == ["pitch", "roll", "yaw"]
+    assert b.plant.surfaces[1].effectiveness == s.case(0)["plant.effectiveness_roll"]
+    assert b.y_com.shape == (b.n, 3) and b.y_com[-1500, 1] == 0.35
+    rows = engine.run_cases(s, [s.case(0), s.case(1)])
+    assert [r["state"] for r in rows] == ["stable", "stable"]
+    assert all(math.isfinite(rows[0][m]) for m in s.scenario.metrics)
+    # The same case again (a new plant, sim.run): the same bits in every metric.
+    again = engine.row(s, engine.build(s, s.case(0)), engine.simulate(s, engine.build(s, s.case(0))))
+    assert all(bits(np.float64(again[m])) == bits(np.float64(rows[0][m])) for m in s.scenario.metrics)
+    assert rows[0]["peak_beta"] < 0.5 * math.pi / 180
+
+
+@pytest.mark.parametrize("edit, message", [
+    (('"c172p"', '"f16"'), r"\[jsbsim\] aircraft: roll: .*f16"),
+    (("bank = 0.35", "bank = 0.35\nyaw = 1.0"), r"\[turn\] yaw: unknown key; known: bank, pitch"),
+    (("duration = 20.0", "duration = 12.0"), r"duration: must cover the turn, 20 s"),
+])
+def test_a_malformed_jsbsim_axes_spec_is_refused_naming_the_table_and_key(edit, message):
+    pytest.importorskip("jsbsim")
+    with pytest.raises(campaign.SpecError, match=message):
+        campaign.loads(AXES_SPEC.replace(*edit), "a.toml")
+
+
+def test_jsbsim_axes_rerun_draws_a_figure_per_channel(tmp_path):
+    pytest.importorskip("jsbsim")
+    s = campaign.loads(AXES_SPEC, "a.toml")
+    out = tmp_path / "axes"
+    results.prepare(out, s)
+    rows = engine.run_cases(s, [s.case(i) for i in range(2)])
+    results.write_part(out, 0, 2, rows)
+    assert campaign.main(["rerun", str(out), "--case", "1"]) == 0
+    again = json.loads((out / "case-1" / "case.json").read_text())
+    assert again["rms_e_away_roll"] == rows[1]["rms_e_away_roll"]
+    assert all((out / "case-1" / f"case-ch{i}.png").stat().st_size > 0 for i in range(3))
+    assert "scenario jsbsim_axes" in (report.write(out) / "report.md").read_text()
+
+
+def test_example_jsbsim_axes_spec_loads():
+    pytest.importorskip("jsbsim")
+    s = campaign.load(ROOT / "examples" / "campaigns" / "jsbsim_axes.toml")
+    assert s.scenario_name == "jsbsim_axes" and [d.name for d in s.designs] == ["adaptive", "linear"]

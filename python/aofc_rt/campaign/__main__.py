@@ -50,11 +50,18 @@ def _rerun(args) -> int:
     folder.mkdir(parents=True, exist_ok=True)
     keep = {k: v for k, v in row.items() if not (isinstance(v, float) and not math.isfinite(v))}
     (folder / "case.json").write_text(json.dumps(keep, indent=1) + "\n", encoding="utf-8")
-    fig = plot.run(out, b.design, title=f"case {args.case} ({case['design']}, sample {case['sample']}, "
-                                          f"seed {case['seed']}): {row['state']}")
-    fig.savefig(folder / "case.png", dpi=90)
+    title = f"case {args.case} ({case['design']}, sample {case['sample']}, seed {case['seed']}): {row['state']}"
+    if isinstance(b.design, (list, tuple)):          # several channels: a figure per channel
+        from .. import sim
+        names = []
+        for i, d in enumerate(b.design):
+            names.append(f"case-ch{i}.png")
+            plot.run(sim.channel(out, i), d, title=f"{title}, channel {i}").savefig(folder / names[-1], dpi=90)
+    else:
+        names = ["case.png"]
+        plot.run(out, b.design, title=title).savefig(folder / "case.png", dpi=90)
     print(json.dumps(keep, indent=1))
-    print(f"wrote {folder}/case.json, case.png")
+    print(f"wrote {folder}/case.json, {', '.join(names)}")
     return 0
 
 

@@ -17,6 +17,8 @@ Built in:
   :class:`aofc_rt.sim.LinearPlant` in the compiled linear loop (the same bits as ``sim.run``).
 - ``jsbsim``: any aircraft :class:`aofc_rt.jsbsim.Plant` accepts (``[jsbsim]``), designed by
   :func:`aofc_rt.jsbsim.design`, flown through ``sim.run`` on the workers.
+- ``jsbsim_axes``: such an aircraft in pitch, roll and sideslip at once (``Plant(aircraft,
+  axes=...)``), one design per axis, flying :func:`aofc_rt.jsbsim.coordinated_turn`.
 """
 from __future__ import annotations
 
@@ -38,6 +40,7 @@ BUILT_IN: dict[str, str] = {
     "r50": "aofc_rt.campaign.scenarios.r50:R50",
     "linear": "aofc_rt.campaign.scenarios.linear:Linear",
     "jsbsim": "aofc_rt.campaign.scenarios.jsbsim:JSBSim",
+    "jsbsim_axes": "aofc_rt.campaign.scenarios.jsbsim_axes:JSBSimAxes",
 }
 
 
@@ -69,13 +72,15 @@ class Parameter:
 class Flight:
     """One case made ready to fly: ``(design, plant, command, duration)`` and what scoring needs.
 
-    ``plant`` is fresh (never stepped): flying it consumes it. ``info``: anything the scenario's
-    :meth:`Scenario.score` reads back (``out["flight"].info``). Unpacks as the four.
+    ``plant`` is fresh (never stepped): flying it consumes it. ``design`` may be a sequence of
+    designs, one per channel of the plant (``sim.run`` flies them as a ``MultiController``).
+    ``info``: anything the scenario's :meth:`Scenario.score` reads back (``out["flight"].info``).
+    Unpacks as the four.
     """
 
     design: Any
     plant: Any
-    command: Callable[[float], float]
+    command: Callable[[float], Any]
     duration: float
     info: dict = dataclasses.field(default_factory=dict)
     error: str | None = None
@@ -86,15 +91,22 @@ class Flight:
     @property
     def n(self) -> int:
         """Samples flown: ``round(duration / dt)``, as ``sim.run`` counts them."""
-        return int(round(self.duration / self.design.dt))
+        return int(round(self.duration / self.dt))
+
+    @property
+    def dt(self) -> float:
+        """The design's sample period (the first channel's, for a sequence of designs)."""
+        return self.design.dt if hasattr(self.design, "dt") else self.design[0].dt
 
     @property
     def y_com(self) -> np.ndarray:
-        """The command's samples ``command(k dt)``, as ``sim.run`` reads them."""
-        t = np.arange(self.n) * self.design.dt
+        """The command's samples ``command(k dt)``, as ``sim.run`` reads them ((n, N) for N channels)."""
+        t = np.arange(self.n) * self.dt
         samples = getattr(self.command, "samples", None)
         if samples is not None:
             return np.asarray(samples(t), dtype=float)
+        if not hasattr(self.design, "dt"):          # one value per channel: (n, N)
+            return np.array([[float(v) for v in self.command(float(x))] for x in t])
         return np.array([float(self.command(float(x))) for x in t])
 
 
