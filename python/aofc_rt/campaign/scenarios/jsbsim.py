@@ -54,6 +54,21 @@ def _recipe(trim: tuple, rate_hz: float, options: tuple) -> _design.Design:
                              bandwidth=opts["bandwidth"] or None, amplitude=opts["amplitude"])
 
 
+def trim_table(tables, fail) -> dict[str, Any]:
+    """The ``[jsbsim]`` table (aircraft and trim condition) with its defaults, each key checked."""
+    trim: dict[str, Any] = dict(_TRIM)
+    for key, val in dict(tables.get("jsbsim", {})).items():
+        if key not in _TRIM:
+            fail("jsbsim", f"{key}: unknown key; known: {', '.join(_TRIM)}")
+        if key == "aircraft":
+            if not isinstance(val, str):
+                fail("jsbsim", f"aircraft: must be a name, got {val!r}")
+        elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
+            fail("jsbsim", f"{key}: must be a finite number, got {val!r}")
+        trim[key] = val
+    return trim
+
+
 class JSBSim(RecipeScenario):
     """The ``jsbsim`` scenario (see the module)."""
 
@@ -82,16 +97,7 @@ class JSBSim(RecipeScenario):
         def fail(table, msg):
             raise ValueError(f"[{table}] {msg}")
 
-        trim: dict[str, Any] = dict(_TRIM)
-        for key, val in dict(tables.get("jsbsim", {})).items():
-            if key not in _TRIM:
-                fail("jsbsim", f"{key}: unknown key; known: {', '.join(_TRIM)}")
-            if key == "aircraft":
-                if not isinstance(val, str):
-                    fail("jsbsim", f"aircraft: must be a name, got {val!r}")
-            elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-                fail("jsbsim", f"{key}: must be a finite number, got {val!r}")
-            trim[key] = val
+        trim = trim_table(tables, fail)
         try:
             af = _jsbsim.airframe(trim["aircraft"])
         except ValueError as exc:                  # AirframeError: what is missing and how to add it

@@ -31,7 +31,6 @@ any channel is (:func:`aofc_rt.metrics.diverged`), else ``stable``.
 from __future__ import annotations
 
 import functools
-import math
 import warnings
 from typing import Any
 
@@ -42,11 +41,11 @@ from ... import jsbsim as _jsbsim
 from ... import metrics as _metrics
 from ... import sim as _sim
 from ..scenario import Flight, Parameter, numbers
+from .jsbsim import _TRIM, trim_table
 
 __all__ = ["JSBSimAxes", "AXES", "METRICS", "DESIGN_KEYS"]
 
 AXES = ("pitch", "roll", "yaw")
-_TRIM: dict[str, Any] = {"aircraft": "c172p", "airspeed_kt": 100.0, "altitude_ft": 5000.0, "fdm_rate_hz": 500.0}
 _TURN = {"bank": 30 * _jsbsim.DEG, "pitch": 3 * _jsbsim.DEG}
 #: The turn's length [s]: coordinated_turn levels the wings at 16 s; 4 s to settle.
 TURN_S = 20.0
@@ -101,16 +100,7 @@ class JSBSimAxes:
         def fail(table, msg):
             raise ValueError(f"[{table}] {msg}")
 
-        trim: dict[str, Any] = dict(_TRIM)
-        for key, val in dict(tables.get("jsbsim", {})).items():
-            if key not in _TRIM:
-                fail("jsbsim", f"{key}: unknown key; known: {', '.join(_TRIM)}")
-            if key == "aircraft":
-                if not isinstance(val, str):
-                    fail("jsbsim", f"aircraft: must be a name, got {val!r}")
-            elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-                fail("jsbsim", f"{key}: must be a finite number, got {val!r}")
-            trim[key] = val
+        trim = trim_table(tables, fail)
         airframes = {}
         for a in AXES:
             try:
