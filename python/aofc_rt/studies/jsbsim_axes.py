@@ -1,11 +1,12 @@
 """A whole JSBSim aircraft in three axes: pitch, roll and sideslip flown at once (docs/jsbsim.md, "Three axes").
 
-For each aircraft, law and case, :func:`evaluate` flies the recipe's three designs
+For each aircraft, command, law and case, :func:`evaluate` flies the recipe's three designs
 (:func:`aofc_rt.jsbsim.design` on ``Plant(aircraft, axes=AXES)``, every channel's model the nominal
-aircraft's) through :func:`aofc_rt.jsbsim.coordinated_turn`: bank to 30° and back, β held at 0, pitch
-steps of ±3° during the turn. The cases (:data:`CASES`) are the nominal aircraft, 40 % less aileron
+aircraft's). The commands (:data:`COMMANDS`): :func:`aofc_rt.jsbsim.coordinated_turn` (bank to 30°
+and back, β held at 0, pitch steps of ±3° during the turn) and :func:`bank_steps` (±30°). The cases
+(:data:`CASES`) are the nominal aircraft, 40 % less aileron
 effectiveness and the c.g. moved 3 in aft. The measures (:func:`measure`): RMS tracking error of each
-channel against its hedged reference model away from the command's onsets, the peak sideslip, the
+channel against its hedged reference model away from the onsets of any channel's command, the peak sideslip, the
 share of the time any surface sits on a position limit, and the RMS surface rates.
 
 ``python -m aofc_rt.studies.jsbsim_axes [--only c172p] [--out DIR]`` prints the markdown table, and with
@@ -25,8 +26,8 @@ import numpy as np
 from .. import jsbsim as _jsb
 from .. import sim
 
-__all__ = ["AXES", "AIRCRAFT", "LAWS", "CASES", "DURATION_S", "ONSETS", "SETTLE_S", "evaluate", "measure",
-           "table", "figure", "main"]
+__all__ = ["AXES", "AIRCRAFT", "LAWS", "CASES", "COMMANDS", "DURATION_S", "SETTLE_S", "bank_steps", "evaluate",
+           "measure", "table", "figure", "main"]
 
 AXES = ("pitch", "roll", "yaw")
 #: (aircraft, trim airspeed [kt]), 5,000 ft: the c172p, the one the tests judge, and the c182, which
@@ -42,9 +43,17 @@ CASES: Mapping[str, Mapping[str, Any]] = {
     "c.g. 3 in aft": {"cg_shift_in": 3.0},
 }
 DURATION_S = 20.0
-#: The command's onsets [s] (coordinated_turn's) and the time after each left out of the RMS [s].
-ONSETS = (1.0, 5.0, 9.0, 13.0, 16.0)
+#: The time after each onset of any channel's command left out of the RMS [s].
 SETTLE_S = 2.0
+
+
+def bank_steps(plant, bank: float = 30 * _jsb.DEG):
+    """Bank steps of +``bank`` at 1 s, −``bank`` at 6 s, level at 11 s; β and pitch held at 0."""
+    return _jsb.axes_command(plant, roll=_jsb.steps([(1.0, bank), (6.0, -bank), (11.0, 0.0)]))
+
+
+#: The commands flown: the coordinated turn (with its pitch steps) and bank steps of ±30°.
+COMMANDS = {"turn": _jsb.coordinated_turn, "bank steps": bank_steps}
 
 
 def _designs(plant, law: str, models):
@@ -57,7 +66,8 @@ def measure(out: Mapping[str, np.ndarray], plant) -> dict[str, Any]:
     """The measures of one three-axis flight (see the module's docstring); angles in degrees."""
     t = out["t"]
     away = np.ones(len(t), bool)
-    for t0 in ONSETS:
+    onsets = t[1:][np.any(np.diff(out["y_com"], axis=0) != 0, axis=1)]
+    for t0 in onsets:
         away &= ~((t >= t0) & (t < t0 + SETTLE_S))
     e = out["y_rm"] - out["y"]
     rms = np.sqrt(np.mean(e[away] ** 2, axis=0)) / _jsb.DEG
@@ -75,32 +85,35 @@ def measure(out: Mapping[str, np.ndarray], plant) -> dict[str, Any]:
 
 
 def evaluate(aircraft: str = "c172p", airspeed_kt: float = 100.0, laws: Sequence[str] = LAWS,
-             cases: Mapping[str, Mapping[str, Any]] = CASES, keep: bool = False) -> list[dict[str, Any]]:
-    """One row per (case, law): the measures of the turn; with ``keep``, the run's output too."""
+             cases: Mapping[str, Mapping[str, Any]] = CASES, keep: bool = False,
+             commands: Sequence[str] = ("turn",)) -> list[dict[str, Any]]:
+    """One row per (command, case, law) of :data:`COMMANDS`' ``commands``: the measures; with ``keep``,
+    the run's output too."""
     nominal = _jsb.AxesPlant(aircraft, axes=AXES, airspeed_kt=airspeed_kt)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")          # a lowered bandwidth is recorded in each design's info
         models = _jsb.identify_axes(nominal)
         designs = {law: _designs(nominal, law, models) for law in laws}
     rows = []
-    for case, kw in cases.items():
-        for law in laws:
-            plant = _jsb.AxesPlant(aircraft, axes=AXES, airspeed_kt=airspeed_kt, **kw)
-            out = sim.run(designs[law], plant=plant, command=_jsb.coordinated_turn(plant), duration=DURATION_S)
-            row = {"aircraft": aircraft, "case": case, "law": law, **measure(out, plant)}
-            if keep:
-                row["out"], row["designs"] = out, designs[law]
-            rows.append(row)
+    for command in commands:
+        for case, kw in cases.items():
+            for law in laws:
+                plant = _jsb.AxesPlant(aircraft, axes=AXES, airspeed_kt=airspeed_kt, **kw)
+                out = sim.run(designs[law], plant=plant, command=COMMANDS[command](plant), duration=DURATION_S)
+                row = {"aircraft": aircraft, "command": command, "case": case, "law": law, **measure(out, plant)}
+                if keep:
+                    row["out"], row["designs"] = out, designs[law]
+                rows.append(row)
     return rows
 
 
 def table(rows: Sequence[Mapping[str, Any]]) -> str:
     """The markdown table of :func:`evaluate`'s rows."""
-    lines = ["| aircraft | case | law | RMS e θ / φ / β [°] | peak β [°] | on a limit | RMS rate δe / δa / δr [°/s] |",
-             "|---|---|---|--:|--:|--:|--:|"]
+    lines = ["| aircraft | command | case | law | RMS e θ / φ / β [°] | peak β [°] | on a limit | "
+             "RMS rate δe / δa / δr [°/s] |", "|---|---|---|---|--:|--:|--:|--:|"]
     for r in rows:
         e, rt = r["rms_deg"], r["rate_deg_s"]
-        lines.append(f"| {r['aircraft']} | {r['case']} | {r['law']} | "
+        lines.append(f"| {r['aircraft']} | {r['command']} | {r['case']} | {r['law']} | "
                      + " / ".join(f"{e[a]:.3f}" for a in AXES) + f" | {r['peak_beta_deg']:.2f} | "
                      + f"{100 * r['on_limit']:.1f} % | " + " / ".join(f"{rt[a]:.2f}" for a in AXES) + " |")
     return "\n".join(lines)
@@ -124,7 +137,7 @@ def figure(row: Mapping[str, Any], path: str) -> None:
     axs[3].set_ylabel("surface from trim [°]")
     axs[3].set_xlabel("t [s]")
     axs[3].legend(loc="upper right", fontsize=8)
-    axs[0].set_title(f"{row['aircraft']}, three axes, {row['law']} law, {row['case']}: the coordinated turn")
+    axs[0].set_title(f"{row['aircraft']}, three axes, {row['law']} law, {row['case']}: {row['command']}")
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
@@ -138,10 +151,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     chosen = [a for a in AIRCRAFT if args.only is None or a[0] in args.only.split(",")]
     rows: list[dict[str, Any]] = []
     for name, kt in chosen:
-        got = evaluate(name, kt, keep=args.out is not None)
+        got = evaluate(name, kt, keep=args.out is not None, commands=tuple(COMMANDS))
         if args.out:
             os.makedirs(args.out, exist_ok=True)
-            figure(next(r for r in got if r["case"] == "nominal" and r["law"] == "observer"),
+            figure(next(r for r in got if r["command"] == "turn" and r["case"] == "nominal" and r["law"] == "observer"),
                    os.path.join(args.out, f"jsbsim_{name}_axes.png"))
         rows += got
     text = table(rows)
