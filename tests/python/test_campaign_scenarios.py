@@ -425,6 +425,7 @@ def test_jsbsim_axes_parameters_per_surface_in_the_documented_order():
     assert s.scenario.parameters["command.bank"].nominal == 0.35
 
 
+@pytest.mark.slow                  # 20 s three-axis JSBSim flights
 def test_jsbsim_axes_cases_fly_three_channels_and_give_the_same_row_again():
     pytest.importorskip("jsbsim")
     s = campaign.loads(AXES_SPEC, "a.toml")
@@ -452,6 +453,7 @@ def test_a_malformed_jsbsim_axes_spec_is_refused_naming_the_table_and_key(edit, 
         campaign.loads(AXES_SPEC.replace(*edit), "a.toml")
 
 
+@pytest.mark.slow                  # 20 s three-axis JSBSim flights
 def test_jsbsim_axes_rerun_draws_a_figure_per_channel(tmp_path):
     pytest.importorskip("jsbsim")
     s = campaign.loads(AXES_SPEC, "a.toml")
