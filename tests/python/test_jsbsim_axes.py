@@ -121,7 +121,7 @@ def test_each_axis_gets_a_design_of_relative_degree_3_in_the_plants_order(c172):
         jsbsim.design(plant, model=models[:2])
 
 
-@pytest.mark.slow                  # eight JSBSim designs and four 20 s flights
+@pytest.mark.slow                  # six designs and four 20 s flights on JSBSim
 def test_the_coordinated_turn_of_the_recipes_law_is_no_worse_than_the_linear_design_and_better_degraded():
     # Claims, fixed before the first run: nominal, the recipe's default law tracks every channel's
     # hedged reference no worse than the linear design and lets no more sideslip through; with 40 %
