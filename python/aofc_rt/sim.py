@@ -516,6 +516,11 @@ class Sensors:
     Measurement k is the plant's plus the bias plus ``noise`` times the k-th draw of
     ``default_rng(seed).standard_normal(m)`` (m measurements), summed in that order: the compiled
     R-50 loop's noisy sensors give the same bits with the (n, m) draw of the same generator.
+
+    A plant of N channels (``y`` gives N numbers and one ȳ per channel, as for
+    :func:`run_channels`): ``noise`` and ``bias`` are one number for all, or one entry per channel,
+    each a number or one per measurement of that channel. One draw per sample covers every
+    measurement, channel after channel (y_i, then its ȳ_i); ``truth`` keeps the N true y of each.
     """
 
     def __init__(self, plant, noise, bias=0.0, seed=None) -> None:
@@ -526,7 +531,9 @@ class Sensors:
         self.truth: list[float] = []
         self._noise_spec, self._bias_spec = noise, bias
         self._noise: tuple[float, ...] | None = None
-        self._m = self._measure(plant.y)
+        first = plant.y
+        self._multi = not isinstance(first[0], numbers.Real)
+        self._m = self._measure_channels(first) if self._multi else self._measure(first)
         names = getattr(plant, "output_names", None)
         if names is not None:
             self.output_names = names
@@ -552,12 +559,40 @@ class Sensors:
         out = [float(v) + b + s * float(e) for v, b, s, e in zip([y, *ybar], self._bias, self._noise, w)]
         return out[0], out[1:]
 
+    def _measure_channels(self, m):
+        y, ybar = m
+        ys = [float(v) for v in y]
+        ybars = [[b] if isinstance(b, numbers.Real) else list(b) for b in ybar]
+        counts = [1 + len(b) for b in ybars]
+        if self._noise is None:               # per channel, then flat in the draw's order
+            def flat(field, spec, nonneg):
+                per = [spec] * len(ys) if spec is None or isinstance(spec, numbers.Real) else list(spec)
+                if len(per) != len(ys):
+                    raise ValueError(f"{field}: must be one number, or one entry per channel ({len(ys)}), got {spec!r}")
+                return tuple(v for i, c in enumerate(counts)
+                             for v in LinearPlant._per_output(f"{field}[{i}]", per[i], c, nonneg))
+            self._noise = flat("noise", self._noise_spec, True)
+            self._bias = flat("bias", self._bias_spec, False)
+        self.truth.append(ys)
+        vals = [v for yi, bi in zip(ys, ybars) for v in (yi, *bi)]
+        w = self._rng.standard_normal(len(vals))
+        out = [float(v) + b + s * float(e) for v, b, s, e in zip(vals, self._bias, self._noise, w)]
+        y_out, ybar_out, k = [], [], 0
+        for c in counts:
+            y_out.append(out[k])
+            ybar_out.append(out[k + 1:k + c])
+            k += c
+        return y_out, ybar_out
+
     @property
     def y(self) -> Measurement:
+        if self._multi:
+            return list(self._m[0]), [list(b) for b in self._m[1]]
         return self._m[0], list(self._m[1])
 
     def step(self, u: float) -> Measurement:
-        self._m = self._measure(self.plant.step(u))
+        m = self.plant.step(u)
+        self._m = self._measure_channels(m) if self._multi else self._measure(m)
         if self._has_delta:
             self.delta = self.plant.delta
         return self.y

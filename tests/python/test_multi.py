@@ -205,3 +205,31 @@ def test_sim_run_of_several_designs_refuses_a_wrong_count(designs):
         sim.run(list(designs), duration=0.1)
     with pytest.raises(ValueError, match=r"plants\[1\]\.dt: is 0\.01, plants\[0\]'s is 0\.005"):
         sim.Channels([r50.Plant(dt=0.005), r50.Plant(dt=0.01)])
+
+
+def test_sensors_on_several_channels_draw_once_per_sample_channel_after_channel(designs):
+    from aofc_rt import sim
+    noise = [(0.01, 0.02), 0.0, 0.005]
+    bias = [0.001, 0.0, (0.002,)]
+    noisy = sim.Sensors(sim.Channels(_plants(designs)), noise, bias, seed=7)
+    out = sim.run(list(designs), plant=noisy, command=lambda t: [0.1, -0.05, 0.1 * (t >= 0.1)], duration=0.5)
+    n = len(out["t"])
+    # Each sample's draw covers every measurement: y_0, q_0, y_1, its ȳ, y_2 (no ȳ).
+    counts = [1 + d.n_ybar for d in designs]
+    w = np.random.default_rng(7).standard_normal((n, sum(counts)))
+    truth = np.array(noisy.truth[:n])
+    assert np.array_equal(bits(out["y"][:, 0]), bits(truth[:, 0] + 0.001 + 0.01 * w[:, 0]))
+    assert np.array_equal(bits(out["y"][:, 2]), bits(truth[:, 2] + 0.002 + 0.005 * w[:, sum(counts[:2])]))
+    # A channel without noise or bias measures its plant's own output.
+    assert np.array_equal(bits(out["y"][:, 1]), bits(truth[:, 1]))
+    assert not np.array_equal(out["y"][:, 0], truth[:, 0])
+
+
+def test_sensors_on_several_channels_refuse_a_wrong_layout(designs):
+    from aofc_rt import sim
+    with pytest.raises(ValueError, match=r"noise: must be one number, or one entry per channel \(3\)"):
+        sim.Sensors(sim.Channels(_plants(designs)), [0.1, 0.1])
+    with pytest.raises(ValueError, match=r"bias\[2\]: must be finite, one per output"):
+        sim.Sensors(sim.Channels(_plants(designs)), 0.0, [0.0, 0.0, (0.1, 0.2)])
+    with pytest.raises(ValueError, match=r"noise\[0\]: must be >= 0"):
+        sim.Sensors(sim.Channels(_plants(designs)), [-1.0, 0.0, 0.0])
