@@ -1,7 +1,8 @@
 # Cross targets (docs/deploy.md): the generated C API of the R-50 paper design
 # built for x86-64 (the golden), aarch64 and armhf Linux (qemu-user) and Cortex-M7/M4F bare metal
 # (qemu-system-arm), every output record compared bit for bit, then the footprint tables and the
-# worst case per step over the stress streams (cross/footprint.py: fails on an unmet goal).
+# worst case per step over the stress streams (cross/footprint.py: fails on an unmet goal). Also one C
+# API of three R-50-sized channels, replayed on every target the same way (channels).
 # Run from the repository root: make cross (the Makefile sets up the packages and .venv first).
 SHELL := /bin/bash
 .SHELLFLAGS := -o pipefail -c
@@ -16,11 +17,11 @@ QEMU_TIMEOUT := timeout 300
 SCALARS := double float
 TRACES := paper random
 
-.PHONY: all linux firmware footprint
+.PHONY: all linux firmware channels footprint
 .DELETE_ON_ERROR:
 .SECONDARY:
 
-all: linux firmware footprint
+all: linux firmware channels footprint
 
 # ---- generated code and traces
 $(B)/$(NAME).design: $(wildcard python/aofc_rt/*.py)
@@ -184,6 +185,106 @@ firmware: $(foreach f,$(FIRMWARE),$(B)/fw_$(f)/fw.log) $(B)/heap_guard.ok
 
 ASSERT_IMAGES := $(foreach f,$(FIRMWARE),$(B)/fw_$(f)/assert/fp1.elf $(B)/fw_$(f)/assert/fp2.elf)
 
+# ---- Several channels (docs/deploy.md, "Several channels"): one C API of three R-50-sized channels
+# (cross/traces.py channel_designs), its trace replayed through cross/replay_multi.c on every target
+# as the single channel's are: x86-64 double equals aofc_rt.MultiController, every other target
+# x86-64's records of its scalar; the M7 double images give the three channels' footprint.
+MULTI := r50m
+MULTI_CH := $(foreach i,0 1 2,$(MULTI)_ch$(i))
+# Float on aarch64 and armhf would run the float code those targets' single-channel replays already
+# cover under a C layer that does not depend on the scalar: left out for the CI budget. x86-64 float
+# is the M4F's golden.
+MULTI_LINUX := x86_double x86_float aarch64_double armhf_double
+MULTI_FW := m7_double m4_float
+MULTI_SRC := cross/replay_multi.c cross/replay_multi.h
+multi_flags = -I$(B)/gen/$(1) -Icross -DCROSS_HEADER='"$(MULTI).h"' -DCROSS_NAME=$(MULTI) \
+  -DCROSS_REPLAY='"replay_multi.h"'
+# $(call multi_obj,DIR): the generated NAME.c and the channels' objects in DIR
+multi_obj = $(addprefix $(1)/,$(MULTI).o $(addsuffix .o,$(MULTI_CH)))
+
+$(B)/channels/.done: cross/traces.py $(wildcard python/aofc_rt/*.py)
+	mkdir -p $(@D)
+	cd /tmp && $(VPY) $(CURDIR)/cross/traces.py write-channels $(CURDIR)/$(@D)
+	touch $@
+
+$(B)/gen/%/$(MULTI).c: $(B)/channels/.done python/aofc_rt/export.py python/aofc_rt/c_api.py \
+  $(wildcard python/aofc_rt/c_api_template/*)
+	$(VPY) -m aofc_rt.export $(foreach i,0 1 2,$(B)/channels/ch$(i).design) --name $(MULTI) --out $(@D) \
+	  --scalar $* >/dev/null
+	touch $@
+
+# The Linux replays compile the channels' .cpp as one translation unit: they share one set of
+# Traits, so the core's templates compile once (the same code in a third of the time; channels of
+# different Traits would not compile so). The firmware compiles them apart, as a flight build does.
+$(B)/gen/%/$(MULTI)_unity.cpp: $(B)/gen/%/$(MULTI).c
+	printf '#include "%s.cpp"\n' $(MULTI_CH) > $@
+
+# $(call linux_multi_rules,ARCH,SCALAR): the channels with g++, NAME.c with gcc (C11).
+define linux_multi_rules
+$(B)/$(1)_$(2)/multi/channels.o: $(B)/gen/$(2)/$(MULTI)_unity.cpp $(CORE)
+	mkdir -p $$(@D)
+	$(PREFIX_$(1))g++ -std=c++17 $(FLAGS) -I$(B)/gen/$(2) -Icpp/include -isystem $(EIGEN) -c $$< -o $$@
+$(B)/$(1)_$(2)/multi/replay: cross/linux_main.c $(MULTI_SRC) $(B)/$(1)_$(2)/multi/channels.o
+	$(PREFIX_$(1))gcc -std=c11 $(FLAGS) -I$(B)/gen/$(2) -c $(B)/gen/$(2)/$(MULTI).c -o $$(@D)/$(MULTI).o
+	$(PREFIX_$(1))gcc -std=c11 $(FLAGS) $(call multi_flags,$(2)) -c cross/replay_multi.c -o $$(@D)/replay.o
+	$(PREFIX_$(1))gcc -std=c11 $(FLAGS) $(call multi_flags,$(2)) -c cross/linux_main.c -o $$(@D)/main.o
+	$(PREFIX_$(1))g++ -static $$(@D)/main.o $$(@D)/replay.o $$(@D)/$(MULTI).o $$(@D)/channels.o -o $$@
+$(B)/$(1)_$(2)/multi/.ran: $(B)/$(1)_$(2)/multi/replay $(B)/channels/.done
+	$(RUN_$(1)) $$< $(B)/channels/channels_$(2).trc $$(@D)/channels.out
+	touch $$@
+endef
+$(foreach t,$(MULTI_LINUX),$(eval $(call linux_multi_rules,$(firstword $(subst _, ,$(t))),$(lastword $(subst _, ,$(t))))))
+
+$(B)/x86_%/multi/golden.h: $(B)/x86_%/multi/.ran cross/traces.py
+	$(VPY) cross/traces.py header $@ channels=$(B)/channels/channels_$*.trc:$(B)/x86_$*/multi/channels.out
+
+# $(call fw_multi_rules,CPU,SCALAR): the replay image (fw.elf) and the footprint images fpm0 (no
+# controller), fpm1 (init + step), fpm2 (every function fp2 calls), as for one channel.
+define fw_multi_rules
+$(B)/fw_$(1)_$(2)/multi/%.o: $(B)/gen/$(2)/$(MULTI).c $(CORE)
+	mkdir -p $$(@D)
+	cd $$(@D) && arm-none-eabi-g++ $(FW_CXX) $(ARCH_$(1)) $(FW_FLAGS) -I$(CURDIR)/$(B)/gen/$(2) -I$(CURDIR)/cpp/include \
+	  -isystem $(EIGEN) -c $(CURDIR)/$(B)/gen/$(2)/$$*.cpp -o $$*.o
+$(B)/fw_$(1)_$(2)/multi/$(MULTI).o: $(B)/gen/$(2)/$(MULTI).c
+	mkdir -p $$(@D)
+	arm-none-eabi-gcc -std=c11 $(ARCH_$(1)) $(FW_FLAGS) -I$(B)/gen/$(2) -c $$< -o $$@
+$(B)/fw_$(1)_$(2)/multi/replay.o: $(MULTI_SRC) $(B)/gen/$(2)/$(MULTI).c
+	mkdir -p $$(@D)
+	arm-none-eabi-gcc -std=c11 $(ARCH_$(1)) $(FW_FLAGS) $(call multi_flags,$(2)) -c cross/replay_multi.c -o $$@
+$(B)/fw_$(1)_$(2)/multi/fwm_main.o: cross/fw/fwm_main.c cross/fw/measure.h cross/fw/semihost.h $(MULTI_SRC) \
+  $(B)/x86_$(2)/multi/golden.h
+	mkdir -p $$(@D)
+	arm-none-eabi-gcc -std=c11 $(ARCH_$(1)) $(FW_FLAGS) $(call multi_flags,$(2)) -Icross/fw -I$(B)/x86_$(2)/multi \
+	  -DCROSS_GOLDEN='"golden.h"' -c $$< -o $$@
+$(B)/fw_$(1)_$(2)/multi/fpm%.o: cross/fw/fpm_main.c $(MULTI_SRC) $(B)/gen/$(2)/$(MULTI).c
+	mkdir -p $$(@D)
+	arm-none-eabi-gcc -std=c11 $(ARCH_$(1)) $(FW_FLAGS) $(call multi_flags,$(2)) -DFP_VARIANT=$$* -c $$< -o $$@
+$(B)/fw_$(1)_$(2)/multi/fw.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o multi/fwm_main.o multi/replay.o) \
+  $(call multi_obj,$(B)/fw_$(1)_$(2)/multi)
+	arm-none-eabi-g++ $(ARCH_$(1)) $(FW_LINK) -Wl,-Map=$$(@D)/fw.map $$^ -o $$@
+$(B)/fw_$(1)_$(2)/multi/fpm0.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o multi/fpm0.o)
+	arm-none-eabi-g++ $(ARCH_$(1)) $(FW_LINK) -Wl,-Map=$$(@D)/fpm0.map $$^ -o $$@
+$(B)/fw_$(1)_$(2)/multi/fpm%.elf: $(addprefix $(B)/fw_$(1)_$(2)/,fw/startup.o multi/fpm%.o) \
+  $(call multi_obj,$(B)/fw_$(1)_$(2)/multi)
+	arm-none-eabi-g++ $(ARCH_$(1)) $(FW_LINK) -Wl,-Map=$$(@D)/fpm$$*.map $$^ -o $$@
+$(B)/fw_$(1)_$(2)/multi/fw.log: $(B)/fw_$(1)_$(2)/multi/fw.elf
+	cd $$(@D) && $(QEMU_TIMEOUT) qemu-system-arm -M $(MACHINE_$(1)) -nographic -semihosting -icount shift=0 \
+	  -kernel fw.elf > fw.log.tmp 2>&1 || { rc=$$$$?; cat fw.log.tmp; echo "cross: fw_$(1)_$(2)/multi failed (exit status $$$$rc)"; exit 1; }
+	mv $$@.tmp $$@
+endef
+$(foreach f,$(MULTI_FW),$(eval $(call fw_multi_rules,$(firstword $(subst _, ,$(f))),$(lastword $(subst _, ,$(f))))))
+
+channels: $(foreach t,$(MULTI_LINUX),$(B)/$(t)/multi/.ran) $(foreach f,$(MULTI_FW),$(B)/fw_$(f)/multi/fw.log)
+	@echo "cross: several channels ($(MULTI), three R-50-sized channels), every output record against the golden:"
+	@$(foreach f,$(MULTI_FW),grep -E "PASS|FAIL|mismatch" $(B)/fw_$(f)/multi/fw.log | sed 's/^/  fw_$(f): /' &&) true
+	@rc=0; \
+	$(VPY) cross/traces.py compare $(B)/channels/python/channels_double.out $(B)/x86_double/multi/channels.out || rc=1; \
+	for t in $(filter-out x86_%,$(MULTI_LINUX)) $(addprefix fw_,$(MULTI_FW)); do \
+	  $(VPY) cross/traces.py compare $(B)/x86_$${t##*_}/multi/channels.out $(B)/$$t/multi/channels.out || rc=1; done; \
+	exit $$rc
+
+MULTI_IMAGES := $(foreach i,0 1 2,$(B)/fw_m7_double/multi/fpm$(i).elf)
+
 # The tables, and the check that the generated code's footprint does not depend on NDEBUG.
-footprint: firmware $(ASSERT_IMAGES)
+footprint: firmware channels $(ASSERT_IMAGES) $(MULTI_IMAGES)
 	$(VPY) cross/footprint.py $(B)

@@ -1,8 +1,13 @@
-/* cross/replay.c on a hosted target: replay TRACE OUT writes the output records to OUT. */
+/* cross/replay.c on a hosted target: replay TRACE OUT writes the output records to OUT.
+ * -DCROSS_REPLAY='"replay_multi.h"': cross/replay_multi.c, the same interface for several channels. */
 #include <stdio.h>
 #include <stdlib.h>
 
+#ifdef CROSS_REPLAY
+#include CROSS_REPLAY
+#else
 #include "replay.h"
+#endif
 
 static void to_file(void *ctx, uint32_t index, const uint8_t *rec, uint32_t nbytes) {
     (void)index;
@@ -29,7 +34,7 @@ int main(int argc, char **argv) {
     fclose(f);
     const int32_t n = cross_trace_records(trace, (size_t)len);
     if (n < 0) {
-        fprintf(stderr, "%s: not a trace for this build (scalar, n_ybar)\n", argv[1]);
+        fprintf(stderr, "%s: not a trace for this build (scalar, channels, n_ybar)\n", argv[1]);
         return 2;
     }
     FILE *out = fopen(argv[2], "wb");

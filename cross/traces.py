@@ -34,11 +34,25 @@ not timed. Two streams run on a variant of the design, exported under its own na
                      steps reject it until the safe state is taken, then recover
   random             the random trace
 
+Several channels (docs/deploy.md, "Several channels"): one C API of three R-50-sized channels
+(channel_designs), replayed through cross/replay_multi.c. Its trace and output files:
+
+  trace:  "AOFCTRCM" u32 scalar_bytes u32 n_channels u32 n_ybar u32 n_records,
+          then per record: u32 op u32 arg S y_com[N] S y[N] S ybar[n_ybar]
+  output: "AOFCOUTM" u32 scalar_bytes u32 n_records u32 record_bytes u32 n_channels,
+          then per record: u32 op i32 rc, per channel u32 NAME_status u32 telemetry.status S u
+          S telemetry[12], then the bytes of NAME_checkpoint_t after NAME_save (each channel's
+          checkpoint as above, one after the other)
+
 Usage:
   traces.py write OUT_DIR          the traces (paper, random; double and float) and, for double,
                                    the NumPy reference's outputs (OUT_DIR/python/*.out); the stress
                                    inputs OUT_DIR/stress/INPUT_SCALAR.trc and the variants' designs
                                    OUT_DIR/stress/VARIANT[_SCALAR].design
+  traces.py write-channels OUT_DIR the channels' designs OUT_DIR/chI.design, the trace
+                                   OUT_DIR/channels_SCALAR.trc and, for double, what
+                                   aofc_rt.MultiController (reference backend) gives for it
+                                   (OUT_DIR/python/channels_double.out)
   traces.py compare A B            bit for bit; prints the first differing record and field
   traces.py header OUT NAME=TRACE[:GOLDEN] ...
                                    a C header with each trace and each golden record's FNV-1a 64
@@ -276,6 +290,163 @@ def write(out_dir: Path) -> None:
     print(f"traces: {', '.join(f'{k} ({len(v)} records)' for k, v in sets.items())} -> {out_dir}")
 
 
+# ---- several channels: one C API of N channels (cross/replay_multi.c) ------------------------------
+CHANNEL_SEED = 0x5EED_11  # held out, as SEED
+ENGAGE_BIAS = 0x8000      # ENGAGE's arg: (channel + ENGAGE_BIAS) | on << 16 (cross/replay_multi.h)
+
+
+def channel_designs():
+    """Three R-50-sized channels at one rate, each the paper law (so one set of Traits: the channels
+    share the core's code), tuned apart: the paper design, faster error poles with a slower W law,
+    and a closer M̂δ with a slower reference model and no hedge."""
+    from aofc_rt import r50
+    return [r50.paper_design(), r50.paper_design(poles=(-16.0, -6 + 5j, -6 - 5j), gamma_W=30.0),
+            r50.paper_design(md_hat_ratio=0.9, omega=8.0, zeta=0.9, hedge=False)]
+
+
+def _checkpoint_offsets(designs, sb: int) -> dict[tuple[int, str], int]:
+    """{(channel, entry): byte offset of its first value in NAME_checkpoint_t} for scalar bytes sb."""
+    out, o = {}, 0
+    for ch, d in enumerate(designs):
+        st = reference.Controller(d).state()
+        for key in CHECKPOINT:
+            out[(ch, key)] = o
+            o += sb * max(int(np.size(st[key])), 1)
+        o += 8  # nn_spacing, act_delay
+    return out
+
+
+def channel_records(designs, sb: int, n: int = 1500):
+    """A random stream on every channel with bad samples in one input of one channel at a time,
+    engagements of one channel, of every channel (-1) and of channels outside [0, N) (nothing),
+    checkpoints of every channel saved and restored, two refused in one channel (W[0] NaN in
+    channel 1: code 1; nn_on = 0.5 in channel 2, after channels 0 and 1 passed: code 2; nothing
+    restored), a reset, and one accepted with channel 0's x_rm[0] at 0.9 of its state bound (channel
+    0 alone rejects its steps until the safe state). RESTORE_MOD's offsets are for scalar bytes sb."""
+    rng = np.random.default_rng(CHANNEL_SEED)
+    N = len(designs)
+    off = _checkpoint_offsets(designs, sb)
+    bounds = [(float(d.params["y_com_max"]), float(d.params["y_max"]), float(d.params["ybar_max"][0]))
+              for d in designs]
+    edge = 0.9 * validation.state_bounds(validation.validate(designs[0]), designs[0].n_c)["x_rm"]
+
+    def rec(op, arg=0, v=0.0):
+        return (op, arg, (float(v),) + (0.0,) * (N - 1), (0.0,) * N, (0.0,) * N)
+
+    def engage(ch, on):
+        return rec(ENGAGE, (ch + ENGAGE_BIAS) | on << 16)
+
+    def mod(slot, ch, key, v):
+        return rec(RESTORE_MOD, slot | off[(ch, key)] << 8, v)
+
+    events = {150: [engage(1, 0)], 220: [engage(N, 0), engage(-2, 0)], 300: [rec(SAVE, 0)],
+              380: [engage(-1, 0)], 450: [engage(-1, 1)], 520: [engage(2, 0)], 560: [engage(2, 1)],
+              600: [rec(RESTORE, 0)], 700: [mod(0, 1, "W", math.nan), mod(0, 2, "nn_on", 0.5)],
+              900: [rec(SAVE, 1)], 1000: [rec(RESET)], 1100: [rec(RESTORE, 1)],
+              1200: [mod(1, 0, "x_rm", edge)]}
+    bad = [math.nan, -math.nan, math.inf, -math.inf, 5e-324, -0.0, 1e300]
+    y_com, y, q = np.zeros(N), np.zeros(N), np.zeros(N)
+    recs = []
+    for k in range(n):
+        recs += events.get(k, [])
+        rows = []
+        for i, (ycm, ym, ybm) in enumerate(bounds):
+            if rng.random() < 0.02:
+                y_com[i] = float(rng.uniform(-0.8, 0.8) * ycm)
+            y[i] = float(np.clip(0.97 * y[i] + 0.03 * y_com[i] + rng.normal(0, 0.01), -ym, ym))
+            q[i] = float(np.clip(0.9 * q[i] + rng.normal(0, 0.2), -ybm, ybm))
+            rows.append([float(y_com[i]), float(y[i]), float(q[i])])
+        if rng.random() < 0.04:  # a bad sample in one input of one channel
+            i, j = int(rng.integers(N)), int(rng.integers(3))
+            kind = int(rng.integers(len(bad) + 3))
+            rows[i][j] = bad[kind] if kind < len(bad) else (
+                float(rng.choice([-1.0, 1.0])) * bounds[i][j] * float(np.nextafter(1.0, 2.0)))
+        recs.append((STEP, 0, tuple(r[0] for r in rows), tuple(r[1] for r in rows), tuple(r[2] for r in rows)))
+    return recs
+
+
+def write_channel_trace(path: Path, recs, dtype, n_channels: int, n_ybar: int):
+    sb = np.dtype(dtype).itemsize
+    le = "<" + np.dtype(dtype).str[1:]
+    parts = [b"AOFCTRCM", struct.pack("<4I", sb, n_channels, n_ybar, len(recs))]
+    for op, arg, y_com, y, ybar in recs:
+        parts.append(struct.pack("<2I", op, arg))
+        parts.append(_as(dtype, [*y_com, *y, *ybar]).astype(le).tobytes())
+    path.write_bytes(b"".join(parts))
+
+
+def channel_reference_outputs(designs, recs) -> tuple[bytes, list]:
+    """What aofc_rt.MultiController (reference backend) gives for a double trace, in cross/replay_multi.c's
+    layout; and (op, rc, statuses) per record, for the checks of write_channels."""
+    from aofc_rt import MultiController
+    mc = MultiController(designs, backend="reference")
+    N = len(designs)
+    where = {o: key for key, o in _checkpoint_offsets(designs, 8).items()}
+    slots: dict[int, list] = {}
+    body, seen = [], []
+    for op, arg, y_com, y, ybar in recs:
+        rc, u = 0, np.zeros(N)
+        if op == STEP:
+            at = np.cumsum([0] + [d.n_ybar for d in designs])
+            u = mc.step(list(y_com), list(y), [list(ybar[at[i]:at[i + 1]]) for i in range(N)])
+        elif op == ENGAGE:
+            ch, on = (arg & 0xFFFF) - ENGAGE_BIAS, bool(arg >> 16)
+            if ch == -1:
+                mc.engage(on)
+            elif 0 <= ch < N:  # any other channel: nothing, as NAME_engage
+                mc.engage(on, ch)
+        elif op == SAVE:
+            slots[arg] = mc.state()
+        elif op == RESET:
+            mc.reset()
+        elif op in (RESTORE, RESTORE_MOD):
+            st = [{k: np.array(v, dtype=np.float64) for k, v in s.items()} for s in slots[arg & 0xFF]]
+            if op == RESTORE_MOD:
+                ch, key = where[arg >> 8]
+                st[ch][key].reshape(-1)[0] = float(y_com[0])
+            try:
+                mc.set_state(st)
+            except ValueError as exc:
+                rc = next(v for k, v in RESULT.items() if k in str(exc))
+        status = mc.status()
+        body.append(struct.pack("<Ii", op, rc))
+        for i, t in enumerate(mc.telemetry()):
+            body.append(struct.pack("<II", status[i], t["status"]))
+            body.append(np.array([u[i]] + [t[k] for k in TELEMETRY], dtype="<f8").tobytes())
+        for d, st_i in zip(designs, mc.state()):
+            body.append(_checkpoint_values(st_i).astype("<f8").tobytes())
+            body.append(struct.pack("<ii", d.nn_spacing, d.act_delay))
+        seen.append((op, rc, status))
+    rsize = len(b"".join(body[:1 + 4 * N]))
+    return b"AOFCOUTM" + struct.pack("<4I", 8, len(recs), rsize, N) + b"".join(body), seen
+
+
+def write_channels(out_dir: Path) -> None:
+    ds = channel_designs()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "python").mkdir(exist_ok=True)
+    for i, d in enumerate(ds):
+        d.save_text(out_dir / f"ch{i}.design")
+    N, n_ybar = len(ds), sum(d.n_ybar for d in ds)
+    for dtype, tag in ((np.float64, "double"), (np.float32, "float")):
+        recs = channel_records(ds, np.dtype(dtype).itemsize)
+        write_channel_trace(out_dir / f"channels_{tag}.trc", recs, dtype, N, n_ybar)
+        if tag == "double":
+            out, seen = channel_reference_outputs(ds, recs)
+            (out_dir / "python" / "channels_double.out").write_bytes(out)
+    # The trace drives what channel_records says: the refusals, each channel's rejections, and the
+    # edge checkpoint's safe state in channel 0 alone.
+    S = spec.Status
+    if [rc for op, rc, _ in seen if op == RESTORE_MOD] != [1, 2, 0]:
+        raise SystemExit("traces: the channels' modified restores are not refused, refused, accepted")
+    ever = [0] * N
+    for _, _, st in seen:
+        ever = [a | b for a, b in zip(ever, st)]
+    if not all(e & S.REJECTED for e in ever) or not ever[0] & S.RECOVERED or any(e & S.RECOVERED for e in ever[1:]):
+        raise SystemExit(f"traces: the channels' status bits are not as planned: {[hex(e) for e in ever]}")
+    print(f"traces: channels ({len(recs)} records, {N} channels) -> {out_dir}")
+
+
 def _record_bytes(out: bytes) -> int:
     return struct.unpack_from("<4I", out, 8)[2]
 
@@ -291,6 +462,19 @@ def _fields(sb: int, rsize: int):
     return f
 
 
+def _channel_fields(sb: int, rsize: int, n_channels: int):
+    """(name, offset, size) of each field of a channels output record (the checkpoint in scalars)."""
+    f = [("op", 0, 4), ("rc", 4, 4)]
+    ch = 8 + 13 * sb
+    for i in range(n_channels):
+        o = 8 + i * ch
+        f += [(f"channel {i} status", o, 4), (f"channel {i} telemetry.status", o + 4, 4), (f"channel {i} u", o + 8, sb)]
+        f += [(f"channel {i} telemetry.{n}", o + 8 + sb * (1 + j), sb) for j, n in enumerate(TELEMETRY)]
+    o = 8 + n_channels * ch
+    f += [(f"checkpoint bytes {j}..{j + sb - 1}", o + j, sb) for j in range(0, rsize - o, sb)]
+    return f
+
+
 def compare(a: Path, b: Path) -> int:
     """0 when the two output files are equal byte for byte; else prints the first difference."""
     x, y = Path(a).read_bytes(), Path(b).read_bytes()
@@ -301,11 +485,12 @@ def compare(a: Path, b: Path) -> int:
     if x[:24] != y[:24]:
         print(f"  DIFFER: headers of {a} and {b}: {x[:24].hex()} vs {y[:24].hex()}")
         return 1
-    sb, n, rsize, _ = struct.unpack_from("<4I", x, 8)
+    sb, n, rsize, n_channels = struct.unpack_from("<4I", x, 8)
+    fields = _channel_fields(sb, rsize, n_channels) if x[:8] == b"AOFCOUTM" else _fields(sb, rsize)
     for k in range(n):
         ra, rb = x[24 + k * rsize: 24 + (k + 1) * rsize], y[24 + k * rsize: 24 + (k + 1) * rsize]
         if ra != rb:
-            for name, o, size in _fields(sb, rsize):
+            for name, o, size in fields:
                 if ra[o:o + size] != rb[o:o + size]:
                     print(f"  DIFFER: {a} vs {b}: record {k}, {name}: {ra[o:o + size][::-1].hex()} vs "
                           f"{rb[o:o + size][::-1].hex()}")
@@ -356,6 +541,9 @@ def stress_header(out: Path, stress_dir: Path, scalar: str) -> None:
 def main(argv):
     if len(argv) == 2 and argv[0] == "write":
         write(Path(argv[1]))
+        return 0
+    if len(argv) == 2 and argv[0] == "write-channels":
+        write_channels(Path(argv[1]))
         return 0
     if len(argv) == 3 and argv[0] == "compare":
         return compare(Path(argv[1]), Path(argv[2]))
