@@ -4,10 +4,11 @@ For each aircraft, command, law and case, :func:`evaluate` flies the recipe's th
 (:func:`aofc_rt.jsbsim.design` on ``Plant(aircraft, axes=AXES)``, every channel's model the nominal
 aircraft's). The commands (:data:`COMMANDS`): :func:`aofc_rt.jsbsim.coordinated_turn` (bank to 30°
 and back, β held at 0, pitch steps of ±3° during the turn) and :func:`bank_steps` (±30°). The cases
-(:data:`CASES`) are the nominal aircraft, 40 % less aileron
-effectiveness and the c.g. moved 3 in aft. The measures (:func:`measure`): RMS tracking error of each
-channel against its hedged reference model away from the onsets of any channel's command, the peak sideslip, the
-share of the time any surface sits on a position limit, and the RMS surface rates.
+(:data:`CASES`) are the nominal aircraft, 40 % less aileron effectiveness, the c.g. moved 3 in aft,
+and noisy sensors (:data:`NOISE`; judged on the true state). The measures (:func:`measure`): RMS
+tracking error of each channel against its hedged reference model away from the onsets of any
+channel's command, the peak sideslip, the share of the time any surface sits on a position limit,
+and the RMS surface rates.
 
 ``python -m aofc_rt.studies.jsbsim_axes [--only c172p] [--out DIR]`` prints the markdown table, and with
 ``--out`` writes it and one figure per aircraft (the recipe's default law, nominal) into DIR.
@@ -26,8 +27,8 @@ import numpy as np
 from .. import jsbsim as _jsb
 from .. import sim
 
-__all__ = ["AXES", "AIRCRAFT", "LAWS", "CASES", "COMMANDS", "DURATION_S", "SETTLE_S", "bank_steps", "evaluate",
-           "measure", "table", "figure", "main"]
+__all__ = ["AXES", "AIRCRAFT", "LAWS", "CASES", "NOISE", "NOISE_SEED", "COMMANDS", "DURATION_S", "SETTLE_S",
+           "bank_steps", "evaluate", "measure", "table", "figure", "main"]
 
 AXES = ("pitch", "roll", "yaw")
 #: (aircraft, trim airspeed [kt]), 5,000 ft: the c172p, the one the tests judge, and the c182, which
@@ -41,7 +42,12 @@ CASES: Mapping[str, Mapping[str, Any]] = {
     "nominal": {},
     "aileron x 0.6": {"effectiveness": {"roll": 0.6}},
     "c.g. 3 in aft": {"cg_shift_in": 3.0},
+    "noisy sensors": {"sensors": True},
 }
+#: The noisy sensors' standard deviations per channel, (y, ȳ) [rad, rad/s]: θ, φ and β 0.05°, q, p
+#: and β' 0.2°/s (the recipe's pitch figures on every axis), drawn from this seed.
+NOISE = ((0.05 * _jsb.DEG, 0.2 * _jsb.DEG),) * 3
+NOISE_SEED = 1
 DURATION_S = 20.0
 #: The time after each onset of any channel's command left out of the RMS [s].
 SETTLE_S = 2.0
@@ -98,8 +104,13 @@ def evaluate(aircraft: str = "c172p", airspeed_kt: float = 100.0, laws: Sequence
     for command in commands:
         for case, kw in cases.items():
             for law in laws:
-                plant = _jsb.AxesPlant(aircraft, axes=AXES, airspeed_kt=airspeed_kt, **kw)
-                out = sim.run(designs[law], plant=plant, command=COMMANDS[command](plant), duration=DURATION_S)
+                plant_kw = dict(kw)
+                noisy = plant_kw.pop("sensors", False)
+                plant = _jsb.AxesPlant(aircraft, axes=AXES, airspeed_kt=airspeed_kt, **plant_kw)
+                flown: Any = sim.Sensors(plant, NOISE, seed=NOISE_SEED) if noisy else plant
+                out = sim.run(designs[law], plant=flown, command=COMMANDS[command](plant), duration=DURATION_S)
+                if noisy:                        # judged on the true state, not the measurement
+                    out = {**out, "y_measured": out["y"], "y": np.array(flown.truth[:len(out["t"])])}
                 row = {"aircraft": aircraft, "command": command, "case": case, "law": law, **measure(out, plant)}
                 if keep:
                     row["out"], row["designs"] = out, designs[law]
