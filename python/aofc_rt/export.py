@@ -21,7 +21,8 @@ Several design files (``python -m aofc_rt.export D1 D2 D3 --name NAME --out DIR`
 the Python side :class:`aofc_rt.MultiController`): each channel's files under the name ``NAME_chI``, and
 ``DIR/NAME.h``/``DIR/NAME.c`` (C99) with ``NAME_step(ctl, y_com[N], y[N], ybar, u[N])``.
 
-``--fmu OUT.fmu [--fmi 2|3]`` instead of ``--out``, or :func:`fmu`: an FMI co-simulation FMU (:mod:`aofc_rt.fmu`).
+``--fmu OUT.fmu [--fmi 2|3]`` instead of ``--out``, or :func:`fmu`: an FMI co-simulation FMU (:mod:`aofc_rt.fmu`),
+of one design or, with several design files, of that many channels (channel I the I-th file's design).
 This module sits above both: it writes what :mod:`aofc_rt.c_api` generates and calls
 :mod:`aofc_rt.fmu`, and neither imports it.
 """
@@ -130,7 +131,8 @@ def _write_files(files: dict[str, str], out_dir) -> list[str]:
 
 
 def fmu(design, name, path, fmi=2):
-    """Write an FMI co-simulation FMU of ``design`` to ``path``; see :func:`aofc_rt.fmu.fmu`."""
+    """Write an FMI co-simulation FMU of ``design`` (or of a sequence of designs: one channel each)
+    to ``path``; see :func:`aofc_rt.fmu.fmu`."""
     return _fmu.fmu(design, name, path, fmi=fmi)
 
 
@@ -148,16 +150,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         check_name(args.name)
-        if len(args.design_file) > 1 and args.fmu is not None:
-            raise ValueError("--fmu: one design; an FMU of several channels is not offered yet")
         designs = [Design.load_text(f) for f in args.design_file]
         design = designs[0]
-        if len(designs) > 1:  # channel I is designs[I], the I-th design file
-            paths = _write_files(generate_channels(designs, args.name, args.scalar), args.out)
-        elif args.fmu is not None:
+        if args.fmu is not None:
             if args.scalar != "double":
                 raise ValueError("--scalar: an FMU is built in double (FMI Reals are double)")
-            paths = [fmu(design, args.name, args.fmu, fmi=args.fmi)]
+            # several design files: one FMU of that many channels, channel I the I-th file's design
+            paths = [fmu(design if len(designs) == 1 else designs, args.name, args.fmu, fmi=args.fmi)]
+        elif len(designs) > 1:  # channel I is designs[I], the I-th design file
+            paths = _write_files(generate_channels(designs, args.name, args.scalar), args.out)
         else:
             files = generate(design, args.name, args.scalar)
             paths = _write_files(files, args.out)

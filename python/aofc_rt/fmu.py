@@ -19,6 +19,15 @@ interval and gives the plant the ``u_cmd`` read after the controller's step repr
 :func:`aofc_rt.sim.run` bit for bit; a master that exchanges all outputs at the communication points
 (Jacobi) adds one sample of delay, as a flight computer applying the command at the next sample.
 
+Several channels: :func:`fmu` of a sequence of designs (all of one ``dt``; ``python -m aofc_rt.export
+D1 D2 D3 --name NAME --fmu OUT.fmu``) builds one FMU over the N-channel C API
+(:func:`aofc_rt.c_api.generate_channels`, the wrapper's ``fmu_template/fmu_channels.h``): channel i
+has the single FMU's variables suffixed ``_i`` (``y_com_i``, ``y_i``, ``ybar_k_i``, ``nn_engaged_i``,
+``u_cmd_i``, the telemetry, ``status_i``) with the value references 1000 (i + 1) + the single FMU's,
+and each doStep steps every channel as :class:`aofc_rt.MultiController` does (bit for bit); a
+channel's rejected sample, engagement and status are its own. The designs' texts are
+``resources/NAME_chI.design``.
+
 Building needs ``gcc``, ``g++`` (``CC``, ``CXX`` to choose others), the core's headers (shipped in the
 package as ``aofc_rt/include``; ``AOFC_INCLUDE_DIR`` overrides) and Eigen 3.4 (``libeigen3-dev``;
 ``EIGEN3_INCLUDE_DIR`` overrides).
@@ -33,7 +42,7 @@ import subprocess
 import tempfile
 import uuid
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -71,9 +80,10 @@ def _vr(n_ybar: int) -> dict[str, int]:
     return refs
 
 
-def value_references(design: Design, fmi: int = 2) -> dict[str, int]:
-    """The value reference of every variable of the design's FMU, by name (``time``, 0, in FMI 3 only)."""
-    refs = _vr(design.n_ybar)
+def value_references(design, fmi: int = 2) -> dict[str, int]:
+    """The value reference of every variable of the design's FMU (a sequence of designs: the FMU of
+    several channels), by name (``time``, 0, in FMI 3 only)."""
+    refs = _vr(design.n_ybar) if isinstance(design, Design) else _channels_vr(_check_designs(design))
     if _check_fmi(fmi) == 2:
         del refs["time"]
     return refs
@@ -151,19 +161,15 @@ def _platform(fmi: int) -> str:
     return "linux64" if fmi == 2 else "x86_64-linux"  # FMI 3 names platforms by tuple
 
 
-def model_description(design: Design, name: str, fmi: int = 2) -> str:
-    """The text of the FMU's ``modelDescription.xml`` (FMI 2.0 or, ``fmi=3``, FMI 3.0; co-simulation)."""
-    fmi = _check_fmi(fmi)
-    c_api.generate(design, name)  # the same checks (name, design) as the code it describes
+def _rows(design: Design) -> list[tuple[str, str, str, str, str | None, str, str]]:
+    """The FMU's variables of one design (without FMI 3's ``time``): (name, type, causality,
+    variability, unit, description, start)."""
     y_unit, u_unit = _units(design)
-    vr = _vr(design.n_ybar)
-    sha = design_sha256(design)
-    did = c_api.design_id(design)
     names = _signal_names(design)
     start = Reference(design).telemetry()  # the outputs of a freshly initialised controller
     nn_default = bool(design.params["adaptive"])
-    r, n_c, n_ybar, n1, n2 = design.dims
-    rate = 1.0 / design.dt
+    r = design.dims[0]
+    n_ybar = design.n_ybar
 
     def of(i: int) -> str:
         return f" ({names[i]} of the design's plant)" if names else ""
@@ -198,19 +204,40 @@ def model_description(design: Design, name: str, fmi: int = 2) -> str:
     bits = ", ".join(f"{k}={int(v)}" for k, v in spec.Status.__members__.items())
     rows.append(("status", "Integer", "output", "discrete", None,
                  f"status bits of the last step (aofc_rt.Status: {bits})", str(int(start["status"]))))
+    return rows
 
+
+def model_description(design, name: str, fmi: int = 2) -> str:
+    """The text of the FMU's ``modelDescription.xml`` (FMI 2.0 or, ``fmi=3``, FMI 3.0; co-simulation);
+    ``design`` a Design, or a sequence of them for an FMU of several channels."""
+    fmi = _check_fmi(fmi)
+    if not isinstance(design, Design):
+        return _channels_description(_check_designs(design, name), name, fmi)
+    c_api.generate(design, name)  # the same checks (name, design) as the code it describes
+    vr = _vr(design.n_ybar)
+    sha = design_sha256(design)
+    did = c_api.design_id(design)
+    rows = _rows(design)
+    r, n_c, n_ybar, n1, n2 = design.dims
+    rate = 1.0 / design.dt
     units = sorted({row[4] for row in rows if row[4]} | {"1"})
     desc = (f"aofc_rt adaptive output-feedback controller, design {name} (id {did}, (r, n_c, n_ybar, n1, n2) = "
             f"({r}, {n_c}, {n_ybar}, {n1}, {n2}), dt = {design.dt!r} s = {rate:.6g} Hz, design text SHA-256 {sha}); "
             "doStep samples the inputs at the start of the step and holds the outputs over it; the step size must "
             "be dt")
     if fmi == 3:
-        return _model_description3(design, name, rows, units, desc)
+        return _model_description3(name, guid(design), did, design.dt, vr, rows, units, desc)
+    return _model_description2(name, guid(design), did, design.dt, vr, rows, units, desc)
+
+
+def _model_description2(name: str, guid_: str, did: str, dt: float, vr: Mapping[str, int],
+                        rows: list[tuple[str, str, str, str, str | None, str, str]], units: list[str],
+                        desc: str) -> str:
     out = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         '<fmiModelDescription fmiVersion="2.0"',
         f"  modelName={quoteattr(name)}",
-        f"  guid={quoteattr(guid(design))}",
+        f"  guid={quoteattr(guid_)}",
         f"  description={quoteattr(desc)}",
         f"  generationTool={quoteattr('aofc_rt.export ' + __version__)}",
         f"  version={quoteattr(did)}",
@@ -229,7 +256,7 @@ def model_description(design: Design, name: str, fmi: int = 2) -> str:
         '    <Category name="logStatusWarning" description="rejected samples (with debug logging on)"/>',
         '    <Category name="logAll" description="instantiation (with debug logging on)"/>',
         "  </LogCategories>",
-        f'  <DefaultExperiment startTime="0.0" stepSize={quoteattr(repr(design.dt))}/>',
+        f'  <DefaultExperiment startTime="0.0" stepSize={quoteattr(repr(dt))}/>',
         "  <ModelVariables>",
     ]
     for k, (vname, typ, causality, variability, unit, doc, st) in enumerate(rows, start=1):
@@ -261,26 +288,26 @@ def model_description(design: Design, name: str, fmi: int = 2) -> str:
 _RENAME3 = {"Real": "Float64", "Integer": "UInt32", "Boolean": "Boolean"}
 
 
-def _model_description3(design: Design, name: str, rows: list[tuple[str, str, str, str, str | None, str, str]],
-                        units: list[str], desc: str) -> str:
+def _model_description3(name: str, guid_: str, did: str, dt: float, vr: Mapping[str, int],
+                        rows: list[tuple[str, str, str, str, str | None, str, str]], units: list[str],
+                        desc: str) -> str:
     """FMI 3.0: the rows of the FMI 2 description as Float64/UInt32/Boolean variables, the independent
     ``time`` first, no InitialUnknowns (every output has initial="exact" and a start value)."""
-    vr = _vr(design.n_ybar)
     units = sorted(set(units) | {"s"})
     out = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         '<fmiModelDescription fmiVersion="3.0"',
         f"  modelName={quoteattr(name)}",
-        f"  instantiationToken={quoteattr(guid(design))}",
+        f"  instantiationToken={quoteattr(guid_)}",
         f"  description={quoteattr(desc)}",
         f"  generationTool={quoteattr('aofc_rt.export ' + __version__)}",
-        f"  version={quoteattr(c_api.design_id(design))}",
+        f"  version={quoteattr(did)}",
         '  variableNamingConvention="flat">',
         f"  <CoSimulation modelIdentifier={quoteattr(name)} needsExecutionTool=\"false\"",
         '    canBeInstantiatedOnlyOncePerProcess="false" canGetAndSetFMUState="true" canSerializeFMUState="true"',
         '    providesDirectionalDerivatives="false" providesAdjointDerivatives="false"',
         '    providesPerElementDependencies="false" canHandleVariableCommunicationStepSize="false"',
-        f"    fixedInternalStepSize={quoteattr(repr(design.dt))} maxOutputDerivativeOrder=\"0\"",
+        f"    fixedInternalStepSize={quoteattr(repr(dt))} maxOutputDerivativeOrder=\"0\"",
         '    providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false"',
         '    canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false"',
         '    providesEvaluateDiscreteStates="false"/>',
@@ -293,7 +320,7 @@ def _model_description3(design: Design, name: str, rows: list[tuple[str, str, st
         '    <Category name="logStatusWarning" description="rejected samples (with debug logging on)"/>',
         '    <Category name="logAll" description="instantiation (with debug logging on)"/>',
         "  </LogCategories>",
-        f'  <DefaultExperiment startTime="0.0" stepSize={quoteattr(repr(design.dt))}/>',
+        f'  <DefaultExperiment startTime="0.0" stepSize={quoteattr(repr(dt))}/>',
         "  <ModelVariables>",
         '    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s"',
         '      description="simulation time: the end of the last step (the start time before the first)"/>',
@@ -381,6 +408,135 @@ def _config_h(design: Design, name: str, fmi: int = 2) -> str:
     ])
 
 
+# ---- an FMU of several channels (fmu_template/fmu_channels.h over aofc_rt.c_api.generate_channels)
+
+#: Channel i's value references: _CH_STRIDE * (i + 1) + the single-channel FMU's (fmu_channels.h).
+_CH_STRIDE = 1000
+
+
+def _check_designs(designs, name: str | None = None) -> tuple[Design, ...]:
+    """The designs of an FMU of several channels, refused as generate_channels refuses them (no
+    design, designs of different dt, a design Controller refuses: ValueError naming the field)."""
+    if isinstance(designs, (Design, str, bytes)) or not isinstance(designs, Sequence):
+        raise TypeError(f"designs: must be a Design or a sequence of them, got {type(designs).__name__}")
+    c_api.generate_channels(designs, "aofc_fmu" if name is None else name)
+    return tuple(designs)
+
+
+def _channels_vr(designs: Sequence[Design]) -> dict[str, int]:
+    refs = {"time": 0}
+    for i, d in enumerate(designs):
+        refs.update({f"{k}_{i}": _CH_STRIDE * (i + 1) + v for k, v in _vr(d.n_ybar).items() if k != "time"})
+    return refs
+
+
+def _channels_texts(designs: Sequence[Design]) -> list[str]:
+    return [_design_text(d) for d in designs]
+
+
+def _channels_sha256(designs: Sequence[Design]) -> str:
+    h = hashlib.sha256()
+    for i, text in enumerate(_channels_texts(designs)):
+        h.update(f"channel {i}\n".encode("ascii") + text.encode("ascii"))
+    return h.hexdigest()
+
+
+def _channels_guid(designs: Sequence[Design]) -> str:
+    return "{" + str(uuid.UUID(bytes=bytes.fromhex(_channels_sha256(designs))[:16])) + "}"
+
+
+def _channels_id(designs: Sequence[Design]) -> str:
+    """16 hex digits naming the designs in channel order (the FMU's version and its state's id)."""
+    return hashlib.sha256(" ".join(c_api.design_id(d) for d in designs).encode("ascii")).hexdigest()[:16]
+
+
+def _channels_description(designs: Sequence[Design], name: str, fmi: int) -> str:
+    vr = _channels_vr(designs)
+    rows = []
+    for i, d in enumerate(designs):
+        rows += [(f"{vname}_{i}", typ, causality, variability, unit, f"channel {i}: {doc}", st)
+                 for vname, typ, causality, variability, unit, doc, st in _rows(d)]
+    units = sorted({row[4] for row in rows if row[4]} | {"1"})
+    did, dt = _channels_id(designs), designs[0].dt
+    listing = "; ".join(f"channel {i}: id {c_api.design_id(d)}, (r, n_c, n_ybar, n1, n2) = {d.dims}"
+                        for i, d in enumerate(designs))
+    desc = (f"aofc_rt adaptive output-feedback controller of {len(designs)} channels at one rate, {name} (id {did}; "
+            f"{listing}; dt = {dt!r} s = {1.0 / dt:.6g} Hz, design texts SHA-256 {_channels_sha256(designs)}); "
+            "each channel is its design's controller (aofc_rt.MultiController); doStep samples the inputs at the "
+            "start of the step and holds the outputs over it; the step size must be dt")
+    guid_ = _channels_guid(designs)
+    if fmi == 3:
+        return _model_description3(name, guid_, did, dt, vr, rows, units, desc)
+    return _model_description2(name, guid_, did, dt, vr, rows, units, desc)
+
+
+def _channels_config_h(designs: Sequence[Design], name: str, fmi: int) -> str:
+    vr = _vr(0)  # the single-channel references of everything but ybar_k (3 + k - 1)
+    tel = " ".join(f"X({vr[t]}, {t})" for t in spec.TELEMETRY if t != "u_cmd")
+    true, false = f"fmi{fmi}True", f"fmi{fmi}False"
+    bounds = [dict(line.split(None, 2)[1:] for line in _held_bounds(d) if line.startswith("#define"))
+              for d in designs]
+
+    def each(key: str) -> str:
+        return f"#define AOFC_FMU_{key}_EACH {{{', '.join(b['AOFC_FMU_' + key].split(' /*')[0] for b in bounds)}}}"
+
+    return "\n".join([
+        f"/* {name}: what fmi{fmi}_cs.c needs to know of the {len(designs)} channels' designs; written by "
+        "aofc_rt.fmu. */",
+        "#pragma once",
+        f'#include "{name}.h"',
+        f"#define AOFC_FMU_CHANNELS {len(designs)}",
+        f"#define AOFC_FMU_NAME {name}",
+        f'#define AOFC_FMU_{"GUID" if fmi == 2 else "TOKEN"} "{_channels_guid(designs)}"',
+        f'#define {name}_DESIGN_ID "{_channels_id(designs)}" /* the designs, in channel order */',
+        f"#define AOFC_FMU_DT {designs[0].dt.hex()} /* {designs[0].dt!r} s */",
+        "#define AOFC_FMU_NN_DEFAULT_EACH {" + ", ".join(true if d.params["adaptive"] else false for d in designs)
+        + "}",
+        f"#define AOFC_FMU_VR_STRIDE {_CH_STRIDE}u",
+        f"#define AOFC_FMU_VR_TIME {vr['time']}u",
+        "#define AOFC_FMU_Y_COM_START 0.0",
+        "#define AOFC_FMU_Y_START 0.0",
+        "/* Channel i's value reference: AOFC_FMU_VR_STRIDE * (i + 1) + these. */",
+        f"#define AOFC_FMU_VR_Y_COM {vr['y_com']}u",
+        f"#define AOFC_FMU_VR_Y {vr['y']}u",
+        "#define AOFC_FMU_VR_YBAR 3u",
+        f"#define AOFC_FMU_VR_NN_ENGAGED {vr['nn_engaged']}u",
+        f"#define AOFC_FMU_VR_U_CMD {vr['u_cmd']}u",
+        f"#define AOFC_FMU_VR_STATUS {vr['status']}u",
+        "/* The Real outputs besides u_cmd: X(value reference, NAME_telemetry_t field). */",
+        f"#define AOFC_FMU_TELEMETRY(X) {tel}",
+        "/* Each channel's held-output bounds (fmu_common.h's, one entry per channel). */",
+        *[each(k) for k in ("Y_RM_MAX", "E_MAX", "V_MAX", "U_HAT_MAX", "HEDGE", "HEDGE_GAIN", "FILTERED",
+                            "COMPOSITE")],
+        f"#define AOFC_FMU_STATUS_BITS {bounds[0]['AOFC_FMU_STATUS_BITS']}",
+        f"#define AOFC_FMU_STATUS_NOT_INITIALISED {bounds[0]['AOFC_FMU_STATUS_NOT_INITIALISED']}",
+        "#define AOFC_FMU_U_LAST_EACH(k) {" + ", ".join(f"(k)->ch{i}.u_last" for i in range(len(designs))) + "}",
+        "",
+    ])
+
+
+def _build_channels_so(designs: Sequence[Design], name: str, work: Path, fmi: int) -> Path:
+    core, eigen = _include_dirs()
+    files = c_api.generate_channels(designs, name)
+    for fname, text in files.items():
+        (work / fname).write_text(text, encoding="utf-8")
+    (work / "aofc_fmu_config.h").write_text(_channels_config_h(designs, name, fmi), encoding="ascii")
+    cc, cxx = os.environ.get("CC", "gcc"), os.environ.get("CXX", "g++")
+    wrapper = f"fmi{fmi}_cs"
+    objs = []
+    for fname in files:
+        if fname.endswith(".cpp"):
+            obj = f"{fname[:-4]}_api.o"
+            _run([cxx, *CXXFLAGS, "-I", str(work), "-I", str(core), "-isystem", str(eigen), "-c", fname, "-o", obj],
+                 work)
+            objs.append(obj)
+    _run([cc, *CFLAGS, "-I", str(work), "-c", f"{name}.c", "-o", f"{name}_multi.o"], work)
+    _run([cc, *CFLAGS, "-I", str(work), "-c", str(_TEMPLATE / f"{wrapper}.c"), "-o", f"{wrapper}.o"], work)
+    so = work / f"{name}.so"
+    _run([cxx, "-fPIC", f"{wrapper}.o", f"{name}_multi.o", *objs, "-o", so.name, *_LDFLAGS], work)
+    return so
+
+
 def _find(what: str, env: str, candidates: list[Path], probe: str) -> Path:
     if os.environ.get(env):
         candidates = [Path(os.environ[env])]
@@ -435,8 +591,11 @@ def fmu(design, name, path, fmi=2):
 
     Parameters
     ----------
-    design : aofc_rt.design.Design
-        Refused (ValueError ``field: condition``) as ``Controller(design)`` refuses it.
+    design : aofc_rt.design.Design or sequence of them
+        Refused (ValueError ``field: condition``) as ``Controller(design)`` refuses it. A sequence:
+        an FMU of that many channels (channel i ``design[i]``), refused as
+        :func:`aofc_rt.c_api.generate_channels` refuses it (``designs: must hold at least one
+        design``, ``designs[i].dt: ...`` for designs of different rates).
     name : str
         A C identifier (as :func:`aofc_rt.export.write` takes it): the model name, the
         ``modelIdentifier`` and ``binaries/linux64/NAME.so`` (FMI 3: ``binaries/x86_64-linux/NAME.so``).
@@ -465,7 +624,9 @@ def fmu(design, name, path, fmi=2):
     the telemetry (``e``, ``v_rm``, ``v_dc``, ``v_ad``, ``v``, ``v_h``, ``u_hat``, ``y_rm``,
     ``nn_gain``) and the Integer (FMI 3: UInt32) ``status``; FMI 3 adds the independent ``time``.
     Units from ``design.info["units"]`` (``{"y": ..., "u": ...}``) if the design records them, else
-    rad. See the module docstring for the timing.
+    rad. See the module docstring for the timing. Several channels: these names suffixed ``_i``
+    for channel i (``y_com_0``, ``ybar_1_0``, ``u_cmd_0``, ``status_0``, ...; :func:`value_references`
+    of the designs), as the module docstring says.
 
     Examples
     --------
@@ -488,18 +649,26 @@ def fmu(design, name, path, fmi=2):
     ...     fmu.fmu(d, "r50", os.path.join(out, "r50.fmu"), fmi=3)
     """
     fmi = _check_fmi(fmi)
-    xml = model_description(design, name, fmi)  # checks design and name first
-    text = _design_text(design)
+    xml = model_description(design, name, fmi)  # checks design(s) and name first
+    if isinstance(design, Design):
+        resources = {f"{name}.design": _design_text(design)}
+    else:
+        design = tuple(design)
+        resources = {f"{name}_ch{i}.design": text for i, text in enumerate(_channels_texts(design))}
     path = os.fspath(path)
     out_dir = _check_path(path)
     with tempfile.TemporaryDirectory(prefix="aofc_fmu_") as tmp:
-        so = _build_so(design, name, Path(tmp), fmi)
+        if isinstance(design, Design):
+            so = _build_so(design, name, Path(tmp), fmi)
+        else:
+            so = _build_channels_so(design, name, Path(tmp), fmi)
         fd, part = _create_part(out_dir)
         try:
             with os.fdopen(fd, "wb") as f, zipfile.ZipFile(f, "w") as z:
                 _zip_write(z, "modelDescription.xml", xml.encode("utf-8"))
                 _zip_write(z, f"binaries/{_platform(fmi)}/{name}.so", so.read_bytes(), 0o755)
-                _zip_write(z, f"resources/{name}.design", text.encode("ascii"))
+                for fname, text in resources.items():
+                    _zip_write(z, f"resources/{fname}", text.encode("ascii"))
             os.replace(part, path)  # refuses a folder that appeared at path meanwhile
         except BaseException:
             with contextlib.suppress(FileNotFoundError):

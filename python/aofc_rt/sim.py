@@ -528,12 +528,12 @@ class Sensors:
             raise TypeError(f"plant: must have dt, y and step(u) (aofc_rt.sim.Plant), got {type(plant).__name__}")
         self.plant, self.dt = plant, plant.dt
         self._rng = np.random.default_rng(seed)
-        self.truth: list[float] = []
+        self.truth: list[Any] = []             # floats, or N floats per sample on N channels
         self._noise_spec, self._bias_spec = noise, bias
         self._noise: tuple[float, ...] | None = None
         first = plant.y
         self._multi = not isinstance(first[0], numbers.Real)
-        self._m = self._measure_channels(first) if self._multi else self._measure(first)
+        self._m: Any = self._measure_channels(first) if self._multi else self._measure(first)
         names = getattr(plant, "output_names", None)
         if names is not None:
             self.output_names = names
@@ -585,7 +585,8 @@ class Sensors:
         return y_out, ybar_out
 
     @property
-    def y(self) -> Measurement:
+    def y(self) -> Any:
+        """(y, ȳ) now, as the plant gives them (N of each on N channels)."""
         if self._multi:
             return list(self._m[0]), [list(b) for b in self._m[1]]
         return self._m[0], list(self._m[1])

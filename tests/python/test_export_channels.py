@@ -505,13 +505,14 @@ def test_cli_writes_one_api_of_three_channels(tmp_path):
     assert text == c_api.generate_channels([Design.load_text(f) for f in files], "fcs")
 
 
-def test_cli_refuses_designs_of_different_rates_and_an_fmu_of_several(tmp_path):
+def test_cli_refuses_designs_of_different_rates_and_a_float_fmu_of_several(tmp_path):
     files = _design_files(tmp_path, [_designs()[0], _designs(100.0)[1]])
     p = _cli(*files, "--name", "fcs", "--out", tmp_path / "out")
     assert p.returncode == 1 and p.stdout == "" and len(p.stderr.strip().split("\n")) == 1
     assert "designs[1].dt: " in p.stderr, p.stderr
     assert not (tmp_path / "out").exists()
     same = _design_files(tmp_path, _designs()[:2])
-    p = _cli(*same, "--name", "fcs", "--fmu", tmp_path / "x.fmu")
-    assert p.returncode == 1 and len(p.stderr.strip().split("\n")) == 1 and "--fmu: one design" in p.stderr
+    p = _cli(*same, "--name", "fcs", "--fmu", tmp_path / "x.fmu", "--scalar", "float")
+    assert p.returncode == 1 and len(p.stderr.strip().split("\n")) == 1, p.stderr
+    assert "--scalar: an FMU is built in double" in p.stderr
     assert not (tmp_path / "x.fmu").exists()

@@ -38,7 +38,13 @@
 #define FMU_FREE(in, p) (in)->free_memory(p)
 #define FMU_NO_MEMORY "allocateMemory returned NULL"
 
+/* An FMU of several channels (aofc_fmu_config.h defines AOFC_FMU_CHANNELS): fmu_channels.h, the
+   same functions over the N-channel C API. */
+#ifdef AOFC_FMU_CHANNELS
+#include "fmu_channels.h"
+#else
 #include "fmu_common.h"
+#endif
 
 /* ---- inquiry, logging, instantiation */
 
@@ -165,7 +171,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     if (nvr > 0 && (vr == NULL || value == NULL)) return fail(in, "fmi2GetInteger", "NULL array");
     for (size_t i = 0; i < nvr; ++i) {
         if (!status_vr(in, "fmi2GetInteger", "Integer", vr[i])) return fmi2Error;
-        value[i] = (fmi2Integer)in->io.tel.status; /* 11 bits: fits */
+        value[i] = (fmi2Integer)FMU_STATUS_OF(in, vr[i]); /* 11 bits: fits */
     }
     return fmi2OK;
 }

@@ -41,7 +41,13 @@
 #define FMU_FREE(in, p) free(p)
 #define FMU_NO_MEMORY "out of memory"
 
+/* An FMU of several channels (aofc_fmu_config.h defines AOFC_FMU_CHANNELS): fmu_channels.h, the
+   same functions over the N-channel C API. */
+#ifdef AOFC_FMU_CHANNELS
+#include "fmu_channels.h"
+#else
 #include "fmu_common.h"
+#endif
 
 /* A function of the standard this FMU does not provide: fmi3Error and a logged reason. */
 #define NOT_SUPPORTED(c, fn, why) \
@@ -232,7 +238,7 @@ fmi3Status fmi3GetUInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t n
     if (check_arrays(in, "fmi3GetUInt32", vr, nvr, values, nValues) != fmi3OK) return fmi3Error;
     for (size_t i = 0; i < nvr; ++i) {
         if (!status_vr(in, "fmi3GetUInt32", "UInt32", vr[i])) return fmi3Error;
-        values[i] = (fmi3UInt32)in->io.tel.status;
+        values[i] = (fmi3UInt32)FMU_STATUS_OF(in, vr[i]);
     }
     return fmi3OK;
 }

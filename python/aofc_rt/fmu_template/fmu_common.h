@@ -218,6 +218,7 @@ static FMU_STATUS set_booleans(instance_t *in, const char *fn, const FMU_VR vr[]
 }
 
 /* The status word (the Integer or UInt32 output) for each value reference, else the refusal. */
+#define FMU_STATUS_OF(in, vr) ((in)->io.tel.status) /* the status word of a value reference status_vr accepted */
 static int status_vr(instance_t *in, const char *fn, const char *type, FMU_VR vr) {
     if (vr == AOFC_FMU_VR_STATUS) return 1;
     say(in, FMU_ERROR, "logStatusError", "%s: no %s variable has value reference %u", fn, type, vr);
