@@ -35,6 +35,12 @@
 #endif
 
 #include <aofc/aofc.hpp>
+#ifndef AOFC_BENCH_MULTI
+#define AOFC_BENCH_MULTI 0
+#endif
+#if AOFC_BENCH_MULTI
+#include <aofc/multi_controller.hpp>
+#endif
 #include <design_file.hpp>
 
 #include "alloc_hook.hpp"  // counting operator new, shared with the C++ tests
@@ -341,6 +347,39 @@ int cmd_count(const Opts& o, Bench<T>& b) {
     return 0;
 }
 
+#if AOFC_BENCH_MULTI
+// Three channels of the same design in one MultiController, each replaying the stream from its own
+// third of it: the instructions of a three-axis step against count's one channel. Only in bench_multi:
+// a second caller of the step changes GCC's inlining of bench_step's single-channel loop.
+template <class T>
+int cmd_count3(const Opts& o, Bench<T>& b) {
+    static aofc::MultiController<T, T, T> mc;
+    const aofc::MultiParamCheck chk = mc.init(b.p, b.p, b.p);
+    if (chk.result != aofc::Result::kOk) {
+        std::fprintf(stderr, "bench_step: init refused: channel %d: %s: %s\n", chk.channel, chk.field, chk.condition);
+        return 2;
+    }
+    const std::size_t L = b.in.size();
+    double sink = 0;
+    for (std::size_t k = 0, i = 0; k < static_cast<std::size_t>(o.steps); ++k) {
+        if (i == 0) mc.reset();
+        double y_com[3], y[3], ybar[3], u[3];
+        for (std::size_t ch = 0; ch < 3; ++ch) {
+            const std::size_t j = (i + ch * L / 3) % L;
+            y_com[ch] = b.in.y_com[j];
+            y[ch] = b.in.theta[j];
+            ybar[ch] = b.in.q[j];
+        }
+        mc.step(y_com, y, ybar, u);
+        keep(u);
+        sink += u[0] + u[1] + u[2];
+        i = (i + 1) % L;
+    }
+    std::printf("{\"mode\": \"count3\", \"steps\": %ld, \"sink\": %.17g}\n", o.steps, sink);
+    return 0;
+}
+#endif
+
 template <class T>
 int cmd_check(const Opts&, Bench<T>& b) {
     using S = typename T::Scalar;
@@ -470,6 +509,9 @@ int run_with(const Opts& o) {
     }
     if (o.mode == "time") return cmd_time(o, b);
     if (o.mode == "count") return cmd_count(o, b);
+#if AOFC_BENCH_MULTI
+    if (o.mode == "count3") return cmd_count3(o, b);
+#endif
     return cmd_check(o, b);
 }
 
@@ -509,11 +551,11 @@ int dispatch(const Opts& o) {
 int main(int argc, char** argv) {
     Opts o;
     if (argc < 2) {
-        std::fprintf(stderr, "usage: %s time|count|check --n1 N --n2 N --design FILE --inputs FILE [--steps N] [--batch B] [--anchor X]\n", argv[0]);
+        std::fprintf(stderr, "usage: %s time|count|check|count3 (bench_multi) --n1 N --n2 N --design FILE --inputs FILE [--steps N] [--batch B] [--anchor X]\n", argv[0]);
         return 2;
     }
     o.mode = argv[1];
-    if (o.mode != "time" && o.mode != "count" && o.mode != "check") {
+    if (o.mode != "time" && o.mode != "count" && !(AOFC_BENCH_MULTI && o.mode == "count3") && o.mode != "check") {
         std::fprintf(stderr, "bench_step: unknown mode %s\n", argv[1]);
         return 2;
     }

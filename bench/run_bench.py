@@ -50,6 +50,9 @@ GOAL_PYTHON_NS = 1500.0
 # on the Intel Sapphire Rapids machine; GOAL_STEP_MANY_OVER_CPP, step_many per sample / C++ step.
 GOAL_REFERENCE_RATIO = 200.0
 GOAL_WORST_OVER_REALISTIC = 1.5
+# Three R-50 channels in one aofc::MultiController, each replaying the realistic stream from its own
+# third: instructions per three-channel step / the one-channel step's.
+GOAL_THREE_CHANNELS = 3.1
 # The tighter goals for the C++ step: instructions (baseline x86-64, GCC 12), p50 on the Intel Sapphire
 # Rapids machine (on another machine the flag says how far off it is), and every worst case's p50
 # and p99.9 within GOAL_WORST_OVER_REALISTIC of the realistic ones.
@@ -400,7 +403,8 @@ class Bench:
         self.taskset = shutil.which("taskset") if cpu is not None else None
 
     def cmd(self, mode, n1, n2, design, inputs, steps=None, anchor=None, pin=False):
-        c = [str(self.exe), mode, "--n1", str(n1), "--n2", str(n2), "--design", str(design), "--inputs", str(inputs)]
+        exe = self.exe.with_name("bench_multi") if mode == "count3" else self.exe
+        c = [str(exe), mode, "--n1", str(n1), "--n2", str(n2), "--design", str(design), "--inputs", str(inputs)]
         if steps is not None:
             c += ["--steps", str(steps)]
         if anchor is not None:
@@ -415,12 +419,13 @@ class Bench:
             raise SystemExit(f"failed: {shlex.join(cmd)}\n{p.stderr}")
         return json.loads(p.stdout)
 
-    def instructions(self, n1, n2, design, inputs, steps, anchor=None) -> int:
-        """Instructions of the whole program under callgrind (deterministic)."""
+    def instructions(self, n1, n2, design, inputs, steps, anchor=None, mode="count") -> int:
+        """Instructions of the whole program under callgrind (deterministic); ``mode`` "count3": the
+        three-channel MultiController."""
         with tempfile.TemporaryDirectory() as d:
             out = Path(d) / "callgrind.out"
             cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}"] + \
-                self.cmd("count", n1, n2, design, inputs, steps, anchor)
+                self.cmd(mode, n1, n2, design, inputs, steps, anchor)
             p = subprocess.run(cmd, capture_output=True, text=True)
             if p.returncode != 0:
                 raise SystemExit(f"failed: {shlex.join(cmd)}\n{p.stderr[-2000:]}")
@@ -428,11 +433,11 @@ class Bench:
         m = re.search(r"^totals:\s+(\d+)", text, re.M) or re.search(r"^summary:\s+(\d+)", text, re.M)
         return int(m.group(1))
 
-    def per_cycle(self, n1, n2, design, inputs, cycle, anchor=None, cycles=(1, 3)) -> float:
+    def per_cycle(self, n1, n2, design, inputs, cycle, anchor=None, cycles=(1, 3), mode="count") -> float:
         """Instructions per pass through the inputs: two runs of whole passes, differenced, so that
         start-up, design and input reading cancel."""
-        a = self.instructions(n1, n2, design, inputs, cycles[0] * cycle, anchor)
-        b = self.instructions(n1, n2, design, inputs, cycles[1] * cycle, anchor)
+        a = self.instructions(n1, n2, design, inputs, cycles[0] * cycle, anchor, mode)
+        b = self.instructions(n1, n2, design, inputs, cycles[1] * cycle, anchor, mode)
         return (b - a) / (cycles[1] - cycles[0])
 
 
@@ -497,7 +502,8 @@ def build_info(build: Path) -> dict:
         pass
     try:
         for e in json.loads((build / "compile_commands.json").read_text()):
-            if e["file"].endswith("bench_step.cpp"):
+            # bench_step's own object: bench_multi compiles the same file with the three-channel mode
+            if e["file"].endswith("bench_step.cpp") and "bench_step.dir" in e.get("output", e["command"]):
                 toks = shlex.split(e["command"])
                 skip = {"-o", "-MF", "-MT", "-c", "-I", "-isystem"}
                 flags, prev = [], None
@@ -749,8 +755,10 @@ def main(argv=None) -> int:
                for name, k in cases.items()}
         sfut = {key: pool.submit(bench.per_cycle, key[0], key[1], p, real_inputs, n_lines(real_inputs))
                 for key, p in scaling_designs.items()}
+        three = pool.submit(bench.per_cycle, 5, 5, r50_file, real_inputs, n_lines(real_inputs), mode="count3")
         per_cycle = {name: f.result() for name, f in fut.items()}
         s_per_cycle = {key: f.result() for key, f in sfut.items()}
+        three_per_cycle = three.result()
     real_cycle = n_lines(real_inputs)
     prof = profile(bench, r50_file, real_inputs, real_cycle)
     for name, k in cases.items():
@@ -800,6 +808,8 @@ def main(argv=None) -> int:
         k["p999_over_realistic"] = k["paired"]["p999_over_realistic"]
     R["cpp_step_ns"] = cases["realistic"]["step_ns"]
     R["cpp_instructions_per_step"] = cases["realistic"]["instructions_per_step"]
+    R["three_channel_instructions_per_step"] = three_per_cycle / real_cycle
+    R["three_channel_over_one"] = R["three_channel_instructions_per_step"] / R["cpp_instructions_per_step"]
     R["cpp_instructions_profile"] = prof
     R["python_step_ns"] = py["python_step_ns"]
     R["reference_step_ns"] = py["reference_step_ns"]
@@ -848,6 +858,9 @@ def main(argv=None) -> int:
         {"goal": "worst-case p99.9 / realistic p99.9", "target": f"≤ {GOAL_WORST_OVER_REALISTIC}",
          "measured": f"{worst_p999_ratio:.2f} ({worst_p999_name.replace('_', ' ')})",
          "met": worst_p999_ratio <= GOAL_WORST_OVER_REALISTIC},
+        {"goal": "three R-50 channels (`MultiController`) / one channel, instructions", "target": f"≤ {GOAL_THREE_CHANNELS}×",
+         "measured": f"{R['three_channel_over_one']:.2f}× ({R['three_channel_instructions_per_step']:,.0f})",
+         "met": R["three_channel_over_one"] <= GOAL_THREE_CHANNELS},
         {"goal": "instructions per step (baseline x86-64, GCC 12)", "target": f"≤ {GOAL_INSTRUCTIONS_GCC12:,.0f}",
          "measured": f"{R['cpp_instructions_per_step']:,.0f}", "met": R["cpp_instructions_per_step"] <= GOAL_INSTRUCTIONS_GCC12},
         {"goal": "C++ step p50 (goal for the Intel Sapphire Rapids machine)", "target": f"≤ {GOAL_P50_NS_INTEL:.0f} ns",
