@@ -417,12 +417,13 @@ high = 2.0
 
 
 def test_jsbsim_axes_parameters_per_surface_in_the_documented_order():
-    pytest.importorskip("jsbsim")
-    s = campaign.loads(AXES_SPEC, "a.toml")
+    from aofc_rt.campaign import scenario
+    s = scenario.resolve("jsbsim_axes")            # unconfigured: the parameters and their nominal values
     names = list(s.parameters)
     assert names[:9] == [f"plant.{k}_{a}" for a in ("pitch", "roll", "yaw") for k in ("effectiveness", "tau", "rate")]
     assert names[9:] == ["plant.delay_factor", "plant.cg_shift_in", "command.bank", "command.pitch"]
-    assert s.scenario.parameters["command.bank"].nominal == 0.35
+    assert s.parameters["command.bank"].nominal == 30 * math.pi / 180
+    assert s.parameters["plant.tau_roll"].low == 0.0 and s.parameters["plant.tau_roll"].strict
 
 
 @pytest.mark.slow                  # 20 s three-axis JSBSim flights

@@ -18,7 +18,12 @@ AXES = ("pitch", "roll", "yaw")
 
 @pytest.fixture(scope="module")
 def c172():
-    plant = jsbsim.Plant("c172p", axes=AXES)
+    return jsbsim.Plant("c172p", axes=AXES), None
+
+
+@pytest.fixture(scope="module")
+def c172_models(c172):
+    plant = c172[0]
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         models = jsbsim.identify_axes(plant)
@@ -107,8 +112,9 @@ def test_bad_commands_are_refused_naming_the_channel(c172):
         jsbsim.coordinated_turn(jsbsim.Plant("c172p", axes=("pitch",)))
 
 
-def test_each_axis_gets_a_design_of_relative_degree_3_in_the_plants_order(c172):
-    plant, models = c172
+@pytest.mark.slow                  # JSBSim's linearisation and nine designs
+def test_each_axis_gets_a_design_of_relative_degree_3_in_the_plants_order(c172_models):
+    plant, models = c172_models
     designs = jsbsim.design(plant, model=models)
     assert [d.info["axis"] for d in designs] == list(AXES)
     assert all(d.r == 3 and d.dt == plant.dt and d.adaptation == "observer" for d in designs)
@@ -138,8 +144,9 @@ def test_the_coordinated_turn_of_the_recipes_law_is_no_worse_than_the_linear_des
     assert deg_ada["rms_deg"]["roll"] < deg_lin["rms_deg"]["roll"]
 
 
-def test_sim_run_flies_the_three_channels_with_a_channel_axis(c172):
-    plant, models = c172
+@pytest.mark.slow                  # JSBSim's linearisation and three designs
+def test_sim_run_flies_the_three_channels_with_a_channel_axis(c172_models):
+    plant, models = c172_models
     designs = jsbsim.design(plant, model=models)
     out = sim.run(designs, plant=plant.nominal(), command=jsbsim.coordinated_turn(plant), duration=2.0)
     assert out["y"].shape == (200, 3) and out["delta"].shape == (200, 3) and len(out["ybar"]) == 3

@@ -100,6 +100,9 @@ class JSBSimAxes:
         def fail(table, msg):
             raise ValueError(f"[{table}] {msg}")
 
+        too_short = self.check(settings, {})       # before the designs are made: they take seconds
+        if too_short:
+            fail("campaign", too_short)
         trim = trim_table(tables, fail)
         airframes = {}
         for a in AXES:
