@@ -131,7 +131,8 @@ test-python-debug: setup $(BUILD)/asan/build.ninja
 # build/asan-fuzz (also -fsanitize=fuzzer-no-link: native coverage) with atheris's asan_with_fuzzer.so
 # (ASan + UBSan + libFuzzer in one runtime; with gcc's libasan preloaded its coverage stubs shadow
 # libFuzzer's and atheris fuzzes blind; that runtime lacks the vptr/function UBSan handlers).
-# Each runs from BUILD_DIR/pkg: aofc_rt there is python/aofc_rt/* (symlinks) + BUILD_DIR's _core and _r50_loop (in studies/).
+# Each runs from BUILD_DIR/pkg: aofc_rt there is python/aofc_rt/* (symlinks) + BUILD_DIR's _core, _r50_loop and
+# _linear_loop (in studies/).
 # pytest --capture=sys: with fd capture a report printed during a test dies with the process unseen.
 # Any sanitizer report in the output fails the target, also one from a child process.
 SAN_EXTRA_FUZZ := -fno-sanitize=vptr,function;-fsanitize=fuzzer-no-link
@@ -147,7 +148,7 @@ define san_pkg
 	for f in $(CURDIR)/python/aofc_rt/*; do case "$${f##*/}" in __pycache__|_core*|studies) ;; *) ln -s "$$f" $(1)/pkg/aofc_rt/;; esac; done
 	for f in $(CURDIR)/python/aofc_rt/studies/*; do case "$${f##*/}" in __pycache__|*.so) ;; *) ln -s "$$f" $(1)/pkg/aofc_rt/studies/;; esac; done
 	ln -s $(CURDIR)/$(1)/_core.*.so $(1)/pkg/aofc_rt/
-	ln -s $(CURDIR)/$(1)/_r50_loop.*.so $(1)/pkg/aofc_rt/studies/
+	ln -s $(CURDIR)/$(1)/_r50_loop.*.so $(CURDIR)/$(1)/_linear_loop.*.so $(1)/pkg/aofc_rt/studies/
 endef
 SAN_REPORT := ERROR: AddressSanitizer|ERROR: LeakSanitizer|runtime error:|SUMMARY: (Address|UndefinedBehavior)Sanitizer
 # $(call san_env,BUILD_DIR,ASAN_RUNTIME)
@@ -159,8 +160,8 @@ GCC_ASAN = $$(gcc -print-file-name=libasan.so):$$(gcc -print-file-name=libstdc++
 ATHERIS_ASAN = $$($(CURDIR)/$(VPY) -c "import atheris; print(atheris.path())")/asan_with_fuzzer.so
 
 test-python-sanitize: $(BUILD)/asan/build.ninja $(BUILD)/asan-fuzz/build.ninja | $(VENV)/.deps
-	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan --target _core _r50_loop aofc_poison
-	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan-fuzz --target _core _r50_loop
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan --target _core _r50_loop _linear_loop aofc_poison
+	PATH=$(CURDIR)/$(VENV)/bin:$$PATH cmake --build $(BUILD)/asan-fuzz --target _core _r50_loop _linear_loop
 	$(call san_pkg,$(BUILD)/asan)
 	cd $(BUILD)/asan/pkg && $(call san_env,$(BUILD)/asan,$(GCC_ASAN)) $(CURDIR)/$(VPY) -m pytest \
 	  -c $(CURDIR)/pyproject.toml --rootdir=$(CURDIR) --capture=sys -n $(MEMCHECK_JOBS) $(MEMCHECK_PYTEST_ARGS) $(CURDIR)/tests/python 2>&1 \
