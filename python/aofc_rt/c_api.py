@@ -34,7 +34,7 @@ from string import Template
 import numpy as np
 
 from . import __version__, spec, telemetry
-from .design import Design
+from .design import Design, _channels
 from .validation import validate
 
 __all__ = ["generate", "generate_channels", "design_id", "storage_bytes", "capacities", "check_name", "C_KEYWORDS",
@@ -500,17 +500,7 @@ def generate_channels(designs: Sequence[Design], name: str, scalar: str = "doubl
     Refused (ValueError naming the channel, ``designs[I].field: ...``): no design, designs of
     different ``dt``, a design ``Controller`` refuses; a bad name, or one that leaves no room for the
     suffix ``_chI`` (each ``NAME_chI`` is checked as :func:`check_name` checks a name)."""
-    if isinstance(designs, Design) or not isinstance(designs, Sequence):
-        raise TypeError(f"designs: must be a sequence of aofc_rt.design.Design, got {type(designs).__name__}")
-    designs = tuple(designs)
-    if not designs:
-        raise ValueError("designs: must hold at least one design")
-    for i, d in enumerate(designs):
-        if not isinstance(d, Design):
-            raise TypeError(f"designs[{i}]: must be an aofc_rt.design.Design, got {type(d).__name__}")
-        if d.dt != designs[0].dt:
-            raise ValueError(f"designs[{i}].dt: is {d.dt}, designs[0]'s is {designs[0].dt}: the channels "
-                             "step together at one rate")
+    designs = _channels(designs)
     check_name(name)
     clash = [g for g in (f"{name}_{s}" for s in _MULTI_SUFFIXES) if g in _C_LIBRARY]
     if clash:

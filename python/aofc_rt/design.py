@@ -21,7 +21,7 @@ import dataclasses
 import math
 import types
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -801,6 +801,24 @@ def _distinct(poles: np.ndarray) -> np.ndarray:
             p = p * 1.01
         out.append(p)
     return np.array(out)
+
+
+def _channels(designs) -> tuple[Design, ...]:
+    """``designs`` as the channels of one controller stepped at one rate (``MultiController``, the
+    N-channel C API): a non-empty sequence of designs of one ``dt``; TypeError or ValueError naming
+    the entry otherwise."""
+    if isinstance(designs, Design) or not isinstance(designs, Sequence):
+        raise TypeError(f"designs: must be a sequence of aofc_rt.design.Design, got {type(designs).__name__}")
+    designs = tuple(designs)
+    if not designs:
+        raise ValueError("designs: must hold at least one design")
+    for i, d in enumerate(designs):
+        if not isinstance(d, Design):
+            raise TypeError(f"designs[{i}]: must be an aofc_rt.design.Design, got {type(d).__name__}")
+        if d.dt != designs[0].dt:
+            raise ValueError(f"designs[{i}].dt: is {d.dt}, designs[0]'s is {designs[0].dt}: the channels "
+                             "step together at one rate")
+    return designs
 
 
 def random_design(rng: np.random.Generator, r: int, n_c: int, n_ybar: int, n1: int, n2: int,

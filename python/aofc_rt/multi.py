@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .design import Design
+from .design import Design, _channels
 
 __all__ = ["MultiController"]
 
@@ -47,17 +47,7 @@ class MultiController:
     """
 
     def __init__(self, designs: Sequence[Design], backend: str = "cpp"):
-        if isinstance(designs, Design) or not isinstance(designs, Sequence):
-            raise TypeError(f"designs: must be a sequence of aofc_rt.design.Design, got {type(designs).__name__}")
-        designs = tuple(designs)
-        if not designs:
-            raise ValueError("designs: must hold at least one design")
-        for i, d in enumerate(designs):
-            if not isinstance(d, Design):
-                raise TypeError(f"designs[{i}]: must be an aofc_rt.design.Design, got {type(d).__name__}")
-            if d.dt != designs[0].dt:
-                raise ValueError(f"designs[{i}].dt: is {d.dt}, designs[0]'s is {designs[0].dt}: the channels "
-                                 "step together at one rate")
+        designs = _channels(designs)
         self.designs: tuple[Design, ...] = designs
         self.backend = backend
         self.dt: float = designs[0].dt
