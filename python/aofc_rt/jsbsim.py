@@ -1047,16 +1047,8 @@ def identify(plant: Plant, method: str | None = None, *, doublet_deg: float | No
         A, b, info = _fit_short_period(train)
         C = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
         source = f"least-squares short-period fit (α, θ, q) to a ±{amp / DEG:g}° surface 3-2-1-1"
-    n = A.shape[0]
     airframe = scipy.signal.StateSpace(A, b[:, None], C, np.zeros((2, 1)))
-    tau = twin.tau
-    Aa = np.zeros((n + 1, n + 1))
-    Aa[:n, :n], Aa[:n, n], Aa[n, n] = A, b, -1.0 / tau
-    Ba = np.zeros((n + 1, 1))
-    Ba[n, 0] = 1.0 / tau
-    Ca = np.zeros((2, n + 1))
-    Ca[:, :n] = C
-    with_act = scipy.signal.StateSpace(Aa, Ba, Ca, np.zeros((2, 1)))
+    with_act = _with_lag(A, b, C, twin.tau)
 
     check = _fly_surface(twin, doublet(amp, 0.5, width), duration)
     meas = np.column_stack([check["theta"], check["q"]])
@@ -1112,16 +1104,10 @@ def design(plant: Plant, adaptive: bool = True, hedge: bool = True, *, model: Mo
     for a nominal twin) and the identified numbers.
     """
     if isinstance(plant, AxesPlant):
-        for name, val, default in (("zeta", zeta, 0.8), ("pole_ratio", pole_ratio, 2.0), ("n1", n1, 5),
-                                   ("nn_spacing_s", nn_spacing_s, 0.02), ("n2", n2, 5), ("gamma_W", gamma_W, 50.0),
-                                   ("gamma_V", gamma_V, 10.0), ("k_sigma", k_sigma, 5.0), ("q_lyap", q_lyap, 1.0),
-                                   ("observer_speed", observer_speed, 4.0), ("horizon_s", horizon_s, 2.0),
-                                   ("integral", integral, True), ("mu_ref", mu_ref, None), ("W_max", W_max, 20.0),
-                                   ("V_max", V_max, 20.0)):
-            if val != default:
-                overrides[name] = val
-        if tuple(a_sigma) != (2.0, 1.6, 1.2, 0.8, 0.2):
-            overrides["a_sigma"] = a_sigma
+        overrides.update(zeta=zeta, pole_ratio=pole_ratio, n1=n1, nn_spacing_s=nn_spacing_s, n2=n2,
+                         a_sigma=a_sigma, gamma_W=gamma_W, gamma_V=gamma_V, k_sigma=k_sigma, q_lyap=q_lyap,
+                         observer_speed=observer_speed, horizon_s=horizon_s, integral=integral, mu_ref=mu_ref,
+                         W_max=W_max, V_max=V_max)
         # An AxesPlant's designs: one per axis, a list (documented above).
         return _axes_design(plant, adaptive, hedge, model, omega,  # type: ignore[return-value]
                             None if amplitude == 5 * DEG else amplitude, **overrides)
