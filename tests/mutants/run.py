@@ -293,19 +293,20 @@ class Slot:
 
     def make_pkg(self) -> None:
         """pkg/aofc_rt: python/aofc_rt/* as symlinks plus the built _core, and studies/ likewise with the
-        built _r50_loop (the Makefile's san_pkg)."""
+        built _r50_loop and _linear_loop (the Makefile's san_pkg)."""
         shutil.rmtree(self.pkg, ignore_errors=True)
-        for sub, module in (("", "_core"), ("studies", "_r50_loop")):
+        for sub, modules in (("", ("_core",)), ("studies", ("_r50_loop", "_linear_loop"))):
             dst = self.pkg / "aofc_rt" / sub
             dst.mkdir(parents=True, exist_ok=True)
             for f in (self.src / "python" / "aofc_rt" / sub).iterdir():
-                if f.name != "__pycache__" and not f.name.startswith(f"{module}.") and not (sub == "" and
-                                                                                          f.name == "studies"):
+                if f.name != "__pycache__" and not f.name.startswith(tuple(f"{m}." for m in modules)) and not (
+                        sub == "" and f.name == "studies"):
                     (dst / f.name).symlink_to(f)
-            built = list(self.build.glob(f"{module}.*.so"))
-            if len(built) != 1:
-                raise RuntimeError(f"{self.build}: expected one {module}.*.so, found {built}")
-            (dst / built[0].name).symlink_to(built[0])
+            for module in modules:
+                built = list(self.build.glob(f"{module}.*.so"))
+                if len(built) != 1:
+                    raise RuntimeError(f"{self.build}: expected one {module}.*.so, found {built}")
+                (dst / built[0].name).symlink_to(built[0])
 
     def suite(self, log, all_stages: bool = False) -> dict:
         """Build, design files, ctest -LE slow, pytest -x: {status, killed_by, detail, seconds}."""
