@@ -36,10 +36,9 @@ GOALS = {"flash": 16 * 1024, "ram": {"double": 2048, "float": 1024}, "stack": 51
 # Three R-50-sized channels in one C API, Cortex-M7 double: sizeof(NAME_t) and the flash the whole
 # API adds (fpm2 over fpm0).
 GOALS_CHANNELS = {"ram": 6 * 1024, "flash": 24 * 1024}
-# Goals of the channels tabled and reported as unmet, but not failing the run: the generated code
-# misses the flash goal (each channel links its own init, parameters, save and restore), and the
-# choice between the generator and the goal is open. Remove "flash" here to enforce it.
-CHANNEL_GOALS_REPORTED_ONLY = ("flash",)
+# Goals of the channels tabled and reported when unmet, but not failing the run: none (a goal put
+# here while the generator cannot meet it is still tabled).
+CHANNEL_GOALS_REPORTED_ONLY: tuple[str, ...] = ()
 CHANNELS = ("m7", "double")
 # Cycles per instruction assumed for the time bound: not measured (qemu counts instructions); a
 # margin for flash wait states, FP latencies (a double divide or square root takes tens of cycles

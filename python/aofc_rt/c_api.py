@@ -423,7 +423,17 @@ def _c_decl(entry_shape: tuple[str, ...], sz) -> str:
 
 
 
-def _h(design: Design, name: str, scalar: str, source: str) -> str:
+def _checkpoint_entries(design: Design, P: str) -> list[str]:
+    sz = design.sizes
+    entries = []
+    for e in spec.STATE:
+        empty = int(np.prod(spec.shape(e.shape, sz))) == 0
+        note = "  /* size 0 here: placeholder */" if empty else ""
+        entries.append(f"    {P}_real {e.name}{_c_decl(e.shape, sz)};{note}")
+    return entries
+
+
+def _h(design: Design, name: str, scalar: str, source: str, checkpoint_of: str | None = None) -> str:
     r, n_c, n_ybar, n1, n2 = design.dims
     sz = design.sizes
     hcap, dcap = capacities(design)
@@ -434,11 +444,11 @@ def _h(design: Design, name: str, scalar: str, source: str) -> str:
                ("N_F", design.filter_order)]
     # every bit, then REJECTED (their union)
     status = [f"#define {P}_STATUS_{st_name} 0x{int(st):X}u" for st_name, st in spec.Status.__members__.items()]
-    entries = []
-    for e in spec.STATE:
-        empty = int(np.prod(spec.shape(e.shape, sz))) == 0
-        note = "  /* size 0 here: placeholder */" if empty else ""
-        entries.append(f"    {P}_real {e.name}{_c_decl(e.shape, sz)};{note}")
+    if checkpoint_of is None:
+        typedef = "typedef struct {\n" + "\n".join(_checkpoint_entries(design, P)) + \
+            f"\n    int32_t nn_spacing;\n    int32_t act_delay;\n}} {P}_checkpoint_t;"
+    else:   # the same entries as channel checkpoint_of's: one type, so save and restore link once
+        typedef = f'#include "{checkpoint_of}.h"\ntypedef {checkpoint_of}_checkpoint_t {P}_checkpoint_t;'
     return _fill(
         "NAME.h.in", name=name, P=P, source=source, version=__version__, scalar=scalar, align=_ALIGN,
         dimensions="\n".join(f"#define {P}_{k} {v}" for k, v in consts), dt=float(design.dt).hex(),
@@ -446,7 +456,7 @@ def _h(design: Design, name: str, scalar: str, source: str) -> str:
         storage_bytes_lanes=storage_bytes(design, scalar),
         storage_bytes_scalar=storage_bytes(design, scalar, lanes=False),
         status_bits="\n".join(status), telemetry_fields="\n".join(f"    {P}_real {t};" for t in spec.TELEMETRY),
-        checkpoint_entries="\n".join(entries), frame_bytes=telemetry.FRAME_BYTES, frame_version=telemetry.VERSION)
+        checkpoint_typedef=typedef, frame_bytes=telemetry.FRAME_BYTES, frame_version=telemetry.VERSION)
 
 
 def _cpp(design: Design, name: str, scalar: str, source: str) -> str:
@@ -509,11 +519,19 @@ def generate_channels(designs: Sequence[Design], name: str, scalar: str = "doubl
     if scalar not in SCALARS:
         raise ValueError(f"scalar: must be 'double' or 'float', got {scalar!r}")
     files: dict[str, str] = {}
+    layouts: dict[tuple[str, ...], str] = {}   # a checkpoint's entries -> the first channel with them
     for i, (d, ch) in enumerate(zip(designs, names)):
         try:
             files.update(generate(d, ch, scalar))
         except ValueError as exc:
             raise ValueError(f"designs[{i}].{exc}") from None
+        # A channel whose checkpoint has an earlier channel's entries (same sizes) takes its type.
+        layout = tuple(_checkpoint_entries(d, "P"))
+        if layout in layouts:
+            source = f"{design_id(d)} ((r, n_c, n_ybar, n1, n2) = {d.dims})"
+            files[f"{ch}.h"] = _h(d, ch, scalar, source, checkpoint_of=layouts[layout])
+        else:
+            layouts[layout] = ch
     files[f"{name}.h"] = _multi_h(designs, name, names, scalar)
     files[f"{name}.c"] = _multi_c(designs, name, names)
     return files

@@ -477,6 +477,20 @@ def test_generated_text_is_complete_and_one_per_channel():
         c_api._fill("MULTI.c.in", **dict.fromkeys(["name", "P", "version", "extra"], "x"))
 
 
+def test_channels_of_one_layout_share_one_checkpoint_type():
+    # Channels whose checkpoints have the same entries take the first one's type, so the C++ save
+    # and restore link once for them; a channel of other sizes keeps its own.
+    ds = _designs()
+    files = c_api.generate_channels([ds[0], ds[1], ds[0]], "fcs")
+    own = c_api.generate(ds[0], "fcs_ch2")["fcs_ch2.h"]
+    alias = '#include "fcs_ch0.h"\ntypedef fcs_ch0_checkpoint_t fcs_ch2_checkpoint_t;'
+    assert alias in files["fcs_ch2.h"] and "} fcs_ch2_checkpoint_t;" in own
+    end = own.index("} fcs_ch2_checkpoint_t;") + len("} fcs_ch2_checkpoint_t;")
+    start = own.rindex("typedef struct {", 0, end)
+    assert files["fcs_ch2.h"] == own[:start] + alias + own[end:]
+    assert files["fcs_ch1.h"] == c_api.generate(ds[1], "fcs_ch1")["fcs_ch1.h"]
+
+
 # ---- the command line ------------------------------------------------------------------------------
 def _cli(*args):
     out, err = io.StringIO(), io.StringIO()
