@@ -30,10 +30,10 @@ import scipy.signal
 from . import design as _design
 from . import sim
 
-__all__ = ["Plant", "AxesPlant", "AXES", "Airframe", "AIRFRAMES", "register", "unregister", "airframe", "from_xml",
-           "AirframeError", "TrimError", "Model", "METHODS", "identify", "identify_axes", "input_3211", "design",
-           "actuator", "AXIS_DEFAULTS", "axes_command", "coordinated_turn", "OMEGA_PER_ACTUATOR", "DEG", "doublet",
-           "steps"]
+__all__ = ["Plant", "AxesPlant", "AXES", "Airframe", "AIRFRAMES", "AXIS_AIRFRAMES", "register", "unregister",
+           "airframe", "from_xml", "AirframeError", "TrimError", "Model", "METHODS", "identify", "identify_axes",
+           "input_3211", "design", "actuator", "AXIS_DEFAULTS", "axes_command", "coordinated_turn",
+           "OMEGA_PER_ACTUATOR", "DEG", "doublet", "steps"]
 
 DEG = math.pi / 180.0
 
@@ -66,8 +66,10 @@ class Airframe:
     ``cmd_prop + trim_prop`` (clipped to ``norm_range``) to ``pos_prop``, puts the surface where
     the actuator is: ``pos = k_pos * n`` for n >= 0, ``k_neg * n`` below [rad per unit].
     ``setup`` are properties set before the trim (the F-16: its FBW pitch law bypassed).
-    The actuator defaults (``tau`` [s], ``delay`` [s], ``rate`` [rad/s]) are choices stated in
-    ``docs/jsbsim.md``; the position limits are the surface's travel.
+    ``drive`` is for a channel with a loop of the aircraft's own in it that ``setup`` cannot take out
+    (the F-16's roll and yaw): ``drive(fdm, n)`` writes the inputs that make the channel's summed
+    normalised input n in the next FDM step, so the surface flies the actuator as on an aircraft
+    without the loop. None: ``cmd_prop = n`` with the trim input at 0.
     """
 
     k_pos: float
@@ -84,6 +86,7 @@ class Airframe:
     model: str = "linearisation"
     ident_deg: float = 1.0
     ident_width: float = 1.0
+    drive: Callable[[Any, float], None] | None = None
 
     def position(self, n: float) -> float:
         """Surface position [rad] for the channel's summed normalised input n."""
@@ -96,6 +99,19 @@ class Airframe:
     def slope(self, n: float) -> float:
         """d position / d n at n (the side of zero n is on)."""
         return self.k_pos if n >= 0 else self.k_neg
+
+    def summed(self, fdm) -> float:
+        """The channel's summed normalised input n that ``fdm`` holds now (with a ``drive``: from the surface)."""
+        if self.drive is not None:
+            return self.normalised(fdm[self.pos_prop])
+        return fdm[self.cmd_prop] + fdm[self.trim_prop]
+
+    def write(self, fdm, pos: float) -> None:
+        """Write the inputs that put the surface at ``pos`` [rad] in ``fdm``'s next step."""
+        if self.drive is not None:
+            self.drive(fdm, self.normalised(pos))
+        else:
+            fdm[self.cmd_prop] = self.normalised(pos)
 
 
 _GA = (23 * 0.01745, 28 * 0.01745)  # k_pos, k_neg: aerosurface_scale, gain 0.01745, range -28 … 23 deg
@@ -113,6 +129,36 @@ AIRFRAMES: dict[str, Airframe] = {
     # A slow business jet: its "Elevator Control" aerosurface_scale maps ±1 to ±0.35 rad; the default
     # servo (the study's slow jet, docs/design-recipe.md).
     "global5000": Airframe(k_pos=0.35, k_neg=0.35),
+}
+
+def _f16_roll(fdm, n: float) -> None:
+    # f16.xml: fcs/aileron-pos-rad = 0.375 clip(c + 3 (c - 0.31821 p)), its roll-rate PID, whatever
+    # fcs/fbw-override says (its integrator is held at zero above 20 kt; kd = -0.00125 is left in).
+    # p is what the flight-control system reads in the next step (the last step's auxiliary value).
+    fdm["fcs/aileron-cmd-norm"] = (n + 3 * 0.31821 * fdm["velocities/p-aero-rad_sec"]) / 4
+
+
+def _f16_yaw(fdm, n: float) -> None:
+    # f16.xml: the yaw PID's P = 0.1055 (c + k(V_g) r + 0.25 n_y) is written to fcs/rudder-pos-norm,
+    # where the 0.4 s rudder kinematic starts its next move from, towards clip(c + t + P). With
+    # c = n / 0.1055 - k r - 0.25 n_y and t = -c both are n, so the rudder sits at n whatever the
+    # kinematic's rate (kd = 5e-5 left in).
+    k = float(np.interp(fdm["velocities/vg-fps"], (80.0, 100.0, 150.0), (0.0, 15.0, 100.0)))
+    c = n / 0.1055 - k * fdm["velocities/r-aero-rad_sec"] - 0.25 * fdm["accelerations/n-pilot-y-norm"]
+    fdm["fcs/rudder-cmd-norm"] = c
+    fdm["fcs/yaw-trim-cmd-norm"] = -c
+
+
+_F16_LAT: dict[str, Any] = dict(tau=1 / 20.2, delay=0.01, rate=60 * DEG, setup={"fcs/fbw-override": 1.0},
+                                model="fit", ident_deg=0.5, ident_width=0.5)
+#: Built-in roll and yaw channels, by (aircraft, axis): those :func:`from_xml` cannot read.
+AXIS_AIRFRAMES: dict[tuple[str, str], Airframe] = {
+    ("f16", "roll"): Airframe(k_pos=0.375, k_neg=0.375, cmd_prop="fcs/aileron-cmd-norm",
+                              trim_prop="fcs/roll-trim-cmd-norm", pos_prop="fcs/aileron-pos-rad",
+                              drive=_f16_roll, **_F16_LAT),
+    ("f16", "yaw"): Airframe(k_pos=0.524, k_neg=0.524, cmd_prop="fcs/rudder-cmd-norm",
+                             trim_prop="fcs/yaw-trim-cmd-norm", pos_prop="fcs/rudder-pos-rad",
+                             drive=_f16_yaw, **_F16_LAT),
 }
 
 
@@ -163,6 +209,8 @@ def _check_airframe(name: str, af: Airframe) -> None:
     for prop, val in af.setup.items():
         if not (isinstance(prop, str) and prop.strip() and math.isfinite(num(val))):
             raise ValueError(f"{name}: Airframe.setup: must map property names to finite values, got {prop!r}: {val!r}")
+    if af.drive is not None and not callable(af.drive):
+        raise ValueError(f"{name}: Airframe.drive: must be None or a function (fdm, n), got {af.drive!r}")
     if af.model not in METHODS:
         raise ValueError(f"{name}: Airframe.model: must be one of {METHODS}, got {af.model!r}")
 
@@ -213,16 +261,19 @@ def unregister(name: str, *, axis: str = "pitch") -> None:
 
 def airframe(name: str, *, root: str | None = None, axis: str = "pitch") -> Airframe:
     """The airframe :class:`Plant` drives for ``name`` (and ``axis``): registered, else
-    :data:`AIRFRAMES` (pitch only), else the XML."""
+    :data:`AIRFRAMES` (pitch) or :data:`AXIS_AIRFRAMES` (roll, yaw), else the XML."""
     _check_axis(axis, "axis")
     return _lookup(name, root, axis)[0]
 
 
 def _lookup(name: str, root: str | None = None, axis: str = "pitch") -> tuple[Airframe, str]:
-    """(airframe, where it came from: ``"registered"``, ``"AIRFRAMES"`` or the XML file read)."""
+    """(airframe, where it came from: ``"registered"``, ``"AIRFRAMES"``, ``"AXIS_AIRFRAMES"`` or the XML
+    file read)."""
     if axis != "pitch":
         if (name, axis) in _REGISTERED_AXES:
             return _REGISTERED_AXES[(name, axis)], "registered"
+        if (name, axis) in AXIS_AIRFRAMES:
+            return AXIS_AIRFRAMES[(name, axis)], "AXIS_AIRFRAMES"
         return _from_xml(name, root, axis)
     if name in _REGISTERED:
         return _REGISTERED[name], "registered"
@@ -557,7 +608,7 @@ class Plant:
         self.fdm = self._trimmed_fdm(af.setup)
         f = self.fdm
         self.theta_trim = f["attitude/theta-rad"]
-        self.trim_norm = f[af.cmd_prop] + f[af.trim_prop]
+        self.trim_norm = af.summed(f)
         self.delta_trim = af.position(self.trim_norm)
         lo = af.position(af.norm_range[0]) if pos_min is None else float(pos_min)
         hi = af.position(af.norm_range[1]) if pos_max is None else float(pos_max)
@@ -636,8 +687,7 @@ class Plant:
 
     def _write(self, delta: float) -> None:
         af = self.airframe
-        pos = self.delta_trim + self.effectiveness * delta
-        self.fdm[af.cmd_prop] = af.normalised(pos)
+        af.write(self.fdm, self.delta_trim + self.effectiveness * delta)
 
     def step(self, u: float) -> tuple[float, list[float]]:
         """Hold the command u (deflection from trim [rad]) over dt; (θ − θ_trim, [q]) at the end."""
@@ -791,7 +841,7 @@ class AxesPlant(Plant):
         for i, s in enumerate(self.surfaces):
             af = s.airframe
             s.y_trim = f[_AXIS_OUTPUTS[s.axis][0]]
-            s.trim_norm = f[af.cmd_prop] + f[af.trim_prop]
+            s.trim_norm = af.summed(f)
             s.delta_trim = af.position(s.trim_norm)
             travel = (af.position(af.norm_range[0]), af.position(af.norm_range[1]))
             lo = travel[0] if mins[i] is None else float(mins[i])
@@ -831,7 +881,7 @@ class AxesPlant(Plant):
 
     def _write_axis(self, s: _Surface, delta: float) -> None:
         af = s.airframe
-        self.fdm[af.cmd_prop] = af.normalised(s.delta_trim + s.effectiveness * delta)
+        af.write(self.fdm, s.delta_trim + s.effectiveness * delta)
 
     def step(self, u) -> tuple[list[float], list[list[float]]]:  # type: ignore[override]  # N channels
         """Hold the commands u[i] (channel i's deflection from trim [rad]) over dt; ``y`` at the end."""
@@ -1171,6 +1221,44 @@ def _linearise_lateral(plant: AxesPlant, axis: str) -> tuple[np.ndarray, np.ndar
     return A.copy(), b.copy()
 
 
+def _fit_lateral(plant: AxesPlant) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], dict[str, Any]]:
+    """(A, b) per lateral axis of ``plant``'s nominal aircraft by equation error, for an aircraft whose
+    own loops JSBSim's linearisation would fold into the model (the F-16's): [β', p', r'] regressed by
+    least squares on [β, φ, p, r], the surface positions and a bias, every FDM step of a ±``ident_deg``
+    3-2-1-1 (unit ``ident_width`` / 2) on each lateral surface in turn, flown at the surface. φ' = p and
+    b[0] = b[1] = 0 as in :func:`_linearise_lateral`. Also the fit's R² per row."""
+    twin = plant.nominal()
+    f, h = twin.fdm, twin.h
+    lat = [s for s in twin.surfaces if s.axis in ("roll", "yaw")]
+    phi0 = f["attitude/phi-rad"]
+    rows, pos, t = [], [], 0.0
+    for s in lat:
+        sig = input_3211(s.airframe.ident_deg * DEG, 0.5, s.airframe.ident_width / 2)
+        for _ in range(int(round((1.0 + 3.5 * s.airframe.ident_width) / h))):
+            for o in twin.surfaces:
+                o.airframe.write(f, o.delta_trim + (sig(t) if o is s else 0.0))
+            f.run()
+            t += h
+            rows.append([f["aero/beta-rad"], f["attitude/phi-rad"] - phi0, f["velocities/p-rad_sec"],
+                         f["velocities/r-rad_sec"]])
+            pos.append([f[o.airframe.pos_prop] - o.delta_trim for o in lat])
+        t = 0.0
+    x, d = np.asarray(rows), np.asarray(pos)
+    xdot = (x[2:] - x[:-2]) / (2 * h)
+    reg = np.column_stack([x[1:-1], d[1:-1], np.ones(len(xdot))])
+    coef, *_ = np.linalg.lstsq(reg, xdot, rcond=None)
+    resid = xdot - reg @ coef
+    r2 = 1 - (resid ** 2).sum(axis=0) / ((xdot - xdot.mean(axis=0)) ** 2).sum(axis=0)
+    A = coef[:4].T.copy()
+    A[1] = [0.0, 0.0, 1.0, 0.0]
+    out = {}
+    for j, s in enumerate(lat):
+        b = coef[4 + j].copy()
+        b[0] = b[1] = 0.0
+        out[s.axis] = (A.copy(), b)
+    return out, {"r2_beta": float(r2[0]), "r2_p": float(r2[2]), "r2_r": float(r2[3])}
+
+
 def _with_lag(A: np.ndarray, b: np.ndarray, C: np.ndarray, tau: float) -> scipy.signal.StateSpace:
     n = A.shape[0]
     Aa = np.zeros((n + 1, n + 1))
@@ -1202,11 +1290,21 @@ def identify_axes(plant: AxesPlant, method: str | None = None) -> list[Model]:
     """
     twin = plant.nominal()
     out = []
+    fitted: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for s in twin.surfaces:
         if s.axis == "pitch":
             out.append(identify(_pitch_twin(twin), method))
             continue
-        A, b = _linearise_lateral(twin, s.axis)
+        if s.airframe.model == "fit":
+            if not fitted:
+                fitted, r2 = _fit_lateral(twin)
+            A, b = fitted[s.axis]
+            source = (f"least-squares fit (Beta, Phi, P, R; per rad of {s.airframe.pos_prop}) to "
+                      f"±{s.airframe.ident_deg:g}° 3-2-1-1s on each lateral surface")
+        else:
+            A, b = _linearise_lateral(twin, s.axis)
+            source = f"jsbsim.FGLinearization (Beta, Phi, P, R; per rad of {s.airframe.pos_prop})"
+            r2 = {}
         C = np.zeros((2, 4))
         if s.axis == "roll":
             C[0, 1] = C[1, 2] = 1.0
@@ -1214,8 +1312,7 @@ def identify_axes(plant: AxesPlant, method: str | None = None) -> list[Model]:
             C[0, 0] = 1.0
             C[1] = A[0]
         airframe = scipy.signal.StateSpace(A, b[:, None], C, np.zeros((2, 1)))
-        fit = {"source": f"jsbsim.FGLinearization (Beta, Phi, P, R; per rad of {s.airframe.pos_prop})",
-               "method": "linearisation", "eig": np.linalg.eigvals(A), "axis": s.axis}
+        fit = {"source": source, "method": s.airframe.model, "eig": np.linalg.eigvals(A), "axis": s.axis, **r2}
         trim = {"y_rad": s.y_trim, "delta_rad": s.delta_trim, "theta_rad": twin.theta_trim}
         out.append(Model(airframe=airframe, with_actuator=_with_lag(A, b, C, s.tau), fit=fit, trim=trim))
     return out

@@ -96,8 +96,40 @@ def test_bad_axes_arguments_are_refused_naming_the_field(kwargs, match):
 
 
 def test_an_aircraft_without_a_readable_surface_is_refused_naming_the_channel():
-    with pytest.raises(jsbsim.AirframeError, match=r"axes\[1\] \(roll\): f16: .*register it: .*axis='roll'"):
-        jsbsim.Plant("f16", axes=AXES)
+    # The c172x's surfaces sit behind JSBSim actuators (no static map to invert): its pitch registered,
+    # the roll channel is the first refused.
+    jsbsim.register("c172x", jsbsim.Airframe(k_pos=0.4, k_neg=0.5))
+    try:
+        with pytest.raises(jsbsim.AirframeError, match=r"axes\[1\] \(roll\): c172x: .*register it: .*axis='roll'"):
+            jsbsim.Plant("c172x", axes=AXES)
+    finally:
+        jsbsim.unregister("c172x")
+
+
+def test_the_f16s_own_roll_and_yaw_loops_are_cancelled_so_its_surfaces_fly_the_actuators():
+    # Its roll-rate and yaw PIDs act whatever fcs/fbw-override says; the built-in airframes' drive
+    # cancels them but for their derivative terms, which at the actuator's 60°/s stay below 1e-3 rad.
+    p = jsbsim.Plant("f16", axes=AXES, airspeed_kt=300.0, altitude_ft=10000.0)
+    assert [s.source for s in p.surfaces] == ["AIRFRAMES", "AXIS_AIRFRAMES", "AXIS_AIRFRAMES"]
+    worst, bank = np.zeros(3), 0.0
+    for k in range(400):
+        u = [1 * DEG if k >= 300 else 0.0, 3 * DEG if 50 <= k < 150 else 0.0,
+             (2 * DEG if 150 <= k < 250 else -4 * DEG if k >= 250 else 0.0)]
+        y, _ = p.step(u)
+        worst = np.maximum(worst, np.abs(np.array(p.surface()) - np.array(p.delta)))
+        bank = max(bank, abs(y[1]))
+    assert np.all(worst < 1e-3), worst
+    assert bank > 5 * DEG and p.fdm["fcs/yaw-load-pid"] != 0.0   # the loops had something to cancel
+
+
+@pytest.mark.slow                  # a 3-2-1-1 on each lateral surface
+def test_the_f16s_lateral_model_is_fitted_and_explains_the_fdm():
+    p = jsbsim.Plant("f16", axes=("roll", "yaw"), airspeed_kt=300.0, altitude_ft=10000.0)
+    roll, yaw = jsbsim.identify_axes(p)
+    for m in (roll, yaw):
+        assert m.fit["method"] == "fit" and min(m.fit["r2_beta"], m.fit["r2_p"], m.fit["r2_r"]) > 0.99, m.fit
+    assert np.array_equal(roll.airframe.A, yaw.airframe.A)           # one fit of the lateral block
+    assert roll.airframe.B[2, 0] > 0 and yaw.airframe.B[3, 0] < 0    # aileron rolls right, rudder yaws left
 
 
 def test_bad_commands_are_refused_naming_the_channel(c172):

@@ -31,9 +31,11 @@ __all__ = ["AXES", "AIRCRAFT", "LAWS", "CASES", "NOISE", "NOISE_SEED", "COMMANDS
            "bank_steps", "evaluate", "measure", "table", "figure", "main"]
 
 AXES = ("pitch", "roll", "yaw")
-#: (aircraft, trim airspeed [kt]), 5,000 ft: the c172p, the one the tests judge, and the c182, which
-#: no threshold was fitted to in three axes.
-AIRCRAFT: tuple[tuple[str, float], ...] = (("c172p", 100.0), ("c182", 100.0))
+#: (aircraft, trim airspeed [kt], altitude [ft]): the c172p, the one the tests judge; the f16, its
+#: FBW loops cancelled (:data:`aofc_rt.jsbsim.AXIS_AIRFRAMES`); and the c182, which no threshold was
+#: fitted to in three axes.
+AIRCRAFT: tuple[tuple[str, float, float], ...] = (("c172p", 100.0, 5000.0), ("f16", 300.0, 10000.0),
+                                                  ("c182", 100.0, 5000.0))
 #: The laws: the linear design of the same structure, then each adaptive law (the recipe's default,
 #: "observer", last).
 LAWS = ("linear", "paper", "composite", "observer")
@@ -92,10 +94,10 @@ def measure(out: Mapping[str, np.ndarray], plant) -> dict[str, Any]:
 
 def evaluate(aircraft: str = "c172p", airspeed_kt: float = 100.0, laws: Sequence[str] = LAWS,
              cases: Mapping[str, Mapping[str, Any]] = CASES, keep: bool = False,
-             commands: Sequence[str] = ("turn",)) -> list[dict[str, Any]]:
+             commands: Sequence[str] = ("turn",), altitude_ft: float = 5000.0) -> list[dict[str, Any]]:
     """One row per (command, case, law) of :data:`COMMANDS`' ``commands``: the measures; with ``keep``,
     the run's output too."""
-    nominal = _jsb.AxesPlant(aircraft, axes=AXES, airspeed_kt=airspeed_kt)
+    nominal = _jsb.AxesPlant(aircraft, axes=AXES, airspeed_kt=airspeed_kt, altitude_ft=altitude_ft)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")          # a lowered bandwidth is recorded in each design's info
         models = _jsb.identify_axes(nominal)
@@ -106,7 +108,8 @@ def evaluate(aircraft: str = "c172p", airspeed_kt: float = 100.0, laws: Sequence
             for law in laws:
                 plant_kw = dict(kw)
                 noisy = plant_kw.pop("sensors", False)
-                plant = _jsb.AxesPlant(aircraft, axes=AXES, airspeed_kt=airspeed_kt, **plant_kw)
+                plant = _jsb.AxesPlant(aircraft, axes=AXES, airspeed_kt=airspeed_kt, altitude_ft=altitude_ft,
+                                       **plant_kw)
                 flown: Any = sim.Sensors(plant, NOISE, seed=NOISE_SEED) if noisy else plant
                 out = sim.run(designs[law], plant=flown, command=COMMANDS[command](plant), duration=DURATION_S)
                 if noisy:                        # judged on the true state, not the measurement
@@ -161,8 +164,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     chosen = [a for a in AIRCRAFT if args.only is None or a[0] in args.only.split(",")]
     rows: list[dict[str, Any]] = []
-    for name, kt in chosen:
-        got = evaluate(name, kt, keep=args.out is not None, commands=tuple(COMMANDS))
+    for name, kt, ft in chosen:
+        got = evaluate(name, kt, keep=args.out is not None, commands=tuple(COMMANDS), altitude_ft=ft)
         if args.out:
             os.makedirs(args.out, exist_ok=True)
             figure(next(r for r in got if r["command"] == "turn" and r["case"] == "nominal" and r["law"] == "observer"),
