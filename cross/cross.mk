@@ -191,10 +191,8 @@ ASSERT_IMAGES := $(foreach f,$(FIRMWARE),$(B)/fw_$(f)/assert/fp1.elf $(B)/fw_$(f
 # x86-64's records of its scalar; the M7 double images give the three channels' footprint.
 MULTI := r50m
 MULTI_CH := $(foreach i,0 1 2,$(MULTI)_ch$(i))
-# Float on aarch64 and armhf would run the float code those targets' single-channel replays already
-# cover under a C layer that does not depend on the scalar: left out for the CI budget. x86-64 float
-# is the M4F's golden.
-MULTI_LINUX := x86_double x86_float aarch64_double armhf_double
+# Both scalars on every Linux target; x86-64 float is also the M4F's golden.
+MULTI_LINUX := x86_double x86_float aarch64_double aarch64_float armhf_double armhf_float
 MULTI_FW := m7_double m4_float
 MULTI_SRC := cross/replay_multi.c cross/replay_multi.h
 multi_flags = -I$(B)/gen/$(1) -Icross -DCROSS_HEADER='"$(MULTI).h"' -DCROSS_NAME=$(MULTI) \
