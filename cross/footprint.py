@@ -80,23 +80,30 @@ def streams(v: dict[str, int]) -> dict[str, dict[str, int]]:
     return out
 
 
-def static_stack(ci: Path, root: str) -> tuple[int, list[str]]:
-    """The deepest sum of frame sizes on a call path from root in a -fcallgraph-info=su graph, and
+def static_stack(ci: Path | list[Path], root: str) -> tuple[int, list[str]]:
+    """The deepest sum of frame sizes on a call path from root in a -fcallgraph-info=su graph (of
+    several translation units: their graphs joined by title, a function's largest frame kept), and
     the callees it has no size for (library functions: not counted)."""
-    text = ci.read_text()
-    size, edges = {}, {}
-    for m in re.finditer(r'node: \{ title: "([^"]+)" label: "([^"]*)"', text):
-        b = re.search(r"\\n(\d+) bytes \((static|dynamic[^)]*)\)", m.group(2))
-        size[m.group(1)] = int(b.group(1)) if b else None
-    for m in re.finditer(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', text):
-        edges.setdefault(m.group(1), set()).add(m.group(2))
+    size: dict[str, int | None] = {}
+    edges: dict[str, set[str]] = {}
+    for f in ci if isinstance(ci, list) else [ci]:
+        text = f.read_text()
+        for m in re.finditer(r'node: \{ title: "([^"]+)" label: "([^"]*)"', text):
+            b = re.search(r"\\n(\d+) bytes \((static|dynamic[^)]*)\)", m.group(2))
+            if b:
+                size[m.group(1)] = max(int(b.group(1)), size.get(m.group(1)) or 0)
+            else:
+                size.setdefault(m.group(1), None)
+        for m in re.finditer(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', text):
+            edges.setdefault(m.group(1), set()).add(m.group(2))
     unknown: set[str] = set()
 
     def depth(n, seen):
-        if size.get(n) is None:
+        own = size.get(n)
+        if own is None:
             unknown.add(n.rsplit(":", 1)[-1])
             return 0
-        return size[n] + max((depth(c, seen | {n}) for c in edges.get(n, ()) if c not in seen), default=0)
+        return own + max((depth(c, seen | {n}) for c in edges.get(n, ()) if c not in seen), default=0)
 
     return depth(root, frozenset()), sorted(unknown)
 
@@ -149,10 +156,12 @@ def measure_channels(build: Path) -> dict:
     d = build / f"fw_{cpu}_{scalar}" / "multi"
     f0, f1, f2 = (flash_ram(sections(d / f"fpm{i}.elf")) for i in range(3))
     v = log_values(d / "fw.log")
+    # NAME_step's bound over the C layer's and the channels' graphs (the firmware compiles them apart).
+    st, unknown = static_stack(sorted(d.glob("r50m*.ci")), "r50m_step")
     return {"cpu": cpu, "scalar": scalar, "channels": 3, "flash_step": f1[0] - f0[0], "flash_api": f2[0] - f0[0],
             "ram_step": f1[1] - f0[1], "ram_api": f2[1] - f0[1], "sizeof_t": v["sizeof(NAME_t)"],
             "sizeof_checkpoint": v["sizeof(NAME_checkpoint_t)"], "stack_step": v["stack bytes step"],
-            "stack_restore": v["stack bytes restore"]}
+            "stack_restore": v["stack bytes restore"], "stack_static": st, "stack_static_unknown": unknown}
 
 
 def channel_tables(c: dict) -> str:
@@ -160,17 +169,20 @@ def channel_tables(c: dict) -> str:
     out = ["Three R-50-sized channels in one C API ([Several channels](#several-channels): `r50m`, the paper "
            "law under three tunings):", "",
            "| target | scalar | flash added: init + step / whole C API | RAM added: init + step / whole C API "
-           "| sizeof(NAME_t) / sizeof(NAME_checkpoint_t) | stack painted: step / restore |",
-           "|---|---|---|---|---|---|",
+           "| sizeof(NAME_t) / sizeof(NAME_checkpoint_t) | step stack: static bound / painted | restore stack: "
+           "painted |",
+           "|---|---|---|---|---|---|---|",
            f"| {CPU[c['cpu']][0]} (`{CPU[c['cpu']][1]}`) | {c['scalar']} | {_kib(c['flash_step'])} / "
            f"{_kib(c['flash_api'])} | {c['ram_step']:,} B / {c['ram_api']:,} B | {c['sizeof_t']:,} B / "
-           f"{c['sizeof_checkpoint']:,} B | {c['stack_step']} B / {c['stack_restore']:,} B |",
+           f"{c['sizeof_checkpoint']:,} B | {c['stack_static']} B / {c['stack_step']} B | {c['stack_restore']:,} B |",
            "", "| goal (three R-50-sized channels) | measured | met |", "|---|---|---|",
            f"| flash added by the whole C API ≤ {GOALS_CHANNELS['flash'] // 1024} KiB, {t} | {_kib(c['flash_api'])} "
            f"| {'yes' if c['flash_api'] <= GOALS_CHANNELS['flash'] else 'no'}"
            f"{' (reported, not failing the run)' if 'flash' in CHANNEL_GOALS_REPORTED_ONLY else ''} |",
            f"| RAM of the three controllers (sizeof(NAME_t)) ≤ {GOALS_CHANNELS['ram'] // 1024} KiB, {t} "
-           f"| {c['sizeof_t']:,} B | {'yes' if c['sizeof_t'] <= GOALS_CHANNELS['ram'] else 'no'} |"]
+           f"| {c['sizeof_t']:,} B | {'yes' if c['sizeof_t'] <= GOALS_CHANNELS['ram'] else 'no'} |",
+           f"| painted step stack ≤ its static bound, every callee sized, {t} | {c['stack_step']} B ≤ "
+           f"{c['stack_static']} B | {'yes' if not _stack_unmet(c) else 'no'} |"]
     return "\n".join(out) + "\n"
 
 
@@ -178,8 +190,19 @@ def channel_unmet(c: dict, enforced: bool = True) -> list[str]:
     """The channels' goals not met: those that fail the run (enforced), or those only reported."""
     t = f"{CPU[c['cpu']][0]} {c['scalar']}, three channels"
     checks = [("flash", "flash of the whole C API", c["flash_api"]), ("ram", "RAM of the controllers", c["sizeof_t"])]
-    return [f"{t}: {what} {value:,} > {GOALS_CHANNELS[key]:,}" for key, what, value in checks
-            if value > GOALS_CHANNELS[key] and (key not in CHANNEL_GOALS_REPORTED_ONLY) == enforced]
+    out = [f"{t}: {what} {value:,} > {GOALS_CHANNELS[key]:,}" for key, what, value in checks
+           if value > GOALS_CHANNELS[key] and (key not in CHANNEL_GOALS_REPORTED_ONLY) == enforced]
+    return out + ([f"{t}: {m}" for m in _stack_unmet(c)] if enforced else [])
+
+
+def _stack_unmet(c: dict) -> list[str]:
+    """The step stack's checks: the painted figure within the static bound, the bound complete."""
+    out = []
+    if c["stack_step"] > c["stack_static"]:
+        out.append(f"painted step stack {c['stack_step']} > the static bound {c['stack_static']}")
+    if c["stack_static_unknown"]:
+        out.append(f"callees the static stack bound cannot size: {', '.join(c['stack_static_unknown'])}")
+    return out
 
 
 def _kib(b: int) -> str:

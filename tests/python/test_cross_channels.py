@@ -66,7 +66,8 @@ def test_restore_edits_land_on_the_named_value():
 
 def _channels(**kw):
     c = {"cpu": "m7", "scalar": "double", "channels": 3, "flash_step": 15000, "flash_api": 20000, "ram_step": 6048,
-         "ram_api": 7900, "sizeof_t": 6048, "sizeof_checkpoint": 1848, "stack_step": 500, "stack_restore": 3000}
+         "ram_api": 7900, "sizeof_t": 6048, "sizeof_checkpoint": 1848, "stack_step": 500, "stack_restore": 3000,
+         "stack_static": 512, "stack_static_unknown": []}
     c.update(kw)
     return c
 
@@ -81,5 +82,9 @@ def test_footprint_fails_on_each_channel_goal():
     reported = "flash" in footprint.CHANNEL_GOALS_REPORTED_ONLY  # a goal tabled as unmet, not failing the run
     assert footprint.channel_unmet(over) == ([] if reported else flash)
     assert footprint.channel_unmet(over, enforced=False) == (flash if reported else [])
+    assert footprint.channel_unmet(_channels(stack_step=513)) == [
+        "Cortex-M7 double, three channels: painted step stack 513 > the static bound 512"]
+    assert footprint.channel_unmet(_channels(stack_static_unknown=["memcpy"])) == [
+        "Cortex-M7 double, three channels: callees the static stack bound cannot size: memcpy"]
     text = footprint.channel_tables(_channels(sizeof_t=7000))
     assert "| RAM of the three controllers (sizeof(NAME_t)) ≤ 6 KiB, Cortex-M7 double | 7,000 B | no |" in text
