@@ -1283,22 +1283,28 @@ def identify_axes(plant: AxesPlant, method: str | None = None) -> list[Model]:
     """Each axis's model of ``plant``'s nominal aircraft, in the plant's axis order.
 
     Pitch: :func:`identify` on the pitch-only plant of the same aircraft, condition and elevator
-    actuator (``method`` is its), so the pitch model is the one the axis alone has. Roll and yaw:
-    JSBSim's linearisation of the trimmed aircraft, lateral-directional block [β, φ, p, r]
-    (:func:`_linearise_lateral`), outputs [φ, p] for roll and [β, β'] for yaw. Every other axis is
-    held at trim in each model: the coupling the channels leave to their adaptive elements.
+    actuator, so the pitch model is the one the axis alone has. Roll and yaw: JSBSim's linearisation
+    of the trimmed aircraft, lateral-directional block [β, φ, p, r] (:func:`_linearise_lateral`), or
+    with ``"fit"`` the same block fitted to the FDM (:func:`_fit_lateral`); outputs [φ, p] for roll
+    and [β, β'] for yaw. ``method`` (one of :data:`METHODS`) is every axis's; None: each airframe's
+    ``model``. Every other axis is held at trim in each model: the coupling the channels leave to
+    their adaptive elements.
     """
+    if method is not None and method not in METHODS:
+        raise ValueError(f"method: must be one of {METHODS}, got {method!r}")
     twin = plant.nominal()
     out = []
     fitted: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    fit_r2: dict[str, float] = {}
     for s in twin.surfaces:
         if s.axis == "pitch":
             out.append(identify(_pitch_twin(twin), method))
             continue
-        if s.airframe.model == "fit":
+        how = s.airframe.model if method is None else method
+        if how == "fit":
             if not fitted:
-                fitted, r2 = _fit_lateral(twin)
-            A, b = fitted[s.axis]
+                fitted, fit_r2 = _fit_lateral(twin)
+            A, b, r2 = *fitted[s.axis], fit_r2
             source = (f"least-squares fit (Beta, Phi, P, R; per rad of {s.airframe.pos_prop}) to "
                       f"±{s.airframe.ident_deg:g}° 3-2-1-1s on each lateral surface")
         else:
@@ -1312,14 +1318,14 @@ def identify_axes(plant: AxesPlant, method: str | None = None) -> list[Model]:
             C[0, 0] = 1.0
             C[1] = A[0]
         airframe = scipy.signal.StateSpace(A, b[:, None], C, np.zeros((2, 1)))
-        fit = {"source": source, "method": s.airframe.model, "eig": np.linalg.eigvals(A), "axis": s.axis, **r2}
+        fit = {"source": source, "method": how, "eig": np.linalg.eigvals(A), "axis": s.axis, **r2}
         trim = {"y_rad": s.y_trim, "delta_rad": s.delta_trim, "theta_rad": twin.theta_trim}
         out.append(Model(airframe=airframe, with_actuator=_with_lag(A, b, C, s.tau), fit=fit, trim=trim))
     return out
 
 
 def _axes_design(plant: AxesPlant, adaptive: bool, hedge: bool, model, omega, amplitude, **overrides) -> list:
-    models = identify_axes(plant) if model is None or isinstance(model, str) else list(model)
+    models = identify_axes(plant, model) if model is None or isinstance(model, str) else list(model)
     if len(models) != plant.n:
         raise ValueError(f"model: must give one model per axis {plant.axes}, got {len(models)}")
     per = {"omega": _per_axis(omega, plant.axes, "omega", lambda a: None),

@@ -184,3 +184,28 @@ def test_sim_run_flies_the_three_channels_with_a_channel_axis(c172_models):
     assert out["y"].shape == (200, 3) and out["delta"].shape == (200, 3) and len(out["ybar"]) == 3
     assert out["y_com"][-1, 1] == 30 * DEG and out["y_com"][-1, 0] == 0.0
     assert out["y"][-1, 1] > 5 * DEG               # banking right after the 1 s step
+
+
+def test_identify_axes_refuses_an_unknown_method(c172):
+    with pytest.raises(ValueError, match=r"^method: must be one of \('linearisation', 'fit'\)"):
+        jsbsim.identify_axes(c172[0], "guess")
+
+
+@pytest.mark.slow                  # the c310's fitted models, three designs, and a trim that fails
+def test_a_case_the_aircraft_cannot_trim_in_is_a_row_that_says_so():
+    # The c310's JSBSim linearisation does not return: the study fits it in every axis
+    # (studies.jsbsim_axes.METHOD); with its c.g. 3 in aft it does not trim at 100 kt.
+    rows = jsbsim_axes.evaluate("c310", 100.0, laws=("linear",), cases={"aft": {"cg_shift_in": 3.0}})
+    assert [r["error"] for r in rows] == ["does not trim: udot doesn't appear to be trimmable"]
+    assert "| c310 | turn | aft | linear | does not trim: udot" in jsbsim_axes.table(rows)
+
+
+@pytest.mark.slow                  # four 20 s flights on JSBSim
+def test_the_noise_sweep_tables_each_level_over_its_seeds():
+    rows = jsbsim_axes.noise_sweep("c172p", levels=(1.0,), seeds=(1, 2))
+    assert sorted((r["law"], r["seed"]) for r in rows) == [("linear", 1), ("linear", 2), ("observer", 1),
+                                                           ("observer", 2)]
+    a, b = (next(r for r in rows if (r["law"], r["seed"]) == ("linear", s)) for s in (1, 2))
+    assert a["rms_deg"] != b["rms_deg"]                              # the seeds draw different noise
+    line = jsbsim_axes.noise_table(rows).splitlines()[2]
+    assert line.startswith("| c172p | ×1 | ") and line.count(" of 2") == 3
