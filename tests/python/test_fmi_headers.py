@@ -65,7 +65,7 @@ def test_wrapper_builds_the_same_against_the_standards_headers(generated, tmp_pa
     ours, theirs = tmp_path / "ours", tmp_path / "standard"
     for d in (ours, theirs):
         d.mkdir()
-        for f in (f"fmi{fmi}_cs.c", "fmu_common.h"):
+        for f in (f"fmi{fmi}_cs.c", "fmu_common.h", "fmu_state.h", "fmu_log.h"):
             shutil.copy(TEMPLATE / f, d / f)
     shutil.copy(TEMPLATE / f"fmi{fmi}_decl.h", ours)
     # The wrapper includes "fmiX_decl.h" from its own folder: there, the standard's header instead.

@@ -121,7 +121,7 @@ def test_the_channels_wrapper_builds_the_same_against_the_standards_headers(tmp_
     for which in ("ours", "standard"):
         d = tmp_path / which
         d.mkdir()
-        for f in (f"fmi{fmi}_cs.c", "fmu_channels.h"):
+        for f in (f"fmi{fmi}_cs.c", "fmu_channels.h", "fmu_state.h", "fmu_log.h"):
             shutil.copy(template / f, d / f)
         if which == "ours":
             shutil.copy(template / f"fmi{fmi}_decl.h", d)

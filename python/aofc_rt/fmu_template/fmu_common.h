@@ -66,33 +66,7 @@ typedef struct {
     io_t io;
 } fmu_state_t;
 
-/* ---- logging */
-
-static void say(instance_t *in, FMU_STATUS status, const char *category, const char *fmt, ...)
-    __attribute__((format(printf, 4, 5)));
-
-static void say(instance_t *in, FMU_STATUS status, const char *category, const char *fmt, ...) {
-    /* Errors always reach the logger; the rest only with debug logging on. */
-    if (in == NULL || !FMU_HAS_LOGGER(in) || (status < FMU_ERROR && !in->logging)) return;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(in->msg, sizeof in->msg, fmt, ap);
-    va_end(ap);
-    /* Loggers may treat the message as a printf format: no '%' may reach them unescaped. */
-    for (char *p = in->msg; *p != '\0'; ++p)
-        if (*p == '%') *p = '?';
-    FMU_LOG(in, status, category, in->msg);
-}
-
-static FMU_STATUS fail(instance_t *in, const char *fn, const char *why) {
-    say(in, FMU_ERROR, "logStatusError", "%s: %s", fn, why);
-    return FMU_ERROR;
-}
-
-#define CHECK_INSTANCE(c, fn) \
-    if ((c) == NULL) return FMU_ERROR; \
-    instance_t *in = (instance_t *)(c); \
-    if (in->phase == PH_ERROR) return fail(in, fn, "the instance is in the error state (call " FMU_FN("Reset") ")")
+#include "fmu_log.h"
 
 /* The instance inside raw (aligned for the controller), its name after it; NULL if not aligned
    storage of sizeof(instance_t) + API(_STORAGE_ALIGN) + strlen(name) + 1 bytes. */
@@ -229,55 +203,7 @@ _Static_assert(sizeof(FMU_BOOLEAN_BYTES) == sizeof(FMU_BOOLEAN), "FMU_BOOLEAN_BY
 
 /* ---- FMU state: the core's checkpoint and the wrapper's io_t */
 
-static FMU_STATUS state_into(instance_t *in, fmu_state_t *s, const char *fn) {
-    memset(s, 0, sizeof *s);
-    s->magic = FMU_STATE_MAGIC;
-    s->bytes = (uint32_t)sizeof *s;
-    memcpy(s->design_id, API(_DESIGN_ID), sizeof s->design_id);
-    const int rc = API(_save)(&in->ctl, &s->ckpt);
-    if (rc != API(_OK)) {
-        say(in, FMU_ERROR, "logStatusError", "%s: the core's checkpoint failed (code %d)", fn, rc);
-        return FMU_ERROR;
-    }
-    s->io = in->io;
-    return FMU_OK;
-}
-
-static int state_valid(const fmu_state_t *s) {
-    return s->magic == FMU_STATE_MAGIC && s->bytes == sizeof *s &&
-           memcmp(s->design_id, API(_DESIGN_ID), sizeof s->design_id) == 0;
-}
-
-/* The two helpers that allocate are always inlined: every allocation then sits in the standard's
-   function that asked for it (tests/python/test_fmu.py checks where each calloc comes from). */
-#define FMU_ALLOCATES static inline __attribute__((always_inline))
-
-/* fmiXGetFMUstate: *state non-NULL is one this FMU allocated, reused; the null message names the
-   argument as the standard spells it. */
-FMU_ALLOCATES FMU_STATUS get_state(instance_t *in, const char *fn, void **state, const char *null_message) {
-    if (state == NULL) return fail(in, fn, null_message);
-    fmu_state_t *s = (fmu_state_t *)*state;
-    if (s == NULL) {
-        s = (fmu_state_t *)FMU_ALLOC(in, sizeof *s); /* freed in fmiXFreeFMUstate */
-        if (s == NULL) return fail(in, fn, FMU_NO_MEMORY);
-    }
-    const FMU_STATUS st = state_into(in, s, fn);
-    if (st != FMU_OK && *state == NULL) {
-        FMU_FREE(in, s);
-        return st;
-    }
-    *state = s;
-    return st;
-}
-
-/* A Boolean as stored: 0 or 1, read as bytes (a C bool holding another value may not be loaded). */
-static int boolean_valid(const FMU_BOOLEAN *b) {
-    FMU_BOOLEAN_BYTES v;
-    memcpy(&v, b, sizeof v);
-    return v == 0 || v == 1;
-}
-
-static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+#include "fmu_state.h"
 
 /* Why a state's inputs, held outputs, time and NN switch cannot be restored ("field: condition"),
    or NULL. The held outputs must be what a step leaves: finite, u_cmd the checkpoint's last valid
