@@ -444,7 +444,8 @@ def test_jsbsim_axes_cases_fly_three_channels_and_give_the_same_row_again():
 
 
 @pytest.mark.parametrize("edit, message", [
-    (('"c172p"', '"f16"'), r"\[jsbsim\] aircraft: roll: .*f16"),
+    (('"c172p"', '"T38"'), r"\[jsbsim\] aircraft: pitch: .*T38"),
+    (("adaptive = false", 'adaptive = false\nmodel = "guess"'), r"\[designs\.1\] method: must be one of"),
     (("bank = 0.35", "bank = 0.35\nyaw = 1.0"), r"\[turn\] yaw: unknown key; known: bank, pitch"),
     (("duration = 20.0", "duration = 12.0"), r"duration: must cover the turn, 20 s"),
 ])

@@ -13,13 +13,14 @@ The spec names the aircraft, its trim condition and the turn::
     bank = 0.5236
     pitch = 0.0524
 
-Each design (``[[designs]]``: ``adaptive``, ``hedge``, ``adaptation``) is the three designs
+Each design (``[[designs]]``: ``adaptive``, ``hedge``, ``adaptation``, ``model``) is the three designs
 :func:`aofc_rt.jsbsim.design` gives on ``Plant(aircraft, axes=("pitch", "roll", "yaw"))``,
 nominal, made once per process. Each case trims a new plant with its dispersed numbers and flies the
 turn through ``sim.run`` (a ``MultiController``). Parameters, in the order of the seeds: for each
 surface (``_pitch``, ``_roll``, ``_yaw``) ``plant.effectiveness_AXIS``, ``plant.tau_AXIS`` [s] and
 ``plant.rate_AXIS`` [rad/s]; then ``plant.delay_factor``, ``plant.cg_shift_in`` [in],
-``command.bank`` and ``command.pitch`` [rad]. No sensor noise: ``sim.Sensors`` wraps one channel.
+``command.bank`` and ``command.pitch`` [rad]. No sensor noise (the study's noisy case is
+:mod:`aofc_rt.studies.jsbsim_axes`').
 
 Metrics: each channel's RMS error against its hedged reference model away from the onsets of any
 channel's command (``rms_e_away_pitch``, ``_roll``, ``_yaw`` [rad]), the peak sideslip
@@ -52,7 +53,9 @@ TURN_S = 20.0
 METRICS = ("rms_e_away_pitch", "rms_e_away_roll", "rms_e_away_yaw", "peak_beta", "limits_position", "limits_rate",
            "limits_either", "rate_rms_pitch", "rate_rms_roll", "rate_rms_yaw", "max_W", "max_V")
 #: A [[designs]] table's keys and defaults: jsbsim.design's on a three-axis plant.
-DESIGN_KEYS: dict[str, Any] = {"adaptive": True, "hedge": True, "adaptation": "observer"}
+#: ``model``: :func:`aofc_rt.jsbsim.identify_axes`' method for every axis ("linearisation" or "fit"; "":
+#: each airframe's), "fit" for an aircraft whose JSBSim linearisation does not return (the c310).
+DESIGN_KEYS: dict[str, Any] = {"adaptive": True, "hedge": True, "adaptation": "observer", "model": ""}
 
 
 @functools.lru_cache(maxsize=16)
@@ -60,7 +63,8 @@ def _recipe(trim: tuple, rate_hz: float, options: tuple) -> tuple[_design.Design
     """The three designs of the nominal aircraft, once per process."""
     opts = dict(options)
     plant = _jsbsim.AxesPlant(axes=AXES, rate_hz=rate_hz, **dict(trim))
-    designs: Any = _jsbsim.design(plant, adaptive=opts["adaptive"], hedge=opts["hedge"], adaptation=opts["adaptation"])
+    designs: Any = _jsbsim.design(plant, adaptive=opts["adaptive"], hedge=opts["hedge"], adaptation=opts["adaptation"],
+                                  model=opts["model"] or None)
     return tuple(designs)                   # a three-axis plant's: one design per axis
 
 
