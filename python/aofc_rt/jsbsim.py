@@ -70,6 +70,8 @@ class Airframe:
     (the F-16's roll and yaw): ``drive(fdm, n)`` writes the inputs that make the channel's summed
     normalised input n in the next FDM step, so the surface flies the actuator as on an aircraft
     without the loop. None: ``cmd_prop = n`` with the trim input at 0.
+    The actuator defaults (``tau`` [s], ``delay`` [s], ``rate`` [rad/s]) are choices stated in
+    ``docs/jsbsim.md``; the position limits are the surface's travel.
     """
 
     k_pos: float
