@@ -472,6 +472,11 @@ def design_id(design: Design) -> str:
     return h.hexdigest()[:16]
 
 
+def _source(design: Design) -> str:
+    """How the generated files name their design: its id and dimensions."""
+    return f"{design_id(design)} ((r, n_c, n_ybar, n1, n2) = {design.dims})"
+
+
 def generate(design: Design, name: str, scalar: str = "double") -> dict[str, str]:
     """The generated files' text, ``{"NAME.hpp": ..., "NAME.h": ..., "NAME.cpp": ...}``, without
     writing anything; the same checks as :func:`aofc_rt.export.write`."""
@@ -481,7 +486,7 @@ def generate(design: Design, name: str, scalar: str = "double") -> dict[str, str
     if scalar not in SCALARS:
         raise ValueError(f"scalar: must be 'double' or 'float', got {scalar!r}")
     validate(design)  # refused here as Controller(design) refuses it: "field: condition"
-    source = f"{design_id(design)} ((r, n_c, n_ybar, n1, n2) = {design.dims})"
+    source = _source(design)
     return {f"{name}.hpp": _hpp(design, name, scalar, source), f"{name}.h": _h(design, name, scalar, source),
             f"{name}.cpp": _cpp(design, name, scalar, source)}
 
@@ -528,8 +533,7 @@ def generate_channels(designs: Sequence[Design], name: str, scalar: str = "doubl
         # A channel whose checkpoint has an earlier channel's entries (same sizes) takes its type.
         layout = tuple(_checkpoint_entries(d, "P"))
         if layout in layouts:
-            source = f"{design_id(d)} ((r, n_c, n_ybar, n1, n2) = {d.dims})"
-            files[f"{ch}.h"] = _h(d, ch, scalar, source, checkpoint_of=layouts[layout])
+            files[f"{ch}.h"] = _h(d, ch, scalar, _source(d), checkpoint_of=layouts[layout])
         else:
             layouts[layout] = ch
     files[f"{name}.h"] = _multi_h(designs, name, names, scalar)

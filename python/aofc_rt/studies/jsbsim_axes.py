@@ -157,7 +157,7 @@ def noise_table(rows: Sequence[Mapping[str, Any]], law: str = "observer", agains
     channel, and the RMS surface rates' ratio."""
     lines = [f"| aircraft | noise | RMS e {law} / {against}, θ / φ / β: mean (min–max) | seeds better θ / φ / β "
              f"| RMS rate {law} / {against}, δe / δa / δr (mean) |", "|---|--:|---|--:|---|"]
-    keys = sorted({(r["aircraft"], r["level"]) for r in rows}, key=lambda k: (k[0], k[1]))
+    keys = sorted({(r["aircraft"], r["level"]) for r in rows})
     for ac, lv in keys:
         mine = {r["seed"]: r for r in rows if (r["aircraft"], r["level"], r["law"]) == (ac, lv, law)}
         base = {r["seed"]: r for r in rows if (r["aircraft"], r["level"], r["law"]) == (ac, lv, against)}
